@@ -1,0 +1,26 @@
+# jampy workflow: jammed 2D Hertzian packings -> AQS shear -> rearrangement prediction.
+#   snakemake --cores 2                                   # default config.yaml
+#   snakemake --cores 2 --configfile tests/config/tiny.yaml
+#   snakemake --profile profiles/slurm --configfile config/paper.yaml
+from jampy import config as jconfig
+
+configfile: "config.yaml"
+
+# Validate before anything runs: every error names its key.
+CFG = jconfig.validate(config)
+RUN = CFG["run_name"]
+RES = f"results/{RUN}"
+jconfig.check_run_directory(CFG)
+SEEDS = jconfig.seeds(CFG)
+
+wildcard_constraints:
+    seed=r"\d+",
+
+include: "rules/common.smk"
+include: "rules/simulation.smk"
+
+
+rule all:
+    input:
+        f"{RES}/config.yaml",
+        expand(f"{RES}/seed{{seed}}/shear.nc", seed=SEEDS),

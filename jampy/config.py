@@ -1,0 +1,197 @@
+"""Configuration: schema validation, defaults, derived quantities, provenance.
+
+The workflow's whole configuration is one YAML file (``config.yaml``),
+validated against ``jampy/schema/config.schema.yaml`` before any job runs.
+Errors name the key (dotted path) and say what is wrong.
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import json
+from functools import lru_cache
+from importlib import resources
+from pathlib import Path
+
+import jsonschema
+import numpy as np
+import yaml
+
+SIMULATION_SECTIONS = ("system", "compression", "shear", "fire", "table")
+
+
+class ConfigError(ValueError):
+    """A configuration value is missing, unknown or out of range."""
+
+
+@lru_cache(maxsize=None)
+def schema() -> dict:
+    """The JSON schema of config.yaml (as a dict)."""
+    text = resources.files("jampy").joinpath("schema/config.schema.yaml").read_text()
+    return yaml.safe_load(text)
+
+
+def _key(path) -> str:
+    return ".".join(str(p) for p in path) or "<top level>"
+
+
+def _fill_defaults(instance: dict, sch: dict) -> None:
+    for name, sub in sch.get("properties", {}).items():
+        if name not in instance and "default" in sub:
+            instance[name] = copy.deepcopy(sub["default"])
+        if isinstance(instance.get(name), dict) and sub.get("type") == "object" and "properties" in sub:
+            _fill_defaults(instance[name], sub)
+
+
+def _schema_errors(cfg: dict) -> list[str]:
+    validator = jsonschema.Draft202012Validator(schema())
+    msgs = []
+    for err in sorted(validator.iter_errors(cfg), key=lambda e: list(e.absolute_path)):
+        path = list(err.absolute_path)
+        if err.validator == "additionalProperties":
+            allowed = sorted(err.schema.get("properties", {}))
+            extra = sorted(set(err.instance) - set(allowed))
+            for k in extra:
+                msgs.append(f"config key '{_key(path + [k])}': unknown key (allowed here: {', '.join(allowed)})")
+        elif err.validator == "required":
+            msgs.append(f"config key '{_key(path)}': {err.message}")
+        else:
+            msgs.append(f"config key '{_key(path)}': {err.message}")
+    return msgs
+
+
+def _semantic_errors(cfg: dict) -> list[str]:
+    msgs = []
+    sysc, sh, tab = cfg["system"], cfg["shear"], cfg["table"]
+    n = sysc["n_particles"]
+    if n % 2:
+        msgs.append(f"config key 'system.n_particles': {n} is odd; N must be even (half small, half large disks)")
+    d1, d2 = sysc["diameters"]
+    if d1 > d2:
+        msgs.append(f"config key 'system.diameters': {sysc['diameters']} must list the small diameter first")
+    if sh["gamma_final"] < sh["dgamma"]:
+        msgs.append(
+            f"config key 'shear.gamma_final': {sh['gamma_final']} is smaller than shear.dgamma = {sh['dgamma']}"
+        )
+    else:
+        ratio = sh["gamma_final"] / sh["dgamma"]
+        if abs(ratio - round(ratio)) > 1e-6 * ratio:
+            msgs.append(
+                f"config key 'shear.gamma_final': {sh['gamma_final']} is not a whole number of strain steps "
+                f"dgamma = {sh['dgamma']} (ratio {ratio:.6g})"
+            )
+    r_inner = tab["r_min_fraction"] * max(d1, d2)
+    if sysc["min_separation"] <= r_inner:
+        msgs.append(
+            f"config key 'system.min_separation': {sysc['min_separation']} must exceed the table's inner distance "
+            f"table.r_min_fraction * d_large = {r_inner:g}, or LAMMPS stops with 'Pair distance < table inner cutoff'"
+        )
+    if cfg["compression"]["p_target"] <= 0:
+        msgs.append("config key 'compression.p_target': must be positive")
+    return msgs
+
+
+def validate(cfg: dict) -> dict:
+    """Validate a configuration and return a copy with all defaults filled in.
+
+    Raises
+    ------
+    ConfigError
+        Listing every problem, each naming its key.
+    """
+    if not isinstance(cfg, dict):
+        raise ConfigError(f"the configuration must be a mapping, got {type(cfg).__name__}")
+    cfg = copy.deepcopy(cfg)
+    msgs = _schema_errors(cfg)
+    if not msgs:
+        _fill_defaults(cfg, schema())
+        msgs = _semantic_errors(cfg)
+    if not msgs:
+        from . import analysis_config
+
+        try:
+            cfg["analysis"] = analysis_config.validate(cfg.get("analysis", {}), cfg)
+        except ConfigError as exc:
+            msgs.append(str(exc))
+    if msgs:
+        raise ConfigError("invalid configuration:\n  " + "\n  ".join(msgs))
+    return cfg
+
+
+def load(path) -> dict:
+    """Read and validate a YAML configuration file."""
+    path = Path(path)
+    try:
+        raw = yaml.safe_load(path.read_text())
+    except FileNotFoundError:
+        raise ConfigError(f"configuration file {path} does not exist") from None
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"configuration file {path} is not valid YAML: {exc}") from None
+    try:
+        return validate(raw)
+    except ConfigError as exc:
+        raise ConfigError(f"{path}: {exc}") from None
+
+
+def seeds(cfg: dict) -> list[int]:
+    """The system seeds of the ensemble."""
+    s0 = cfg["system"]["seed_start"]
+    return list(range(s0, s0 + cfg["system"]["n_systems"]))
+
+
+def lammps_seeds(seed: int) -> tuple[int, int]:
+    """Two independent LAMMPS RNG seeds (positions, types) derived from a system seed.
+
+    LAMMPS wants seeds in [1, 9e8] (its Marsaglia generator, used by set type/ratio); consecutive
+    system seeds must not give overlapping streams, hence a SeedSequence hash.
+    """
+    state = np.random.SeedSequence([int(seed), 0x6A616D]).generate_state(2, dtype=np.uint32)
+    return tuple(int(x % 900_000_000) + 1 for x in state)
+
+
+def canonical_json(obj) -> str:
+    return json.dumps(obj, sort_keys=True, separators=(",", ":"))
+
+
+def config_hash(cfg: dict, sections=None) -> str:
+    """SHA-256 (first 12 hex digits) of the canonical JSON of the given sections."""
+    part = cfg if sections is None else {k: cfg.get(k) for k in sections}
+    return hashlib.sha256(canonical_json(part).encode()).hexdigest()[:12]
+
+
+def check_run_directory(cfg: dict, results_root="results") -> Path:
+    """Refuse to mix a changed simulation configuration into an existing run.
+
+    If ``results/<run_name>/config.yaml`` exists and its simulation sections
+    differ from ``cfg``, raise ConfigError naming the differing keys: changing
+    N or the strain step must go to a new run_name (or the old results be
+    deleted by hand), never silently overwrite what is computed.
+    """
+    run_dir = Path(results_root) / cfg["run_name"]
+    saved = run_dir / "config.yaml"
+    if saved.exists():
+        old = yaml.safe_load(saved.read_text()) or {}
+        diffs = []
+        for sec in SIMULATION_SECTIONS:
+            a, b = old.get(sec, {}), cfg.get(sec, {})
+            for k in sorted(set(a) | set(b)):
+                if a.get(k) != b.get(k):
+                    diffs.append(f"{sec}.{k}: {a.get(k)!r} -> {b.get(k)!r}")
+        if diffs:
+            raise ConfigError(
+                f"{saved} was computed with a different simulation configuration ("
+                + "; ".join(diffs)
+                + f"). Give the new configuration its own run_name, or delete {run_dir} to recompute."
+            )
+    return run_dir
+
+
+def write_resolved(cfg: dict, path) -> None:
+    """Write the validated configuration with defaults (the run's provenance)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(
+        f"# resolved configuration of run '{cfg['run_name']}' (hash {config_hash(cfg)}), written by jampy\n"
+        + yaml.safe_dump(cfg, sort_keys=False)
+    )

@@ -1,0 +1,198 @@
+"""Run the LAMMPS scripts of ``lammps_inputs/`` for one system.
+
+Each function maps the validated configuration onto the ``-var`` variables of
+one script, runs the ``lmp`` binary of the ``lammps[mpi]`` wheel, streams its
+``jampy:`` progress lines (with wall time) to the job's log, keeps LAMMPS' own
+log, and turns a failed or unconverged minimisation into :class:`LammpsError`
+naming the system, step and force reached.
+"""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from . import config as jconfig
+from . import lammps_env
+from .table import TableSpec, write_table
+
+INPUTS = Path(__file__).resolve().parent.parent / "lammps_inputs"
+
+
+class LammpsError(RuntimeError):
+    """LAMMPS stopped with an error or a minimisation did not converge."""
+
+
+def inputs_dir() -> Path:
+    """Directory of the LAMMPS scripts (the repository's ``lammps_inputs/``)."""
+    if not (INPUTS / "shear.lmp").exists():
+        raise FileNotFoundError(f"LAMMPS input scripts not found in {INPUTS}")
+    return INPUTS
+
+
+def _fmt(v) -> str:
+    if isinstance(v, float):
+        return repr(v)
+    return str(v)
+
+
+def run_lammps(script: str, variables: dict, lammps_log, log=None, ranks: int = 1, label: str = "") -> float:
+    """Run ``lmp -in lammps_inputs/<script> -var k v ...``; return wall seconds.
+
+    ``log`` is a text stream receiving time-stamped progress lines; LAMMPS'
+    full output goes to ``lammps_log``.
+    """
+    log = log or sys.stderr
+    cmd = lammps_env.lmp_command(ranks) + ["-in", str(inputs_dir() / script), "-log", str(lammps_log), "-nocite"]
+    cmd += ["-var", "inputs", str(inputs_dir())]
+    for k, v in variables.items():
+        cmd += ["-var", k, _fmt(v)]
+    t0 = time.perf_counter()
+    print(f"[{time.strftime('%H:%M:%S')}] {label} start: {' '.join(cmd)}", file=log, flush=True)
+    proc = subprocess.Popen(
+        cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=lammps_env.lmp_environment()
+    )
+    tail, messages = [], []
+    for line in proc.stdout:
+        tail = (tail + [line.rstrip()])[-40:]
+        if line.startswith("jampy:") or line.startswith("ERROR") or "WARNING" in line:
+            messages.append(line.strip())
+            print(f"[{time.strftime('%H:%M:%S')} +{time.perf_counter() - t0:8.1f}s] {line.rstrip()}", file=log, flush=True)
+    rc = proc.wait()
+    wall = time.perf_counter() - t0
+    if rc != 0:
+        reason = next((m for m in messages if "NOT CONVERGED" in m or "ERROR" in m), None)
+        detail = reason or "\n".join(tail[-15:])
+        raise LammpsError(f"{label}: LAMMPS {script} exited with status {rc}: {detail} (full log: {lammps_log})")
+    print(f"[{time.strftime('%H:%M:%S')}] {label} done in {wall:.1f} s", file=log, flush=True)
+    return wall
+
+
+def _table_vars(cfg: dict, table_file) -> dict:
+    t = cfg["table"]
+    d1, d2 = cfg["system"]["diameters"]
+    return {"table_file": str(table_file), "table_style": t["style"], "table_n": t["n_points"], "d1": float(d1), "d2": float(d2)}
+
+
+def _fire_vars(cfg: dict, section: str) -> dict:
+    f = cfg["fire"]
+    return {
+        "fire_dt": float(f["timestep"]),
+        "fire_tmax": float(f["tmax"]),
+        "fire_tmin": float(f["tmin"]),
+        "fire_vdfmax": f["vdfmax"],
+        "fire_check": f["check_interval"],
+        "fire_maxiter": f["max_iterations"],
+        "fire_rounds": f["rounds"],
+        "fire_strict": 1 if f["on_unconverged"] == "fail" else 0,
+        "f_tol": float(cfg[section]["f_tol"]),
+        "e_tol": float(cfg[section]["e_tol"]),
+    }
+
+
+def table_spec(cfg: dict) -> TableSpec:
+    t = cfg["table"]
+    return TableSpec(n_points=t["n_points"], style=t["style"], spacing=t["spacing"], r_min_fraction=t["r_min_fraction"])
+
+
+def make_table(cfg: dict, out) -> None:
+    """Write the Hertzian table of the run."""
+    write_table(out, table_spec(cfg), diameters=cfg["system"]["diameters"])
+
+
+def system_name(seed: int) -> str:
+    return f"seed{seed}"
+
+
+def create(cfg: dict, seed: int, table_file, out, lammps_log, log=None) -> float:
+    """Random initial packing at phi_initial (LAMMPS data file ``out``)."""
+    s_pos, s_type = jconfig.lammps_seeds(seed)
+    sysc = cfg["system"]
+    v = {
+        "N": sysc["n_particles"],
+        "phi": float(sysc["phi_initial"]),
+        "seed_pos": s_pos,
+        "seed_type": s_type,
+        "min_sep": float(sysc["min_separation"]),
+        "out": str(out),
+        **_table_vars(cfg, table_file),
+    }
+    return run_lammps("create.lmp", v, lammps_log, log, ranks=1, label=f"{system_name(seed)} create")
+
+
+def compress(cfg: dict, seed: int, table_file, data_in, data_out, record, lammps_log, log=None, ranks=1) -> float:
+    """Compress to p_target (jammed data file ``data_out`` + per-step ``record``)."""
+    c = cfg["compression"]
+    v = {
+        "data_in": str(data_in),
+        "data_out": str(data_out),
+        "record": str(record),
+        "dphi": float(c["dphi"]),
+        "p_target": float(c["p_target"]),
+        "max_steps": c["max_steps"],
+        "system": system_name(seed),
+        **_table_vars(cfg, table_file),
+        **_fire_vars(cfg, "compression"),
+    }
+    return run_lammps("compress.lmp", v, lammps_log, log, ranks=ranks, label=f"{system_name(seed)} compress")
+
+
+def shear(cfg: dict, seed: int, table_file, data_in, dump, record, lammps_log, log=None, ranks=1) -> float:
+    """AQS shear to gamma_final (dump + per-frame record)."""
+    s = cfg["shear"]
+    dump = Path(dump)
+    if dump.exists():  # write_dump appends: never mix frames of two runs
+        dump.unlink()
+    v = {
+        "data_in": str(data_in),
+        "dump": str(dump),
+        "record": str(record),
+        "dgamma": float(s["dgamma"]),
+        "gamma_f": float(s["gamma_final"]),
+        "system": system_name(seed),
+        **_table_vars(cfg, table_file),
+        **_fire_vars(cfg, "shear"),
+    }
+    return run_lammps("shear.lmp", v, lammps_log, log, ranks=ranks, label=f"{system_name(seed)} shear")
+
+
+def n_frames(cfg: dict) -> int:
+    """Number of shear frames, including frame 0."""
+    s = cfg["shear"]
+    return int(round(s["gamma_final"] / s["dgamma"])) + 1
+
+
+def provenance(cfg: dict, seed: int) -> dict:
+    """Attributes recorded in every output file."""
+    import importlib.metadata as md
+
+    import yaml
+
+    def ver(pkg):
+        try:
+            return md.version(pkg)
+        except md.PackageNotFoundError:
+            return "not installed"
+
+    from . import __version__
+
+    return {
+        "jampy_version": __version__,
+        "lammps_version": ver("lammps"),
+        "numpy_version": ver("numpy"),
+        "scipy_version": ver("scipy"),
+        "seed": int(seed),
+        "lammps_seeds": " ".join(str(s) for s in jconfig.lammps_seeds(seed)),
+        "config_hash": jconfig.config_hash(cfg),
+        "config": yaml.safe_dump(cfg, sort_keys=False),
+        "n_particles": int(cfg["system"]["n_particles"]),
+        "rms_force_definition": "sqrt(sum_i |f_i|^2 / (2 N))",
+    }
+
+
+def ftol_norm(cfg: dict, section: str) -> float:
+    """LAMMPS ftol equivalent of the paper's per-dof f_tol: f_tol * sqrt(2 N)."""
+    return cfg[section]["f_tol"] * math.sqrt(2 * cfg["system"]["n_particles"])

@@ -1,0 +1,80 @@
+# Simulation rules: Hertzian table -> random packing -> compression -> AQS shear (+ shear.nc).
+
+
+rule table:
+    """Tabulated Hertzian potential shared by every system of the run."""
+    output:
+        f"{RES}/hertz.table",
+    params:
+        cfg=cfg_json(("run_name", "system", "table", "compression", "shear", "fire")),
+    log:
+        f"{RES}/logs/table.log",
+    benchmark:
+        f"{RES}/benchmarks/table.tsv"
+    threads: 1
+    shell:
+        "jampy table --config-json {params.cfg} --out {output} > {log} 2>&1"
+
+
+rule prepare:
+    """Random bidisperse packing at phi_initial (LAMMPS create.lmp)."""
+    input:
+        table=rules.table.output[0],
+    output:
+        data=f"{RES}/seed{{seed}}/initial.data",
+        lammps_log=f"{RES}/seed{{seed}}/create.lammps.log",
+    params:
+        cfg=cfg_json(SIM_KEYS),
+    log:
+        f"{RES}/logs/prepare/seed{{seed}}.log",
+    benchmark:
+        f"{RES}/benchmarks/prepare/seed{{seed}}.tsv"
+    threads: 1
+    shell:
+        "jampy create --config-json {params.cfg} --seed {wildcards.seed} --table {input.table} "
+        "--out {output.data} --lammps-log {output.lammps_log} --log {log}"
+
+
+rule jam:
+    """Isotropic compression in steps of dphi with FIRE until p > p_target (compress.lmp)."""
+    input:
+        table=rules.table.output[0],
+        data=rules.prepare.output.data,
+    output:
+        data=f"{RES}/seed{{seed}}/jammed.data",
+        record=f"{RES}/seed{{seed}}/compress.tsv",
+        lammps_log=f"{RES}/seed{{seed}}/compress.lammps.log",
+    params:
+        cfg=cfg_json(SIM_KEYS),
+    log:
+        f"{RES}/logs/jam/seed{{seed}}.log",
+    benchmark:
+        f"{RES}/benchmarks/jam/seed{{seed}}.tsv"
+    threads: RANKS
+    shell:
+        "jampy compress --config-json {params.cfg} --seed {wildcards.seed} --table {input.table} "
+        "--data-in {input.data} --out {output.data} --record {output.record} "
+        "--lammps-log {output.lammps_log} --log {log} --ranks {threads}"
+
+
+rule shear:
+    """AQS simple shear to gamma_final with FIRE after each step (shear.lmp); dump -> shear.nc."""
+    input:
+        table=rules.table.output[0],
+        data=rules.jam.output.data,
+    output:
+        dump=f"{RES}/seed{{seed}}/shear.dump",
+        record=f"{RES}/seed{{seed}}/shear.tsv",
+        lammps_log=f"{RES}/seed{{seed}}/shear.lammps.log",
+        nc=f"{RES}/seed{{seed}}/shear.nc",
+    params:
+        cfg=cfg_json(SIM_KEYS),
+    log:
+        f"{RES}/logs/shear/seed{{seed}}.log",
+    benchmark:
+        f"{RES}/benchmarks/shear/seed{{seed}}.tsv"
+    threads: RANKS
+    shell:
+        "jampy shear --config-json {params.cfg} --seed {wildcards.seed} --table {input.table} "
+        "--data-in {input.data} --dump {output.dump} --record {output.record} --nc {output.nc} "
+        "--lammps-log {output.lammps_log} --log {log} --ranks {threads}"
