@@ -36,8 +36,8 @@ fire:
   on_unconverged: fail    # or: flag
 
 table:
-  n_points: 20000
-  style: linear
+  n_points: 100000
+  style: spline
   spacing: rsq
   r_min_fraction: 0.05
 

@@ -46,8 +46,8 @@ class TableSpec:
         stops with "Pair distance < table inner cutoff" below it.
     """
 
-    n_points: int = 20000
-    style: str = "linear"
+    n_points: int = 100000
+    style: str = "spline"
     spacing: str = "rsq"
     r_min_fraction: float = 0.05
 

@@ -9,7 +9,7 @@ OVITO and with plain netCDF4. Layout (dimensions ``frame`` (unlimited),
   the AMBER cell (a = (lx, 0, 0), b = (xy, ly, 0), c = (0, 0, lz)), degrees;
 - ``cell_origin(frame, cell_spatial)``: (xlo, ylo, zlo) of the LAMMPS box;
 - exact box per frame ``box_lx``, ``box_ly``, ``box_xy`` (length);
-- per atom ``id`` (LAMMPS id), ``atom_types`` (1 small, 2 large), ``diameter``;
+- per atom ``atom_id`` (LAMMPS id; not ``id``, which ASE would take for a per-frame index), ``atom_types`` (1 small, 2 large), ``diameter``;
 - per frame ``time`` (= frame index), ``strain``, ``shear_stress``
   (sigma_xy, eps/d^2), ``potential_energy`` (total, eps), ``pressure``
   (eps/d^2), ``fire_iterations``, ``rms_force`` (per dof, eps/d),
@@ -117,7 +117,7 @@ def write_shear_netcdf(path, dump_path, record_path, diameters, attrs=None) -> i
                 co.units = "d"
                 t = nc.createVariable("time", "f8", ("frame",))
                 t.units = "frame"
-                ids = nc.createVariable("id", "i8", ("atom",))
+                ids = nc.createVariable("atom_id", "i8", ("atom",))
                 ids[:] = fr.ids
                 ty = nc.createVariable("atom_types", "i4", ("atom",))
                 ty[:] = fr.types

@@ -152,11 +152,11 @@ properties:
         type: integer
         minimum: 100
         maximum: 10000000
-        default: 20000
+        default: 100000
         description: Length N of the Hertzian table, per pair type.
       style:
         enum: [linear, spline, lookup]
-        default: linear
+        default: spline
         description: LAMMPS pair_style table interpolation.
       spacing:
         enum: [rsq, r]

@@ -1,0 +1,113 @@
+"""Config validation: bad values fail before any LAMMPS run, naming the key."""
+
+import copy
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+from jampy import config as jconfig
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+@pytest.fixture
+def cfg():
+    return yaml.safe_load((ROOT / "config.yaml").read_text())
+
+
+def test_shipped_configs_are_valid(cfg):
+    out = jconfig.validate(cfg)
+    assert out["system"]["n_particles"] == cfg["system"]["n_particles"]
+    for extra in ["tests/config/tiny.yaml", "config/paper.yaml"]:
+        merged = copy.deepcopy(cfg)
+        for sec, val in yaml.safe_load((ROOT / extra).read_text()).items():
+            if isinstance(val, dict):
+                merged.setdefault(sec, {}).update(val)
+            else:
+                merged[sec] = val
+        jconfig.validate(merged)
+
+
+def test_paper_config_has_paper_parameters():
+    p = yaml.safe_load((ROOT / "config/paper.yaml").read_text())
+    assert p["system"]["n_particles"] == 2500 and p["system"]["n_systems"] == 100
+    assert p["fire"]["timestep"] == 0.005 and p["compression"]["dphi"] == 1e-4
+    assert p["shear"]["dgamma"] == 1e-5 and p["shear"]["gamma_final"] == 0.01
+    assert p["compression"]["f_tol"] == 1e-7 and p["shear"]["f_tol"] == 1e-8
+
+
+def test_defaults_filled(cfg):
+    del cfg["fire"]["vdfmax"]
+    out = jconfig.validate(cfg)
+    assert out["fire"]["vdfmax"] == 2000
+    assert out["lammps"]["mpi_ranks"] == 1
+
+
+@pytest.mark.parametrize(
+    "edit, key, words",
+    [
+        (lambda c: c["system"].__setitem__("n_particles", 255), "system.n_particles", "odd"),
+        (lambda c: c["shear"].__setitem__("dgamma", 0.0), "shear.dgamma", "minimum of 0"),
+        (lambda c: c["shear"].__setitem__("dgamma", -1e-5), "shear.dgamma", "minimum of 0"),
+        (lambda c: c["system"].__setitem__("phi_initial", 1.2), "system.phi_initial", "maximum of 1"),
+        (lambda c: c["system"].__setitem__("phi_initial", 0.0), "system.phi_initial", "minimum of 0"),
+        (lambda c: c["system"].__setitem__("n_particels", 10), "system.n_particels", "unknown key"),
+        (lambda c: c.__setitem__("colour", "red"), "colour", "unknown key"),
+        (lambda c: c["system"].__setitem__("n_particles", "256"), "system.n_particles", "not of type"),
+        (lambda c: c["fire"].__setitem__("timestep", "fast"), "fire.timestep", "not of type"),
+        (lambda c: c["fire"].__setitem__("on_unconverged", "ignore"), "fire.on_unconverged", "is not one of"),
+        (lambda c: c["shear"].__setitem__("gamma_final", 0.010005), "shear.gamma_final", "whole number"),
+        (lambda c: c["table"].__setitem__("spacing", "log"), "table.spacing", "is not one of"),
+    ],
+)
+def test_bad_values_name_the_key(cfg, edit, key, words):
+    edit(cfg)
+    with pytest.raises(jconfig.ConfigError) as exc:
+        jconfig.validate(cfg)
+    msg = str(exc.value)
+    assert f"'{key}'" in msg, msg
+    assert words in msg, msg
+
+
+def test_cli_validate_reports_key(tmp_path, cfg):
+    cfg["system"]["n_particles"] = 33
+    p = tmp_path / "bad.yaml"
+    p.write_text(yaml.safe_dump(cfg))
+    r = subprocess.run([sys.executable, "-m", "jampy.cli", "validate", str(p)], capture_output=True, text=True)
+    assert r.returncode == 2
+    assert "system.n_particles" in r.stderr and "odd" in r.stderr
+
+
+def test_snakemake_fails_before_any_job(tmp_path, cfg):
+    """A bad config stops Snakemake at parse time: no job, no results directory."""
+    cfg["run_name"] = "badcfg_test"
+    cfg["shear"]["dgamma"] = -1.0
+    p = tmp_path / "bad.yaml"
+    p.write_text(yaml.safe_dump(cfg))
+    r = subprocess.run(
+        ["snakemake", "--cores", "1", "--configfile", str(p)], cwd=ROOT, capture_output=True, text=True
+    )
+    assert r.returncode != 0
+    assert "shear.dgamma" in r.stdout + r.stderr
+    assert not (ROOT / "results" / "badcfg_test").exists()
+
+
+def test_changed_simulation_config_refuses_existing_run(tmp_path, cfg):
+    full = jconfig.validate(cfg)
+    jconfig.write_resolved(full, tmp_path / full["run_name"] / "config.yaml")
+    jconfig.check_run_directory(full, results_root=tmp_path)  # same config: fine
+    changed = copy.deepcopy(full)
+    changed["shear"]["dgamma"] = 2e-5
+    with pytest.raises(jconfig.ConfigError, match=r"shear\.dgamma"):
+        jconfig.check_run_directory(changed, results_root=tmp_path)
+
+
+def test_lammps_seeds_independent():
+    a = [jconfig.lammps_seeds(s) for s in range(1, 200)]
+    flat = [x for pair in a for x in pair]
+    assert len(set(flat)) == len(flat)
+    assert all(1 <= x <= 900_000_000 for x in flat)
+    assert jconfig.lammps_seeds(7) == jconfig.lammps_seeds(7)
