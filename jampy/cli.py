@@ -94,6 +94,9 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--resolved", help="also write the configuration with defaults to this file")
     q.set_defaults(func=cmd_validate)
 
+    q = sub.add_parser("config-doc", help="print the configuration keys as a Markdown table")
+    q.set_defaults(func=lambda a: print(jconfig.markdown_table()))
+
     q = sub.add_parser("table", help="write the Hertzian pair_style table file")
     _add_cfg(q)
     q.add_argument("--out", required=True)

@@ -195,3 +195,21 @@ def write_resolved(cfg: dict, path) -> None:
         f"# resolved configuration of run '{cfg['run_name']}' (hash {config_hash(cfg)}), written by jampy\n"
         + yaml.safe_dump(cfg, sort_keys=False)
     )
+
+
+def markdown_table() -> str:
+    """The configuration keys as a Markdown table (key, default, meaning): README's table."""
+    rows = ["| key | default | meaning |", "| --- | --- | --- |"]
+
+    def walk(sch, prefix):
+        for name, sub in sch.get("properties", {}).items():
+            key = f"{prefix}{name}"
+            if sub.get("type") == "object" and "properties" in sub:
+                walk(sub, key + ".")
+            else:
+                default = sub.get("default", "(required)")
+                desc = " ".join(str(sub.get("description", "")).split()).replace("|", "\\|")
+                rows.append(f"| `{key}` | `{default}` | {desc} |")
+
+    walk(schema(), "")
+    return "\n".join(rows)

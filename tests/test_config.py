@@ -111,3 +111,10 @@ def test_lammps_seeds_independent():
     assert len(set(flat)) == len(flat)
     assert all(1 <= x <= 900_000_000 for x in flat)
     assert jconfig.lammps_seeds(7) == jconfig.lammps_seeds(7)
+
+
+def test_readme_documents_every_key():
+    """README's key table is the schema's (regenerate with `jampy config-doc`)."""
+    readme = (ROOT / "README.md").read_text()
+    for row in jconfig.markdown_table().splitlines()[2:]:
+        assert row in readme, f"README.md is missing or has a stale row: {row}"
