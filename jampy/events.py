@@ -1,0 +1,105 @@
+"""Rearrangement events in an AQS series (method.md sections 4 and 6).
+
+All functions work on per-frame arrays (frame k at strain ``gamma_k``) and use
+the pair of frames ``(t, t+1)``: ``dPE(t) = PE(t+1) - PE(t)``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: PE drop above which a rearrangement is non-negligible (method.md section 4), eps.
+EVENT_THRESHOLD = 1.1e-5
+
+
+def energy_changes(pe) -> np.ndarray:
+    """``dPE(t) = PE(t+1) - PE(t)`` for t = 0 .. n-2."""
+    pe = np.asarray(pe, dtype=float)
+    return pe[1:] - pe[:-1]
+
+
+def select_event(pe, shear_stress, require_positive_stress: bool = True, min_frame: int = 0):
+    """The selected event: the pair (t, t+1) with the largest energy drop.
+
+    Among the t with ``sigma_xy(t) > 0`` (if ``require_positive_stress``) and
+    ``t >= min_frame``; only drops (dPE < 0) count. Returns t, or None if no
+    frame qualifies. Ties go to the earliest t.
+    """
+    d = energy_changes(pe)
+    sig = np.asarray(shear_stress, dtype=float)[:-1]
+    ok = d < 0
+    if require_positive_stress:
+        ok &= sig > 0
+    ok[: max(0, min_frame)] = False
+    if not ok.any():
+        return None
+    cand = np.where(ok, d, np.inf)
+    return int(np.argmin(cand))
+
+
+def significant_events(pe, threshold: float = EVENT_THRESHOLD) -> np.ndarray:
+    """Frames t whose PE drop ``-dPE(t)`` exceeds ``threshold`` (ascending)."""
+    return np.flatnonzero(-energy_changes(pe) > threshold)
+
+
+def strain_since_previous(events, strain) -> np.ndarray:
+    """Strain between each event and the previous one (NaN for the first).
+
+    The event at t happens between ``strain[t]`` and ``strain[t+1]``; intervals
+    are measured between the frames t before the events.
+    """
+    events = np.asarray(events, dtype=int)
+    strain = np.asarray(strain, dtype=float)
+    out = np.full(len(events), np.nan)
+    if len(events) > 1:
+        out[1:] = np.diff(strain[events])
+    return out
+
+
+def window_frames(t: int, strain, window: float, stride: int = 1) -> np.ndarray:
+    """Snapshot frames before the event at t with ``dgamma = strain[t] - strain[f]`` in [0, window].
+
+    Ordered by increasing dgamma (frame t first), every ``stride``-th frame.
+    A relative slack of 1e-9 keeps the end point despite strain round-off.
+    """
+    strain = np.asarray(strain, dtype=float)
+    frames = np.arange(t, -1, -1)
+    dg = strain[t] - strain[frames]
+    keep = dg <= window * (1 + 1e-9) + 1e-15
+    return frames[keep][::stride]
+
+
+def optimal_horizon(ranks, T):
+    """T_opt: the horizon that gives a particle its highest rank.
+
+    Parameters
+    ----------
+    ranks : array (..., len(T))
+        Normalised rank of the particle at each horizon.
+    T : array (len(T),)
+        Horizons.
+
+    Returns
+    -------
+    t_opt, r_opt : arrays (...)
+        The T of the highest rank (ties: the smallest such T) and that rank.
+        NaN where all ranks are NaN (e.g. a rattler).
+    """
+    ranks = np.asarray(ranks, dtype=float)
+    T = np.asarray(T, dtype=float)
+    allnan = np.all(np.isnan(ranks), axis=-1)
+    filled = np.where(np.isnan(ranks), -np.inf, ranks)
+    k = np.argmax(filled, axis=-1)  # first maximum: the smallest T
+    t_opt = np.where(allnan, np.nan, T[k])
+    r_opt = np.where(allnan, np.nan, np.take_along_axis(filled, k[..., None], axis=-1)[..., 0])
+    return t_opt, r_opt
+
+
+def top_k(values, k: int, exclude=None) -> np.ndarray:
+    """Indices of the k largest values (descending), NaN and ``exclude`` skipped."""
+    v = np.array(values, dtype=float)
+    if exclude is not None:
+        v[np.asarray(exclude, dtype=bool)] = np.nan
+    order = np.argsort(np.where(np.isnan(v), -np.inf, -v), kind="stable")
+    order = order[~np.isnan(v[order])]
+    return order[:k]

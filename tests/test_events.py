@@ -1,0 +1,65 @@
+"""Event selection, windows and T_opt on synthetic series with known answers."""
+
+import numpy as np
+import pytest
+
+from jampy import events
+
+
+def test_select_event_largest_drop_with_positive_stress():
+    pe = np.array([1.0, 1.1, 0.5, 0.6, 0.7, 0.1, 0.2])
+    #  dPE:         +.1  -.6  +.1  +.1  -.6  +.1
+    sig = np.array([0.1, -0.2, 0.3, 0.3, 0.2, 0.1, 0.1])
+    # t = 1 has the same drop but sigma(1) < 0: t = 4 is selected
+    assert events.select_event(pe, sig) == 4
+    assert events.select_event(pe, sig, require_positive_stress=False) == 1
+    assert events.select_event(pe, -np.abs(sig)) is None
+    assert events.select_event(np.arange(5.0), np.ones(5)) is None  # no drop at all
+
+
+def test_significant_events_and_intervals():
+    strain = np.arange(10) * 1e-5
+    pe = np.cumsum(np.r_[0, np.full(9, 1e-6)])
+    pe[4:] -= 2e-5  # drop at t = 3
+    pe[8:] -= 1.0e-5  # below threshold (1.1e-5): not an event
+    pe[9:] -= 5e-5  # drop at t = 8
+    ev = events.significant_events(pe)
+    np.testing.assert_array_equal(ev, [3, 8])
+    np.testing.assert_allclose(events.strain_since_previous(ev, strain), [np.nan, 5e-5], equal_nan=True)
+
+
+def test_window_frames():
+    strain = np.arange(300) * 1e-5
+    w = events.window_frames(250, strain, 0.002)
+    assert w[0] == 250 and w[-1] == 50 and len(w) == 201
+    assert events.window_frames(250, strain, 0.002, stride=10)[-1] == 50
+    # an event early in the run gives a short window
+    assert len(events.window_frames(30, strain, 0.002)) == 31
+
+
+def test_optimal_horizon_ties_and_nan():
+    T = np.arange(1, 6)
+    ranks = np.array([[0.1, 0.9, 0.9, 0.2, 0.3], [np.nan] * 5, [0.5, 0.4, 0.3, 0.2, 1.0]])
+    t_opt, r_opt = events.optimal_horizon(ranks, T)
+    np.testing.assert_array_equal(t_opt, [2, np.nan, 5])
+    np.testing.assert_array_equal(r_opt, [0.9, np.nan, 1.0])
+
+
+def test_top_k_excludes():
+    v = np.array([0.1, 5.0, np.nan, 3.0, 4.0])
+    np.testing.assert_array_equal(events.top_k(v, 2), [1, 4])
+    np.testing.assert_array_equal(events.top_k(v, 2, exclude=[False, True, False, False, False]), [4, 3])
+    assert len(events.top_k(v, 10)) == 4
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_select_event_matches_brute_force(seed):
+    rng = np.random.default_rng(seed)
+    pe = rng.normal(size=50).cumsum()
+    sig = rng.normal(size=50)
+    best, t_best = 0.0, None
+    for t in range(49):
+        d = pe[t + 1] - pe[t]
+        if sig[t] > 0 and d < best:
+            best, t_best = d, t
+    assert events.select_event(pe, sig) == t_best
