@@ -18,9 +18,11 @@ wildcard_constraints:
 
 include: "rules/common.smk"
 include: "rules/simulation.smk"
+include: "rules/analysis.smk"
 
 
 rule all:
     input:
         f"{RES}/config.yaml",
         expand(f"{RES}/seed{{seed}}/shear.nc", seed=SEEDS),
+        f"{RES}/report/report.md",

@@ -1,14 +1,17 @@
 # Tiny ensemble for CI: outputs under results/tiny/. Merged over config.yaml by
 #   snakemake --cores 2 --configfile tests/config/tiny.yaml
+# Too small for physics; large strain steps so that every system has events.
 run_name: tiny
 system:
-  n_particles: 32
-  n_systems: 2
+  n_particles: 48
+  n_systems: 3
   seed_start: 1
 compression:
   dphi: 2.0e-3
 shear:
-  dgamma: 1.0e-4
-  gamma_final: 0.004
+  dgamma: 2.0e-4
+  gamma_final: 0.03
 fire:
   timestep: 0.05
+analysis:
+  window: 0.002

@@ -1,0 +1,189 @@
+"""Ensemble statistics over the per-system ``analysis.nc`` files (method.md section 6).
+
+Means over systems with the standard error of the mean (``std(ddof=1) /
+sqrt(n)``; NaN for n < 2). NaN entries (a rearranger that is a rattler in a
+snapshot, or a snapshot a short window lacks) are left out and counted in
+``n_systems``.
+"""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import netCDF4
+import numpy as np
+
+from .analysis import DEFINITIONS
+
+
+@dataclass
+class SystemResult:
+    """What the ensemble needs from one ``analysis.nc``."""
+
+    path: Path
+    seed: int
+    status: str
+    reason: str
+    event_frame: int
+    strain: np.ndarray
+    shear_stress: np.ndarray
+    potential_energy: np.ndarray
+    dpe: np.ndarray
+    d2min_mean: np.ndarray
+    lowest_omega2: np.ndarray
+    event_frames: np.ndarray
+    event_dstrain: np.ndarray
+    data: dict = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "ok"
+
+
+def load_system(path) -> SystemResult:
+    path = Path(path)
+    with netCDF4.Dataset(path) as nc:
+        get = lambda k: np.asarray(nc[k][:])  # noqa: E731
+        r = SystemResult(
+            path=path,
+            seed=int(getattr(nc, "seed", -1)),
+            status=str(nc.status),
+            reason=str(nc.reason),
+            event_frame=int(nc.event_frame),
+            strain=get("strain"),
+            shear_stress=get("shear_stress"),
+            potential_energy=get("potential_energy"),
+            dpe=get("dpe"),
+            d2min_mean=get("d2min_mean"),
+            lowest_omega2=get("lowest_omega2"),
+            event_frames=get("event_frames"),
+            event_dstrain=get("event_dstrain"),
+        )
+        if r.ok:
+            for k in ("T", "T_report", "participation", "rattler_event", "d2min_event", "rearrangers",
+                      "omega2_event", "extreme_participation", "snapshot_frame", "snapshot_dgamma", "rank_c",
+                      "rank_v", "t_opt", "rank_c_opt", "c_report", "vibrality", "n_rattlers", "n_unstable"):
+                r.data[k] = np.ma.filled(nc[k][:], np.nan) if nc[k].dtype.kind == "f" else np.asarray(nc[k][:])
+            r.data["omega_c"] = float(nc.omega_c)
+            r.data["omega2_c"] = float(nc.omega2_c)
+            r.data["spearman"] = float(nc.spearman)
+    return r
+
+
+def mean_sem(x, axis=0):
+    """Mean, standard error and count over ``axis``, NaN-aware."""
+    x = np.asarray(x, dtype=float)
+    n = np.sum(np.isfinite(x), axis=axis)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        m = np.nanmean(np.where(np.isfinite(x), x, np.nan), axis=axis) if x.size else np.nan
+        s = np.nanstd(x, axis=axis, ddof=1) / np.sqrt(n)
+    s = np.where(n >= 2, s, np.nan)
+    m = np.where(n >= 1, m, np.nan)
+    return m, s, n
+
+
+def _stack_by_dgamma(systems, key, extract):
+    """Align per-snapshot arrays of all systems on a common dgamma grid."""
+    grid = sorted({round(float(g), 12) for s in systems for g in s.data["snapshot_dgamma"]})
+    pos = {g: i for i, g in enumerate(grid)}
+    out = None
+    for k, s in enumerate(systems):
+        arr = extract(s)  # (..., n_snapshot)
+        if out is None:
+            out = np.full((len(systems),) + arr.shape[:-1] + (len(grid),), np.nan)
+        idx = [pos[round(float(g), 12)] for g in s.data["snapshot_dgamma"]]
+        out[k][..., idx] = arr
+    return np.asarray(grid), out
+
+
+def rank_curves(systems, T_report=None):
+    """Rows of ranks.csv and t_opt.csv from the systems with status ok."""
+    good = [s for s in systems if s.ok]
+    if not good:
+        return [], []
+    T = good[0].data["T"]
+    T_report = list(good[0].data["T_report"]) if T_report is None else list(T_report)
+    rows, trows = [], []
+    metrics = {f"c_T{int(t)}": (lambda s, t=t: s.data["rank_c"][..., int(t) - 1]) for t in T_report}
+    metrics["c_Topt"] = lambda s: s.data["rank_c_opt"]
+    metrics["vibrality"] = lambda s: s.data["rank_v"]
+    n_r = min(s.data["rearrangers"].shape[1] for s in good)
+    for name, fn in metrics.items():
+        grid, st = _stack_by_dgamma(good, name, lambda s: fn(s)[:, :n_r])  # (sys, def, r, dgamma)
+        m, e, n = mean_sem(st, axis=0)
+        for d, dname in enumerate(DEFINITIONS):
+            for r in range(n_r):
+                for g, dg in enumerate(grid):
+                    rows.append({"definition": dname, "rearranger": r + 1, "metric": name, "dgamma": dg,
+                                 "mean": m[d, r, g], "sem": e[d, r, g], "n_systems": int(n[d, r, g])})
+    grid, st = _stack_by_dgamma(good, "t_opt", lambda s: s.data["t_opt"][:, :n_r])
+    m, e, n = mean_sem(st, axis=0)
+    for d, dname in enumerate(DEFINITIONS):
+        for r in range(n_r):
+            for g, dg in enumerate(grid):
+                trows.append({"definition": dname, "rearranger": r + 1, "dgamma": dg, "mean": m[d, r, g],
+                              "sem": e[d, r, g], "n_systems": int(n[d, r, g])})
+    del T
+    return rows, trows
+
+
+def system_rows(systems):
+    """One row per system: status, reason, event, omega_C, Spearman, initial stress, event statistics."""
+    rows = []
+    for s in systems:
+        ds = s.event_dstrain[np.isfinite(s.event_dstrain)]
+        rows.append({
+            "seed": s.seed,
+            "status": s.status,
+            "reason": s.reason,
+            "event_frame": s.event_frame,
+            "event_strain": s.strain[s.event_frame] if s.event_frame >= 0 else np.nan,
+            "event_dpe": s.dpe[s.event_frame] if s.event_frame >= 0 else np.nan,
+            "omega_c": s.data.get("omega_c", np.nan),
+            "spearman": s.data.get("spearman", np.nan),
+            "initial_shear_stress": s.shear_stress[0],
+            "n_events": len(s.event_frames),
+            "mean_strain_between_events": ds.mean() if len(ds) else np.nan,
+            "n_snapshots": len(s.data["snapshot_frame"]) if s.ok else 0,
+        })
+    return rows
+
+
+def write_csv(path, rows, columns=None):
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    columns = columns or (list(rows[0]) if rows else [])
+    with path.open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=columns)
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: (f"{v:.10g}" if isinstance(v, (float, np.floating)) else v) for k, v in r.items()})
+
+
+RANKS_COLUMNS = ["definition", "rearranger", "metric", "dgamma", "mean", "sem", "n_systems"]
+TOPT_COLUMNS = ["definition", "rearranger", "dgamma", "mean", "sem", "n_systems"]
+
+
+def summarise(analysis_paths, out_dir) -> dict:
+    """Write ranks.csv, t_opt.csv and systems.csv into ``out_dir``; return the loaded systems and stats."""
+    systems = [load_system(p) for p in analysis_paths]
+    out_dir = Path(out_dir)
+    rows, trows = rank_curves(systems)
+    write_csv(out_dir / "ranks.csv", rows, RANKS_COLUMNS)
+    write_csv(out_dir / "t_opt.csv", trows, TOPT_COLUMNS)
+    srows = system_rows(systems)
+    write_csv(out_dir / "systems.csv", srows)
+    good = [s for s in systems if s.ok]
+    oc = np.array([s.data["omega_c"] for s in good])
+    between = np.concatenate([s.event_dstrain[np.isfinite(s.event_dstrain)] for s in systems] or [np.zeros(0)])
+    stats = {
+        "n_systems": len(systems),
+        "n_ok": len(good),
+        "skipped": [(s.seed, s.reason) for s in systems if not s.ok],
+        "omega_c": mean_sem(oc) if len(oc) else (np.nan, np.nan, 0),
+        "strain_between_events": mean_sem(between) if len(between) else (np.nan, np.nan, 0),
+        "spearman": mean_sem(np.array([s.data["spearman"] for s in good])) if good else (np.nan, np.nan, 0),
+    }
+    return {"systems": systems, "stats": stats, "ranks": rows, "t_opt": trows}

@@ -1,0 +1,44 @@
+# Analysis rules: per-system analysis (events, modes, controllability) -> ensemble report.
+
+FIGURES = ["fig1", "fig2", "fig3", "fig4", "figS1", "figS2", "figS3", "figS4"]
+
+
+rule analyse_system:
+    """Events, critical mode, D2min, window snapshots with vibrality and c_i(T) -> analysis.nc."""
+    input:
+        nc=rules.shear.output.nc,
+    output:
+        f"{RES}/seed{{seed}}/analysis.nc",
+    params:
+        cfg=cfg_json(),
+    log:
+        f"{RES}/logs/analyse_system/seed{{seed}}.log",
+    benchmark:
+        f"{RES}/benchmarks/analyse_system/seed{{seed}}.tsv"
+    threads: 1
+    shell:
+        "OMP_NUM_THREADS={threads} OPENBLAS_NUM_THREADS={threads} "
+        "jampy analyse --config-json {params.cfg} --nc {input.nc} --out {output} --log {log}"
+
+
+rule report:
+    """Ensemble curves (ranks.csv, t_opt.csv), figures 1-4 and S1-S4, report.md."""
+    input:
+        analysis=expand(f"{RES}/seed{{seed}}/analysis.nc", seed=SEEDS),
+        shear=expand(f"{RES}/seed{{seed}}/shear.nc", seed=SEEDS),
+    output:
+        report=f"{RES}/report/report.md",
+        ranks=f"{RES}/report/ranks.csv",
+        t_opt=f"{RES}/report/t_opt.csv",
+        systems=f"{RES}/report/systems.csv",
+        figures=expand(f"{RES}/report/{{fig}}.png", fig=FIGURES),
+    params:
+        cfg=cfg_json(),
+    log:
+        f"{RES}/logs/report.log",
+    benchmark:
+        f"{RES}/benchmarks/report.tsv"
+    threads: 1
+    shell:
+        "jampy report --config-json {params.cfg} --analysis {input.analysis} --shear {input.shear} "
+        "--out-dir {RES}/report --log {log}"
