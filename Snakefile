@@ -19,9 +19,11 @@ wildcard_constraints:
 include: "rules/common.smk"
 include: "rules/simulation.smk"
 include: "rules/analysis.smk"
+include: "rules/test.smk"
 
 
 rule all:
+    default_target: True
     input:
         f"{RES}/config.yaml",
         expand(f"{RES}/seed{{seed}}/shear.nc", seed=SEEDS),

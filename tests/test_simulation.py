@@ -46,7 +46,7 @@ def tiny_run():
     if TINY.exists():
         shutil.rmtree(TINY)
     r = subprocess.run(
-        ["snakemake", "all", "--cores", "2", "--configfile", "tests/config/tiny.yaml"],
+        ["snakemake", "all", "--cores", "2", "--nolock", "--configfile", "tests/config/tiny.yaml"],
         cwd=ROOT,
         capture_output=True,
         text=True,
