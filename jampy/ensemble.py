@@ -9,6 +9,7 @@ snapshot, or a snapshot a short window lacks) are left out and counted in
 from __future__ import annotations
 
 import csv
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -76,7 +77,8 @@ def mean_sem(x, axis=0):
     """Mean, standard error and count over ``axis``, NaN-aware."""
     x = np.asarray(x, dtype=float)
     n = np.sum(np.isfinite(x), axis=axis)
-    with np.errstate(invalid="ignore", divide="ignore"):
+    with np.errstate(invalid="ignore", divide="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # empty or single-system slices: NaN by design
         m = np.nanmean(np.where(np.isfinite(x), x, np.nan), axis=axis) if x.size else np.nan
         s = np.nanstd(x, axis=axis, ddof=1) / np.sqrt(n)
     s = np.where(n >= 2, s, np.nan)

@@ -96,3 +96,27 @@ def jammed_packing(request):
 # ---------------------------------------------------------------------------
 # END packing fixtures
 # ---------------------------------------------------------------------------
+
+
+# ---------------------------------------------------------------------------
+# The tiny ensemble, run once per session (results/tiny is owned by the tests).
+# ---------------------------------------------------------------------------
+import shutil  # noqa: E402
+import subprocess  # noqa: E402
+
+from _tiny import ROOT, TINY, tiny_config  # noqa: E402
+
+
+@pytest.fixture(scope="session")
+def tiny_run():
+    """Run the tiny ensemble from scratch (results/tiny is owned by the tests)."""
+    if TINY.exists():
+        shutil.rmtree(TINY)
+    r = subprocess.run(
+        ["snakemake", "all", "--cores", "2", "--nolock", "--configfile", "tests/config/tiny.yaml"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+    )
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    return tiny_config()

@@ -6,9 +6,6 @@ independent all-pairs numpy oracle (not LAMMPS' own reports).
 """
 
 import filecmp
-import shutil
-import subprocess
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -20,39 +17,13 @@ from jampy.box import Box
 from jampy.dump import iter_frames
 from jampy.trajectory import ShearTrajectory, read_record
 
-ROOT = Path(__file__).resolve().parent.parent
-TINY = ROOT / "results" / "tiny"
+from _tiny import ROOT, TINY, tiny_config  # noqa: E402  (tiny_run fixture: conftest.py)
 
 # numpy virial vs LAMMPS: the spline table's bulk force error is ~1e-15 relative and
 # near-contact errors are <= 2e-9 absolute (test_table.py); summed over O(100)
 # contacts and divided by the area this is < 1e-9 of p ~ 0.02.
 VIRIAL_RTOL = 1e-7
 VIRIAL_ATOL = 1e-10
-
-
-def tiny_config():
-    base = yaml.safe_load((ROOT / "config.yaml").read_text())
-    for sec, val in yaml.safe_load((ROOT / "tests/config/tiny.yaml").read_text()).items():
-        if isinstance(val, dict):
-            base.setdefault(sec, {}).update(val)
-        else:
-            base[sec] = val
-    return jconfig.validate(base)
-
-
-@pytest.fixture(scope="session")
-def tiny_run():
-    """Run the tiny ensemble from scratch (results/tiny is owned by the tests)."""
-    if TINY.exists():
-        shutil.rmtree(TINY)
-    r = subprocess.run(
-        ["snakemake", "all", "--cores", "2", "--nolock", "--configfile", "tests/config/tiny.yaml"],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-    )
-    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
-    return tiny_config()
 
 
 def all_pairs(pos, diam, box):

@@ -1,0 +1,227 @@
+"""report.md: a one-page summary of an ensemble run with its figures.
+
+:func:`write_report` states the ensemble (systems, analysed, every skipped
+system with its reason), the run parameters, provenance (configuration hash,
+software versions), the headline statistics (<omega_C>, strain between
+events, Spearman) and the ranks of the first rearranger at dgamma = 0 and at
+the largest dgamma, and shows every figure with a caption and links to the
+CSVs behind its panels.
+"""
+
+from __future__ import annotations
+
+import importlib.metadata as md
+import platform
+from pathlib import Path
+
+import netCDF4
+import numpy as np
+
+from . import figures as jfig
+from .analysis import DEFINITIONS
+from .config import config_hash
+
+PACKAGES = ("jampy", "lammps", "numpy", "scipy", "matplotlib", "netCDF4")
+
+
+def _version(pkg):
+    try:
+        return md.version(pkg)
+    except md.PackageNotFoundError:
+        return "not installed"
+
+
+def _num(x, digits=4):
+    x = float(x)
+    if not np.isfinite(x):
+        return "n/a"
+    return f"{x:.{digits}g}"
+
+
+def _msn(m, s, n, digits=4):
+    """'mean ± sem (n = n)'; the SEM is undefined for n < 2."""
+    n = int(np.asarray(n))
+    if n == 0:
+        return "n/a (n = 0)"
+    m, s = float(np.asarray(m)), float(np.asarray(s))
+    if np.isfinite(s):
+        return f"{_num(m, digits)} ± {_num(s, 2)} (n = {n})"
+    return f"{_num(m, digits)} (n = {n}; SEM undefined)"
+
+
+def _recorded(systems):
+    """Distinct provenance attributes recorded in the analysis files."""
+    out = {"config_hash": set(), "jampy_version": set(), "lammps_version": set()}
+    for s in systems:
+        try:
+            with netCDF4.Dataset(s.path) as nc:
+                for k in out:
+                    if k in nc.ncattrs():
+                        out[k].add(str(nc.getncattr(k)))
+        except (OSError, AttributeError):
+            continue
+    return {k: sorted(v) for k, v in out.items()}
+
+
+def _rank_table(summary, t_rep):
+    rows = [r for r in summary.get("ranks", []) if int(r["rearranger"]) == 1]
+    trows = [r for r in summary.get("t_opt", []) if int(r["rearranger"]) == 1]
+    if not rows:
+        return [f"_{jfig.NO_EVENT}: no rank curves._"]
+    grid = sorted({float(r["dgamma"]) for r in rows})
+    g0, g1 = grid[0], grid[-1]
+    metrics = [(f"c_T{T}", f"r_c(T = {T})") for T in t_rep] + [("c_Topt", "r_c(T_opt)"), ("vibrality", "r_v")]
+
+    def cell(rs, g):
+        hit = [r for r in rs if abs(float(r["dgamma"]) - g) <= 1e-12]
+        return _msn(hit[0]["mean"], hit[0]["sem"], hit[0]["n_systems"], 3) if hit else "n/a"
+
+    lines = [f"| rearranger 1 | quantity | dgamma = {_num(g0)} | dgamma = {_num(g1)} |",
+             "| --- | --- | --- | --- |"]
+    for d in DEFINITIONS:
+        dl = "top critical-mode particle" if d == "critical_mode" else "top D2min particle"
+        for metric, label in metrics:
+            rs = [r for r in rows if r["definition"] == d and r["metric"] == metric]
+            if rs:
+                lines.append(f"| {dl} | <{label}> | {cell(rs, g0)} | {cell(rs, g1)} |")
+        rs = [r for r in trows if r["definition"] == d]
+        if rs:
+            lines.append(f"| {dl} | <T_opt> (tau) | {cell(rs, g0)} | {cell(rs, g1)} |")
+    return lines
+
+
+def _captions(summary, cfg, t_rep):
+    a = cfg.get("analysis", {})
+    ok = [s for s in summary.get("systems", []) if s.ok]
+    best, worst = jfig._best_worst(summary)
+    n_all = len(summary.get("systems", []))
+    if best is None:
+        shown = f"No system has a selected event, so the event-dependent panels say \"{jfig.NO_EVENT}\"."
+        if n_all:
+            first = summary["systems"][0]
+            shown += f" Panels (a)-(d) show the series of seed {first.seed} instead."
+    else:
+        shown = (f"Shown: seed {best.seed} (the analysed system with the highest Spearman correlation, "
+                 f"rho = {_num(best.data['spearman'], 3)}); snapshots (g, h): seed {worst.seed} (the lowest, "
+                 f"rho = {_num(worst.data['spearman'], 3)})"
+                 + ("; only one system was analysed, so both are the same." if best is worst else "."))
+    T2 = jfig._fig2_T(t_rep)
+    T2s = " and ".join(f"T = {T}" for T in T2)
+    n_r = a.get("n_rearrangers", 5)
+    return {
+        "fig1": ("Strain series of one system: (a) shear stress sigma_xy, (b) potential energy, "
+                 "(c) <D2min>(t, t+1) over all particles (plotted at gamma_t) and (d) the lowest "
+                 f"{a.get('n_lowest', 4)} non-trivial eigenfrequencies omega = sqrt(omega^2) of the dynamical "
+                 "matrix (rattlers removed; red triangles: frames with omega^2 < 0, omega left out). The red band "
+                 "marks the selected event (t, t+1), the largest PE drop with sigma_xy(t) > 0. (e-h) The packing "
+                 "at frame t, disks at true size in the periodic sheared cell, coloured by the participation "
+                 "|e_i,C|^2 in the critical mode and by D2min over the event (log colour scale); rattlers grey; "
+                 f"the top {n_r} particles of the matching definition outlined. " + shown),
+        "fig2": ("(a) The controllability weight alpha(omega, T) of a mode for T = 1..50: T + T^3/3 at low "
+                 "omega, T (1 + 1/omega^2)/2 at high omega, so soft modes dominate c_i(T) and do so more strongly "
+                 "at long horizons. (b) Density of states at frame t, over all analysed systems, the two "
+                 "translations left out. (c, d) Mean |e_i,omega|^2 over the "
+                 f"{a.get('n_extreme', 10)} highest- and lowest-controllability particles ({T2s}), averaged "
+                 "over systems on the omega bins of (b) (bands: SEM over systems). (e-g) The shown system of "
+                 f"figure 1 at frame t coloured by critical-mode participation and by c_i(T) at {T2s} "
+                 "(log colour scale); the top critical-mode particles are outlined."),
+        "fig3": ("Mean normalised rank (1 = highest in the packing, 0 = lowest; 0.5 = chance) of the rearranging "
+                 "particle by average controllability c_i(T) at "
+                 + ", ".join(f"T = {T}" for T in t_rep)
+                 + " and by vibrality, versus the strain dgamma before the event, for (a) the top critical-mode "
+                 "particle and (b) the top D2min particle; bands: SEM over systems."),
+        "fig4": ("(a, b) Rank of the rearranging particle at its optimal horizon T_opt (the T in 1.."
+                 f"{a.get('T_max', 100)} that ranks it highest, chosen per system and snapshot) compared with "
+                 "the vibrality rank, for both definitions of the rearranger; (c) the mean optimal horizon "
+                 "<T_opt> versus dgamma for both definitions. Bands: SEM over systems."),
+        "figS1": ("Distribution of the initial shear stress sigma_xy(gamma = 0) over all systems (analysed in "
+                  "blue, skipped in grey); isotropically prepared finite packings start with either sign."),
+        "figS2": ("<D2min>(t, t+1) versus |dPE(t, t+1)| over every frame pair of every system (filled: PE "
+                  "drops, open: rises); the dashed line is the event threshold "
+                  f"{_num(a.get('event_threshold', 1.1e-5), 3)} eps, stars the selected events."),
+        "figS3": ("Distribution over analysed systems of the Spearman correlation between critical-mode "
+                  f"participation and D2min over the top {100 * a.get('spearman_top_fraction', 0.05):g} % of "
+                  "particles by D2min."),
+        "figS4": (f"Figures 3 (columns a, b) and 4 (columns c-e) for the rearrangers 2..{n_r} (one row each)."),
+    }
+
+
+def write_report(summary, cfg, figures, out_dir):
+    """Write ``out_dir/report.md`` (returns its path)."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    systems = summary.get("systems", [])
+    st = summary.get("stats", {})
+    ok = [s for s in systems if s.ok]
+    skipped = [s for s in systems if not s.ok]
+    t_rep = jfig._t_report(summary, cfg)
+    sysc, shear, a = cfg.get("system", {}), cfg.get("shear", {}), cfg.get("analysis", {})
+    L = [f"# jampy report: run `{cfg.get('run_name', '?')}`", ""]
+    err = out_dir / jfig.ERRORS_FILE
+    if err.exists():
+        L += ["> **Warning: some figures failed and are placeholders:**", ">"]
+        L += [f"> - {line}" for line in err.read_text().splitlines() if line.strip()]
+        L += [""]
+    # --- ensemble
+    seeds = ("seed " if len(systems) == 1 else "seeds ") + ", ".join(str(s.seed) for s in systems)
+    seeds = seeds if systems else "none"
+    L += ["## Ensemble", "",
+          f"- Systems: **{len(systems)}** ({seeds}); analysed: **{len(ok)}**; skipped: **{len(skipped)}**.",
+          f"- N = {sysc.get('n_particles', '?')} particles per system (half of diameter "
+          f"{(sysc.get('diameters') or ['?'])[0]}, half {(sysc.get('diameters') or ['?', '?'])[-1]}); strain step "
+          f"dgamma = {_num(shear.get('dgamma', np.nan))}, final strain {_num(shear.get('gamma_final', np.nan))}.",
+          f"- Analysis window dgamma in [0, {_num(a.get('window', np.nan))}] "
+          f"(window_stride = {a.get('window_stride', 1)}), event threshold "
+          f"{_num(a.get('event_threshold', np.nan))} eps, reported horizons T = "
+          f"{', '.join(str(t) for t in t_rep)}, T_opt over T = 1..{a.get('T_max', '?')}.",
+          ""]
+    if skipped:
+        L += ["Skipped systems (not in the event statistics, the rank curves or the snapshots; still in figures "
+              "S1 and S2 and in the strain between events):", "",
+              "| seed | initial sigma_xy (eps/d^2) | reason |", "| --- | --- | --- |"]
+        L += [f"| {s.seed} | {_num(s.shear_stress[0])} | {s.reason or s.status} |" for s in skipped]
+        L += [""]
+    else:
+        L += ["Skipped systems: none.", ""]
+    # --- provenance
+    rec = _recorded(systems)
+    vers = ", ".join(f"{p} {_version(p)}" for p in PACKAGES) + f", Python {platform.python_version()}"
+    L += ["## Provenance", "",
+          f"- Configuration hash: `{config_hash(cfg)}` (full validated configuration of this report); "
+          f"recorded in the trajectories: {', '.join(f'`{h}`' for h in rec['config_hash']) or 'n/a'}.",
+          f"- Software (this report): {vers}.",
+          f"- Recorded in the analysis files: jampy {', '.join(rec['jampy_version']) or 'n/a'}, "
+          f"LAMMPS {', '.join(rec['lammps_version']) or 'n/a'}.",
+          "- Units: small diameter d, energy eps, mass m, time tau = sqrt(m d^2 / eps).", ""]
+    # --- results
+    oc = st.get("omega_c", (np.nan, np.nan, 0))
+    sb = st.get("strain_between_events", (np.nan, np.nan, 0))
+    sp = st.get("spearman", (np.nan, np.nan, 0))
+    L += ["## Results", "",
+          f"- Critical-mode frequency <omega_C> = {_msn(*oc)} tau^-1 (analysed systems; mean ± SEM).",
+          f"- Strain between consecutive non-negligible events (PE drop > {_num(a.get('event_threshold', np.nan))}"
+          f" eps) = {_msn(*sb)} (all intervals of all systems).",
+          f"- Spearman correlation of critical-mode participation and D2min (top "
+          f"{100 * a.get('spearman_top_fraction', 0.05):g} % by D2min) = {_msn(*sp, 3)} (analysed systems).",
+          "",
+          "Normalised ranks of the first rearranger (mean ± SEM over systems, n = systems with a value; "
+          "1 = highest in the packing):", ""]
+    L += _rank_table(summary, t_rep) + [""]
+    # --- figures
+    caps = _captions(summary, cfg, t_rep)
+    titles = {"fig1": "Figure 1: one system through its event", "fig2": "Figure 2: controllability and modes",
+              "fig3": "Figure 3: predictive power at fixed horizons",
+              "fig4": "Figure 4: optimal horizon", "figS1": "Figure S1: initial shear stress",
+              "figS2": "Figure S2: <D2min> versus dPE", "figS3": "Figure S3: Spearman correlation",
+              "figS4": "Figure S4: rearrangers 2 to 5"}
+    L += ["## Figures", ""]
+    for name in figures:
+        csvs = sorted(p.name for p in out_dir.glob(f"{name}_*.csv"))
+        L += [f"### {titles.get(name, name)}", "", f"![{name}]({name}.png)", "",
+              caps.get(name, ""), "",
+              f"[{name}.pdf]({name}.pdf); data: " + (", ".join(f"[{c}]({c})" for c in csvs) or "none"), ""]
+    L += ["Tables: [ranks.csv](ranks.csv) (rank curves, all rearrangers and metrics), [t_opt.csv](t_opt.csv), "
+          "[systems.csv](systems.csv) (one row per system, with status and reason).", ""]
+    path = out_dir / "report.md"
+    path.write_text("\n".join(L))
+    return path
