@@ -87,6 +87,6 @@ class Box:
         d[..., 0] -= np.rint(d[..., 0] / self.lx) * self.lx
         return d
 
-    def sheared(self, dgamma: float) -> "Box":
+    def sheared(self, dgamma: float) -> Box:
         """The box after raising the strain by ``dgamma`` (tilt += dgamma * ly)."""
         return Box(self.lx, self.ly, self.xy + dgamma * self.ly)

@@ -32,7 +32,7 @@ def cmd_analyse(args):
     cfg = _cfg(args)
     with _log(args.log) as log:
         s = analyse_system(args.nc, cfg, args.out, log=log, label=Path(args.nc).parent.name)
-        print(json.dumps({k: v for k, v in s.items()}), file=log, flush=True)
+        print(json.dumps(s), file=log, flush=True)
 
 
 def cmd_report(args):

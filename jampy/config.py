@@ -10,7 +10,7 @@ from __future__ import annotations
 import copy
 import hashlib
 import json
-from functools import lru_cache
+from functools import cache
 from importlib import resources
 from pathlib import Path
 
@@ -25,7 +25,7 @@ class ConfigError(ValueError):
     """A configuration value is missing, unknown or out of range."""
 
 
-@lru_cache(maxsize=None)
+@cache
 def schema() -> dict:
     """The JSON schema of config.yaml (as a dict)."""
     text = resources.files("jampy").joinpath("schema/config.schema.yaml").read_text()

@@ -51,7 +51,7 @@ import numpy as np
 from .box import Box
 from .neighbors import pairs
 
-__all__ = ["d2min", "SINGULAR_RTOL"]
+__all__ = ["SINGULAR_RTOL", "d2min"]
 
 #: A particle's Y is treated as singular (neighbour vectors collinear or fewer
 #: than two neighbours) when det(Y) <= SINGULAR_RTOL * (tr Y)^2 / 4. Because

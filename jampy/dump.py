@@ -87,7 +87,7 @@ def iter_frames(path):
 
 def read_frames(path, frames=None):
     """List of frames; ``frames`` (iterable of indices) selects some."""
-    want = None if frames is None else set(int(f) for f in frames)
+    want = None if frames is None else {int(f) for f in frames}
     out = []
     for k, fr in enumerate(iter_frames(path)):
         if want is None or k in want:

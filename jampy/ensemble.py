@@ -46,7 +46,7 @@ class SystemResult:
 def load_system(path) -> SystemResult:
     path = Path(path)
     with netCDF4.Dataset(path) as nc:
-        get = lambda k: np.asarray(nc[k][:])  # noqa: E731
+        get = lambda k: np.asarray(nc[k][:])
         r = SystemResult(
             path=path,
             seed=int(getattr(nc, "seed", -1)),
@@ -113,7 +113,7 @@ def rank_curves(systems, T_report=None):
     metrics["vibrality"] = lambda s: s.data["rank_v"]
     n_r = min(s.data["rearrangers"].shape[1] for s in good)
     for name, fn in metrics.items():
-        grid, st = _stack_by_dgamma(good, name, lambda s: fn(s)[:, :n_r])  # (sys, def, r, dgamma)
+        grid, st = _stack_by_dgamma(good, name, lambda s, fn=fn: fn(s)[:, :n_r])  # (sys, def, r, dgamma)
         m, e, n = mean_sem(st, axis=0)
         for d, dname in enumerate(DEFINITIONS):
             for r in range(n_r):

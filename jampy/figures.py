@@ -52,16 +52,16 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib import colors as mcolors  # noqa: E402
-from matplotlib.collections import EllipseCollection  # noqa: E402
-from matplotlib.patches import Polygon  # noqa: E402
-from matplotlib.ticker import MaxNLocator  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib import colors as mcolors
+from matplotlib.collections import EllipseCollection
+from matplotlib.patches import Polygon
+from matplotlib.ticker import MaxNLocator
 
-from .analysis import DEFINITIONS  # noqa: E402
-from .controllability import alpha  # noqa: E402
-from .ensemble import RANKS_COLUMNS, TOPT_COLUMNS, mean_sem, write_csv  # noqa: E402
+from .analysis import DEFINITIONS
+from .controllability import alpha
+from .ensemble import RANKS_COLUMNS, TOPT_COLUMNS, mean_sem, write_csv
 
 FIGURES = ["fig1", "fig2", "fig3", "fig4", "figS1", "figS2", "figS3", "figS4"]
 ERRORS_FILE = "figure_errors.txt"
@@ -577,7 +577,7 @@ def fig2(summary, cfg, shear_paths, out_dir, cache):
         else:
             sf = list(np.asarray(best.data["snapshot_frame"]).astype(int))
             s0 = sf.index(best.event_frame) if best.event_frame in sf else 0
-            qi = list(int(t) for t in best.data["T_report"]).index(T)
+            qi = [int(t) for t in best.data["T_report"]].index(T)
             vals = best.data["c_report"][s0, qi]
         _snapshot_panel(fig, ax, letter, out_dir, name, slug, shear_paths, best, vals, quantity=qty, label=label,
                         title=f"seed {best.seed}, frame t = {best.event_frame}\n{what}", log=log, cmap=cmap,

@@ -33,7 +33,7 @@ from . import potential
 from .box import Box
 from .neighbors import contacts
 
-__all__ = ["energy", "forces", "virial_stress", "dynamical_matrix", "kept_indices"]
+__all__ = ["dynamical_matrix", "energy", "forces", "kept_indices", "virial_stress"]
 
 
 def kept_indices(n: int, keep=None) -> np.ndarray:
@@ -157,7 +157,7 @@ def virial_stress(positions, diameters, box: Box, eps: float = 1.0) -> dict:
         "stress": -W / A,
         "virial": W,
         "area": float(A),
-        "n_contacts": int(len(i)),
+        "n_contacts": len(i),
     }
 
 

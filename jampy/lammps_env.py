@@ -23,7 +23,7 @@ import sys
 from pathlib import Path
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def mpi_library_dir() -> Path | None:
     """Directory that holds MPICH's ``libmpi.so.12`` from the ``mpich`` wheel.
 
@@ -43,7 +43,7 @@ def mpi_library_dir() -> Path | None:
     return candidate.parent if candidate.exists() else None
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def preload_mpi() -> Path | None:
     """Load ``libmpi.so.12`` globally so that ``liblammps.so`` can resolve it."""
     libdir = mpi_library_dir()
@@ -75,7 +75,7 @@ def lammps(cmdargs=None, quiet=True, **kwargs):
     return _lammps(cmdargs=args, **kwargs)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def lmp_binary() -> Path:
     """Path of the real ``lmp`` executable shipped inside the wheel."""
     import importlib.util

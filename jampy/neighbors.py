@@ -37,7 +37,8 @@ M. P. Allen and D. J. Tildesley, *Computer Simulation of Liquids*, 2nd ed.
 
 from __future__ import annotations
 
-from typing import Callable, Union
+from typing import Union
+from collections.abc import Callable
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -45,7 +46,7 @@ from scipy.spatial import cKDTree
 from .box import Box
 from .potential import contact_distance
 
-__all__ = ["pairs", "contacts", "min_width", "shear_singular_min"]
+__all__ = ["contacts", "min_width", "pairs", "shear_singular_min"]
 
 CutoffLike = Union[float, Callable[[np.ndarray, np.ndarray], np.ndarray]]
 

@@ -30,7 +30,7 @@ import numpy as np
 from .box import Box
 from .neighbors import contacts
 
-__all__ = ["find_rattlers", "rattlers_from_pairs", "contact_numbers"]
+__all__ = ["contact_numbers", "find_rattlers", "rattlers_from_pairs"]
 
 
 def contact_numbers(i, j, n: int, alive=None) -> np.ndarray:

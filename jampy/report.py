@@ -92,7 +92,6 @@ def _rank_table(summary, t_rep):
 
 def _captions(summary, cfg, t_rep):
     a = cfg.get("analysis", {})
-    ok = [s for s in summary.get("systems", []) if s.ok]
     best, worst = jfig._best_worst(summary)
     n_all = len(summary.get("systems", []))
     if best is None:

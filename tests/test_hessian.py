@@ -115,9 +115,8 @@ def boundary_config(gamma):
     for k, ((a, b), vec) in enumerate(v.items()):
         x[a] = box.to_cartesian(anchors[k])
         x[b] = x[a] - vec
-    raw = {k: x[k[0]] - x[k[1]] for k in v}
     x = box.wrap(x)
-    for k, vec in v.items():  # the wrap really separated every pair
+    for k in v:  # the wrap really separated every pair
         assert np.linalg.norm(x[k[0]] - x[k[1]]) > 5.0, k
     return x, d, box, v
 

@@ -13,11 +13,10 @@ import yaml
 
 from jampy import config as jconfig
 from jampy import potential, simulation
-from jampy.box import Box
 from jampy.dump import iter_frames
 from jampy.trajectory import ShearTrajectory, read_record
 
-from _tiny import ROOT, TINY, tiny_config  # noqa: E402  (tiny_run fixture: conftest.py)
+from _tiny import TINY
 
 # numpy virial vs LAMMPS: the spline table's bulk force error is ~1e-15 relative and
 # near-contact errors are <= 2e-9 absolute (test_table.py); summed over O(100)
