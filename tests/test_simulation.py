@@ -202,3 +202,47 @@ def test_unconverged_can_be_flagged(tiny_run, tmp_path):
     assert np.any(rec["converged"] == 0)
     assert np.all(rec["rms_force"][rec["converged"] == 0] >= cfg["shear"]["f_tol"]) or np.any(
         rec["energy_change"][rec["converged"] == 0] >= cfg["shear"]["e_tol"])
+
+
+def test_cli_frame_from_dump_equals_netcdf(tiny_run, tmp_path):
+    """`jampy frame` on the LAMMPS dump and on shear.nc analyse the same state."""
+    import subprocess
+    import sys
+
+    d = systems(tiny_run)[1]
+    outs = []
+    for src in (d / "shear.dump", d / "shear.nc"):
+        out = tmp_path / f"{src.suffix[1:]}.npz"
+        r = subprocess.run([sys.executable, "-m", "jampy.cli", "frame", str(src), "--frame", "3", "--T-max", "20",
+                            "--out", str(out)], capture_output=True, text=True)
+        assert r.returncode == 0, r.stderr
+        outs.append(np.load(out))
+    a, b = outs
+    np.testing.assert_array_equal(a["rattlers"], b["rattlers"])
+    np.testing.assert_allclose(a["omega2"], b["omega2"], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(a["c"], b["c"], rtol=1e-9, equal_nan=True)
+    assert a["c"].shape == (tiny_run["system"]["n_particles"], 20)
+    # a frame index past the end is a clear error, not a traceback
+    r = subprocess.run([sys.executable, "-m", "jampy.cli", "frame", str(d / "shear.nc"), "--frame", "9999",
+                        "--out", str(tmp_path / "x.npz")], capture_output=True, text=True)
+    assert r.returncode == 2 and "--frame 9999" in r.stderr
+
+
+def test_analysis_outputs(tiny_run):
+    """Every system has analysis.nc with a status; ok systems carry their window and ranks."""
+    import netCDF4
+
+    n_ok = 0
+    for d in systems(tiny_run):
+        with netCDF4.Dataset(d / "analysis.nc") as nc:
+            assert nc.status in ("ok", "skipped")
+            if nc.status == "ok":
+                n_ok += 1
+                rc = np.asarray(nc["rank_c"][:])
+                assert np.nanmin(rc) >= 0 and np.nanmax(rc) <= 1
+                assert nc["snapshot_dgamma"][0] == 0.0
+                assert np.all(np.diff(nc["snapshot_dgamma"][:]) > 0)
+                assert nc["snapshot_dgamma"][-1] <= tiny_run["analysis"]["window"] * (1 + 1e-9)
+            else:
+                assert nc.reason
+    assert n_ok >= 1, "the tiny ensemble must exercise the event analysis"
