@@ -16,11 +16,12 @@ controllability is ``Tr W_C`` (method.md section 5). With the normal modes
     = \frac{T(\omega^2 + 1)}{2\omega^2}
       + \frac{\sin(2\omega T)(\omega^2 - 1)}{4\omega^3}.
 
-Units: time in ``sqrt(m sigma^2 / eps)``, ``omega^2`` in ``eps / (m sigma^2)``;
-``alpha`` and ``c_i`` have units of time x (1 + time^2) in the sense of the
-Gramian of a unit-mass system (position-squared per unit input plus
-velocity-squared per unit input, integrated over time); with the paper's unit
-choices they are plain numbers for T in 1..100.
+Units: reduced (Lennard-Jones-like) units with ``eps = m = sigma = 1`` (sigma
+the small diameter): time in ``sqrt(m sigma^2 / eps)``, ``omega^2`` in
+``eps / (m sigma^2)``. The trace adds the position block of the Gramian
+(``int sin^2(omega t)/omega^2 dt``, dimension time^3 per unit input) to the
+velocity block (``int cos^2(omega t) dt``, dimension time), so ``alpha`` and
+``c_i`` are only meaningful in these reduced units, as in the paper.
 
 Vibrality (Tong & Xu 2014) is ``v_i = sum_j |e_{i,j}|^2 / omega_j^2`` over all
 modes but the two translations: the trace of particle ``i``'s diagonal block
@@ -353,7 +354,7 @@ def average_controllability(
 def _subset_matrix(subsets, n):
     """Sparse membership matrix (n_subsets, n) and whether a single subset was given."""
     if scipy.sparse.issparse(subsets):
-        S = scipy.sparse.csr_matrix(subsets, dtype=np.float64)
+        S = scipy.sparse.csr_matrix(subsets, dtype=np.float64, copy=True)
         if S.shape[1] != n:
             raise ValueError(f"subset matrix must have {n} columns, got {S.shape}")
         S.data[:] = 1.0
@@ -378,10 +379,10 @@ def _subset_matrix(subsets, n):
         groups, single = list(subsets), False
     rows, cols = [], []
     for r, g in enumerate(groups):
-        g = np.unique(np.asarray(g, dtype=np.intp))
-        if g.size and (g[0] < -n or g[-1] >= n):
+        g = np.asarray(g, dtype=np.intp).ravel()
+        if g.size and (g.min() < -n or g.max() >= n):
             raise IndexError(f"subset {r} has indices outside [0, {n})")
-        g = np.unique(np.where(g < 0, g + n, g))
+        g = np.unique(np.where(g < 0, g + n, g))  # a set: duplicates count once
         rows.append(np.full(g.size, r))
         cols.append(g)
     rows = np.concatenate(rows) if rows else np.zeros(0, np.intp)
@@ -491,8 +492,9 @@ def vibrality(
             RuntimeWarning,
             stacklevel=2,
         )
-    P = participation(evecs[:, nt], direction=direction)
-    return P @ (1.0 / omega2[nt])
+    inv = np.zeros(omega2.size)
+    inv[nt] = 1.0 / omega2[nt]  # trivial modes get weight 0 (no copy of evecs[:, nt])
+    return participation(evecs, direction=direction) @ inv
 
 
 # ---------------------------------------------------------------------------
@@ -686,7 +688,9 @@ def average_controllability_sumrule(
     s0 = 2.0 if direction is None else 1.0
     v = _per_particle(pinv_diag, direction)
     rest_count = s0 - P.sum(axis=1)
-    rest_inv = v - P[:, nt] @ (1.0 / omega2[nt])
+    inv = np.zeros(omega2.size)
+    inv[nt] = 1.0 / omega2[nt]
+    rest_inv = v - P @ inv
     w2 = omega2.copy()
     w2[cls.trivial & cls.zero] = 0.0  # exact translations, as in average_controllability
     c = 0.5 * Tr * (rest_count + rest_inv)[:, None] + P @ alpha(w2[:, None], Tr)

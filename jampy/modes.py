@@ -16,6 +16,13 @@ of any floating-point eigensolver as round-off of either sign,
 eigenvalues: they are returned as computed, and :func:`classify_modes` tells
 round-off from instability.
 
+Performance: the dense solve is ``O(M^3)`` and dominates a frame (about
+30 s for M = 5000 on one core of the development machine). When several
+processes share a machine (e.g. parallel Snakemake jobs), limit the BLAS
+threads per process (``OPENBLAS_NUM_THREADS=1``): with two OpenBLAS threads
+on an oversubscribed 2-core machine :func:`scipy.linalg.eigh` was measured
+10-50 times slower than with one.
+
 References
 ----------
 .. [1] E. G. Teich, J. Z. Kim, D. S. Bassett, "Linear control theory for jammed
@@ -51,10 +58,15 @@ __all__ = [
     "translation_vectors",
 ]
 
-#: LAPACK driver of :func:`scipy.linalg.eigh` for the full spectrum. Chosen by
-#: measurement on Hertzian dynamical matrices (benchmarks/bench_analysis.py):
-#: divide and conquer ('evd') was the fastest driver that returns eigenvectors;
-#: 'evr' (MRRR) was close behind and 'ev' (QR iteration) several times slower.
+#: LAPACK driver of :func:`scipy.linalg.eigh` for the full spectrum, chosen by
+#: measurement (benchmarks/bench_analysis.py, N = 2500 Hertzian packing,
+#: M = 5000, one OpenBLAS thread): 'evd' (divide and conquer) 21.3 s,
+#: 'evr' (MRRR) 21.1 s, 'ev' (implicit QL/QR) 188 s. 'evd' and 'evr' are equally
+#: fast within the run-to-run noise (+-5 %; 'evd' was 7-10 % faster in two other
+#: runs), but 'evd' returns markedly more orthogonal eigenvectors:
+#: max|V^T V - I| = 1.1e-14 against 5.8e-12 for 'evr' (residuals 4.6e-16 vs
+#: 9.2e-16 ||D||). Its cost is a larger workspace (~2 M^2 doubles, 400 MB at
+#: M = 5000).
 DEFAULT_DRIVER = "evd"
 
 #: Default relative tolerance of :func:`classify_modes`: an eigenvalue with
@@ -84,6 +96,17 @@ def _as_operator(D):
     if D.ndim != 2 or D.shape[0] != D.shape[1]:
         raise ValueError(f"D must be a square matrix, got shape {D.shape}")
     return D
+
+
+def _dense_fortran(D):
+    """A private Fortran-ordered dense copy of ``D`` for LAPACK (overwritten).
+
+    ``D`` is symmetric, so the transpose of the C-ordered ``toarray()`` is the
+    same matrix in Fortran order: no second copy (200 MB at M = 5000).
+    """
+    if scipy.sparse.issparse(D):
+        return D.toarray().T
+    return np.array(D, order="F", copy=True)
 
 
 def _check_symmetric(D, rtol=1e-12):
@@ -135,6 +158,7 @@ def normal_modes(
     v0=None,
     maxiter: int | None = None,
     check_symmetric: bool = True,
+    exact_translations: bool = True,
 ):
     """Eigenvalues ``omega^2`` and eigenvectors of a dynamical matrix.
 
@@ -178,6 +202,21 @@ def normal_modes(
         ARPACK iteration limit.
     check_symmetric : bool, optional
         Raise ``ValueError`` if ``D`` is not symmetric to 1e-12 relative.
+    exact_translations : bool, optional
+        Use that the uniform translations ``t_x, t_y`` are exact null vectors
+        of a periodic ``D`` (checked: ``||D t|| <= 1e-12 spectral_scale(D)``;
+        skipped otherwise, e.g. with walls): the two computed modes of largest
+        translation content are replaced by ``t_x, t_y`` with eigenvalues
+        ``t^T D t`` (round-off, not clipped), and every other eigenvector
+        with a translation component above 1e-14 is projected off the
+        translations and renormalised. This removes the
+        solver's ``eps ||D|| / omega_c^2`` mixing of a soft mode with the
+        translations (``~1e-7`` for ``omega_c^2 = 1e-8``), which is the
+        dominant eigenvector error just before an instability; the remaining
+        error is ``eps ||D||`` over the gap to the next *physical* mode. If
+        the translations are spread over more than two computed modes (other
+        zero modes, e.g. rattlers left in ``D``), those modes are left as
+        computed.
 
     Returns
     -------
@@ -196,7 +235,8 @@ def normal_modes(
     Accuracy (backward-stable solvers, [2]_): absolute eigenvalue errors of
     order ``eps ||D||``, so a soft mode with ``omega^2 ~ 1e-8 ||D||`` has a
     relative eigenvalue error of order 1e-8; the eigenvector angle errors are
-    ``eps ||D|| / gap``. For ``"sparse"`` the eigenvalues are recomputed as
+    ``eps ||D|| / gap`` (see ``exact_translations`` for the gap to the
+    translations). For ``"sparse"`` the eigenvalues are recomputed as
     Rayleigh quotients ``e^T D e`` of the converged vectors.
 
     References
@@ -213,11 +253,11 @@ def normal_modes(
     if method == "dense":
         if k is not None or subset_by_index is not None:
             raise ValueError("method='dense' computes the full spectrum; use method='subset' for part of it")
-        A = D.toarray() if scipy.sparse.issparse(D) else np.array(D, order="F", copy=True)
+        A = _dense_fortran(D)
         w, v = scipy.linalg.eigh(
             A, driver=driver or DEFAULT_DRIVER, overwrite_a=True, check_finite=False
         )
-        return w, v
+        return _finish(D, w, v, exact_translations)
 
     if method == "subset":
         if subset_by_index is None:
@@ -227,7 +267,7 @@ def normal_modes(
         lo, hi = (int(i) for i in subset_by_index)
         if not 0 <= lo <= hi < M:
             raise ValueError(f"subset_by_index {subset_by_index} outside [0, {M - 1}]")
-        A = D.toarray() if scipy.sparse.issparse(D) else np.array(D, order="F", copy=True)
+        A = _dense_fortran(D)
         w, v = scipy.linalg.eigh(
             A,
             driver=driver or "evr",
@@ -235,7 +275,7 @@ def normal_modes(
             overwrite_a=True,
             check_finite=False,
         )
-        return w, v
+        return _finish(D, w, v, exact_translations)
 
     if method == "sparse":
         if k is None:
@@ -253,10 +293,44 @@ def normal_modes(
         )
         # Rayleigh quotients of the (orthonormal) Ritz vectors, then sort.
         w = np.einsum("ij,ij->j", v, Ds @ v)
-        order = np.argsort(w, kind="stable")
-        return w[order], np.ascontiguousarray(v[:, order])
+        return _finish(Ds, w, v, exact_translations)
 
     raise ValueError(f"unknown method {method!r}; expected 'dense', 'subset' or 'sparse'")
+
+
+def _finish(D, w, v, exact_translations, dim=2):
+    """Optional exact-translation cleanup (see normal_modes), then ascending order."""
+    w = np.array(w, dtype=np.float64, copy=True)
+    M = D.shape[0]
+    if exact_translations and M % dim == 0 and v.shape[1] > 0:
+        t = translation_vectors(M // dim, dim)
+        Dt = np.asarray(D @ t)
+        if np.max(np.abs(Dt)) <= 1e-12 * spectral_scale(D):
+            c = t.T @ v  # (dim, m) translation components of every mode
+            weight = np.sum(c * c, axis=0)
+            top = np.argsort(-weight, kind="stable")[:dim]
+            if top.size == dim and weight[top].sum() >= dim - 1e-6:
+                # The translations lie in span(v[:, top]): use them exactly, and
+                # project them off the other modes (below).
+                v[:, top] = t
+                w[top] = np.einsum("ij,ij->j", t, Dt)
+                proj = np.ones(v.shape[1], dtype=bool)
+                proj[top] = False
+            else:
+                proj = weight < 1e-6  # modes clearly apart from the translations
+            # Only modes with a translation component above 1e-14 are touched:
+            # below that the projection changes nothing beyond the solver's own
+            # eigenvector error (eps ||D|| / gap), and skipping them keeps this
+            # O(M m) pass (t^T v) the only full sweep over v.
+            proj &= weight > 1e-28
+            if proj.any():
+                vo = v[:, proj] - t @ c[:, proj]
+                vo /= np.linalg.norm(vo, axis=0)
+                v[:, proj] = vo
+    order = np.argsort(w, kind="stable")
+    if np.any(order != np.arange(w.size)):
+        w, v = w[order], v[:, order]
+    return w, v
 
 
 def translation_vectors(n_particles: int, dim: int = 2) -> np.ndarray:

@@ -119,3 +119,30 @@ def rank_one_shift(D, target):
     k = order[0]
     e = V[:, k]
     return D + (target - w[k]) * np.outer(e, e), e
+
+
+def gramian_traces_doubling(D, cols, T0, n_doublings):
+    """``Tr W_C`` at ``T0 * 2^j``, j = 0..n_doublings, from one expm.
+
+    The Van Loan matrix is block upper triangular with constant blocks, so
+    ``expm(H (2T)) = expm(H T)^2`` and each doubling is one matrix product.
+    Returns ``(T_values, traces)``.
+    """
+    M = D.shape[0]
+    A = np.zeros((2 * M, 2 * M))
+    A[:M, M:] = np.eye(M)
+    A[M:, :M] = -D
+    cols = np.atleast_1d(cols)
+    H = np.zeros((4 * M, 4 * M))
+    H[: 2 * M, : 2 * M] = -A
+    H[M + cols, 2 * M + M + cols] = 1.0  # Q = B B^T in the upper-right block
+    H[2 * M :, 2 * M :] = A.T
+    E = scipy.linalg.expm(H * T0)
+    Ts, out = [], []
+    for j in range(n_doublings + 1):
+        if j:
+            E = E @ E
+        W = E[2 * M :, 2 * M :].T @ E[: 2 * M, 2 * M :]
+        Ts.append(T0 * 2**j)
+        out.append(np.trace(W))
+    return np.array(Ts), np.array(out)

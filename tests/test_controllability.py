@@ -8,8 +8,6 @@ vibrality.
 
 from __future__ import annotations
 
-import glob
-import os
 import warnings
 
 import mpmath
@@ -18,6 +16,7 @@ import pytest
 
 from _spring_network import (
     gramian_trace,
+    gramian_traces_doubling,
     random_spring_network,
     rank_one_shift,
     triangular_lattice,
@@ -48,6 +47,13 @@ ALPHA_RTOL = 1e-12
 # T <= 40; 1e-10 leaves room for BLAS differences and still sees a wrong
 # participation or a missing zero mode (O(1) and O(1/n) errors).
 GRAMIAN_RTOL = 1e-10
+
+# Regression guard of the implementation's documented error bound for
+# omega^2 >= 0 (jampy.controllability.alpha Notes: <= ~200 u worst case, a few
+# u observed). 50 u = 1.1e-14 is far tighter than the requirement and catches a
+# degraded evaluation that would still pass 1e-12 (e.g. a switch at x = 0.1,
+# where the closed form loses ~ log10(6 / x^2) = 2.8 digits: 1.3e-13).
+ALPHA_RTOL_IMPL = 50 * np.finfo(float).eps
 
 T_GRID = np.arange(1, 101, dtype=float)
 OMEGA_GRID = np.array(
@@ -91,6 +97,16 @@ def test_alpha_matches_mpmath_on_grid():
     got = alpha(omega2[:, None], T_GRID[None, :])
     ref = _ref_grid(omega2, T_GRID)
     np.testing.assert_allclose(got, ref, rtol=ALPHA_RTOL, atol=0)
+    np.testing.assert_allclose(got, ref, rtol=ALPHA_RTOL_IMPL, atol=0)
+
+
+def test_alpha_dense_sweep_within_implementation_bound():
+    """z = 4 omega^2 T^2 from 1e-4 to 1e4 (both branches, the switch at z = 4)."""
+    z = np.geomspace(1e-4, 1e4, 400)
+    for T in (1.0, 10.0, 100.0):
+        omega2 = z / (4 * T * T)
+        ref = np.array([float(alpha_mp(s, T)) for s in omega2])
+        np.testing.assert_allclose(alpha(omega2, T), ref, rtol=ALPHA_RTOL_IMPL, atol=0)
 
 
 def test_alpha_mpmath_reference_is_sane_and_naive_formula_fails():
@@ -179,6 +195,25 @@ def test_average_controllability_equals_gramian_trace_springs(springs):
     cls = classify_modes(w, V)
     c_nozero = average_controllability(w[cls.nontrivial], V[:, cls.nontrivial], T_GRAM, n_trivial=0)
     assert np.min(np.abs(c_nozero / c - 1)[:, -1]) > 1e-2
+
+
+def test_roundoff_translation_eigenvalues_do_not_leak(springs):
+    """Translations enter with omega^2 = 0 exactly, whatever round-off the solver gave.
+
+    d alpha / d omega^2 = -T^5/15 at 0, so a round-off 3e-14 would shift c_i by
+    ~ |omega^2| T^2 / 5 ~ 1e-10 relative at T = 100 if used as is.
+    """
+    D, w, V = springs
+    T = np.array([1.0, 100.0])
+    cls = classify_modes(w, V)
+    w2 = w.copy()
+    w2[cls.trivial] = [5e-14, 4e-14]  # within the zero tolerance (1e-11 * ||D|| = 1e-10)
+    c = average_controllability(w, V, T)
+    np.testing.assert_allclose(average_controllability(w2, V, T), c, rtol=1e-14)
+    np.testing.assert_allclose(subset_controllability(w2, V, T, [0, 1]), c[:2].sum(0), rtol=1e-14)
+    # with n_trivial=0 the eigenvalues are used as given: the shift is visible
+    c_raw = average_controllability(w2, V, T, n_trivial=0)
+    assert np.max(np.abs(c_raw[:, 1] / c[:, 1] - 1)) > 1e-11  # ~ 9e-14 * T^2 / 5 * (share of c)
 
 
 def test_direction_x_y_against_gramian(springs):
@@ -377,44 +412,45 @@ def test_sumrule_controllability_exact_with_full_spectrum_and_error_is_dropped_o
 # Hertzian packings from the fixtures (other engineer)
 # ---------------------------------------------------------------------------
 
-FIXTURE_DIR = os.path.join(os.path.dirname(__file__), "fixtures")
-FIXTURES = sorted(glob.glob(os.path.join(FIXTURE_DIR, "*.npz")))
+HERTZ_KEYS = ["n32", "n32_sheared", "n128_lowp"]  # n128_lowp: rattlers are removed first
 
 
-def _load_hertz(path, max_particles=40):
+def _hertz_matrix(request, key):
+    """Dynamical matrix (rattlers removed) of a fixture packing (tests/conftest.py)."""
     hessian = pytest.importorskip("jampy.hessian")
     rattlers = pytest.importorskip("jampy.rattlers")
-    from jampy.box import Box
-
-    data = np.load(path)
-    if "positions" not in data or "diameters" not in data:
-        pytest.skip(f"{os.path.basename(path)} is not a packing")
-    pos, diam = data["positions"], data["diameters"]
-    if len(pos) > max_particles:
-        pytest.skip(f"{os.path.basename(path)}: {len(pos)} particles, Gramian check limited to {max_particles}")
-    box = Box(float(data["lx"]), float(data["ly"]), float(data["xy"]) if "xy" in data else 0.0)
-    ratt = np.asarray(rattlers.find_rattlers(pos, diam, box))
-    D = hessian.dynamical_matrix(pos, diam, box, keep=~ratt)
-    D = D.toarray() if hasattr(D, "toarray") else np.asarray(D)
-    return D
+    try:
+        pk = request.getfixturevalue(f"packing_{key}")
+    except pytest.FixtureLookupError:
+        pytest.skip(f"fixture packing_{key} (tests/conftest.py) not there")
+    ratt = np.asarray(rattlers.find_rattlers(pk.positions, pk.diameters, pk.box))
+    D = hessian.dynamical_matrix(pk.positions, pk.diameters, pk.box, keep=~ratt)
+    return D.toarray() if hasattr(D, "toarray") else np.asarray(D), ratt
 
 
-@pytest.mark.skipif(not FIXTURES, reason="tests/fixtures/*.npz (small Hertzian packings) not there yet")
-@pytest.mark.parametrize("path", FIXTURES[:2], ids=os.path.basename)
-def test_hertzian_fixture_against_gramian_and_pinv(path):
-    D = _load_hertz(path)
+@pytest.mark.parametrize("key", HERTZ_KEYS)
+def test_hertzian_fixture_against_gramian_and_pinv(request, key):
+    D, ratt = _hertz_matrix(request, key)
+    if key == "n128_lowp":
+        assert ratt.sum() > 0  # the case exists to exercise rattler removal
     w, V = normal_modes(D)
     cls = classify_modes(w, V)
     assert cls.n_unstable == 0 and np.count_nonzero(cls.zero) == 2
-    T = np.array([1.0, 10.0, 50.0])
-    c = average_controllability(w, V, T)
     n = D.shape[0] // 2
-    sample = np.unique(np.r_[np.argsort(c[:, -1])[[0, -1]], np.arange(0, n, max(1, n // 4))])
+    T0, nd = 50.0 / 64, 6  # T = 0.78, 1.56, ..., 50 from one expm (doubling)
+    Ts = T0 * 2.0 ** np.arange(nd + 1)
+    c = average_controllability(w, V, Ts)
+    # the extremes at T = 50 and one more particle (each Gramian is a 4M x 4M expm)
+    sample = np.unique(np.r_[np.argsort(c[:, -1])[[0, -1]], [n // 2]])
+    if n > 64:
+        sample = sample[:2]
     for i in sample:
-        ref = [gramian_trace(D, [2 * i, 2 * i + 1], t) for t in T]
+        T_ref, ref = gramian_traces_doubling(D, [2 * i, 2 * i + 1], T0, nd)
+        np.testing.assert_allclose(T_ref, Ts)
         np.testing.assert_allclose(c[i], ref, rtol=GRAMIAN_RTOL)
     ref_v, _ = _pinv_trace(D)
     np.testing.assert_allclose(vibrality(w, V), ref_v, rtol=1e-10)
+    np.testing.assert_allclose(vibrality_sumrule(D), ref_v, rtol=1e-10)
 
 
 # ---------------------------------------------------------------------------
