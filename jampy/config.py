@@ -111,7 +111,7 @@ def validate(cfg: dict) -> dict:
         from . import analysis_config
 
         try:
-            cfg["analysis"] = analysis_config.validate(cfg.get("analysis", {}), cfg)
+            cfg["analysis"] = analysis_config.validate(cfg["analysis"], cfg)
         except ConfigError as exc:
             msgs.append(str(exc))
     if msgs:

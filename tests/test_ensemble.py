@@ -46,8 +46,11 @@ def test_write_csv_roundtrip(tmp_path):
 @pytest.mark.parametrize("bad", [{"window_stride": 0}, {"T_report": [0]}, {"spectrum_method": "lanczos"},
                                  {"T_report": [200]}, {"nonsense": 1}])
 def test_analysis_config_errors_name_key(bad):
-    from jampy import analysis_config
-    from jampy.config import ConfigError
+    import yaml
 
-    with pytest.raises(ConfigError, match=r"analysis\." + list(bad)[0]):
-        analysis_config.validate(bad, {"system": {"n_particles": 32}})
+    from jampy import config as jconfig
+
+    cfg = yaml.safe_load(open(jconfig.Path(__file__).resolve().parent.parent / "config.yaml"))
+    cfg["analysis"] = bad
+    with pytest.raises(jconfig.ConfigError, match=r"analysis\." + list(bad)[0]):
+        jconfig.validate(cfg)

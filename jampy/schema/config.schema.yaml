@@ -180,5 +180,82 @@ properties:
         description: MPI ranks per LAMMPS job (the rule's threads); results then differ from serial in round-off.
   analysis:
     type: object
-    description: Analysis settings (see README); validated by jampy.analysis_config.
+    additionalProperties: false
     default: {}
+    description: Per-system analysis and ensemble statistics (method.md sections 4-6); see docs/outputs.md.
+    properties:
+      T_max:
+        type: integer
+        minimum: 1
+        default: 100
+        description: Horizons T = 1 .. T_max (time units) for c_i(T) and T_opt. Paper 100.
+      T_report:
+        type: array
+        items: {type: integer, minimum: 1}
+        minItems: 1
+        default: [10, 50]
+        description: Horizons whose c_i are stored for every particle and reported as <r_c> curves (figures 2, 3).
+      window:
+        type: number
+        exclusiveMinimum: 0
+        default: 0.002
+        description: Analysis window before each selected event, dgamma = gamma_r - gamma_p in [0, window]. Paper 0.002.
+      window_stride:
+        type: integer
+        minimum: 1
+        default: 1
+        description: Analyse every window_stride-th frame of the window (1 = every frame, the paper).
+      min_window_snapshots:
+        type: integer
+        minimum: 1
+        default: 2
+        description: A system with fewer window snapshots is listed in the report and skipped.
+      n_rearrangers:
+        type: integer
+        minimum: 1
+        default: 5
+        description: Top 1..n particles by critical-mode participation and by D2min.
+      event_threshold:
+        type: number
+        exclusiveMinimum: 0
+        default: 1.1e-5
+        description: PE drop (eps) of a non-negligible rearrangement. Paper 1.1e-5.
+      require_significant_event:
+        type: boolean
+        default: true
+        description: Skip (and list) a system whose largest PE drop with sigma_xy(t) > 0 is below event_threshold.
+      d2min_cutoff:
+        type: number
+        exclusiveMinimum: 0
+        default: 2.0
+        description: Neighbour cutoff of D2min (length), neighbours taken in frame t. Paper 2.0.
+      n_lowest:
+        type: integer
+        minimum: 1
+        default: 4
+        description: Lowest non-translation eigenfrequencies stored for every frame (figure 1).
+      spectrum_stride:
+        type: integer
+        minimum: 1
+        default: 1
+        description: Compute the lowest eigenfrequencies every spectrum_stride-th frame (always at the event frames t, t+1).
+      spectrum_method:
+        enum: [sparse, dense]
+        default: sparse
+        description: "Per-frame lowest eigenfrequencies: shift-invert eigsh (sparse) or the full spectrum (dense); the window always uses the full dense spectrum."
+      spearman_top_fraction:
+        type: number
+        exclusiveMinimum: 0
+        maximum: 1
+        default: 0.05
+        description: Spearman correlation of critical-mode participation and D2min over this top fraction by D2min. Paper 0.05.
+      n_extreme:
+        type: integer
+        minimum: 1
+        default: 10
+        description: Highest- and lowest-controllability particles whose mean |e_omega|^2 is stored (figure 2). Paper 10.
+      min_contacts:
+        type: integer
+        minimum: 1
+        default: 3
+        description: Rattlers have fewer contacts (d + 1 = 3 in 2D), removed iteratively.
