@@ -7,7 +7,7 @@ from jampy import config as jconfig
 configfile: "config.yaml"
 
 # Validate before anything runs: every error names its key.
-CFG = jconfig.validate(config)
+CFG = jconfig.validate(config, ensemble=True)
 RUN = CFG["run_name"]
 RES = f"results/{RUN}"
 jconfig.check_run_directory(CFG)

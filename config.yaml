@@ -6,7 +6,7 @@ run_name: default
 
 system:
   n_particles: 256        # N (even): half diameter 1.0, half 1.4
-  n_systems: 4            # ensemble size; seeds seed_start .. seed_start + n_systems - 1
+  n_systems: 24           # ensemble size; seeds seed_start .. seed_start + n_systems - 1
   seed_start: 1
   phi_initial: 0.6        # area fraction of the random start
   diameters: [1.0, 1.4]

@@ -19,6 +19,8 @@ import numpy as np
 import yaml
 
 SIMULATION_SECTIONS = ("system", "compression", "shear", "fire", "table")
+#: keys that may change in an existing run: they do not change any computed system
+ENSEMBLE_KEYS = ("system.n_systems", "system.seed_start", "fire.on_unconverged")
 
 
 class ConfigError(ValueError):
@@ -92,8 +94,12 @@ def _semantic_errors(cfg: dict) -> list[str]:
     return msgs
 
 
-def validate(cfg: dict) -> dict:
+def validate(cfg: dict, ensemble: bool = False) -> dict:
     """Validate a configuration and return a copy with all defaults filled in.
+
+    ``ensemble=True`` (the Snakefile) also requires ``system.n_systems``; the
+    per-system jobs get the configuration without it (so that growing the
+    ensemble does not rerun the systems already computed).
 
     Raises
     ------
@@ -107,6 +113,8 @@ def validate(cfg: dict) -> dict:
     if not msgs:
         _fill_defaults(cfg, schema())
         msgs = _semantic_errors(cfg)
+        if ensemble and "n_systems" not in cfg["system"]:
+            msgs.append("config key 'system.n_systems': required (the number of systems in the ensemble)")
     if not msgs:
         from . import analysis_config
 
@@ -136,6 +144,8 @@ def load(path) -> dict:
 
 def seeds(cfg: dict) -> list[int]:
     """The system seeds of the ensemble."""
+    if "n_systems" not in cfg["system"]:
+        raise ConfigError("config key 'system.n_systems': required (the number of systems in the ensemble)")
     s0 = cfg["system"]["seed_start"]
     return list(range(s0, s0 + cfg["system"]["n_systems"]))
 
@@ -148,6 +158,13 @@ def lammps_seeds(seed: int) -> tuple[int, int]:
     """
     state = np.random.SeedSequence([int(seed), 0x6A616D]).generate_state(2, dtype=np.uint32)
     return tuple(int(x % 900_000_000) + 1 for x in state)
+
+
+def per_system(cfg: dict) -> dict:
+    """The configuration a per-system job sees: without the ensemble keys n_systems, seed_start."""
+    out = dict(cfg)
+    out["system"] = {k: v for k, v in cfg["system"].items() if k not in ("n_systems", "seed_start")}
+    return out
 
 
 def canonical_json(obj) -> str:
@@ -176,6 +193,8 @@ def check_run_directory(cfg: dict, results_root="results") -> Path:
         for sec in SIMULATION_SECTIONS:
             a, b = old.get(sec, {}), cfg.get(sec, {})
             for k in sorted(set(a) | set(b)):
+                if f"{sec}.{k}" in ENSEMBLE_KEYS:
+                    continue
                 if a.get(k) != b.get(k):
                     diffs.append(f"{sec}.{k}: {a.get(k)!r} -> {b.get(k)!r}")
         if diffs:

@@ -9,8 +9,10 @@ def cfg_json(keys=None):
     """The validated configuration (or some of its sections), shell-quoted JSON.
 
     Passed as params so that Snakemake reruns a rule when its part changes.
+    The ensemble keys (n_systems, seed_start) are left out: growing the
+    ensemble must not rerun the systems already computed.
     """
-    part = CFG if keys is None else {k: CFG[k] for k in keys}
+    part = jconfig.per_system(CFG if keys is None else {k: CFG[k] for k in keys})
     return shlex.quote(json.dumps(part, sort_keys=True))
 
 
@@ -22,7 +24,7 @@ rule run_config:
     output:
         f"{RES}/config.yaml",
     params:
-        cfg=cfg_json(),
+        cfg=shlex.quote(json.dumps(CFG, sort_keys=True)),
     log:
         f"{RES}/logs/run_config.log",
     benchmark:

@@ -14,7 +14,7 @@ properties:
   system:
     type: object
     additionalProperties: false
-    required: [n_particles, n_systems]
+    required: [n_particles]
     properties:
       n_particles:
         type: integer
@@ -23,7 +23,7 @@ properties:
       n_systems:
         type: integer
         minimum: 1
-        description: Number of independent systems in the ensemble. Paper 100.
+        description: Number of independent systems in the ensemble (required by the workflow). Paper 100.
       seed_start:
         type: integer
         minimum: 0
