@@ -2,28 +2,15 @@
 
 from __future__ import annotations
 
-import contextlib
 import json
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
 
-def _cfg(args):
-    from . import config as jconfig
-
-    if args.config_json:
-        return jconfig.validate(json.loads(args.config_json))
-    return jconfig.load(args.config)
-
-
-def _log(path):
-    if path is None:
-        return contextlib.nullcontext(sys.stderr)
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    return open(path, "a")
+from .cli import _load_cfg as _cfg
+from .cli import _open_log as _log
 
 
 def cmd_analyse(args):
