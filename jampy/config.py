@@ -177,6 +177,12 @@ def config_hash(cfg: dict, sections=None) -> str:
     return hashlib.sha256(canonical_json(part).encode()).hexdigest()[:12]
 
 
+def simulation_hash(cfg: dict) -> str:
+    """Hash of what determines the simulated systems: the simulation sections
+    without the ensemble keys (recorded in every shear.nc as ``config_hash``)."""
+    return config_hash(per_system(cfg), sections=SIMULATION_SECTIONS)
+
+
 def check_run_directory(cfg: dict, results_root="results") -> Path:
     """Refuse to mix a changed simulation configuration into an existing run.
 

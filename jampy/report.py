@@ -19,7 +19,7 @@ import numpy as np
 
 from . import figures as jfig
 from .analysis import DEFINITIONS
-from .config import config_hash
+from .config import config_hash, simulation_hash
 
 PACKAGES = ("jampy", "lammps", "numpy", "scipy", "matplotlib", "netCDF4")
 
@@ -187,6 +187,7 @@ def write_report(summary, cfg, figures, out_dir):
     vers = ", ".join(f"{p} {_version(p)}" for p in PACKAGES) + f", Python {platform.python_version()}"
     L += ["## Provenance", "",
           f"- Configuration hash: `{config_hash(cfg)}` (full validated configuration of this report); "
+          f"simulation hash `{simulation_hash(cfg)}` (simulation sections without n_systems/seed_start), "
           f"recorded in the trajectories: {', '.join(f'`{h}`' for h in rec['config_hash']) or 'n/a'}.",
           f"- Software (this report): {vers}.",
           f"- Recorded in the analysis files: jampy {', '.join(rec['jampy_version']) or 'n/a'}, "

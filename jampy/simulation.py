@@ -186,7 +186,7 @@ def provenance(cfg: dict, seed: int) -> dict:
         "scipy_version": ver("scipy"),
         "seed": int(seed),
         "lammps_seeds": " ".join(str(s) for s in jconfig.lammps_seeds(seed)),
-        "config_hash": jconfig.config_hash(cfg),
+        "config_hash": jconfig.simulation_hash(cfg),
         "config": yaml.safe_dump(cfg, sort_keys=False),
         "n_particles": int(cfg["system"]["n_particles"]),
         "rms_force_definition": "sqrt(sum_i |f_i|^2 / (2 N))",

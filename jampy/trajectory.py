@@ -15,7 +15,7 @@ OVITO and with plain netCDF4. Layout (dimensions ``frame`` (unlimited),
   (eps/d^2), ``fire_iterations``, ``rms_force`` (per dof, eps/d),
   ``energy_change`` (per particle, eps), ``converged`` (1/0);
 - global attributes: Conventions, program, versions, seed, config (YAML) and
-  config_hash.
+  config_hash (:func:`jampy.config.simulation_hash`).
 """
 
 from __future__ import annotations

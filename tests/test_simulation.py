@@ -176,7 +176,7 @@ def test_netcdf_opens_in_ase_with_provenance(tiny_run):
     finally:
         t.close()
     assert attrs["Conventions"] == "AMBER"
-    assert attrs["seed"] == 1 and attrs["config_hash"] == jconfig.config_hash(jconfig.per_system(tiny_run))
+    assert attrs["seed"] == 1 and attrs["config_hash"] == jconfig.simulation_hash(tiny_run)
     assert yaml.safe_load(attrs["config"])["shear"]["dgamma"] == tiny_run["shear"]["dgamma"]
 
 
