@@ -20,11 +20,11 @@ conventions, compared with jampy's:
 
 import ctypes
 import itertools
-import os
-import sys
 
 import numpy as np
 import pytest
+
+from jampy import lammps_env
 
 from jampy.box import Box
 from jampy.d2min import d2min
@@ -175,17 +175,8 @@ def test_input_validation():
 # ------------------------------------------------------------------ LAMMPS
 
 def _lammps():
-    """A serial LAMMPS instance (jampy.lammps_env if present, else local preload)."""
-    try:
-        from jampy.lammps_env import lammps as make
-        return make(cmdargs=["-log", "none", "-screen", "none", "-nocite"])
-    except ImportError:
-        pass
-    lib = os.path.join(sys.prefix, "lib", "libmpi.so.12")
-    if os.path.exists(lib):
-        ctypes.CDLL(lib, mode=ctypes.RTLD_GLOBAL)
-    lmp_mod = pytest.importorskip("lammps")
-    return lmp_mod.lammps(cmdargs=["-log", "none", "-screen", "none", "-nocite"])
+    """A quiet serial LAMMPS instance (MPI preloaded by jampy.lammps_env)."""
+    return lammps_env.lammps(cmdargs=["-nocite"])
 
 
 def _f(v):
