@@ -463,7 +463,7 @@ def fig2(summary, cfg, shear_paths, out_dir, cache):
     fig = plt.figure(figsize=(16, 9))
     outer = fig.add_gridspec(2, 1, left=0.055, right=0.955, bottom=0.07, top=0.92, hspace=0.32)
     top = outer[0].subgridspec(1, 3, wspace=0.3)
-    bottom = outer[1].subgridspec(1, 4, wspace=0.35, width_ratios=[1.25, 1, 1, 1])
+    bottom = outer[1].subgridspec(1, 4, wspace=0.55, width_ratios=[1.25, 1, 1, 1])
     fig.suptitle("Figure 2: controllability weights, spectrum and extreme-controllability particles")
     # (a) alpha(omega, T)
     ax = fig.add_subplot(top[0])
