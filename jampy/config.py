@@ -19,8 +19,10 @@ import numpy as np
 import yaml
 
 SIMULATION_SECTIONS = ("system", "compression", "shear", "fire", "table")
+#: system keys that choose the ensemble, not a system: per-system jobs never see them
+ENSEMBLE_SYSTEM_KEYS = ("n_systems", "seed_start")
 #: keys that may change in an existing run: they do not change any computed system
-ENSEMBLE_KEYS = ("system.n_systems", "system.seed_start", "fire.on_unconverged")
+ENSEMBLE_KEYS = (*(f"system.{k}" for k in ENSEMBLE_SYSTEM_KEYS), "fire.on_unconverged")
 
 
 class ConfigError(ValueError):
@@ -163,7 +165,7 @@ def lammps_seeds(seed: int) -> tuple[int, int]:
 def per_system(cfg: dict) -> dict:
     """The configuration a per-system job sees: without the ensemble keys n_systems, seed_start."""
     out = dict(cfg)
-    out["system"] = {k: v for k, v in cfg["system"].items() if k not in ("n_systems", "seed_start")}
+    out["system"] = {k: v for k, v in cfg["system"].items() if k not in ENSEMBLE_SYSTEM_KEYS}
     return out
 
 

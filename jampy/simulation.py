@@ -9,7 +9,6 @@ naming the system, step and force reached.
 
 from __future__ import annotations
 
-import math
 import subprocess
 import sys
 import time
@@ -191,8 +190,3 @@ def provenance(cfg: dict, seed: int) -> dict:
         "n_particles": int(cfg["system"]["n_particles"]),
         "rms_force_definition": "sqrt(sum_i |f_i|^2 / (2 N))",
     }
-
-
-def ftol_norm(cfg: dict, section: str) -> float:
-    """LAMMPS ftol equivalent of the paper's per-dof f_tol: f_tol * sqrt(2 N)."""
-    return cfg[section]["f_tol"] * math.sqrt(2 * cfg["system"]["n_particles"])
