@@ -158,13 +158,17 @@ def analyse_system(nc_path, cfg: dict, out_path, log=None, label: str = "") -> d
 
     summary = {"seed": int(attrs.get("seed", -1)), "status": "ok", "reason": "", "event_frame": -1}
     result = {}
+    qual_events = ev.significant_events(pe, a["event_threshold"], shear_stress=sigma)
+    summary["n_events_qualifying"] = len(qual_events)
+    summary["first_event_strain"] = float(strain[qual_events[0]]) if len(qual_events) else float("nan")
     if t_ev is None:
-        summary.update(status="skipped", reason="no PE drop with sigma_xy(t) > 0")
+        summary.update(status="skipped", reason="no PE drop with sigma_xy(t) >= 0")
     else:
         window = ev.window_frames(t_ev, strain, a["window"], a["window_stride"])
         if a["require_significant_event"] and -dpe[t_ev] <= a["event_threshold"]:
             summary.update(status="skipped",
-                           reason=f"largest PE drop with sigma_xy(t) > 0 is {-dpe[t_ev]:.3g} <= event_threshold")
+                           reason=f"largest PE drop with sigma_xy(t) >= 0 is {-dpe[t_ev]:.3g} <= event_threshold "
+                                  "(analysis.require_significant_event: true)")
         elif len(window) < a["min_window_snapshots"]:
             summary.update(status="skipped",
                            reason=f"only {len(window)} window snapshots (< {a['min_window_snapshots']})")
@@ -262,6 +266,8 @@ def _write(out_path, attrs, a, strain, sigma, pe, d2m_mean, low, sig_events, dpe
         nc.status = summary["status"]
         nc.reason = summary["reason"]
         nc.event_frame = int(summary["event_frame"])
+        nc.n_events_qualifying = int(summary["n_events_qualifying"])
+        nc.first_event_strain = float(summary["first_event_strain"])
         nf = len(strain)
         nc.createDimension("frame", nf)
         nc.createDimension("pair", nf - 1)

@@ -36,6 +36,8 @@ class SystemResult:
     lowest_omega2: np.ndarray
     event_frames: np.ndarray
     event_dstrain: np.ndarray
+    n_events_qualifying: int = 0
+    first_event_strain: float = float("nan")
     data: dict = field(default_factory=dict)
 
     @property
@@ -61,6 +63,8 @@ def load_system(path) -> SystemResult:
             lowest_omega2=get("lowest_omega2"),
             event_frames=get("event_frames"),
             event_dstrain=get("event_dstrain"),
+            n_events_qualifying=int(getattr(nc, "n_events_qualifying", 0)),
+            first_event_strain=float(getattr(nc, "first_event_strain", np.nan)),
         )
         if r.ok:
             for k in ("T", "T_report", "participation", "rattler_event", "d2min_event", "rearrangers",
@@ -131,6 +135,34 @@ def rank_curves(systems, T_report=None):
     return rows, trows
 
 
+def _first_nonnegative_strain(s) -> float:
+    k = np.flatnonzero(s.shear_stress >= 0)
+    return float(s.strain[k[0]]) if len(k) else float("nan")
+
+
+def event_rate(systems) -> dict:
+    """Ensemble event statistics (issue 14): how often the systems rearrange.
+
+    Non-negligible events are PE drops above the threshold with sigma_xy(t) >= 0
+    at their start. Returns counts, the fraction of systems with none, the mean
+    number per system and per unit strain, and the mean strain of the first.
+    """
+    n = np.array([s.n_events_qualifying for s in systems], dtype=float)
+    first = np.array([s.first_event_strain for s in systems], dtype=float)
+    span = np.array([s.strain[-1] - s.strain[0] for s in systems], dtype=float)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return {
+            "n_systems": len(systems),
+            "events_per_system": mean_sem(n) if len(n) else (np.nan, np.nan, 0),
+            "events_per_strain": float(n.sum() / span.sum()) if len(n) and span.sum() > 0 else np.nan,
+            "fraction_without": float(np.mean(n == 0)) if len(n) else np.nan,
+            "fraction_two_or_more": float(np.mean(n >= 2)) if len(n) else np.nan,
+            "first_event_strain": mean_sem(first[np.isfinite(first)]) if np.isfinite(first).any() else (np.nan, np.nan, 0),
+            "fraction_negative_start": float(np.mean([s.shear_stress[0] < 0 for s in systems])) if systems else np.nan,
+        }
+
+
 def system_rows(systems):
     """One row per system: status, reason, event, omega_C, Spearman, initial stress, event statistics."""
     rows = []
@@ -147,6 +179,9 @@ def system_rows(systems):
             "spearman": s.data.get("spearman", np.nan),
             "initial_shear_stress": s.shear_stress[0],
             "n_events": len(s.event_frames),
+            "n_events_qualifying": s.n_events_qualifying,
+            "first_event_strain": s.first_event_strain,
+            "strain_sigma_nonnegative": _first_nonnegative_strain(s),
             "mean_strain_between_events": ds.mean() if len(ds) else np.nan,
             "n_snapshots": len(s.data["snapshot_frame"]) if s.ok else 0,
         })
@@ -187,5 +222,6 @@ def summarise(analysis_paths, out_dir) -> dict:
         "omega_c": mean_sem(oc) if len(oc) else (np.nan, np.nan, 0),
         "strain_between_events": mean_sem(between) if len(between) else (np.nan, np.nan, 0),
         "spearman": mean_sem(np.array([s.data["spearman"] for s in good])) if good else (np.nan, np.nan, 0),
+        "event_rate": event_rate(systems),
     }
     return {"systems": systems, "stats": stats, "ranks": rows, "t_opt": trows}

@@ -21,15 +21,16 @@ def energy_changes(pe) -> np.ndarray:
 def select_event(pe, shear_stress, require_positive_stress: bool = True, min_frame: int = 0):
     """The selected event: the pair (t, t+1) with the largest energy drop.
 
-    Among the t with ``sigma_xy(t) > 0`` (if ``require_positive_stress``) and
-    ``t >= min_frame``; only drops (dPE < 0) count. Returns t, or None if no
-    frame qualifies. Ties go to the earliest t.
+    Among the t with ``sigma_xy(t) >= 0`` (if ``require_positive_stress``; the
+    paper's wording, "non-negative shear stress at the start of the drop",
+    method.md section 4) and ``t >= min_frame``; only drops (dPE < 0) count.
+    Returns t, or None if no frame qualifies. Ties go to the earliest t.
     """
     d = energy_changes(pe)
     sig = np.asarray(shear_stress, dtype=float)[:-1]
     ok = d < 0
     if require_positive_stress:
-        ok &= sig > 0
+        ok &= sig >= 0
     ok[: max(0, min_frame)] = False
     if not ok.any():
         return None
@@ -37,9 +38,16 @@ def select_event(pe, shear_stress, require_positive_stress: bool = True, min_fra
     return int(np.argmin(cand))
 
 
-def significant_events(pe, threshold: float = EVENT_THRESHOLD) -> np.ndarray:
-    """Frames t whose PE drop ``-dPE(t)`` exceeds ``threshold`` (ascending)."""
-    return np.flatnonzero(-energy_changes(pe) > threshold)
+def significant_events(pe, threshold: float = EVENT_THRESHOLD, shear_stress=None) -> np.ndarray:
+    """Frames t whose PE drop ``-dPE(t)`` exceeds ``threshold`` (ascending).
+
+    With ``shear_stress``, only the t with ``sigma_xy(t) >= 0`` (the drops the
+    event selection may choose).
+    """
+    t = np.flatnonzero(-energy_changes(pe) > threshold)
+    if shear_stress is not None:
+        t = t[np.asarray(shear_stress, dtype=float)[t] >= 0]
+    return t
 
 
 def strain_since_previous(events, strain) -> np.ndarray:

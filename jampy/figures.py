@@ -729,32 +729,68 @@ def _hist_bins(v, lo=None, hi=None):
 def figS1(summary, cfg, shear_paths, out_dir, cache):
     name = "figS1"
     systems = summary.get("systems", [])
-    fig, ax = plt.subplots(figsize=(6.5, 4.2))
-    fig.subplots_adjust(left=0.12, right=0.97, bottom=0.13, top=0.9)
+    thr = cfg.get("analysis", {}).get("event_threshold", 1.1e-5)
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(10, 4.8), gridspec_kw={"width_ratios": [1.6, 1]})
+    fig.subplots_adjust(left=0.08, right=0.97, bottom=0.12, top=0.9, wspace=0.3)
     _panel(ax, "a")
-    rows = [{"seed": s.seed, "status": s.status, "initial_shear_stress": float(s.shear_stress[0])} for s in systems]
-    _csv(out_dir, name, "a_initial_stress", rows, ["seed", "status", "initial_shear_stress"])
-    hcols = ["bin_lo", "bin_hi", "count_analysed", "count_skipped"]
+    _panel(bx, "b")
+    # (a) every stress-strain curve, offset, with its events
+    ccols = ["seed", "status", "offset", "frame", "strain", "shear_stress", "event"]
+    crow = []
     if not systems:
         _no_data(ax, "no systems")
-        _csv(out_dir, name, "a_histogram", [], hcols)
+    else:
+        scale = float(np.nanmedian([np.nanmedian(np.abs(s.shear_stress)) for s in systems])) or 1.0
+        for k, s in enumerate(sorted(systems, key=lambda s: s.seed)):
+            off = 4 * scale * k
+            col = f"C{k % 10}" if s.ok else "0.6"
+            ax.plot(s.strain, s.shear_stress + off, color=col, lw=0.8)
+            ax.axhline(off, color=col, lw=0.3, ls=":")
+            evs = np.flatnonzero((-s.dpe > thr) & (s.shear_stress[:-1] >= 0))
+            ax.plot(s.strain[evs], s.shear_stress[evs] + off, "o", ms=3, color=col, mfc="none")
+            if s.event_frame >= 0:
+                t = s.event_frame
+                ax.plot(s.strain[t], s.shear_stress[t] + off, "*", ms=9, color=col, mec="k", mew=0.5)
+            ax.annotate(f"{s.seed}", (s.strain[-1], s.shear_stress[-1] + off), fontsize=6, xytext=(2, 0),
+                        textcoords="offset points", va="center")
+            marks = {int(t): "event" for t in evs}
+            if s.event_frame >= 0:
+                marks[int(s.event_frame)] = "selected"
+            crow += [{"seed": s.seed, "status": s.status, "offset": off, "frame": f, "strain": float(s.strain[f]),
+                      "shear_stress": float(s.shear_stress[f]), "event": marks.get(f, "")}
+                     for f in range(len(s.strain))]
+        ax.plot([], [], "o", color="k", mfc="none", ms=3, label=f"PE drop > {thr:.2g} at $\\sigma_{{xy}}\\geq 0$")
+        ax.plot([], [], "*", color="k", ms=8, label="selected event")
+        ax.legend(fontsize=7, loc="upper left")
+        ax.set_title(f"Figure S1: stress-strain curves of {len(systems)} systems (offset {4 * scale:.2g} each)",
+                     fontsize=9)
+        _sci_x(ax)
+    ax.set_xlabel(r"strain $\gamma$ [1]")
+    ax.set_ylabel(r"$\sigma_{xy}$ + offset " + UNIT_STRESS)
+    _csv(out_dir, name, "a_stress_strain", crow, ccols)
+    # (b) initial shear stress
+    rows = [{"seed": s.seed, "status": s.status, "initial_shear_stress": float(s.shear_stress[0])} for s in systems]
+    _csv(out_dir, name, "b_initial_stress", rows, ["seed", "status", "initial_shear_stress"])
+    hcols = ["bin_lo", "bin_hi", "count_analysed", "count_skipped"]
+    if not systems:
+        _no_data(bx, "no systems")
+        _csv(out_dir, name, "b_histogram", [], hcols)
     else:
         v = np.array([r["initial_shear_stress"] for r in rows])
         okm = np.array([s.ok for s in systems])
         bins = _hist_bins(v)
         c_ok, _ = np.histogram(v[okm], bins)
         c_sk, _ = np.histogram(v[~okm], bins)
-        ax.stairs(c_ok + c_sk, bins, fill=True, color="0.75", label=f"skipped ({(~okm).sum()})")
-        ax.stairs(c_ok, bins, fill=True, color="C0", label=f"analysed ({okm.sum()})")
-        ax.axvline(0, color="k", lw=0.8, ls="--")
-        ax.legend(fontsize=8)
-        ax.set_title(f"Figure S1: initial shear stress of {len(v)} systems "
-                     f"({int((v < 0).sum())} negative)", fontsize=9)
-        _csv(out_dir, name, "a_histogram", [{"bin_lo": bins[k], "bin_hi": bins[k + 1], "count_analysed": int(c_ok[k]),
+        bx.stairs(c_ok + c_sk, bins, fill=True, color="0.75", label=f"skipped ({(~okm).sum()})")
+        bx.stairs(c_ok, bins, fill=True, color="C0", label=f"analysed ({okm.sum()})")
+        bx.axvline(0, color="k", lw=0.8, ls="--")
+        bx.legend(fontsize=8)
+        bx.set_title(f"initial shear stress ({int((v < 0).sum())} of {len(v)} negative)", fontsize=9)
+        _csv(out_dir, name, "b_histogram", [{"bin_lo": bins[k], "bin_hi": bins[k + 1], "count_analysed": int(c_ok[k]),
                                              "count_skipped": int(c_sk[k])} for k in range(len(c_ok))], hcols)
-    ax.set_xlabel(r"initial shear stress $\sigma_{xy}(\gamma=0)$ " + UNIT_STRESS)
-    ax.set_ylabel("number of systems [1]")
-    ax.yaxis.set_major_locator(MaxNLocator(integer=True))
+    bx.set_xlabel(r"$\sigma_{xy}(\gamma=0)$ " + UNIT_STRESS)
+    bx.set_ylabel("number of systems [1]")
+    bx.yaxis.set_major_locator(MaxNLocator(integer=True))
     _save(fig, out_dir, name)
 
 

@@ -112,7 +112,7 @@ def _captions(summary, cfg, t_rep):
                  "(c) <D2min>(t, t+1) over all particles (plotted at gamma_t) and (d) the lowest "
                  f"{a.get('n_lowest', 4)} non-trivial eigenfrequencies omega = sqrt(omega^2) of the dynamical "
                  "matrix (rattlers removed; red triangles: frames with omega^2 < 0, omega left out). The red band "
-                 "marks the selected event (t, t+1), the largest PE drop with sigma_xy(t) > 0. (e-h) The packing "
+                 "marks the selected event (t, t+1), the largest PE drop with sigma_xy(t) >= 0. (e-h) The packing "
                  "at frame t, disks at true size in the periodic sheared cell, coloured by the participation "
                  "|e_i,C|^2 in the critical mode and by D2min over the event (log colour scale); rattlers grey; "
                  f"the top {n_r} particles of the matching definition outlined. " + shown),
@@ -133,8 +133,11 @@ def _captions(summary, cfg, t_rep):
                  f"{a.get('T_max', 100)} that ranks it highest, chosen per system and snapshot) compared with "
                  "the vibrality rank, for both definitions of the rearranger; (c) the mean optimal horizon "
                  "<T_opt> versus dgamma for both definitions. Bands: SEM over systems."),
-        "figS1": ("Distribution of the initial shear stress sigma_xy(gamma = 0) over all systems (analysed in "
-                  "blue, skipped in grey); isotropically prepared finite packings start with either sign."),
+        "figS1": ("(a) Shear stress sigma_xy versus strain of every system (offset by 4 median |sigma_xy| "
+                  "per system, seed at the right; analysed systems in colour, skipped in grey), with its "
+                  "non-negligible events (PE drop > event threshold at sigma_xy(t) >= 0; dots) and the selected "
+                  "event (star). (b) Distribution of the initial shear stress sigma_xy(gamma = 0) over all "
+                  "systems; isotropically prepared finite packings start with either sign."),
         "figS2": ("<D2min>(t, t+1) versus |dPE(t, t+1)| over every frame pair of every system (filled: PE "
                   "drops, open: rises); the dashed line is the event threshold "
                   f"{_num(a.get('event_threshold', 1.1e-5), 3)} eps, stars the selected events."),
@@ -174,6 +177,25 @@ def write_report(summary, cfg, figures, out_dir):
           f"{_num(a.get('event_threshold', np.nan))} eps, reported horizons T = "
           f"{', '.join(str(t) for t in t_rep)}, T_opt over T = 1..{a.get('T_max', '?')}.",
           ""]
+    er = st.get("event_rate")
+    if er and er["n_systems"]:
+        eps_ = er["events_per_system"]
+        fe = er["first_event_strain"]
+        L += ["### How often the systems rearrange", "",
+              f"- Non-negligible events (PE drop > {_num(a.get('event_threshold', np.nan))} eps with "
+              f"sigma_xy(t) >= 0) per system in gamma <= {_num(shear.get('gamma_final', np.nan))}: "
+              f"{_msn(*eps_)}; {100 * er['fraction_without']:.0f} % of the systems have none, "
+              f"{100 * er['fraction_two_or_more']:.0f} % two or more; rate {_num(er['events_per_strain'], 3)} "
+              "per unit strain.",
+              f"- Strain of the first such event: {_msn(*fe)} (systems with one); "
+              f"{100 * er['fraction_negative_start']:.0f} % of the systems start with sigma_xy < 0.",
+              "- The paper (N = 2500, 100 systems) selects an event in every system, and its window 0.002 is "
+              "the typical strain between the selected event and the previous non-negligible one, so most of "
+              "its systems rearrange at least twice in gamma <= 0.01. Fewer events here mean more stable "
+              "packings than the paper's or a smaller N (see BENCHMARKS.md, rearrangement statistics).",
+              "- Per system: `n_events_qualifying`, `first_event_strain`, `strain_sigma_nonnegative` and the "
+              "reason of a skip in [systems.csv](systems.csv); every stress-strain curve with its events in "
+              "figure S1.", ""]
     if skipped:
         L += ["Skipped systems (not in the event statistics, the rank curves or the snapshots; still in figures "
               "S1 and S2 and in the strain between events):", "",
@@ -211,7 +233,7 @@ def write_report(summary, cfg, figures, out_dir):
     caps = _captions(summary, cfg, t_rep)
     titles = {"fig1": "Figure 1: one system through its event", "fig2": "Figure 2: controllability and modes",
               "fig3": "Figure 3: predictive power at fixed horizons",
-              "fig4": "Figure 4: optimal horizon", "figS1": "Figure S1: initial shear stress",
+              "fig4": "Figure 4: optimal horizon", "figS1": "Figure S1: stress-strain curves and initial shear stress",
               "figS2": "Figure S2: <D2min> versus dPE", "figS3": "Figure S3: Spearman correlation",
               "figS4": "Figure S4: rearrangers 2 to 5"}
     L += ["## Figures", ""]

@@ -76,10 +76,29 @@ def _table_vars(cfg: dict, table_file) -> dict:
     return {"table_file": str(table_file), "table_style": t["style"], "table_n": t["n_points"], "d1": float(d1), "d2": float(d2)}
 
 
+def fire_timestep(cfg: dict, section: str) -> float:
+    """Maximum FIRE time step of a stage: ``<section>.fire_timestep``, else ``fire.timestep``."""
+    dt = cfg[section].get("fire_timestep")
+    return float(cfg["fire"]["timestep"] if dt is None else dt)
+
+
+def _yes(flag: bool) -> str:
+    return "yes" if flag else "no"
+
+
 def _fire_vars(cfg: dict, section: str) -> dict:
     f = cfg["fire"]
     return {
-        "fire_dt": float(f["timestep"]),
+        "fire_dt": fire_timestep(cfg, section),
+        "fire_integrator": f["integrator"],
+        "fire_halfstepback": _yes(f["halfstepback"]),
+        "fire_initialdelay": _yes(f["initialdelay"]),
+        "fire_delaystep": f["delaystep"],
+        "fire_dtgrow": float(f["dtgrow"]),
+        "fire_dtshrink": float(f["dtshrink"]),
+        "fire_alpha0": float(f["alpha0"]),
+        "fire_alphashrink": float(f["alphashrink"]),
+        "fire_dmax": float(f["dmax"]),
         "fire_tmax": float(f["tmax"]),
         "fire_tmin": float(f["tmin"]),
         "fire_vdfmax": f["vdfmax"],

@@ -17,6 +17,23 @@ def test_select_event_largest_drop_with_positive_stress():
     assert events.select_event(np.arange(5.0), np.ones(5)) is None  # no drop at all
 
 
+def test_select_event_zero_stress_qualifies():
+    """The paper's rule is sigma_xy(t) >= 0: a drop starting at exactly zero stress counts."""
+    pe = np.array([1.0, 0.4, 0.5, 0.45])
+    sig = np.array([0.0, -1.0, 0.2, 0.1])
+    assert events.select_event(pe, sig) == 0
+    sig[0] = -1e-300  # the smallest negative stress does not
+    assert events.select_event(pe, sig) == 2
+
+
+def test_significant_events_stress_filter():
+    pe = np.array([0.0, -1e-4, -2e-4, -3e-4])  # three drops of 1e-4
+    sig = np.array([-1e-3, 0.0, 2e-3, 1.0])
+    np.testing.assert_array_equal(events.significant_events(pe), [0, 1, 2])
+    np.testing.assert_array_equal(events.significant_events(pe, shear_stress=sig), [1, 2])
+    np.testing.assert_array_equal(events.significant_events(pe, threshold=2e-4, shear_stress=sig), [])
+
+
 def test_significant_events_and_intervals():
     strain = np.arange(10) * 1e-5
     pe = np.cumsum(np.r_[0, np.full(9, 1e-6)])
@@ -60,6 +77,6 @@ def test_select_event_matches_brute_force(seed):
     best, t_best = 0.0, None
     for t in range(49):
         d = pe[t + 1] - pe[t]
-        if sig[t] > 0 and d < best:
+        if sig[t] >= 0 and d < best:
             best, t_best = d, t
     assert events.select_event(pe, sig) == t_best

@@ -67,7 +67,7 @@ def synthetic_system(seed, n, n_frames, ok, rng, event_frame=None, negative_star
     low = np.sort(rng.uniform(1e-4, 0.05, (n_frames, 4)), axis=1)
     low[t, 0] = -1e-6  # one unstable frame, to exercise the negative-omega marks
     r = SystemResult(path=Path(f"/nonexistent/seed{seed}/analysis.nc"), seed=seed,
-                     status="ok" if ok else "skipped", reason="" if ok else "no PE drop with sigma_xy(t) > 0",
+                     status="ok" if ok else "skipped", reason="" if ok else "no PE drop with sigma_xy(t) >= 0",
                      event_frame=t if ok else -1, strain=g, shear_stress=sigma, potential_energy=pe, dpe=dpe,
                      d2min_mean=10 ** rng.uniform(-7, -2, n_frames - 1), lowest_omega2=low,
                      event_frames=np.array([3, t]), event_dstrain=np.array([np.nan, g[t] - g[3]]))
@@ -230,8 +230,19 @@ def test_synthetic_series_and_snapshot_csvs(synthetic):
     dos = read_csv(out / "fig2_b_dos.csv")
     n_modes = sum(len(s.data["omega2_event"]) - 2 for s in summary["systems"] if s.ok)
     assert sum(int(r["count"]) for r in dos) == n_modes
-    s1 = read_csv(out / "figS1_a_initial_stress.csv")
+    s1 = read_csv(out / "figS1_b_initial_stress.csv")
     assert len(s1) == len(summary["systems"])
+    curves = read_csv(out / "figS1_a_stress_strain.csv")
+    assert len(curves) == sum(len(s.strain) for s in summary["systems"])
+    selected = {(int(r["seed"]), int(r["frame"])) for r in curves if r["event"] == "selected"}
+    assert selected == {(s.seed, s.event_frame) for s in summary["systems"] if s.ok}
+    thr = CFG["analysis"]["event_threshold"]
+    for s in summary["systems"]:  # every non-negligible drop at sigma_xy >= 0 is marked, and nothing else
+        marked = {int(r["frame"]) for r in curves if int(r["seed"]) == s.seed and r["event"]}
+        expect = set(np.flatnonzero((-s.dpe > thr) & (s.shear_stress[:-1] >= 0)).tolist())
+        if s.ok:
+            expect.add(s.event_frame)
+        assert marked == expect
     s2 = read_csv(out / "figS2_a_d2min_vs_dpe.csv")
     assert len(s2) == sum(len(s.dpe) for s in summary["systems"])
 
@@ -242,7 +253,7 @@ def test_synthetic_report(synthetic):
     for name in names:
         assert f"({name}.png)" in text
     assert "skipped: **1**" in text
-    assert "| 3 |" in text and "no PE drop with sigma_xy(t) > 0" in text
+    assert "| 3 |" in text and "no PE drop with sigma_xy(t) >= 0" in text
     assert figures.NO_EVENT not in text.split("## Figures")[0]
     from jampy.config import config_hash
 

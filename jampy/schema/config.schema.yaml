@@ -77,6 +77,11 @@ properties:
         exclusiveMinimum: 0
         default: 1.0e-10
         description: FIRE convergence, energy change per particle between two tests (eps). Paper 1e-10.
+      fire_timestep:
+        type: [number, "null"]
+        exclusiveMinimum: 0
+        default: null
+        description: Maximum FIRE time step of the compression (time units); null uses fire.timestep. Paper 0.005.
   shear:
     type: object
     additionalProperties: false
@@ -101,6 +106,11 @@ properties:
         exclusiveMinimum: 0
         default: 1.0e-10
         description: FIRE convergence, energy change per particle between two tests (eps). Paper 1e-10.
+      fire_timestep:
+        type: [number, "null"]
+        exclusiveMinimum: 0
+        default: null
+        description: Maximum FIRE time step of the AQS shear (time units); null uses fire.timestep. Paper 0.005.
   fire:
     type: object
     additionalProperties: false
@@ -122,9 +132,54 @@ properties:
         description: Ratio of the smallest to the initial FIRE time step (LAMMPS min_modify tmin).
       vdfmax:
         type: integer
-        minimum: 1
+        minimum: 0
         default: 2000
-        description: FIRE gives up after this many consecutive uphill (P < 0) iterations (LAMMPS min_modify vdfmax).
+        description: FIRE gives up after this many consecutive uphill (P < 0) iterations (LAMMPS min_modify vdfmax); 0 never gives up (HOOMD-blue).
+      integrator:
+        enum: [eulerimplicit, verlet, leapfrog, eulerexplicit]
+        default: eulerimplicit
+        description: "FIRE's MD integrator (LAMMPS min_modify integrator): eulerimplicit is FIRE 2.0 (Guenole et al. 2020); verlet is the velocity-Verlet FIRE of Bitzek et al. 2006 and of HOOMD-blue, the paper's code."
+      halfstepback:
+        type: boolean
+        default: true
+        description: "FIRE 2.0's half step back of the positions after an uphill (P < 0) step (LAMMPS min_modify halfstepback); HOOMD-blue: false."
+      initialdelay:
+        type: boolean
+        default: true
+        description: "Delay time-step growth and shrinking by delaystep iterations at the start of each minimisation (LAMMPS min_modify initialdelay); HOOMD-blue: false."
+      delaystep:
+        type: integer
+        minimum: 0
+        default: 20
+        description: "Downhill (P > 0) iterations before the time step may grow and alpha shrink (LAMMPS delaystep, FIRE's N_min); HOOMD-blue 5."
+      dtgrow:
+        type: number
+        exclusiveMinimum: 1
+        default: 1.1
+        description: Time-step growth factor after delaystep downhill iterations (LAMMPS dtgrow, FIRE's f_inc). HOOMD-blue 1.1.
+      dtshrink:
+        type: number
+        exclusiveMinimum: 0
+        exclusiveMaximum: 1
+        default: 0.5
+        description: Time-step factor after an uphill iteration (LAMMPS dtshrink, FIRE's f_dec). HOOMD-blue 0.5.
+      alpha0:
+        type: number
+        exclusiveMinimum: 0
+        exclusiveMaximum: 1
+        default: 0.25
+        description: Initial (and reset) velocity-mixing parameter alpha (LAMMPS alpha0, FIRE's alpha_start). HOOMD-blue 0.1.
+      alphashrink:
+        type: number
+        exclusiveMinimum: 0
+        exclusiveMaximum: 1
+        default: 0.99
+        description: Factor on alpha after delaystep downhill iterations (LAMMPS alphashrink, FIRE's f_alpha). HOOMD-blue 0.99.
+      dmax:
+        type: number
+        exclusiveMinimum: 0
+        default: 0.1
+        description: "Largest displacement of any particle in one FIRE iteration (length; LAMMPS min_modify dmax); HOOMD-blue has no such cap (use a large value)."
       check_interval:
         type: integer
         minimum: 1
@@ -222,8 +277,8 @@ properties:
         description: PE drop (eps) of a non-negligible rearrangement. Paper 1.1e-5.
       require_significant_event:
         type: boolean
-        default: true
-        description: Skip (and list) a system whose largest PE drop with sigma_xy(t) > 0 is below event_threshold.
+        default: false
+        description: "false (the paper): every system with any PE drop at sigma_xy(t) >= 0 has a selected event, the largest such drop, however small; true: skip (and list) a system whose largest such drop is not above event_threshold."
       d2min_cutoff:
         type: number
         exclusiveMinimum: 0
