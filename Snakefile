@@ -2,9 +2,12 @@
 #   snakemake --cores 2                                   # default config.yaml
 #   snakemake --cores 2 --configfile tests/config/tiny.yaml
 #   snakemake --profile profiles/slurm --configfile config/paper.yaml
+import os
+
 from jampy import config as jconfig
 
-configfile: "config.yaml"
+# config.yaml next to this Snakefile, so that `snakemake -s <repo>/Snakefile -d <elsewhere>` works
+configfile: os.path.join(workflow.basedir, "config.yaml")
 
 # Validate before anything runs: every error names its key.
 CFG = jconfig.validate(config, ensemble=True)

@@ -24,9 +24,10 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from jampy import config as jconfig  # noqa: E402
-from jampy import simulation, trajectory  # noqa: E402
-from jampy.box import Box  # noqa: E402
-from jampy.rattlers import find_rattlers  # noqa: E402
+from jampy.simulate import runner as simulation
+from jampy.io import shear_nc as trajectory  # noqa: E402
+from jampy.geometry.box import Box  # noqa: E402
+from jampy.physics.rattlers import find_rattlers  # noqa: E402
 
 SCRATCH = Path(os.environ.get("JAMPY_BENCH_SCRATCH", ROOT / "benchmarks" / "out"))
 
@@ -135,7 +136,7 @@ def loop_time(lammps_log) -> float:
 
 def run_script(script: Path, variables: dict, lammps_log) -> float:
     """Run a LAMMPS script that is not in lammps_inputs/ (benchmark variants)."""
-    from jampy import lammps_env
+    from jampy.simulate import lammps_env
 
     cmd = lammps_env.lmp_command(1) + ["-in", str(script), "-log", str(lammps_log), "-nocite",
                                        "-var", "inputs", str(simulation.inputs_dir())]
@@ -183,7 +184,7 @@ def diameters_of(types, cfg):
 
 def packing_stats(path, cfg) -> dict:
     """phi, pressure (numpy), non-rattler mean contact number z, rattler fraction."""
-    from jampy import hessian
+    from jampy.physics import hessian
 
     x, t, box = read_data(path)
     d = diameters_of(t, cfg)

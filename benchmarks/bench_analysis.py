@@ -47,23 +47,23 @@ from scipy.optimize import minimize
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
-from jampy.box import Box  # noqa: E402
-from jampy.controllability import (  # noqa: E402
+from jampy.geometry.box import Box  # noqa: E402
+from jampy.physics.controllability import (  # noqa: E402
     average_controllability,
     average_controllability_sumrule,
     normalised_rank,
     pinv_diagonal,
     vibrality,
 )
-from jampy.hessian import dynamical_matrix, energy, forces, virial_stress  # noqa: E402
-from jampy.modes import (  # noqa: E402
+from jampy.physics.hessian import dynamical_matrix, energy, forces, virial_stress  # noqa: E402
+from jampy.physics.modes import (  # noqa: E402
     DEFAULT_DRIVER,
     classify_modes,
     normal_modes,
     spectral_scale,
     translation_vectors,
 )
-from jampy.rattlers import find_rattlers  # noqa: E402
+from jampy.physics.rattlers import find_rattlers  # noqa: E402
 
 P_TARGET = 0.02
 T_VALUES = np.arange(1, 101, dtype=float)
@@ -234,7 +234,7 @@ def main(argv=None):
     eig_med, frame_med = float(np.median(t_eig)), float(np.median(t_frame))
     w, V = normal_modes(D)
 
-    from jampy.modes import _check_symmetric, _finish  # the non-LAPACK parts of normal_modes
+    from jampy.physics.modes import _check_symmetric, _finish  # the non-LAPACK parts of normal_modes
 
     r5 = max(5, reps)
     steps = {

@@ -28,8 +28,9 @@ import time  # noqa: E402
 import numpy as np  # noqa: E402
 
 from _common import cached_packing, diameters_of, machine_summary, make_cfg, read_data, table_md, workdir  # noqa: E402
-from jampy import lammps_env, simulation  # noqa: E402
-from jampy.table import TableSpec, pair_commands, write_table  # noqa: E402
+from jampy.simulate import lammps_env
+from jampy.simulate import runner as simulation  # noqa: E402
+from jampy.simulate.table import TableSpec, pair_commands, write_table  # noqa: E402
 
 F_TOL, E_TOL, CHECK, ROUNDS = 1e-8, 1e-10, 100, 5
 DTMAX, TMAX, TMIN = 0.05, 10.0, 0.02

@@ -23,9 +23,11 @@ import time
 import numpy as np
 
 from _common import cached_packing, diameters_of, machine_summary, make_cfg, read_data, table_md, workdir
-from jampy import hessian, lammps_env, potential
-from jampy.neighbors import contacts
-from jampy.table import TableSpec, pair_commands, write_table
+from jampy.physics import hessian
+from jampy.simulate import lammps_env
+from jampy.physics import potential
+from jampy.geometry.neighbors import contacts
+from jampy.simulate.table import TableSpec, pair_commands, write_table
 
 FIRE = ["min_style fire", "min_modify integrator eulerimplicit tmax 10.0 tmin 0.02 vdfmax 2000 halfstepback yes",
         "timestep 0.005"]
@@ -129,7 +131,7 @@ def main():
     i, j, dr, r, s = contacts(x, d, box)
     key = i * N + j
     o = np.argsort(key)
-    from jampy.potential import energy
+    from jampy.physics.potential import energy
     ref = {"key": key, "key_sorted": key[o], "r_sorted": r[o], "s_sorted": s[o], "f": hessian.forces(x, d, box),
            "pe": float(np.sum(energy(r, s)))}
     ov = 1 - r / s

@@ -1,8 +1,19 @@
 """jampy: jammed 2D Hertzian packings, AQS shear, and rearrangement prediction.
 
-The simulation half drives LAMMPS (``lammps_inputs/``) through Snakemake; the
-analysis half (this package) computes D2min, rattlers, the dynamical matrix,
-its normal modes, vibrality and per-particle average controllability.
+The package follows the pipeline; each layer imports only the layers below it
+(checked by tests/test_architecture.py):
+
+=====================  ==========================================================
+``jampy.config``       the configuration: schema validation, defaults, hashes
+``jampy.log``          the one progress-log format of every job
+``jampy.geometry``     periodic sheared box, neighbour search
+``jampy.physics``      potential, Hessian, rattlers, D2min, modes, controllability
+``jampy.io``           LAMMPS dumps, ``shear.nc``, ``analysis.nc``
+``jampy.simulate``     Hertzian table, LAMMPS runtime, create/compress/shear
+``jampy.pipeline``     one frame, events, one system, the ensemble
+``jampy.report``       figures and ``report.md``
+``jampy.cli``          the ``jampy`` command (what the Snakemake rules call)
+=====================  ==========================================================
 """
 
 __version__ = "0.1.0"

@@ -14,7 +14,10 @@ import sys
 import time
 from pathlib import Path
 
-from . import config as jconfig
+import numpy as np
+
+from jampy import config as jconfig
+from jampy.log import job_logger
 
 
 def _load_cfg(args) -> dict:
@@ -46,15 +49,44 @@ def cmd_validate(args):
         jconfig.write_resolved(cfg, args.resolved)
 
 
+def cmd_resolve_config(args):
+    jconfig.write_resolved(_load_cfg(args), args.out)
+
+
+def cmd_lammps_command(args):
+    """Print the full ``lmp`` command line of one stage of one system, for running it by hand."""
+    import shlex
+
+    from jampy.simulate import runner as sim
+
+    cfg = _load_cfg(args)
+    if args.stage == "create":
+        v, script = sim.create_variables(cfg, args.seed, args.table, "initial.data"), "create.lmp"
+    elif args.stage == "compress":
+        v, script = sim.compress_variables(cfg, args.seed, args.table, "initial.data", "jammed.data",
+                                           "compress.tsv"), "compress.lmp"
+    else:
+        v, script = sim.shear_variables(cfg, args.seed, args.table, "jammed.data", "shear.dump",
+                                        "shear.tsv"), "shear.lmp"
+    import os
+
+    from jampy.simulate import lammps_env
+
+    env = lammps_env.lmp_environment()
+    extra = [f"{k}={env[k]}" for k in sorted(env) if os.environ.get(k) != env[k]]  # what the wheel's lmp needs
+    cmd = sim.lammps_command(script, v, f"{args.stage}.lammps.log", args.ranks)
+    print(shlex.join((["env", *extra] if extra else []) + cmd))
+
+
 def cmd_table(args):
-    from .simulation import make_table
+    from jampy.simulate.runner import make_table
 
     cfg = _load_cfg(args)
     make_table(cfg, args.out)
 
 
 def cmd_create(args):
-    from . import simulation as sim
+    from jampy.simulate import runner as sim
 
     cfg = _load_cfg(args)
     with _open_log(args.log) as log:
@@ -62,7 +94,7 @@ def cmd_create(args):
 
 
 def cmd_compress(args):
-    from . import simulation as sim
+    from jampy.simulate import runner as sim
 
     cfg = _load_cfg(args)
     with _open_log(args.log) as log:
@@ -71,8 +103,8 @@ def cmd_compress(args):
 
 
 def cmd_shear(args):
-    from . import simulation as sim
-    from .trajectory import write_shear_netcdf
+    from jampy.simulate import runner as sim
+    from jampy.io.shear_nc import write_shear_netcdf
 
     cfg = _load_cfg(args)
     with _open_log(args.log) as log:
@@ -81,8 +113,106 @@ def cmd_shear(args):
         t0 = time.perf_counter()
         n = write_shear_netcdf(args.nc, args.dump, args.record, cfg["system"]["diameters"],
                                attrs=sim.provenance(cfg, args.seed))
-        print(f"[{time.strftime('%H:%M:%S')}] wrote {args.nc}: {n} frames in {time.perf_counter() - t0:.1f} s",
-              file=log, flush=True)
+        job_logger(log, f"seed{args.seed} shear").info("wrote %s: %d frames in %.1f s", args.nc, n,
+                                                        time.perf_counter() - t0)
+
+
+
+def cmd_analyse(args):
+    from jampy.pipeline.system import analyse_system
+
+    cfg = _load_cfg(args)
+    with _open_log(args.log) as log:
+        s = analyse_system(args.nc, cfg, args.out, log=log, label=Path(args.nc).parent.name)
+        print(json.dumps(s), file=log, flush=True)
+
+
+def cmd_report(args):
+    from jampy.pipeline import ensemble
+
+    cfg = _load_cfg(args)
+    out = Path(args.out_dir)
+    with _open_log(args.log) as log:
+        t0 = time.perf_counter()
+        summary = ensemble.summarise(args.analysis, out)
+        lg = job_logger(log, "report")
+        lg.info(f"ensemble statistics of {len(args.analysis)} systems "
+                f"({summary['stats']['n_ok']} analysed) in {time.perf_counter() - t0:.1f} s")
+        from jampy.report import figures
+        from jampy.report import markdown as report
+
+        shear = {int(Path(p).parent.name.removeprefix("seed")): p for p in (args.shear or [])}
+        figs = figures.make_all(summary, cfg, shear, out)
+        lg.info(f"{len(figs)} figures")
+        report.write_report(summary, cfg, figs, out)
+        lg.info(f"wrote {out / 'report.md'}")
+
+
+def cmd_frame(args):
+    """One frame end to end, from shear.nc or any LAMMPS dump with a box."""
+    from jampy.pipeline.frame import analyse_frame
+    from jampy.config import ConfigError
+
+    path = Path(args.input)
+    if path.suffix == ".nc":
+        from jampy.io.shear_nc import ShearTrajectory
+
+        with ShearTrajectory(path) as tr:
+            if not -tr.n_frames <= args.frame < tr.n_frames:
+                raise ConfigError(f"--frame {args.frame}: {path} has {tr.n_frames} frames")
+            pos, box = tr.frame(args.frame)
+            diam = tr.diameters
+    else:
+        from jampy.io.dump import read_frames
+
+        frs = read_frames(path)
+        if not -len(frs) <= args.frame < len(frs):
+            raise ConfigError(f"--frame {args.frame}: {path} has {len(frs)} frames")
+        fr = frs[args.frame]
+        pos, box = fr.positions, fr.box
+        d = np.asarray(args.diameters, dtype=float)
+        if fr.types.max() > len(d):
+            raise ConfigError(f"--diameters {args.diameters}: dump has types up to {fr.types.max()}")
+        diam = d[fr.types - 1]
+    T = np.arange(1, args.T_max + 1, dtype=float)
+    t0 = time.perf_counter()
+    fa = analyse_frame(pos, diam, box, T)
+    dt = time.perf_counter() - t0
+    np.savez_compressed(args.out, rattlers=fa.rattlers, omega2=fa.omega2, c=fa.c, vibrality=fa.vibrality, T=T,
+                        positions=pos, diameters=diam, box=[box.lx, box.ly, box.xy])
+    nontriv = np.sort(fa.omega2)[2:4]
+    print(f"{path} frame {args.frame}: N = {len(pos)}, {fa.rattlers.sum()} rattlers, lowest non-trivial omega^2 "
+          f"{nontriv}, {fa.n_unstable} negative modes; {dt:.2f} s; wrote {args.out}")
+
+
+def add_analysis_subcommands(sub):
+    def cfg_args(q):
+        g = q.add_mutually_exclusive_group(required=True)
+        g.add_argument("--config")
+        g.add_argument("--config-json")
+
+    q = sub.add_parser("analyse", help="per-system analysis of shear.nc -> analysis.nc")
+    cfg_args(q)
+    q.add_argument("--nc", required=True, help="shear.nc of one system")
+    q.add_argument("--out", required=True, help="analysis.nc written")
+    q.add_argument("--log")
+    q.set_defaults(func=cmd_analyse)
+
+    q = sub.add_parser("report", help="ensemble statistics, figures and report from analysis.nc files")
+    cfg_args(q)
+    q.add_argument("--analysis", nargs="+", required=True)
+    q.add_argument("--shear", nargs="*", help="shear.nc files (for snapshot figures)")
+    q.add_argument("--out-dir", required=True)
+    q.add_argument("--log")
+    q.set_defaults(func=cmd_report)
+
+    q = sub.add_parser("frame", help="analyse one frame (rattlers, Hessian, modes, vibrality, c_i(T))")
+    q.add_argument("input", help="shear.nc or a LAMMPS text dump")
+    q.add_argument("--frame", type=int, default=0)
+    q.add_argument("--diameters", type=float, nargs="+", default=[1.0, 1.4], help="per LAMMPS type (dumps)")
+    q.add_argument("--T-max", type=int, default=100)
+    q.add_argument("--out", required=True, help=".npz written")
+    q.set_defaults(func=cmd_frame)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -96,6 +226,19 @@ def build_parser() -> argparse.ArgumentParser:
 
     q = sub.add_parser("config-doc", help="print the configuration keys as a Markdown table")
     q.set_defaults(func=lambda a: print(jconfig.markdown_table()))
+
+    q = sub.add_parser("resolve-config", help="write the validated configuration with every default filled in")
+    _add_cfg(q)
+    q.add_argument("--out", required=True, help="YAML file written")
+    q.set_defaults(func=cmd_resolve_config)
+
+    q = sub.add_parser("lammps-command", help="print the lmp command line of one stage (to run it by hand)")
+    _add_cfg(q)
+    q.add_argument("stage", choices=["create", "compress", "shear"], help="which LAMMPS script")
+    q.add_argument("--seed", type=int, default=1, help="system seed (default 1)")
+    q.add_argument("--table", default="hertz.table", help="table file written by 'jampy table'")
+    q.add_argument("--ranks", type=int, default=1, help="MPI ranks")
+    q.set_defaults(func=cmd_lammps_command)
 
     q = sub.add_parser("table", help="write the Hertzian pair_style table file")
     _add_cfg(q)
@@ -127,12 +270,7 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--nc", required=True, help="netCDF4 (AMBER) trajectory written")
     q.set_defaults(func=cmd_shear)
 
-    try:
-        from . import cli_analysis
-
-        cli_analysis.add_subcommands(sub)
-    except ImportError:
-        pass
+    add_analysis_subcommands(sub)
     return p
 
 
@@ -144,7 +282,7 @@ def main(argv=None):
         print(f"jampy: {exc}", file=sys.stderr)
         return 2
     except Exception as exc:  # LammpsError and friends: one clear line, non-zero status
-        from .simulation import LammpsError
+        from jampy.simulate.runner import LammpsError
 
         if isinstance(exc, (LammpsError, FileNotFoundError, ValueError)):
             print(f"jampy: error: {exc}", file=sys.stderr)

@@ -22,7 +22,13 @@ SIMULATION_SECTIONS = ("system", "compression", "shear", "fire", "table")
 #: system keys that choose the ensemble, not a system: per-system jobs never see them
 ENSEMBLE_SYSTEM_KEYS = ("n_systems", "seed_start")
 #: keys that may change in an existing run: they do not change any computed system
-ENSEMBLE_KEYS = (*(f"system.{k}" for k in ENSEMBLE_SYSTEM_KEYS), "fire.on_unconverged")
+ENSEMBLE_KEYS = tuple(f"system.{k}" for k in ENSEMBLE_SYSTEM_KEYS)
+#: what a per-system analysis job receives (its Snakemake params); simulation jobs get
+#: ``("run_name", *SIMULATION_SECTIONS)``
+JOB_SECTIONS = ("run_name", *SIMULATION_SECTIONS, "analysis")
+#: keys that never change a computed result, left out of the jobs' params: the ensemble
+#: keys (which systems exist) and the MPI rank count (passed to LAMMPS as the rule's threads)
+NON_RESULT_KEYS = (*ENSEMBLE_KEYS, "lammps.mpi_ranks")
 
 
 class ConfigError(ValueError):
@@ -96,6 +102,18 @@ def _semantic_errors(cfg: dict) -> list[str]:
     return msgs
 
 
+def _analysis_errors(a: dict, cfg: dict) -> list[str]:
+    """Checks of the ``analysis`` section that relate keys (the schema checks each key alone)."""
+    msgs = []
+    bad = [t for t in a["T_report"] if not 1 <= t <= a["T_max"]]
+    if bad:
+        msgs.append(f"config key 'analysis.T_report': {bad} outside 1 .. analysis.T_max = {a['T_max']}")
+    n = cfg.get("system", {}).get("n_particles")
+    if n is not None and a["n_rearrangers"] > n:
+        msgs.append(f"config key 'analysis.n_rearrangers': {a['n_rearrangers']} exceeds N = {n}")
+    return msgs
+
+
 def validate(cfg: dict, ensemble: bool = False) -> dict:
     """Validate a configuration and return a copy with all defaults filled in.
 
@@ -118,12 +136,7 @@ def validate(cfg: dict, ensemble: bool = False) -> dict:
         if ensemble and "n_systems" not in cfg["system"]:
             msgs.append("config key 'system.n_systems': required (the number of systems in the ensemble)")
     if not msgs:
-        from . import analysis_config
-
-        try:
-            cfg["analysis"] = analysis_config.validate(cfg["analysis"], cfg)
-        except ConfigError as exc:
-            msgs.append(str(exc))
+        msgs = _analysis_errors(cfg["analysis"], cfg)
     if msgs:
         raise ConfigError("invalid configuration:\n  " + "\n  ".join(msgs))
     return cfg
@@ -166,6 +179,19 @@ def per_system(cfg: dict) -> dict:
     """The configuration a per-system job sees: without the ensemble keys n_systems, seed_start."""
     out = dict(cfg)
     out["system"] = {k: v for k, v in cfg["system"].items() if k not in ENSEMBLE_SYSTEM_KEYS}
+    return out
+
+
+def job_config(cfg: dict, sections=None) -> dict:
+    """What a job is given (and what Snakemake compares to decide a rerun): ``sections`` of ``cfg``
+    (default :data:`JOB_SECTIONS`) without the :data:`NON_RESULT_KEYS`."""
+    part = {k: cfg[k] for k in (sections or JOB_SECTIONS) if k in cfg}
+    out = {}
+    for sec, val in part.items():
+        if isinstance(val, dict):
+            out[sec] = {k: v for k, v in val.items() if f"{sec}.{k}" not in NON_RESULT_KEYS}
+        else:
+            out[sec] = val
     return out
 
 

@@ -1,6 +1,6 @@
 # Analysis rules: per-system analysis (events, modes, controllability) -> ensemble report.
 
-FIGURES = ["fig1", "fig2", "fig3", "fig4", "figS1", "figS2", "figS3", "figS4"]
+from jampy.report.figures import FIGURES
 
 
 rule analyse_system:
@@ -16,6 +16,8 @@ rule analyse_system:
     benchmark:
         f"{RES}/benchmarks/analyse_system/seed{{seed}}.tsv"
     threads: 1
+    conda:
+        CONDA_ENV
     shell:
         "OMP_NUM_THREADS={threads} OPENBLAS_NUM_THREADS={threads} "
         "jampy analyse --config-json {params.cfg} --nc {input.nc} --out {output} --log {log}"
@@ -34,11 +36,14 @@ rule report:
         figures=expand(f"{RES}/report/{{fig}}.png", fig=FIGURES),
     params:
         cfg=cfg_json(),
+        out_dir=lambda wildcards, output: os.path.dirname(output.report),
     log:
         f"{RES}/logs/report.log",
     benchmark:
         f"{RES}/benchmarks/report.tsv"
     threads: 1
+    conda:
+        CONDA_ENV
     shell:
         "jampy report --config-json {params.cfg} --analysis {input.analysis} --shear {input.shear} "
-        "--out-dir {RES}/report --log {log}"
+        "--out-dir {params.out_dir} --log {log}"

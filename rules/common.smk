@@ -1,35 +1,19 @@
-# Helpers shared by the rules: the configuration passed to the jampy CLI.
+# Shared helpers of the rules (no rules here): the configuration passed to the jampy CLI.
 import json
 import shlex
 
-SIM_KEYS = ("run_name", "system", "compression", "shear", "fire", "table", "lammps")
+# what a per-system simulation job depends on; one list, owned by jampy.config
+SIM_KEYS = ("run_name", *jconfig.SIMULATION_SECTIONS)
+RANKS = CFG["lammps"]["mpi_ranks"]
+CONDA_ENV = "../envs/jampy.yaml"
 
 
 def cfg_json(keys=None):
-    """The validated configuration (or some of its sections), shell-quoted JSON.
+    """The validated configuration a job needs (or some of its sections), shell-quoted JSON.
 
-    Passed as params so that Snakemake reruns a rule when its part changes.
-    The ensemble keys (n_systems, seed_start) are left out: growing the
-    ensemble must not rerun the systems already computed.
+    Passed as params so that Snakemake reruns a rule when its part changes. Keys
+    that do not change computed results are left out (jampy.config.job_config):
+    growing the ensemble or changing the MPI rank count must not rerun the systems
+    already computed.
     """
-    part = jconfig.per_system(CFG if keys is None else {k: CFG[k] for k in keys})
-    return shlex.quote(json.dumps(part, sort_keys=True))
-
-
-RANKS = CFG["lammps"]["mpi_ranks"]
-
-
-rule run_config:
-    """The resolved configuration (defaults filled in): the run's provenance."""
-    output:
-        f"{RES}/config.yaml",
-    params:
-        cfg=shlex.quote(json.dumps(CFG, sort_keys=True)),
-    log:
-        f"{RES}/logs/run_config.log",
-    benchmark:
-        f"{RES}/benchmarks/run_config.tsv"
-    threads: 1
-    shell:
-        "python -c 'import json,sys; from jampy import config as c; "
-        "c.write_resolved(c.validate(json.loads(sys.argv[1])), sys.argv[2])' {params.cfg} {output} > {log} 2>&1"
+    return shlex.quote(json.dumps(jconfig.job_config(CFG, keys), sort_keys=True))

@@ -1,4 +1,21 @@
-# Simulation rules: Hertzian table -> random packing -> compression -> AQS shear (+ shear.nc).
+# Simulation rules: resolved config, Hertzian table -> random packing -> compression -> AQS shear (+ shear.nc).
+
+
+rule run_config:
+    """The resolved configuration (defaults filled in): the run's provenance."""
+    output:
+        f"{RES}/config.yaml",
+    params:
+        cfg=shlex.quote(json.dumps(CFG, sort_keys=True)),
+    log:
+        f"{RES}/logs/run_config.log",
+    benchmark:
+        f"{RES}/benchmarks/run_config.tsv"
+    threads: 1
+    conda:
+        CONDA_ENV
+    shell:
+        "jampy resolve-config --config-json {params.cfg} --out {output} > {log} 2>&1"
 
 
 rule table:
@@ -6,12 +23,14 @@ rule table:
     output:
         f"{RES}/hertz.table",
     params:
-        cfg=cfg_json(("run_name", "system", "table", "compression", "shear", "fire")),
+        cfg=cfg_json(SIM_KEYS),
     log:
         f"{RES}/logs/table.log",
     benchmark:
         f"{RES}/benchmarks/table.tsv"
     threads: 1
+    conda:
+        CONDA_ENV
     shell:
         "jampy table --config-json {params.cfg} --out {output} > {log} 2>&1"
 
@@ -30,6 +49,8 @@ rule prepare:
     benchmark:
         f"{RES}/benchmarks/prepare/seed{{seed}}.tsv"
     threads: 1
+    conda:
+        CONDA_ENV
     shell:
         "jampy create --config-json {params.cfg} --seed {wildcards.seed} --table {input.table} "
         "--out {output.data} --lammps-log {output.lammps_log} --log {log}"
@@ -51,6 +72,8 @@ rule jam:
     benchmark:
         f"{RES}/benchmarks/jam/seed{{seed}}.tsv"
     threads: RANKS
+    conda:
+        CONDA_ENV
     shell:
         "jampy compress --config-json {params.cfg} --seed {wildcards.seed} --table {input.table} "
         "--data-in {input.data} --out {output.data} --record {output.record} "
@@ -74,6 +97,8 @@ rule shear:
     benchmark:
         f"{RES}/benchmarks/shear/seed{{seed}}.tsv"
     threads: RANKS
+    conda:
+        CONDA_ENV
     shell:
         "jampy shear --config-json {params.cfg} --seed {wildcards.seed} --table {input.table} "
         "--data-in {input.data} --dump {output.dump} --record {output.record} --nc {output.nc} "

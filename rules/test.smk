@@ -11,5 +11,7 @@ rule test:
     benchmark:
         "results/tiny_tests_benchmark.tsv"
     threads: 2
+    conda:
+        CONDA_ENV
     shell:
         "python -m pytest -q -p no:cacheprovider tests/test_simulation.py > {log} 2>&1"

@@ -1,6 +1,6 @@
 """Small periodic spring networks and reference linear algebra for the tests.
 
-Independent of jampy.hessian: the dynamical matrix of central-force springs
+Independent of jampy.physics.hessian: the dynamical matrix of central-force springs
 ``U = k/2 (r - r0)^2`` is assembled here from its 2x2 pair blocks
 ``K = U'' n n^T + (U'/r)(I - n n^T)``, so its rows sum to zero and the two
 uniform translations are exact zero modes (periodic box, no walls).

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pytest
 
-from jampy.box import Box
+from jampy.geometry.box import Box
 
 FIXTURE_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "fixtures")
 
@@ -104,19 +104,34 @@ def jammed_packing(request):
 import shutil  # noqa: E402
 import subprocess  # noqa: E402
 
-from _tiny import ROOT, TINY, tiny_config  # noqa: E402
+from _tiny import ROOT, TINY, WORK, snakemake, tiny_config  # noqa: E402
 
 
 @pytest.fixture(scope="session")
 def tiny_run():
-    """Run the tiny ensemble from scratch (results/tiny is owned by the tests)."""
+    """Run the tiny ensemble from scratch in the session's scratch directory (never in the repository)."""
     if TINY.exists():
         shutil.rmtree(TINY)
     r = subprocess.run(
-        ["snakemake", "all", "--cores", "2", "--nolock", "--configfile", "tests/config/tiny.yaml"],
+        snakemake("all", "--cores", "2", "--nolock", "--configfile", ROOT / "tests/config/tiny.yaml"),
         cwd=ROOT,
         capture_output=True,
         text=True,
     )
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     return tiny_config()
+
+
+def pytest_sessionfinish(session, exitstatus):
+    """Remove the scratch directory unless the user chose it (JAMPY_TEST_WORKDIR)."""
+    import os
+
+    if not os.environ.get("JAMPY_TEST_WORKDIR") and WORK.exists():
+        shutil.rmtree(WORK, ignore_errors=True)
+
+
+def pytest_collection_modifyitems(config, items):
+    """Every test that needs the tiny workflow run is slow (``pytest -m "not slow"`` skips them)."""
+    for item in items:
+        if "tiny_run" in getattr(item, "fixturenames", ()):
+            item.add_marker(pytest.mark.slow)

@@ -87,12 +87,13 @@ def test_snakemake_fails_before_any_job(tmp_path, cfg):
     cfg["shear"]["dgamma"] = -1.0
     p = tmp_path / "bad.yaml"
     p.write_text(yaml.safe_dump(cfg))
-    r = subprocess.run(
-        ["snakemake", "--cores", "1", "--configfile", str(p)], cwd=ROOT, capture_output=True, text=True
-    )
+    from _tiny import snakemake
+
+    r = subprocess.run(snakemake("--cores", "1", "--configfile", p, workdir=tmp_path / "work"), cwd=ROOT,
+                       capture_output=True, text=True)
     assert r.returncode != 0
     assert "shear.dgamma" in r.stdout + r.stderr
-    assert not (ROOT / "results" / "badcfg_test").exists()
+    assert not (tmp_path / "work" / "results" / "badcfg_test").exists()
 
 
 def test_changed_simulation_config_refuses_existing_run(tmp_path, cfg):

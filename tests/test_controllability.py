@@ -1,4 +1,4 @@
-"""Tests of jampy.controllability: alpha, c_i(T), vibrality, subsets, ranks.
+"""Tests of jampy.physics.controllability: alpha, c_i(T), vibrality, subsets, ranks.
 
 References are independent of the code under test: mpmath at 50 digits for
 alpha, Van Loan's block exponential (scipy.linalg.expm) for the Gramian trace,
@@ -21,7 +21,7 @@ from _spring_network import (
     rank_one_shift,
     triangular_lattice,
 )
-from jampy.controllability import (
+from jampy.physics.controllability import (
     ALPHA_X_SWITCH,
     alpha,
     average_controllability,
@@ -32,10 +32,10 @@ from jampy.controllability import (
     vibrality,
     vibrality_sumrule,
 )
-from jampy.modes import UnstableModeWarning, classify_modes, normal_modes
+from jampy.physics.modes import UnstableModeWarning, classify_modes, normal_modes
 
 # Relative tolerance of alpha against mpmath. The requirement is 1e-12; the
-# error analysis in jampy.controllability.alpha bounds the error by ~200 u
+# error analysis in jampy.physics.controllability.alpha bounds the error by ~200 u
 # (2.2e-14) for omega^2 >= 0, and by ~ y u for omega^2 < 0 (y = 2 T sqrt(-omega^2),
 # <= 40 in these grids), so 1e-12 holds with a margin of ~50x while still
 # catching the naive formula, which is off by > 1e-6 on this grid.
@@ -49,7 +49,7 @@ ALPHA_RTOL = 1e-12
 GRAMIAN_RTOL = 1e-10
 
 # Regression guard of the implementation's documented error bound for
-# omega^2 >= 0 (jampy.controllability.alpha Notes: <= ~200 u worst case, a few
+# omega^2 >= 0 (jampy.physics.controllability.alpha Notes: <= ~200 u worst case, a few
 # u observed). 50 u = 1.1e-14 is far tighter than the requirement and catches a
 # degraded evaluation that would still pass 1e-12 (e.g. a switch at x = 0.1,
 # where the closed form loses ~ log10(6 / x^2) = 2.8 digits: 1.3e-13).
@@ -345,7 +345,7 @@ def test_degenerate_modes_invariance():
         Q, _ = np.linalg.qr(rng.standard_normal((len(cl), len(cl))))
         V2[:, cl] = V[:, cl] @ Q
     # the individual participations really change ...
-    from jampy.modes import participation
+    from jampy.physics.modes import participation
 
     assert np.max(np.abs(participation(V2) - participation(V))) > 1e-2
     # ... the per-particle sums do not
@@ -402,7 +402,7 @@ def test_sumrule_controllability_exact_with_full_spectrum_and_error_is_dropped_o
     approx = average_controllability_sumrule(w[:k], V[:, :k], T, d)
     wh = w[k:][:, None]
     osc = (wh - 1) * np.sin(2 * np.sqrt(wh) * T) / (4 * wh**1.5)
-    from jampy.modes import participation
+    from jampy.physics.modes import participation
 
     dropped = participation(V[:, k:]) @ osc
     np.testing.assert_allclose(approx, c - dropped, rtol=1e-12, atol=1e-12 * np.abs(c).max())
@@ -417,8 +417,8 @@ HERTZ_KEYS = ["n32", "n32_sheared", "n128_lowp"]  # n128_lowp: rattlers are remo
 
 def _hertz_matrix(request, key):
     """Dynamical matrix (rattlers removed) of a fixture packing (tests/conftest.py)."""
-    hessian = pytest.importorskip("jampy.hessian")
-    rattlers = pytest.importorskip("jampy.rattlers")
+    hessian = pytest.importorskip("jampy.physics.hessian")
+    rattlers = pytest.importorskip("jampy.physics.rattlers")
     try:
         pk = request.getfixturevalue(f"packing_{key}")
     except pytest.FixtureLookupError:

@@ -1,4 +1,4 @@
-"""Tests of jampy.d2min (Falk-Langer D2min) against brute force, affine maps and LAMMPS.
+"""Tests of jampy.physics.d2min (Falk-Langer D2min) against brute force, affine maps and LAMMPS.
 
 LAMMPS ``fix nonaffine/displacement N d2min custom rmax fixed 0`` (EXTRA-FIX)
 conventions, compared with jampy's:
@@ -24,11 +24,11 @@ import itertools
 import numpy as np
 import pytest
 
-from jampy import lammps_env
+from jampy.simulate import lammps_env
 
-from jampy.box import Box
-from jampy.d2min import d2min
-from jampy.neighbors import pairs
+from jampy.geometry.box import Box
+from jampy.physics.d2min import d2min
+from jampy.geometry.neighbors import pairs
 
 # D2min is a mean of squared residuals (length^2). For an affine map the
 # residual vectors are pure round-off: components ~ 1e-16 * |coordinates|
@@ -175,7 +175,7 @@ def test_input_validation():
 # ------------------------------------------------------------------ LAMMPS
 
 def _lammps():
-    """A quiet serial LAMMPS instance (MPI preloaded by jampy.lammps_env)."""
+    """A quiet serial LAMMPS instance (MPI preloaded by jampy.simulate.lammps_env)."""
     return lammps_env.lammps(cmdargs=["-nocite"])
 
 

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from jampy import ensemble
+from jampy.pipeline import ensemble
 
 
 def test_mean_sem_matches_hand_computation():

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from jampy import events
+from jampy.pipeline import events
 
 
 def test_select_event_largest_drop_with_positive_stress():

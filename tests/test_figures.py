@@ -15,10 +15,14 @@ import netCDF4
 import numpy as np
 import pytest
 
-from jampy import ensemble, figures, report
-from jampy.analysis import DEFINITIONS
-from jampy.box import Box
-from jampy.ensemble import SystemResult
+from jampy.pipeline import ensemble
+
+from jampy.report import figures
+
+from jampy.report import markdown as report
+from jampy.io.analysis_nc import DEFINITIONS
+from jampy.geometry.box import Box
+from jampy.pipeline.ensemble import SystemResult
 
 from _tiny import TINY  # the tiny_run fixture lives in conftest.py
 
@@ -203,7 +207,7 @@ def test_synthetic_rank_csvs_equal_ranks_csv(synthetic):
 
 def test_synthetic_series_and_snapshot_csvs(synthetic):
     out, _, summary = synthetic
-    best, worst = figures._best_worst(summary)
+    best, worst = figures.best_worst(summary)
     rho = [s.data["spearman"] for s in summary["systems"] if s.ok]
     assert best.data["spearman"] == max(rho) and worst.data["spearman"] == min(rho)
     ser = read_csv(out / "fig1_a_shear_stress.csv")

@@ -1,15 +1,15 @@
-"""Tests of jampy.neighbors and jampy.hessian (forces, stress, dynamical matrix)."""
+"""Tests of jampy.geometry.neighbors and jampy.physics.hessian (forces, stress, dynamical matrix)."""
 
 import itertools
 
 import numpy as np
 import pytest
 
-from jampy import hessian
-from jampy.box import Box
-from jampy.neighbors import contacts, min_width, pairs
-from jampy.potential import contact_distance
-from jampy.rattlers import find_rattlers
+from jampy.physics import hessian
+from jampy.geometry.box import Box
+from jampy.geometry.neighbors import contacts, min_width, pairs
+from jampy.physics.potential import contact_distance
+from jampy.physics.rattlers import find_rattlers
 
 # Finite-difference step (length units). Central differences have truncation
 # error ~ h^2 |f'''| / 6 and round-off ~ eps |f| / h. The configurations used

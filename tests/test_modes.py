@@ -1,4 +1,4 @@
-"""Tests of jampy.modes: eigensolvers, mode classification, critical mode."""
+"""Tests of jampy.physics.modes: eigensolvers, mode classification, critical mode."""
 
 from __future__ import annotations
 
@@ -10,8 +10,8 @@ import scipy.linalg
 import scipy.sparse
 
 from _spring_network import random_spring_network, rank_one_shift, triangular_lattice
-from jampy.controllability import average_controllability, vibrality
-from jampy.modes import (
+from jampy.physics.controllability import average_controllability, vibrality
+from jampy.physics.modes import (
     TranslationModeWarning,
     UnstableModeWarning,
     classify_modes,

@@ -1,4 +1,4 @@
-"""Tests of jampy.rattlers: hand-built cases, cascades, and LAMMPS compute rattlers/atom.
+"""Tests of jampy.physics.rattlers: hand-built cases, cascades, and LAMMPS compute rattlers/atom.
 
 LAMMPS ``compute rattlers/atom <type|radius> zmin ntries`` (EXTRA-COMPUTE)
 counts, per sweep, the contacts among not-yet-flagged atoms with
@@ -17,11 +17,11 @@ warns if ``ntries`` sweeps were not enough to confirm convergence).
 import numpy as np
 import pytest
 
-from jampy import lammps_env
+from jampy.simulate import lammps_env
 
-from jampy.box import Box
-from jampy.neighbors import contacts
-from jampy.rattlers import contact_numbers, find_rattlers, rattlers_from_pairs
+from jampy.geometry.box import Box
+from jampy.geometry.neighbors import contacts
+from jampy.physics.rattlers import contact_numbers, find_rattlers, rattlers_from_pairs
 
 
 def triangular_lattice(nx, ny, a, tilted=False):
@@ -185,7 +185,7 @@ def test_fixtures(jammed_packing):
 # ------------------------------------------------------------------ LAMMPS
 
 def _lammps():
-    """A quiet serial LAMMPS instance (MPI preloaded by jampy.lammps_env)."""
+    """A quiet serial LAMMPS instance (MPI preloaded by jampy.simulate.lammps_env)."""
     return lammps_env.lammps(cmdargs=["-nocite"])
 
 

@@ -12,9 +12,10 @@ import pytest
 import yaml
 
 from jampy import config as jconfig
-from jampy import potential, simulation
-from jampy.dump import iter_frames
-from jampy.trajectory import ShearTrajectory, read_record
+from jampy.physics import potential
+from jampy.simulate import runner as simulation
+from jampy.io.dump import iter_frames
+from jampy.io.shear_nc import ShearTrajectory, read_record
 
 from _tiny import TINY
 

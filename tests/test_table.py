@@ -7,8 +7,10 @@ these tests check what the simulations actually use, off the table grid.
 import numpy as np
 import pytest
 
-from jampy import lammps_env, potential
-from jampy.table import TableSpec, grid, pair_commands, write_table
+from jampy.simulate import lammps_env
+
+from jampy.physics import potential
+from jampy.simulate.table import TableSpec, grid, pair_commands, write_table
 
 # Largest force error of the default table (spline, N = 100000, rsq) anywhere in
 # [0.5 s, s), contact included (measured 1.3e-9, in the last bins before contact,

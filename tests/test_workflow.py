@@ -1,14 +1,14 @@
 """The workflow's shape: the paper configuration on the SLURM profile, as a dry run."""
 
 import subprocess
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
+from _tiny import ROOT, snakemake
 
 
-def test_slurm_profile_dry_run_of_paper_config():
+def test_slurm_profile_dry_run_of_paper_config(tmp_path):
     r = subprocess.run(
-        ["snakemake", "-n", "--nolock", "--profile", "profiles/slurm", "--configfile", "config/paper.yaml"],
+        snakemake("-n", "--nolock", "--profile", ROOT / "profiles/slurm", "--configfile", ROOT / "config/paper.yaml",
+                  workdir=tmp_path),
         cwd=ROOT, capture_output=True, text=True,
     )
     out = r.stdout + r.stderr
@@ -16,7 +16,7 @@ def test_slurm_profile_dry_run_of_paper_config():
     # 100 systems, each prepare -> jam -> shear -> analyse_system, then one report
     for rule, count in [("prepare", 100), ("jam", 100), ("shear", 100), ("analyse_system", 100), ("report", 1)]:
         assert any(line.split()[:2] == [rule, str(count)] for line in out.splitlines()), (rule, out[-3000:])
-    assert not (ROOT / "results" / "paper").exists(), "a dry run must not write results"
+    assert not (tmp_path / "results" / "paper").exists(), "a dry run must not write results"
 
 
 def test_every_rule_has_log_and_benchmark():
@@ -42,7 +42,7 @@ def test_growing_the_ensemble_reruns_only_new_systems(tiny_run, tmp_path):
     cfg["system"]["n_systems"] = n + 1
     p = tmp_path / "grown.yaml"
     p.write_text(yaml.safe_dump(cfg))
-    r = subprocess.run(["snakemake", "-n", "--nolock", "--configfile", "tests/config/tiny.yaml", str(p)],
+    r = subprocess.run(snakemake("-n", "--nolock", "--configfile", ROOT / "tests/config/tiny.yaml", p),
                        cwd=ROOT, capture_output=True, text=True)
     out = r.stdout + r.stderr
     assert r.returncode == 0, out[-3000:]

@@ -13,7 +13,7 @@ order of removal: removing all under-coordinated particles at once per sweep
 time give the same final set, given enough sweeps.
 
 A contact is an overlapping pair, ``r_ij < s_ij = (d_i + d_j)/2`` (strict),
-see :func:`jampy.neighbors.contacts`.
+see :func:`jampy.geometry.neighbors.contacts`.
 
 References
 ----------
@@ -27,8 +27,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .box import Box
-from .neighbors import contacts
+from jampy.geometry.box import Box
+from jampy.geometry.neighbors import contacts
 
 __all__ = ["contact_numbers", "find_rattlers", "rattlers_from_pairs"]
 

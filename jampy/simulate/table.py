@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import potential
+from jampy.physics import potential
 
 TYPE_DIAMETERS = (1.0, 1.4)
 SPACINGS = ("rsq", "r")

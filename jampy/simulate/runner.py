@@ -10,15 +10,15 @@ naming the system, step and force reached.
 from __future__ import annotations
 
 import subprocess
-import sys
 import time
 from pathlib import Path
 
-from . import config as jconfig
-from . import lammps_env
-from .table import TableSpec, write_table
+from jampy import config as jconfig
+from jampy.log import as_logger
+from jampy.simulate import lammps_env
+from jampy.simulate.table import TableSpec, write_table
 
-INPUTS = Path(__file__).resolve().parent.parent / "lammps_inputs"
+INPUTS = Path(__file__).resolve().parent / "lammps_inputs"  # package data; ./lammps_inputs links here
 
 
 class LammpsError(RuntimeError):
@@ -26,10 +26,13 @@ class LammpsError(RuntimeError):
 
 
 def inputs_dir() -> Path:
-    """Directory of the LAMMPS scripts (the repository's ``lammps_inputs/``)."""
-    if not (INPUTS / "shear.lmp").exists():
-        raise FileNotFoundError(f"LAMMPS input scripts not found in {INPUTS}")
-    return INPUTS
+    """Directory of the LAMMPS scripts: ``$JAMPY_LAMMPS_INPUTS`` if set, else the ones shipped in the package."""
+    import os
+
+    d = Path(os.environ["JAMPY_LAMMPS_INPUTS"]) if os.environ.get("JAMPY_LAMMPS_INPUTS") else INPUTS
+    if not (d / "shear.lmp").exists():
+        raise FileNotFoundError(f"LAMMPS input scripts not found in {d} (JAMPY_LAMMPS_INPUTS or the package)")
+    return d
 
 
 def _fmt(v) -> str:
@@ -38,19 +41,25 @@ def _fmt(v) -> str:
     return str(v)
 
 
-def run_lammps(script: str, variables: dict, lammps_log, log=None, ranks: int = 1, label: str = "") -> float:
-    """Run ``lmp -in lammps_inputs/<script> -var k v ...``; return wall seconds.
-
-    ``log`` is a text stream receiving time-stamped progress lines; LAMMPS'
-    full output goes to ``lammps_log``.
-    """
-    log = log or sys.stderr
+def lammps_command(script: str, variables: dict, lammps_log, ranks: int = 1) -> list[str]:
+    """The command line ``lmp -in <inputs>/<script> -log ... -var k v ...`` (what a job runs)."""
     cmd = lammps_env.lmp_command(ranks) + ["-in", str(inputs_dir() / script), "-log", str(lammps_log), "-nocite"]
     cmd += ["-var", "inputs", str(inputs_dir())]
     for k, v in variables.items():
         cmd += ["-var", k, _fmt(v)]
+    return cmd
+
+
+def run_lammps(script: str, variables: dict, lammps_log, log=None, ranks: int = 1, label: str = "") -> float:
+    """Run ``lmp -in lammps_inputs/<script> -var k v ...``; return wall seconds.
+
+    ``log`` is a text stream (or logger) receiving time-stamped progress lines;
+    LAMMPS' full output goes to ``lammps_log``.
+    """
+    lg = as_logger(log, label)
+    cmd = lammps_command(script, variables, lammps_log, ranks)
     t0 = time.perf_counter()
-    print(f"[{time.strftime('%H:%M:%S')}] {label} start: {' '.join(cmd)}", file=log, flush=True)
+    lg.info("start: %s", " ".join(cmd))
     proc = subprocess.Popen(
         cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=lammps_env.lmp_environment()
     )
@@ -59,14 +68,14 @@ def run_lammps(script: str, variables: dict, lammps_log, log=None, ranks: int = 
         tail = (tail + [line.rstrip()])[-40:]
         if line.startswith("jampy:") or line.startswith("ERROR") or "WARNING" in line:
             messages.append(line.strip())
-            print(f"[{time.strftime('%H:%M:%S')} +{time.perf_counter() - t0:8.1f}s] {line.rstrip()}", file=log, flush=True)
+            lg.info("%s", line.rstrip())
     rc = proc.wait()
     wall = time.perf_counter() - t0
     if rc != 0:
         reason = next((m for m in messages if "NOT CONVERGED" in m or "ERROR" in m), None)
         detail = reason or "\n".join(tail[-15:])
         raise LammpsError(f"{label}: LAMMPS {script} exited with status {rc}: {detail} (full log: {lammps_log})")
-    print(f"[{time.strftime('%H:%M:%S')}] {label} done in {wall:.1f} s", file=log, flush=True)
+    lg.info("done in %.1f s", wall)
     return wall
 
 
@@ -125,8 +134,8 @@ def system_name(seed: int) -> str:
     return f"seed{seed}"
 
 
-def create(cfg: dict, seed: int, table_file, out, lammps_log, log=None) -> float:
-    """Random initial packing at phi_initial (LAMMPS data file ``out``)."""
+def create_variables(cfg: dict, seed: int, table_file, out) -> dict:
+    """The ``-var`` variables of create.lmp for one system."""
     s_pos, s_type = jconfig.lammps_seeds(seed)
     sysc = cfg["system"]
     v = {
@@ -138,11 +147,17 @@ def create(cfg: dict, seed: int, table_file, out, lammps_log, log=None) -> float
         "out": str(out),
         **_table_vars(cfg, table_file),
     }
+    return v
+
+
+def create(cfg: dict, seed: int, table_file, out, lammps_log, log=None) -> float:
+    """Random initial packing at phi_initial (LAMMPS data file ``out``)."""
+    v = create_variables(cfg, seed, table_file, out)
     return run_lammps("create.lmp", v, lammps_log, log, ranks=1, label=f"{system_name(seed)} create")
 
 
-def compress(cfg: dict, seed: int, table_file, data_in, data_out, record, lammps_log, log=None, ranks=1) -> float:
-    """Compress to p_target (jammed data file ``data_out`` + per-step ``record``)."""
+def compress_variables(cfg: dict, seed: int, table_file, data_in, data_out, record) -> dict:
+    """The ``-var`` variables of compress.lmp for one system."""
     c = cfg["compression"]
     v = {
         "data_in": str(data_in),
@@ -155,15 +170,18 @@ def compress(cfg: dict, seed: int, table_file, data_in, data_out, record, lammps
         **_table_vars(cfg, table_file),
         **_fire_vars(cfg, "compression"),
     }
+    return v
+
+
+def compress(cfg: dict, seed: int, table_file, data_in, data_out, record, lammps_log, log=None, ranks=1) -> float:
+    """Compress to p_target (jammed data file ``data_out`` + per-step ``record``)."""
+    v = compress_variables(cfg, seed, table_file, data_in, data_out, record)
     return run_lammps("compress.lmp", v, lammps_log, log, ranks=ranks, label=f"{system_name(seed)} compress")
 
 
-def shear(cfg: dict, seed: int, table_file, data_in, dump, record, lammps_log, log=None, ranks=1) -> float:
-    """AQS shear to gamma_final (dump + per-frame record)."""
+def shear_variables(cfg: dict, seed: int, table_file, data_in, dump, record) -> dict:
+    """The ``-var`` variables of shear.lmp for one system."""
     s = cfg["shear"]
-    dump = Path(dump)
-    if dump.exists():  # write_dump appends: never mix frames of two runs
-        dump.unlink()
     v = {
         "data_in": str(data_in),
         "dump": str(dump),
@@ -174,6 +192,15 @@ def shear(cfg: dict, seed: int, table_file, data_in, dump, record, lammps_log, l
         **_table_vars(cfg, table_file),
         **_fire_vars(cfg, "shear"),
     }
+    return v
+
+
+def shear(cfg: dict, seed: int, table_file, data_in, dump, record, lammps_log, log=None, ranks=1) -> float:
+    """AQS shear to gamma_final (dump + per-frame record)."""
+    dump = Path(dump)
+    if dump.exists():  # write_dump appends: never mix frames of two runs
+        dump.unlink()
+    v = shear_variables(cfg, seed, table_file, data_in, dump, record)
     return run_lammps("shear.lmp", v, lammps_log, log, ranks=ranks, label=f"{system_name(seed)} shear")
 
 
@@ -195,7 +222,7 @@ def provenance(cfg: dict, seed: int) -> dict:
         except md.PackageNotFoundError:
             return "not installed"
 
-    from . import __version__
+    from jampy import __version__
 
     return {
         "jampy_version": __version__,

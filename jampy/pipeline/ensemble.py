@@ -13,10 +13,10 @@ import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import netCDF4
 import numpy as np
 
-from .analysis import DEFINITIONS
+from jampy.io import analysis_nc
+from jampy.io.analysis_nc import DEFINITIONS
 
 
 @dataclass
@@ -46,34 +46,25 @@ class SystemResult:
 
 
 def load_system(path) -> SystemResult:
+    """Read one ``analysis.nc`` (layout: :mod:`jampy.io.analysis_nc`)."""
     path = Path(path)
-    with netCDF4.Dataset(path) as nc:
-        get = lambda k: np.asarray(nc[k][:])
-        r = SystemResult(
-            path=path,
-            seed=int(getattr(nc, "seed", -1)),
-            status=str(nc.status),
-            reason=str(nc.reason),
-            event_frame=int(nc.event_frame),
-            strain=get("strain"),
-            shear_stress=get("shear_stress"),
-            potential_energy=get("potential_energy"),
-            dpe=get("dpe"),
-            d2min_mean=get("d2min_mean"),
-            lowest_omega2=get("lowest_omega2"),
-            event_frames=get("event_frames"),
-            event_dstrain=get("event_dstrain"),
-            n_events_qualifying=int(getattr(nc, "n_events_qualifying", 0)),
-            first_event_strain=float(getattr(nc, "first_event_strain", np.nan)),
-        )
-        if r.ok:
-            for k in ("T", "T_report", "participation", "rattler_event", "d2min_event", "rearrangers",
-                      "omega2_event", "extreme_participation", "snapshot_frame", "snapshot_dgamma", "rank_c",
-                      "rank_v", "t_opt", "rank_c_opt", "c_report", "vibrality", "n_rattlers", "n_unstable"):
-                r.data[k] = np.ma.filled(nc[k][:], np.nan) if nc[k].dtype.kind == "f" else np.asarray(nc[k][:])
-            r.data["omega_c"] = float(nc.omega_c)
-            r.data["omega2_c"] = float(nc.omega2_c)
-            r.data["spearman"] = float(nc.spearman)
+    f = analysis_nc.read(path)
+    at, se = f["attrs"], f["series"]
+    r = SystemResult(
+        path=path,
+        seed=int(at.get("seed", -1)),
+        status=str(at["status"]),
+        reason=str(at["reason"]),
+        event_frame=int(at["event_frame"]),
+        n_events_qualifying=int(at.get("n_events_qualifying", 0)),
+        first_event_strain=float(at.get("first_event_strain", np.nan)),
+        **{k: se[k] for k in ("strain", "shear_stress", "potential_energy", "dpe", "d2min_mean", "lowest_omega2",
+                              "event_frames", "event_dstrain")},
+    )
+    if r.ok:
+        r.data = dict(f["event"])
+        for k in ("omega_c", "omega2_c", "spearman"):
+            r.data[k] = float(at[k])
     return r
 
 

@@ -17,9 +17,9 @@ from pathlib import Path
 import netCDF4
 import numpy as np
 
-from . import figures as jfig
-from .analysis import DEFINITIONS
-from .config import config_hash, simulation_hash
+from jampy.report import figures as jfig
+from jampy.io.analysis_nc import DEFINITIONS
+from jampy.config import config_hash, simulation_hash
 
 PACKAGES = ("jampy", "lammps", "numpy", "scipy", "matplotlib", "netCDF4")
 
@@ -92,7 +92,7 @@ def _rank_table(summary, t_rep):
 
 def _captions(summary, cfg, t_rep):
     a = cfg.get("analysis", {})
-    best, worst = jfig._best_worst(summary)
+    best, worst = jfig.best_worst(summary)
     n_all = len(summary.get("systems", []))
     if best is None:
         shown = f"No system has a selected event, so the event-dependent panels say \"{jfig.NO_EVENT}\"."
@@ -104,7 +104,7 @@ def _captions(summary, cfg, t_rep):
                  f"rho = {_num(best.data['spearman'], 3)}); snapshots (g, h): seed {worst.seed} (the lowest, "
                  f"rho = {_num(worst.data['spearman'], 3)})"
                  + ("; only one system was analysed, so both are the same." if best is worst else "."))
-    T2 = jfig._fig2_T(t_rep)
+    T2 = jfig.fig2_T(t_rep)
     T2s = " and ".join(f"T = {T}" for T in T2)
     n_r = a.get("n_rearrangers", 5)
     return {
@@ -156,7 +156,7 @@ def write_report(summary, cfg, figures, out_dir):
     st = summary.get("stats", {})
     ok = [s for s in systems if s.ok]
     skipped = [s for s in systems if not s.ok]
-    t_rep = jfig._t_report(summary, cfg)
+    t_rep = jfig.t_report(summary, cfg)
     sysc, shear, a = cfg.get("system", {}), cfg.get("shear", {}), cfg.get("analysis", {})
     L = [f"# jampy report: run `{cfg.get('run_name', '?')}`", ""]
     err = out_dir / jfig.ERRORS_FILE

@@ -4,7 +4,7 @@ With unit masses the normal modes of a jammed packing are the eigenpairs
 ``(omega_k^2, e_k)`` of the dynamical matrix ``D`` (the Hessian of the energy,
 units ``eps / sigma^2`` with ``sigma`` the small diameter; ``omega`` is then in
 units of ``sqrt(eps / (m sigma^2))``). Degrees of freedom are ordered
-``x0, y0, x1, y1, ...`` (the convention of :func:`jampy.hessian.dynamical_matrix`),
+``x0, y0, x1, y1, ...`` (the convention of :func:`jampy.physics.hessian.dynamical_matrix`),
 so particle ``i`` owns rows ``2 i`` and ``2 i + 1`` of every eigenvector.
 
 After rattler removal a periodic packing has exactly two zero modes, the

@@ -25,8 +25,8 @@ from pathlib import Path
 import netCDF4
 import numpy as np
 
-from .box import Box
-from .dump import iter_frames
+from jampy.geometry.box import Box
+from jampy.io.dump import iter_frames
 
 RECORD_COLUMNS = (
     "frame",
@@ -86,7 +86,7 @@ def write_shear_netcdf(path, dump_path, record_path, diameters, attrs=None) -> i
         nc.Conventions = "AMBER"
         nc.ConventionVersion = "1.0"
         nc.program = "jampy"
-        from . import __version__
+        from jampy import __version__
 
         nc.programVersion = __version__
         for k, v in (attrs or {}).items():

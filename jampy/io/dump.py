@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .box import Box
+from jampy.geometry.box import Box
 
 
 @dataclass

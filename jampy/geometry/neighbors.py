@@ -11,7 +11,7 @@ sorted lexicographically, together with the **minimum-image separation vector**
 Algorithm
 ---------
 Positions are mapped to fractional coordinates ``s = H^-1 r`` (``H`` the cell
-matrix of :class:`jampy.box.Box`), wrapped into ``[0, 1)`` and scaled by
+matrix of :class:`jampy.geometry.box.Box`), wrapped into ``[0, 1)`` and scaled by
 ``(lx, ly)``. In these *unsheared* coordinates ``u = diag(lx, ly) s`` the
 periodic images form a rectangular lattice, so :class:`scipy.spatial.cKDTree`
 with ``boxsize=(lx, ly)`` finds the candidates. Cartesian separations are
@@ -19,7 +19,7 @@ with ``boxsize=(lx, ly)`` finds the candidates. Cartesian separations are
 ``|du| <= |dr| / sigma_min(M)``; querying with the cutoff divided by the
 smallest singular value of ``M`` gives a superset of the wanted pairs. The
 exact minimum-image vectors are then computed with
-:meth:`jampy.box.Box.minimum_image` and filtered with the true cutoff.
+:meth:`jampy.geometry.box.Box.minimum_image` and filtered with the true cutoff.
 
 The minimum image is unique, and :meth:`Box.minimum_image` finds it, whenever
 the cutoff is below half the smallest perpendicular width of the cell
@@ -43,12 +43,16 @@ from collections.abc import Callable
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .box import Box
-from .potential import contact_distance
+from jampy.geometry.box import Box
 
 __all__ = ["contacts", "min_width", "pairs", "shear_singular_min"]
 
 CutoffLike = Union[float, Callable[[np.ndarray, np.ndarray], np.ndarray]]
+
+
+def contact_distance(diam_i, diam_j):
+    """Contact distance ``s_ij = (s_i + s_j) / 2`` of two disks (length units)."""
+    return 0.5 * (np.asarray(diam_i, dtype=float) + np.asarray(diam_j, dtype=float))
 
 
 def shear_singular_min(box: Box) -> float:

@@ -54,7 +54,7 @@ import scipy.sparse
 import scipy.sparse.linalg
 import scipy.stats
 
-from .modes import (
+from jampy.physics.modes import (
     DEFAULT_REL_TOL,
     classify_modes,
     participation,
@@ -308,26 +308,26 @@ def average_controllability(
         ``c^x_i + c^y_i = c_i``.
     n_trivial : int, optional
         Number of translation modes (2). They are identified by
-        :func:`jampy.modes.classify_modes` (eigenvector content) and, when zero
+        :func:`jampy.physics.modes.classify_modes` (eigenvector content) and, when zero
         within tolerance, enter with their exact eigenvalue ``omega^2 = 0``
         instead of the round-off value (which ``alpha`` would amplify by
         ``T^5/15``); they are *included* in the sum, with weight
         ``alpha(0, T) = T + T^3/3``. ``n_trivial=0`` uses every eigenvalue
         exactly as given.
     rel_tol, scale : float, optional
-        Zero tolerance of :func:`jampy.modes.classify_modes`. Genuinely
+        Zero tolerance of :func:`jampy.physics.modes.classify_modes`. Genuinely
         negative eigenvalues (``omega2 < -rel_tol * scale``, scale default
-        ``max|omega2|``) trigger an :class:`jampy.modes.UnstableModeWarning`; they enter
+        ``max|omega2|``) trigger an :class:`jampy.physics.modes.UnstableModeWarning`; they enter
         through the analytic continuation of :func:`alpha`, which is the exact
         Gramian of the linearised unstable system.
     warn : bool, optional
-        Set False to silence the warnings of :func:`jampy.modes.classify_modes`.
+        Set False to silence the warnings of :func:`jampy.physics.modes.classify_modes`.
 
     Returns
     -------
     c : ndarray, shape ``(n,) + np.shape(T)``
         ``c[i, j] = c_i(T[j])`` for 1-d ``T``. Computed as one matrix product
-        ``P @ alpha`` with ``P[i, k] = |e_{i,k}|^2`` (:func:`jampy.modes.participation`)
+        ``P @ alpha`` with ``P[i, k] = |e_{i,k}|^2`` (:func:`jampy.physics.modes.participation`)
         and ``alpha[k, j] = alpha(omega_k, T_j)``: ``O(n m n_T)`` flops.
 
     Notes
@@ -462,12 +462,12 @@ def vibrality(
         Eigenvectors as columns.
     n_trivial : int, optional
         Number of translation modes to exclude (2). They are identified by
-        their eigenvector content with :func:`jampy.modes.classify_modes`, not
+        their eigenvector content with :func:`jampy.physics.modes.classify_modes`, not
         by position in the spectrum.
     direction : {None, "x", "y"}, optional
         Per-direction vibrality (one component of ``e_i``).
     rel_tol, scale : float, optional
-        Zero tolerance of :func:`jampy.modes.classify_modes`.
+        Zero tolerance of :func:`jampy.physics.modes.classify_modes`.
     warn : bool, optional
         Warn (``RuntimeWarning``) when non-trivial zero modes remain (their
         ``1/omega^2`` is round-off: remove rattlers first), and on unstable modes.

@@ -1,9 +1,9 @@
 """Energy, forces, virial stress and dynamical matrix of Hertzian disk packings.
 
 The total energy is ``E = sum_{pairs} U(r_ij)`` with the Hertzian pair energy
-of :mod:`jampy.potential`, ``U(r) = eps (1 - r/s_ij)^(5/2)`` for ``r < s_ij``
+of :mod:`jampy.physics.potential`, ``U(r) = eps (1 - r/s_ij)^(5/2)`` for ``r < s_ij``
 (eps = 1, energy units; lengths in units of the small diameter). Pairs come
-from :func:`jampy.neighbors.contacts` with ``dr_ij = r_i - r_j`` (minimum
+from :func:`jampy.geometry.neighbors.contacts` with ``dr_ij = r_i - r_j`` (minimum
 image in the Lees-Edwards box) and ``n_ij = dr_ij / r_ij``.
 
 With unit masses (method.md sections 1 and 4) the dynamical matrix is the
@@ -29,9 +29,9 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-from . import potential
-from .box import Box
-from .neighbors import contacts
+from jampy.physics import potential
+from jampy.geometry.box import Box
+from jampy.geometry.neighbors import contacts
 
 __all__ = ["dynamical_matrix", "energy", "forces", "kept_indices", "virial_stress"]
 

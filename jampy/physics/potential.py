@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from jampy.geometry.neighbors import contact_distance  # noqa: F401  (s_ij, re-exported with the potential)
+
 EXPONENT = 2.5
 
 
@@ -44,8 +46,3 @@ def d2energy(r, s, eps=1.0):
 def force(r, s, eps=1.0):
     """Radial force magnitude ``-dU/dr`` (positive: repulsive)."""
     return -denergy(r, s, eps)
-
-
-def contact_distance(diam_i, diam_j):
-    """Contact distance ``s_ij = (s_i + s_j) / 2``."""
-    return 0.5 * (np.asarray(diam_i, dtype=float) + np.asarray(diam_j, dtype=float))

@@ -48,8 +48,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .box import Box
-from .neighbors import pairs
+from jampy.geometry.box import Box
+from jampy.geometry.neighbors import pairs
 
 __all__ = ["SINGULAR_RTOL", "d2min"]
 
@@ -121,7 +121,7 @@ def d2min(
     Notes
     -----
     Fully vectorised over pairs (each found once by
-    :func:`jampy.neighbors.pairs`; both ends accumulate via ``bincount``)
+    :func:`jampy.geometry.neighbors.pairs`; both ends accumulate via ``bincount``)
     with closed-form batched 2x2 inverses.
     """
     x0 = np.asarray(ref_positions, dtype=float)

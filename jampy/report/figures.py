@@ -59,9 +59,9 @@ from matplotlib.collections import EllipseCollection
 from matplotlib.patches import Polygon
 from matplotlib.ticker import MaxNLocator
 
-from .analysis import DEFINITIONS
-from .controllability import alpha
-from .ensemble import RANKS_COLUMNS, TOPT_COLUMNS, mean_sem, write_csv
+from jampy.io.analysis_nc import DEFINITIONS
+from jampy.physics.controllability import alpha
+from jampy.pipeline.ensemble import RANKS_COLUMNS, TOPT_COLUMNS, mean_sem, write_csv
 
 FIGURES = ["fig1", "fig2", "fig3", "fig4", "figS1", "figS2", "figS3", "figS4"]
 ERRORS_FILE = "figure_errors.txt"
@@ -88,7 +88,7 @@ def _ok(summary):
     return [s for s in summary.get("systems", []) if s.ok]
 
 
-def _t_report(summary, cfg):
+def t_report(summary, cfg):
     """The reported horizons, largest first (from the analysis files, else cfg)."""
     ok = _ok(summary)
     if ok:
@@ -98,14 +98,14 @@ def _t_report(summary, cfg):
     return sorted(tr, reverse=True)
 
 
-def _fig2_T(t_rep):
+def fig2_T(t_rep):
     """The two horizons of figure 2: 50 and 10 when reported, else the two largest."""
     if 50 in t_rep and 10 in t_rep:
         return [50, 10]
     return list(t_rep[:2])
 
 
-def _best_worst(summary):
+def best_worst(summary):
     """(best, worst) analysed system by Spearman (NaN never wins; ties: first in seed order)."""
     ok = sorted(_ok(summary), key=lambda s: s.seed)
     if not ok:
@@ -176,7 +176,7 @@ def _n_label(rows):
 
 def _read_frame(shear_paths, seed, frame):
     """(positions, box, diameters) of one frame, or an explanatory string."""
-    from .trajectory import ShearTrajectory
+    from jampy.io.shear_nc import ShearTrajectory
 
     path = shear_paths.get(int(seed)) if shear_paths else None
     if path is None or not Path(path).exists():
@@ -313,7 +313,7 @@ def _event_span(ax, s):
 
 def fig1(summary, cfg, shear_paths, out_dir, cache):
     name = "fig1"
-    best, worst = _best_worst(summary)
+    best, worst = best_worst(summary)
     systems = summary.get("systems", [])
     shown = best if best is not None else (systems[0] if systems else None)
     fig = plt.figure(figsize=(15, 9.5))
@@ -459,7 +459,7 @@ def _omega_bins(ok):
 def fig2(summary, cfg, shear_paths, out_dir, cache):
     name = "fig2"
     ok = _ok(summary)
-    t_rep = _fig2_T(_t_report(summary, cfg))
+    t_rep = fig2_T(t_report(summary, cfg))
     fig = plt.figure(figsize=(16, 9))
     outer = fig.add_gridspec(2, 1, left=0.055, right=0.955, bottom=0.07, top=0.92, hspace=0.32)
     top = outer[0].subgridspec(1, 3, wspace=0.3)
@@ -560,7 +560,7 @@ def fig2(summary, cfg, shear_paths, out_dir, cache):
         ax.legend(fontsize=8)
         _csv(out_dir, name, f"{letter}_extreme_T{T}", rows, ext_cols)
     # (e)-(g) snapshots of the best-Spearman system at frame t
-    best, _ = _best_worst(summary)
+    best, _ = best_worst(summary)
     specs = [("e", "snapshot_participation", "participation", "critical-mode participation",
               r"$|e_{i,C}|^2$ [1]", False, "magma_r", None)]
     for q, T in enumerate(t_rep):
@@ -649,7 +649,7 @@ FIG4_METRICS = [("c_Topt", r"$\langle r_c(T_{\mathrm{opt}})\rangle$"), ("vibrali
 
 def fig3(summary, cfg, shear_paths, out_dir, cache):
     name = "fig3"
-    metrics = _fig3_metrics(_t_report(summary, cfg))
+    metrics = _fig3_metrics(t_report(summary, cfg))
     fig, axs = plt.subplots(1, 2, figsize=(11, 4.5), sharey=True)
     fig.subplots_adjust(left=0.07, right=0.98, bottom=0.12, top=0.86, wspace=0.08)
     fig.suptitle(r"Figure 3: rank of the rearranging particle by $c_i(T)$ and by vibrality (mean $\pm$ SEM)")
@@ -679,7 +679,7 @@ def fig4(summary, cfg, shear_paths, out_dir, cache):
 def figS4(summary, cfg, shear_paths, out_dir, cache):
     name = "figS4"
     n_r = max([int(r["rearranger"]) for r in summary.get("ranks", [])] or [1])
-    m3 = _fig3_metrics(_t_report(summary, cfg))
+    m3 = _fig3_metrics(t_report(summary, cfg))
     extra = list(range(2, n_r + 1))
     if not extra:
         fig, ax = plt.subplots(figsize=(6, 3))
@@ -886,7 +886,7 @@ def make_all(summary, cfg, shear_paths, out_dir, strict: bool = False) -> list[s
     Parameters
     ----------
     summary : dict
-        :func:`jampy.ensemble.summarise` output ("systems", "stats", "ranks", "t_opt").
+        :func:`jampy.pipeline.ensemble.summarise` output ("systems", "stats", "ranks", "t_opt").
     cfg : dict
         Validated configuration (``analysis`` section used).
     shear_paths : dict[int, path]
@@ -913,7 +913,7 @@ def make_all(summary, cfg, shear_paths, out_dir, strict: bool = False) -> list[s
                 plt.close("all")
                 if strict:
                     raise
-                print(f"jampy.figures: {name} failed:\n{traceback.format_exc()}", file=sys.stderr, flush=True)
+                print(f"jampy.report.figures: {name} failed:\n{traceback.format_exc()}", file=sys.stderr, flush=True)
                 errors.append(f"{name}: {type(exc).__name__}: {exc}")
                 _placeholder(out_dir, name, f"{type(exc).__name__}: {exc}")
     err = out_dir / ERRORS_FILE

@@ -1,0 +1,143 @@
+"""``analysis.nc``: the per-system analysis file, one layout for writing and reading.
+
+:data:`SERIES` lists the variables every file has (per-frame series, events);
+:data:`EVENT` those of a system with a selected event (``status == "ok"``);
+:data:`ATTRIBUTES` the global attributes. :func:`write` and :func:`read` both
+work from these tables, and docs/outputs.md documents the same names (a test
+checks that every name here appears there).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import netCDF4
+import numpy as np
+
+#: the two definitions of the rearranging particles (dimension ``definition``)
+DEFINITIONS = ("critical_mode", "d2min")
+
+#: name -> (netCDF type, dimensions, units, description); present in every file
+SERIES = {
+    "strain": ("f8", ("frame",), "1", "shear strain gamma of the frame"),
+    "shear_stress": ("f8", ("frame",), "eps/d^2", "sigma_xy of the frame"),
+    "potential_energy": ("f8", ("frame",), "eps", "total potential energy of the frame"),
+    "dpe": ("f8", ("pair",), "eps", "PE(t+1) - PE(t)"),
+    "d2min_mean": ("f8", ("pair",), "d^2", "<D2min>(t, t+1) over particles"),
+    "lowest_omega2": ("f8", ("frame", "lowest"), "eps/(m d^2)",
+                      "lowest non-translation eigenvalues omega^2 (rattlers removed); NaN where not computed"),
+    "event_frames": ("i8", ("event",), "1", "frames t of PE drops > event_threshold"),
+    "event_dpe": ("f8", ("event",), "eps", "PE drop of each such event"),
+    "event_dstrain": ("f8", ("event",), "1", "strain since the previous non-negligible event (NaN for the first)"),
+}
+
+#: present when ``status == "ok"``
+EVENT = {
+    "T": ("f8", ("T",), "tau", "horizons T of c_i(T)"),
+    "T_report": ("i4", ("T_report",), "tau", "horizons whose c_i are stored per particle"),
+    "participation": ("f8", ("atom",), "1", "|e_i,C|^2 of the critical mode at frame t (0 for rattlers)"),
+    "rattler_event": ("i1", ("atom",), "1", "1 for a rattler at frame t"),
+    "d2min_event": ("f8", ("atom",), "d^2", "D2min over (t, t+1)"),
+    "rearrangers": ("i8", ("definition", "rearranger"), "1",
+                    "0-based particle indices (atom order of shear.nc), top first"),
+    "omega2_event": ("f8", ("mode",), "eps/(m d^2)", "full spectrum at frame t"),
+    "extreme_participation": ("f8", ("T_report", "group", "mode"), "1",
+                              "mean |e_omega|^2 over the n_extreme highest (group 0) and lowest (group 1) c_i(T) "
+                              "at frame t"),
+    "snapshot_frame": ("i8", ("snapshot",), "1", "frame of each window snapshot"),
+    "snapshot_dgamma": ("f8", ("snapshot",), "1", "gamma_r - gamma_p"),
+    "rank_c": ("f4", ("definition", "rearranger", "snapshot", "T"), "1",
+               "normalised rank of the rearranger by c_i(T) among non-rattlers"),
+    "rank_v": ("f8", ("definition", "rearranger", "snapshot"), "1", "normalised rank by vibrality"),
+    "t_opt": ("f8", ("definition", "rearranger", "snapshot"), "tau", "optimal horizon T_opt"),
+    "rank_c_opt": ("f8", ("definition", "rearranger", "snapshot"), "1", "normalised rank at T_opt"),
+    "c_report": ("f8", ("snapshot", "T_report", "atom"), "tau*(1+tau^2)",
+                 "c_i(T) at the reported horizons; NaN for rattlers"),
+    "vibrality": ("f8", ("snapshot", "atom"), "m d^2/eps", "vibrality v_i; NaN for rattlers"),
+    "n_rattlers": ("i4", ("snapshot",), "1", "rattlers in the snapshot"),
+    "n_unstable": ("i4", ("snapshot",), "1", "negative eigenvalues (reported)"),
+}
+
+#: global attributes: name -> description ("event" ones only when status == "ok")
+ATTRIBUTES = {
+    "status": "ok, or skipped",
+    "reason": "why a system was skipped (empty if ok)",
+    "event_frame": "frame t of the selected event (-1 if none)",
+    "n_events_qualifying": "non-negligible events (PE drop > event_threshold) with sigma_xy(t) >= 0",
+    "first_event_strain": "strain of the first such event (NaN if none)",
+    "omega_c": "critical-mode frequency (event)",
+    "omega2_c": "critical-mode eigenvalue (event)",
+    "spearman": "Spearman correlation of participation and D2min over the top fraction by D2min (event)",
+    "definitions": "names along the definition dimension (event)",
+}
+_EVENT_ATTRS = ("omega_c", "omega2_c", "spearman")
+_PROVENANCE = ("seed", "config_hash", "config", "jampy_version", "lammps_version")
+
+
+def write(path, *, summary: dict, series: dict, event: dict | None = None, provenance: dict | None = None) -> Path:
+    """Write ``analysis.nc`` atomically (a ``.part`` file renamed at the end).
+
+    Parameters
+    ----------
+    path : path-like
+    summary : dict
+        The :data:`ATTRIBUTES` (``status``, ``reason``, ``event_frame``, counts; for
+        ``status == "ok"`` also ``omega_c``, ``omega2_c``, ``spearman``).
+    series : dict
+        Every :data:`SERIES` variable.
+    event : dict, optional
+        Every :data:`EVENT` variable (required when ``summary["status"] == "ok"``).
+    provenance : dict, optional
+        Attributes copied from ``shear.nc`` (seed, hashes, versions).
+    """
+    path = Path(path)
+    tmp = path.with_suffix(".nc.part")
+    ok = summary["status"] == "ok"
+    with netCDF4.Dataset(tmp, "w", format="NETCDF4") as nc:
+        nc.program = "jampy analysis"
+        for k in _PROVENANCE:
+            if provenance and k in provenance:
+                setattr(nc, k, provenance[k])
+        for k in ("status", "reason", "event_frame", "n_events_qualifying", "first_event_strain"):
+            setattr(nc, k, summary[k])
+        sizes = {"frame": len(series["strain"]), "pair": len(series["dpe"]),
+                 "lowest": np.shape(series["lowest_omega2"])[1], "event": len(series["event_frames"]),
+                 "atom": summary["n_atoms"]}
+        tables = [SERIES]
+        if ok:
+            for k in _EVENT_ATTRS:
+                setattr(nc, k, summary[k])
+            nc.definitions = " ".join(DEFINITIONS)
+            sizes.update(definition=len(DEFINITIONS), rearranger=np.shape(event["rearrangers"])[1],
+                         snapshot=len(event["snapshot_frame"]), T=len(event["T"]), T_report=len(event["T_report"]),
+                         mode=len(event["omega2_event"]), group=2)
+            tables.append(EVENT)
+        for dim, n in sizes.items():
+            nc.createDimension(dim, n)
+        data = {**series, **(event or {})}
+        for table in tables:
+            for name, (dtype, dims, units, desc) in table.items():
+                v = nc.createVariable(name, dtype, dims, zlib=True, complevel=1)
+                v.units = units
+                v.description = desc
+                v[:] = np.asarray(data[name])
+    tmp.replace(path)
+    return path
+
+
+def read(path) -> dict:
+    """Read ``analysis.nc``: ``{"attrs": {...}, "series": {...}, "event": {...} or {}}``.
+
+    Float variables come back with masked values as NaN; attributes missing from
+    files of older versions are absent from ``attrs``.
+    """
+    path = Path(path)
+    with netCDF4.Dataset(path) as nc:
+        def get(name):
+            v = nc[name]
+            return np.ma.filled(v[:], np.nan) if v.dtype.kind == "f" else np.asarray(v[:])
+
+        attrs = {k: getattr(nc, k) for k in nc.ncattrs()}
+        series = {k: get(k) for k in SERIES}
+        event = {k: get(k) for k in EVENT} if attrs.get("status") == "ok" else {}
+    return {"attrs": attrs, "series": series, "event": event}

@@ -1,0 +1,46 @@
+"""Progress logging of long jobs: one :mod:`logging` format for every jampy job log.
+
+Every line reads ``[HH:MM:SS +elapsed s] label: message``, the elapsed time counted
+from the start of the job. :func:`job_logger` attaches the format to a text stream
+(the Snakemake rule's ``log:`` file, or stderr).
+"""
+
+from __future__ import annotations
+
+import itertools
+import logging
+import sys
+import time
+
+FORMAT = "[%(asctime)s +%(elapsed)8.1fs] %(label)s: %(message)s"
+DATEFMT = "%H:%M:%S"
+_ids = itertools.count()
+
+
+class _Elapsed(logging.Filter):
+    def __init__(self, label: str):
+        super().__init__()
+        self.t0 = time.perf_counter()
+        self.label = label
+
+    def filter(self, record):
+        record.elapsed = time.perf_counter() - self.t0
+        record.label = self.label
+        return True
+
+
+def job_logger(stream=None, label: str = "jampy") -> logging.Logger:
+    """A logger writing ``[time +elapsed] label: message`` lines to ``stream`` (default stderr)."""
+    lg = logging.getLogger(f"jampy.job.{next(_ids)}")
+    lg.setLevel(logging.INFO)
+    lg.propagate = False
+    h = logging.StreamHandler(stream or sys.stderr)
+    h.setFormatter(logging.Formatter(FORMAT, DATEFMT))
+    h.addFilter(_Elapsed(label))
+    lg.addHandler(h)
+    return lg
+
+
+def as_logger(log, label: str) -> logging.Logger:
+    """``log`` if it is already a logger, else a :func:`job_logger` on that stream."""
+    return log if isinstance(log, logging.Logger) else job_logger(log, label)
