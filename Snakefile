@@ -6,7 +6,10 @@ import os
 
 from jampy import config as jconfig
 
-# config.yaml next to this Snakefile, so that `snakemake -s <repo>/Snakefile -d <elsewhere>` works
+# config.yaml next to this Snakefile, so that `snakemake -s <repo>/Snakefile -d <elsewhere>` works.
+# Parsed by jampy first: a YAML error then names the file, line and column (Snakemake's does not).
+# (A broken --configfile is read by Snakemake before this file; `jampy validate FILE` names its line.)
+jconfig.read_yaml(os.path.join(workflow.basedir, "config.yaml"))
 configfile: os.path.join(workflow.basedir, "config.yaml")
 
 # Validate before anything runs: every error names its key.

@@ -42,8 +42,14 @@ def _open_log(path):
 
 
 def cmd_validate(args):
-    cfg = jconfig.load(args.config)
-    print(f"{args.config}: valid (hash {jconfig.config_hash(cfg)}); {cfg['system']['n_systems']} systems of "
+    base = None
+    if not args.no_base:
+        cand = Path(args.base) if args.base else Path("config.yaml")
+        if cand.exists() and all(Path(f).resolve() != cand.resolve() for f in args.config):
+            base = cand
+    cfg = jconfig.load(*args.config, base=base, ensemble=True)
+    files = " + ".join(str(f) for f in ([base] if base else []) + list(args.config))
+    print(f"{files}: valid (hash {jconfig.config_hash(cfg)}); {cfg['system']['n_systems']} systems of "
           f"N = {cfg['system']['n_particles']}, seeds {jconfig.seeds(cfg)[0]}..{jconfig.seeds(cfg)[-1]}")
     if args.resolved:
         jconfig.write_resolved(cfg, args.resolved)
@@ -111,8 +117,14 @@ def cmd_shear(args):
         sim.shear(cfg, args.seed, args.table, args.data_in, args.dump, args.record, args.lammps_log, log,
                   ranks=args.ranks)
         t0 = time.perf_counter()
-        n = write_shear_netcdf(args.nc, args.dump, args.record, cfg["system"]["diameters"],
-                               attrs=sim.provenance(cfg, args.seed))
+        attrs = sim.provenance(cfg, args.seed)
+        if args.compress_record:
+            from jampy.io.shear_nc import read_record
+
+            crec = read_record(args.compress_record)
+            attrs["compression_steps"] = int(len(crec["converged"]))
+            attrs["compression_unconverged_steps"] = int((crec["converged"] == 0).sum())
+        n = write_shear_netcdf(args.nc, args.dump, args.record, cfg["system"]["diameters"], attrs=attrs)
         job_logger(log, f"seed{args.seed} shear").info("wrote %s: %d frames in %.1f s", args.nc, n,
                                                         time.perf_counter() - t0)
 
@@ -219,8 +231,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="jampy", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
 
-    q = sub.add_parser("validate", help="validate a config file (errors name the key)")
-    q.add_argument("config")
+    q = sub.add_parser("validate", help="validate config files merged as Snakemake merges them (errors name the key)")
+    q.add_argument("config", nargs="+", help="YAML files, merged in order over the base (like --configfile)")
+    q.add_argument("--base", help="file merged under them (default: ./config.yaml if it exists)")
+    q.add_argument("--no-base", action="store_true", help="validate the files alone")
     q.add_argument("--resolved", help="also write the configuration with defaults to this file")
     q.set_defaults(func=cmd_validate)
 
@@ -268,6 +282,7 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--dump", required=True)
     q.add_argument("--record", required=True)
     q.add_argument("--nc", required=True, help="netCDF4 (AMBER) trajectory written")
+    q.add_argument("--compress-record", help="compress.tsv of the packing: its unconverged steps go into shear.nc")
     q.set_defaults(func=cmd_shear)
 
     add_analysis_subcommands(sub)

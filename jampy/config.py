@@ -54,8 +54,19 @@ def _fill_defaults(instance: dict, sch: dict) -> None:
             _fill_defaults(instance[name], sub)
 
 
+def _strict_integer(checker, instance) -> bool:
+    """JSON Schema's "integer" accepts 48.0; a particle count or a seed must be a true int."""
+    return isinstance(instance, int) and not isinstance(instance, bool)
+
+
+_Validator = jsonschema.validators.extend(
+    jsonschema.Draft202012Validator,
+    type_checker=jsonschema.Draft202012Validator.TYPE_CHECKER.redefine("integer", _strict_integer),
+)
+
+
 def _schema_errors(cfg: dict) -> list[str]:
-    validator = jsonschema.Draft202012Validator(schema())
+    validator = _Validator(schema())
     msgs = []
     for err in sorted(validator.iter_errors(cfg), key=lambda e: list(e.absolute_path)):
         path = list(err.absolute_path)
@@ -99,6 +110,12 @@ def _semantic_errors(cfg: dict) -> list[str]:
         )
     if cfg["compression"]["p_target"] <= 0:
         msgs.append("config key 'compression.p_target': must be positive")
+    if sysc["phi_initial"] + cfg["compression"]["dphi"] >= 1:
+        msgs.append(f"config key 'compression.dphi': phi_initial {sysc['phi_initial']} + dphi "
+                    f"{cfg['compression']['dphi']} reaches area fraction 1")
+    fire = cfg["fire"]
+    if fire["tmin"] >= 1:
+        msgs.append(f"config key 'fire.tmin': {fire['tmin']} must be < 1 (a fraction of the initial time step)")
     return msgs
 
 
@@ -111,6 +128,25 @@ def _analysis_errors(a: dict, cfg: dict) -> list[str]:
     n = cfg.get("system", {}).get("n_particles")
     if n is not None and a["n_rearrangers"] > n:
         msgs.append(f"config key 'analysis.n_rearrangers': {a['n_rearrangers']} exceeds N = {n}")
+    if n is not None and 2 * a["n_extreme"] > n:
+        msgs.append(f"config key 'analysis.n_extreme': 2 x {a['n_extreme']} (highest and lowest) exceeds N = {n}")
+    if n is not None and a["n_lowest"] + 2 > 2 * n:
+        msgs.append(f"config key 'analysis.n_lowest': {a['n_lowest']} + 2 translations exceed the 2N = {2 * n} modes")
+    sh = cfg.get("shear", {})
+    if "gamma_final" in sh and a["window"] > sh["gamma_final"]:
+        msgs.append(f"config key 'analysis.window': {a['window']} exceeds shear.gamma_final = {sh['gamma_final']}: "
+                    "no event can have a window that long")
+    if "dgamma" in sh:
+        n_snap = int(a["window"] / (sh["dgamma"] * a["window_stride"]) * (1 + 1e-9)) + 1
+        if n_snap < a["min_window_snapshots"]:
+            msgs.append(f"config key 'analysis.min_window_snapshots': {a['min_window_snapshots']} exceeds the "
+                        f"{n_snap} snapshots a full window holds (analysis.window {a['window']} / "
+                        f"(shear.dgamma {sh['dgamma']} x analysis.window_stride {a['window_stride']}) + 1): "
+                        "every system would be skipped")
+    d = cfg.get("system", {}).get("diameters")
+    if d and a["d2min_cutoff"] <= max(d):
+        msgs.append(f"config key 'analysis.d2min_cutoff': {a['d2min_cutoff']} must exceed the largest contact "
+                    f"distance {max(d)} (system.diameters), or touching particles are not D2min neighbours")
     return msgs
 
 
@@ -142,19 +178,51 @@ def validate(cfg: dict, ensemble: bool = False) -> dict:
     return cfg
 
 
-def load(path) -> dict:
-    """Read and validate a YAML configuration file."""
+def read_yaml(path) -> dict:
+    """Parse one YAML configuration file; errors name the file, line and column."""
     path = Path(path)
     try:
         raw = yaml.safe_load(path.read_text())
     except FileNotFoundError:
         raise ConfigError(f"configuration file {path} does not exist") from None
     except yaml.YAMLError as exc:
-        raise ConfigError(f"configuration file {path} is not valid YAML: {exc}") from None
+        mark = getattr(exc, "problem_mark", None)
+        where = f"{path}:{mark.line + 1}:{mark.column + 1}" if mark else str(path)
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise ConfigError(f"{where}: not valid YAML: {problem}") from None
+    if raw is None:
+        return {}
+    if not isinstance(raw, dict):
+        raise ConfigError(f"{path}: the configuration must be a mapping of keys, got {type(raw).__name__}")
+    return raw
+
+
+def merge(base: dict, over: dict) -> dict:
+    """``over`` merged into ``base`` recursively (what Snakemake does with --configfile)."""
+    out = copy.deepcopy(base)
+    for k, v in over.items():
+        if isinstance(v, dict) and isinstance(out.get(k), dict):
+            out[k] = merge(out[k], v)
+        else:
+            out[k] = copy.deepcopy(v)
+    return out
+
+
+def load(path, *more, base=None, ensemble: bool = False) -> dict:
+    """Read, merge and validate configuration files.
+
+    ``path`` and ``more`` are merged in order over ``base`` (a file, e.g. the
+    repository's config.yaml, as Snakemake merges ``--configfile`` files over
+    the Snakefile's ``configfile:``); errors name the file (and line).
+    """
+    files = ([base] if base else []) + [path, *more]
+    raw = {}
+    for f in files:
+        raw = merge(raw, read_yaml(f))
     try:
-        return validate(raw)
+        return validate(raw, ensemble=ensemble)
     except ConfigError as exc:
-        raise ConfigError(f"{path}: {exc}") from None
+        raise ConfigError(f"{' + '.join(str(f) for f in files)}: {exc}") from None
 
 
 def seeds(cfg: dict) -> list[int]:
@@ -211,31 +279,58 @@ def simulation_hash(cfg: dict) -> str:
     return config_hash(per_system(cfg), sections=SIMULATION_SECTIONS)
 
 
-def check_run_directory(cfg: dict, results_root="results") -> Path:
-    """Refuse to mix a changed simulation configuration into an existing run.
+def _leaf_diffs(old: dict, new: dict, sections) -> list[str]:
+    diffs = []
+    for sec in sections:
+        a, b = old.get(sec), new.get(sec)
+        if not isinstance(a, dict) or not isinstance(b, dict):
+            if a != b and a is not None:
+                diffs.append(f"{sec}: {a!r} -> {b!r}")
+            continue
+        for k in sorted(set(a) | set(b)):
+            if f"{sec}.{k}" in NON_RESULT_KEYS:
+                continue
+            if a.get(k) != b.get(k):
+                diffs.append(f"{sec}.{k}: {a.get(k)!r} -> {b.get(k)!r}")
+    return diffs
 
-    If ``results/<run_name>/config.yaml`` exists and its simulation sections
-    differ from ``cfg``, raise ConfigError naming the differing keys: changing
-    N or the strain step must go to a new run_name (or the old results be
-    deleted by hand), never silently overwrite what is computed.
+
+def check_run_directory(cfg: dict, results_root="results") -> Path:
+    """Refuse a configuration change that would recompute or overwrite results of an existing run.
+
+    ``results/<run_name>/config.yaml`` records the configuration the run was computed with.
+    Every key either leaves computed results untouched or is refused here, naming it:
+
+    - the :data:`NON_RESULT_KEYS` (ensemble size and first seed, MPI ranks) may change: they are not
+      in the jobs' params, so no computed job reruns;
+    - a simulation key (:data:`SIMULATION_SECTIONS`) is refused: give the run a new run_name;
+    - an analysis key is refused while analysis results exist (``seed*/analysis.nc`` or
+      ``report/``); delete those to re-analyse the same simulations (they are kept).
+
+    Raises
+    ------
+    ConfigError
+        Naming every differing key, the saved file and what to do.
     """
     run_dir = Path(results_root) / cfg["run_name"]
     saved = run_dir / "config.yaml"
     if saved.exists():
         old = yaml.safe_load(saved.read_text()) or {}
-        diffs = []
-        for sec in SIMULATION_SECTIONS:
-            a, b = old.get(sec, {}), cfg.get(sec, {})
-            for k in sorted(set(a) | set(b)):
-                if f"{sec}.{k}" in ENSEMBLE_KEYS:
-                    continue
-                if a.get(k) != b.get(k):
-                    diffs.append(f"{sec}.{k}: {a.get(k)!r} -> {b.get(k)!r}")
+        diffs = _leaf_diffs(old, cfg, SIMULATION_SECTIONS)
         if diffs:
             raise ConfigError(
                 f"{saved} was computed with a different simulation configuration ("
                 + "; ".join(diffs)
                 + f"). Give the new configuration its own run_name, or delete {run_dir} to recompute."
+            )
+        adiffs = _leaf_diffs(old, cfg, ("analysis",))
+        analysed = sorted(run_dir.glob("seed*/analysis.nc")) + ([run_dir / "report"] if (run_dir / "report").exists() else [])
+        if adiffs and analysed:
+            raise ConfigError(
+                f"{saved} was analysed with a different analysis configuration ("
+                + "; ".join(adiffs)
+                + f"). The simulations can be kept: delete {run_dir}/seed*/analysis.nc and {run_dir}/report "
+                "to re-analyse them with the new keys, or give the new configuration its own run_name."
             )
     return run_dir
 

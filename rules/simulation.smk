@@ -41,11 +41,12 @@ rule prepare:
         table=rules.table.output[0],
     output:
         data=f"{RES}/seed{{seed}}/initial.data",
-        lammps_log=f"{RES}/seed{{seed}}/create.lammps.log",
     params:
         cfg=cfg_json(SIM_KEYS),
     log:
-        f"{RES}/logs/prepare/seed{{seed}}.log",
+        # log: files survive a failed job (outputs do not): LAMMPS' own log is kept for the error message
+        main=f"{RES}/logs/prepare/seed{{seed}}.log",
+        lammps=f"{RES}/seed{{seed}}/create.lammps.log",
     benchmark:
         f"{RES}/benchmarks/prepare/seed{{seed}}.tsv"
     threads: 1
@@ -53,7 +54,7 @@ rule prepare:
         CONDA_ENV
     shell:
         "jampy create --config-json {params.cfg} --seed {wildcards.seed} --table {input.table} "
-        "--out {output.data} --lammps-log {output.lammps_log} --log {log}"
+        "--out {output.data} --lammps-log {log.lammps} --log {log.main}"
 
 
 rule jam:
@@ -64,11 +65,12 @@ rule jam:
     output:
         data=f"{RES}/seed{{seed}}/jammed.data",
         record=f"{RES}/seed{{seed}}/compress.tsv",
-        lammps_log=f"{RES}/seed{{seed}}/compress.lammps.log",
     params:
         cfg=cfg_json(SIM_KEYS),
     log:
-        f"{RES}/logs/jam/seed{{seed}}.log",
+        # log: files survive a failed job (outputs do not): LAMMPS' own log is kept for the error message
+        main=f"{RES}/logs/jam/seed{{seed}}.log",
+        lammps=f"{RES}/seed{{seed}}/compress.lammps.log",
     benchmark:
         f"{RES}/benchmarks/jam/seed{{seed}}.tsv"
     threads: RANKS
@@ -77,7 +79,7 @@ rule jam:
     shell:
         "jampy compress --config-json {params.cfg} --seed {wildcards.seed} --table {input.table} "
         "--data-in {input.data} --out {output.data} --record {output.record} "
-        "--lammps-log {output.lammps_log} --log {log} --ranks {threads}"
+        "--lammps-log {log.lammps} --log {log.main} --ranks {threads}"
 
 
 rule shear:
@@ -85,15 +87,17 @@ rule shear:
     input:
         table=rules.table.output[0],
         data=rules.jam.output.data,
+        compress_record=rules.jam.output.record,
     output:
         dump=f"{RES}/seed{{seed}}/shear.dump",
         record=f"{RES}/seed{{seed}}/shear.tsv",
-        lammps_log=f"{RES}/seed{{seed}}/shear.lammps.log",
         nc=f"{RES}/seed{{seed}}/shear.nc",
     params:
         cfg=cfg_json(SIM_KEYS),
     log:
-        f"{RES}/logs/shear/seed{{seed}}.log",
+        # log: files survive a failed job (outputs do not): LAMMPS' own log is kept for the error message
+        main=f"{RES}/logs/shear/seed{{seed}}.log",
+        lammps=f"{RES}/seed{{seed}}/shear.lammps.log",
     benchmark:
         f"{RES}/benchmarks/shear/seed{{seed}}.tsv"
     threads: RANKS
@@ -102,4 +106,5 @@ rule shear:
     shell:
         "jampy shear --config-json {params.cfg} --seed {wildcards.seed} --table {input.table} "
         "--data-in {input.data} --dump {output.dump} --record {output.record} --nc {output.nc} "
-        "--lammps-log {output.lammps_log} --log {log} --ranks {threads}"
+        "--compress-record {input.compress_record} "
+        "--lammps-log {log.lammps} --log {log.main} --ranks {threads}"

@@ -53,8 +53,12 @@ def fingerprint(run_dir) -> dict:
 
 
 def compare(a: dict, b: dict, *, rtol: float, atol: float) -> list[str]:
-    """Differences between two fingerprints (empty if equal within the tolerances)."""
-    diffs = [f"{k}: only in one run" for k in sorted(set(a) ^ set(b))]
+    """Differences of ``b`` from the reference ``a`` (empty if equal within the tolerances).
+
+    Every entry of the reference must be in ``b`` with the same value; entries only in ``b``
+    (a column or variable added since the reference was recorded) are not differences.
+    """
+    diffs = [f"{k}: missing" for k in sorted(set(a) - set(b))]
     for k in sorted(set(a) & set(b)):
         x, y = a[k], b[k]
         if isinstance(x, str) or isinstance(y, str):

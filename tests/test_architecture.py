@@ -134,7 +134,7 @@ import jampy
 from jampy import config
 from jampy.simulate import runner
 assert jampy.__file__.startswith(sys.argv[1]), jampy.__file__
-cfg = config.validate({**yaml.safe_load(open(sys.argv[2])), "system": {"n_particles": 16}, "compression": {"dphi": 5e-3}})
+cfg = config.validate({**yaml.safe_load(open(sys.argv[2])), "system": {"n_particles": 32}, "compression": {"dphi": 5e-3}})
 runner.make_table(cfg, "t.table")
 runner.create(cfg, 1, "t.table", "i.data", "c.log", log=io.StringIO())
 runner.compress(cfg, 1, "t.table", "i.data", "j.data", "c.tsv", "p.log", log=io.StringIO())

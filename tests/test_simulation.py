@@ -195,7 +195,8 @@ def test_unconverged_minimisation_fails_loudly(tiny_run, tmp_path):
 def test_unconverged_can_be_flagged(tiny_run, tmp_path):
     cfg = jconfig.validate({**tiny_run,
                             "fire": {**tiny_run["fire"], "max_iterations": 5, "rounds": 1, "on_unconverged": "flag"},
-                            "shear": {**tiny_run["shear"], "gamma_final": 2 * tiny_run["shear"]["dgamma"]}})
+                            "shear": {**tiny_run["shear"], "gamma_final": 2 * tiny_run["shear"]["dgamma"]},
+                            "analysis": {**tiny_run["analysis"], "window": 2 * tiny_run["shear"]["dgamma"]}})
     seed = jconfig.seeds(cfg)[0]
     simulation.shear(cfg, seed, TINY / "hertz.table", TINY / f"seed{seed}" / "jammed.data",
                      tmp_path / "s.dump", tmp_path / "s.tsv", tmp_path / "s.log", open(tmp_path / "l", "w"))

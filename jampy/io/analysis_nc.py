@@ -65,6 +65,9 @@ ATTRIBUTES = {
     "event_frame": "frame t of the selected event (-1 if none)",
     "n_events_qualifying": "non-negligible events (PE drop > event_threshold) with sigma_xy(t) >= 0",
     "first_event_strain": "strain of the first such event (NaN if none)",
+    "n_unconverged_frames": "shear frames that missed the FIRE criteria (fire.on_unconverged: flag); never an "
+                            "event or a window snapshot",
+    "compression_unconverged_steps": "compression steps that missed the FIRE criteria (the jammed packing never)",
     "omega_c": "critical-mode frequency (event)",
     "omega2_c": "critical-mode eigenvalue (event)",
     "spearman": "Spearman correlation of participation and D2min over the top fraction by D2min (event)",
@@ -98,7 +101,8 @@ def write(path, *, summary: dict, series: dict, event: dict | None = None, prove
         for k in _PROVENANCE:
             if provenance and k in provenance:
                 setattr(nc, k, provenance[k])
-        for k in ("status", "reason", "event_frame", "n_events_qualifying", "first_event_strain"):
+        for k in ("status", "reason", "event_frame", "n_events_qualifying", "first_event_strain",
+                  "n_unconverged_frames", "compression_unconverged_steps"):
             setattr(nc, k, summary[k])
         sizes = {"frame": len(series["strain"]), "pair": len(series["dpe"]),
                  "lowest": np.shape(series["lowest_omega2"])[1], "event": len(series["event_frames"]),

@@ -46,9 +46,16 @@ def _parse_box(lines):
     return Box(xhi - xlo, yhi - ylo, xy), np.array([xlo, ylo])
 
 
+class DumpError(ValueError):
+    """A dump that cannot be used: the message names the file, the frame and the atom line."""
+
+
 def iter_frames(path):
     """Yield :class:`Frame` objects from a LAMMPS text dump, in file order."""
     path = Path(path)
+    if not path.exists():
+        raise DumpError(f"{path}: no such file")
+    k = -1
     with path.open() as fh:
         while True:
             line = fh.readline()
@@ -56,18 +63,37 @@ def iter_frames(path):
                 return
             if not line.startswith("ITEM: TIMESTEP"):
                 continue
-            timestep = int(fh.readline())
-            if not fh.readline().startswith("ITEM: NUMBER OF ATOMS"):
-                raise ValueError(f"{path}: malformed frame at timestep {timestep}")
-            n = int(fh.readline())
-            box_lines = [fh.readline() for _ in range(4)]
-            box, origin = _parse_box(box_lines)
+            k += 1
+            where = f"{path}: frame {k}"
+            try:
+                timestep = int(fh.readline())
+                if not fh.readline().startswith("ITEM: NUMBER OF ATOMS"):
+                    raise DumpError(f"{where}: malformed header (no 'ITEM: NUMBER OF ATOMS')")
+                n = int(fh.readline())
+                box_lines = [fh.readline() for _ in range(4)]
+                box, origin = _parse_box(box_lines)
+            except (ValueError, IndexError) as exc:
+                if isinstance(exc, DumpError):
+                    raise
+                raise DumpError(f"{where}: malformed or truncated header ({exc})") from None
+            where = f"{path}: frame {k} (timestep {timestep})"
             head = fh.readline()
             if not head.startswith("ITEM: ATOMS"):
-                raise ValueError(f"{path}: expected 'ITEM: ATOMS' at timestep {timestep}")
+                raise DumpError(f"{where}: expected 'ITEM: ATOMS', file truncated or malformed")
             names = head.split()[2:]
-            text = "".join(fh.readline() for _ in range(n))
-            data = np.array(text.split(), dtype=float).reshape(n, len(names)) if n else np.zeros((0, len(names)))
+            rows = [fh.readline() for _ in range(n)]
+            short = [i for i, r in enumerate(rows) if len(r.split()) != len(names)]
+            if short:
+                raise DumpError(f"{where}: atom line {short[0] + 1} of {n} has "
+                                f"{len(rows[short[0]].split())} of {len(names)} columns (truncated file?)")
+            try:
+                data = np.array("".join(rows).split(), dtype=float).reshape(n, len(names)) if n else \
+                    np.zeros((0, len(names)))
+            except ValueError as exc:
+                raise DumpError(f"{where}: unreadable number ({exc})") from None
+            bad = np.flatnonzero(~np.isfinite(data).all(axis=1))
+            if len(bad):
+                raise DumpError(f"{where}: atom line {bad[0] + 1} has non-finite values {data[bad[0]].tolist()}")
             cols = {name: data[:, k] for k, name in enumerate(names)}
             if "id" in cols:
                 order = np.argsort(cols["id"], kind="stable")

@@ -150,28 +150,68 @@ def write_shear_netcdf(path, dump_path, record_path, diameters, attrs=None) -> i
     return nframes
 
 
+class TrajectoryError(ValueError):
+    """A trajectory file that cannot be used: the message names the file and, where it applies,
+    the frame and the atom."""
+
+
 class ShearTrajectory:
     """Read access to ``shear.nc``: frames as (positions (n,2), Box)."""
 
     def __init__(self, path):
         self.path = Path(path)
-        self._nc = netCDF4.Dataset(self.path, "r")
-        self.n_frames = len(self._nc.dimensions["frame"])
-        self.diameters = np.asarray(self._nc["diameter"][:], dtype=float)
-        self.types = np.asarray(self._nc["atom_types"][:])
+        if not self.path.exists():
+            raise TrajectoryError(f"{self.path}: no such file")
+        try:
+            self._nc = netCDF4.Dataset(self.path, "r")
+        except OSError as exc:
+            raise TrajectoryError(f"{self.path}: not a readable netCDF file ({exc}); "
+                                  "delete it and rerun the shear rule to rewrite it") from None
+        try:
+            self.n_frames = len(self._nc.dimensions["frame"])
+            self.diameters = np.asarray(self._nc["diameter"][:], dtype=float)
+            self.types = np.asarray(self._nc["atom_types"][:])
+            for name in ("coordinates", "box_lx", "box_ly", "box_xy"):
+                self._nc[name]
+        except (KeyError, IndexError, RuntimeError) as exc:
+            self._nc.close()
+            raise TrajectoryError(f"{self.path}: not a jampy shear.nc (missing {exc})") from None
+        bad = np.flatnonzero(~np.isfinite(self.diameters) | (self.diameters <= 0))
+        if len(bad):
+            self._nc.close()
+            raise TrajectoryError(f"{self.path}: atom {bad[0]} has diameter {self.diameters[bad[0]]}")
 
     def __len__(self):
         return self.n_frames
 
+    @property
+    def variables(self) -> list[str]:
+        """Names of the variables in the file."""
+        return list(self._nc.variables)
+
     def series(self, name) -> np.ndarray:
         return np.asarray(self._nc[name][:])
 
+    def _read(self, what, k):
+        try:
+            return what()
+        except (RuntimeError, OSError, IndexError) as exc:
+            raise TrajectoryError(f"{self.path}: frame {k} cannot be read ({exc})") from None
+
     def box(self, k) -> Box:
         nc = self._nc
-        return Box(float(nc["box_lx"][k]), float(nc["box_ly"][k]), float(nc["box_xy"][k]))
+        lx, ly, xy = self._read(lambda: (float(nc["box_lx"][k]), float(nc["box_ly"][k]), float(nc["box_xy"][k])), k)
+        if not (np.isfinite([lx, ly, xy]).all() and lx > 0 and ly > 0):
+            raise TrajectoryError(f"{self.path}: frame {k} has an invalid box lx {lx}, ly {ly}, xy {xy}")
+        return Box(lx, ly, xy)
 
     def positions(self, k) -> np.ndarray:
-        return np.asarray(self._nc["coordinates"][k, :, :2], dtype=float)
+        x = np.ma.filled(self._read(lambda: self._nc["coordinates"][k, :, :2], k), np.nan).astype(float)
+        bad = np.flatnonzero(~np.isfinite(x).all(axis=1))
+        if len(bad):
+            raise TrajectoryError(f"{self.path}: frame {k}, atom {bad[0]} (id {bad[0] + 1}): non-finite "
+                                  f"coordinates {x[bad[0]].tolist()} ({len(bad)} atoms in this frame)")
+        return x
 
     def frame(self, k):
         return self.positions(k), self.box(k)

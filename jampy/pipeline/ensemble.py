@@ -38,6 +38,8 @@ class SystemResult:
     event_dstrain: np.ndarray
     n_events_qualifying: int = 0
     first_event_strain: float = float("nan")
+    n_unconverged_frames: int = 0
+    compression_unconverged_steps: int = 0
     data: dict = field(default_factory=dict)
 
     @property
@@ -58,6 +60,8 @@ def load_system(path) -> SystemResult:
         event_frame=int(at["event_frame"]),
         n_events_qualifying=int(at.get("n_events_qualifying", 0)),
         first_event_strain=float(at.get("first_event_strain", np.nan)),
+        n_unconverged_frames=int(at.get("n_unconverged_frames", 0)),
+        compression_unconverged_steps=int(at.get("compression_unconverged_steps", 0)),
         **{k: se[k] for k in ("strain", "shear_stress", "potential_energy", "dpe", "d2min_mean", "lowest_omega2",
                               "event_frames", "event_dstrain")},
     )
@@ -173,6 +177,8 @@ def system_rows(systems):
             "n_events_qualifying": s.n_events_qualifying,
             "first_event_strain": s.first_event_strain,
             "strain_sigma_nonnegative": _first_nonnegative_strain(s),
+            "unconverged_shear_frames": s.n_unconverged_frames,
+            "unconverged_compression_steps": s.compression_unconverged_steps,
             "mean_strain_between_events": ds.mean() if len(ds) else np.nan,
             "n_snapshots": len(s.data["snapshot_frame"]) if s.ok else 0,
         })

@@ -18,13 +18,15 @@ def energy_changes(pe) -> np.ndarray:
     return pe[1:] - pe[:-1]
 
 
-def select_event(pe, shear_stress, require_positive_stress: bool = True, min_frame: int = 0):
+def select_event(pe, shear_stress, require_positive_stress: bool = True, min_frame: int = 0, valid=None):
     """The selected event: the pair (t, t+1) with the largest energy drop.
 
     Among the t with ``sigma_xy(t) >= 0`` (if ``require_positive_stress``; the
     paper's wording, "non-negative shear stress at the start of the drop",
     method.md section 4) and ``t >= min_frame``; only drops (dPE < 0) count.
     Returns t, or None if no frame qualifies. Ties go to the earliest t.
+    ``valid`` (bool per frame, e.g. the FIRE ``converged`` flags) excludes every
+    pair with an invalid frame t or t+1.
     """
     d = energy_changes(pe)
     sig = np.asarray(shear_stress, dtype=float)[:-1]
@@ -32,6 +34,9 @@ def select_event(pe, shear_stress, require_positive_stress: bool = True, min_fra
     if require_positive_stress:
         ok &= sig >= 0
     ok[: max(0, min_frame)] = False
+    if valid is not None:
+        v = np.asarray(valid, dtype=bool)
+        ok &= v[:-1] & v[1:]
     if not ok.any():
         return None
     cand = np.where(ok, d, np.inf)

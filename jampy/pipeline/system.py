@@ -48,6 +48,7 @@ def analyse_system(nc_path, cfg: dict, out_path, log=None, label: str = "") -> d
         strain = tr.series("strain")
         sigma = tr.series("shear_stress")
         pe = tr.series("potential_energy")
+        converged = tr.series("converged").astype(bool) if "converged" in tr.variables else np.ones(nf, bool)
         frames = [tr.frame(k) for k in range(nf)]
         attrs = tr.attrs()
     finally:
@@ -62,7 +63,8 @@ def analyse_system(nc_path, cfg: dict, out_path, log=None, label: str = "") -> d
     progress("<D2min>(t, t+1) done")
 
     dpe = ev.energy_changes(pe)
-    t_ev = ev.select_event(pe, sigma)
+    # frames FIRE did not converge (kept with fire.on_unconverged: flag) are never an event or a snapshot
+    t_ev = ev.select_event(pe, sigma, valid=converged)
     sig_events = ev.significant_events(pe, a["event_threshold"])
     spectrum_frames = set(range(0, nf, a["spectrum_stride"]))
     if t_ev is not None:
@@ -77,7 +79,12 @@ def analyse_system(nc_path, cfg: dict, out_path, log=None, label: str = "") -> d
             progress(f"lowest eigenfrequencies {j + 1}/{len(spectrum_frames)} frames "
                      f"({time.perf_counter() - t0:.1f} s)")
 
-    summary = {"seed": int(attrs.get("seed", -1)), "status": "ok", "reason": "", "event_frame": -1}
+    summary = {"seed": int(attrs.get("seed", -1)), "status": "ok", "reason": "", "event_frame": -1,
+               "n_unconverged_frames": int((~converged).sum()),
+               "compression_unconverged_steps": int(attrs.get("compression_unconverged_steps", 0))}
+    if summary["n_unconverged_frames"]:
+        progress(f"{summary['n_unconverged_frames']} shear frames did not meet the FIRE criteria "
+                 "(excluded from events and window)")
     result = {}
     qual_events = ev.significant_events(pe, a["event_threshold"], shear_stress=sigma)
     summary["n_events_qualifying"] = len(qual_events)
@@ -86,6 +93,7 @@ def analyse_system(nc_path, cfg: dict, out_path, log=None, label: str = "") -> d
         summary.update(status="skipped", reason="no PE drop with sigma_xy(t) >= 0")
     else:
         window = ev.window_frames(t_ev, strain, a["window"], a["window_stride"])
+        window = window[converged[window]]
         if a["require_significant_event"] and -dpe[t_ev] <= a["event_threshold"]:
             summary.update(status="skipped",
                            reason=f"largest PE drop with sigma_xy(t) >= 0 is {-dpe[t_ev]:.3g} <= event_threshold "

@@ -196,6 +196,15 @@ def write_report(summary, cfg, figures, out_dir):
               "- Per system: `n_events_qualifying`, `first_event_strain`, `strain_sigma_nonnegative` and the "
               "reason of a skip in [systems.csv](systems.csv); every stress-strain curve with its events in "
               "figure S1.", ""]
+    unconv = [s for s in systems if s.n_unconverged_frames or s.compression_unconverged_steps]
+    if unconv:
+        L += ["**Unconverged states** (fire.on_unconverged: flag): these systems kept states that miss the FIRE "
+              "criteria; unconverged shear frames are never an event or a window snapshot.", "",
+              "| seed | unconverged compression steps | unconverged shear frames |", "| --- | --- | --- |"]
+        L += [f"| {s.seed} | {s.compression_unconverged_steps} | {s.n_unconverged_frames} |" for s in unconv]
+        L += [""]
+    else:
+        L += ["Every saved state met the FIRE criteria (no unconverged compression step or shear frame).", ""]
     if skipped:
         L += ["Skipped systems (not in the event statistics, the rank curves or the snapshots; still in figures "
               "S1 and S2 and in the strain between events):", "",

@@ -1,0 +1,348 @@
+"""Trust: bad input stops before any job with a message naming the key or file; no config change
+silently recomputes or overwrites results (issue 9)."""
+
+from __future__ import annotations
+
+import copy
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import yaml
+
+from _tiny import ROOT, snakemake, tiny_config
+from jampy import config as jconfig
+
+SIM = ("run_name", *jconfig.SIMULATION_SECTIONS)
+
+
+def leaf_keys(sch=None, prefix=""):
+    """(dotted key, schema) of every leaf key of the configuration schema."""
+    sch = sch or jconfig.schema()
+    for name, sub in sch.get("properties", {}).items():
+        key = f"{prefix}{name}"
+        if sub.get("type") == "object" and "properties" in sub:
+            yield from leaf_keys(sub, key + ".")
+        else:
+            yield key, sub
+
+
+def changed_values(value, sub):
+    """Valid-looking changes of a value (tried in turn until one validates)."""
+    if "enum" in sub:
+        return [v for v in sub["enum"] if v != value]
+    t = sub.get("type")
+    if t == "boolean":
+        return [not value]
+    if t == "integer":
+        return [value + 1, value * 2, max(value - 1, 0)]
+    if t == "number" or (isinstance(t, list) and "number" in t):
+        v = 0.05 if value is None else value
+        return [v * 1.25, v * 0.8, v * 2]
+    if t == "string":
+        return [value + "_x"]
+    if t == "array":
+        return [[x * 1.1 if isinstance(x, float) else x + 1 for x in value], value[:-1] + [value[-1] + 1]]
+    raise AssertionError(f"no mutation for schema {sub}")
+
+
+def _get(cfg, key):
+    sec, _, k = key.partition(".")
+    return cfg[sec][k] if k else cfg[sec]
+
+
+def _set(cfg, key, value):
+    out = copy.deepcopy(cfg)
+    sec, _, k = key.partition(".")
+    if k:
+        out[sec][k] = value
+    else:
+        out[sec] = value
+    return out
+
+
+def _computed_run(tmp_path, cfg):
+    """A results directory as a finished run leaves it (config.yaml, an analysis file, a report)."""
+    run = tmp_path / "results" / cfg["run_name"]
+    jconfig.write_resolved(cfg, run / "config.yaml")
+    (run / "seed1").mkdir(parents=True)
+    (run / "seed1" / "analysis.nc").write_text("computed")
+    (run / "report").mkdir()
+    return run
+
+
+KEYS = [k for k, _ in leaf_keys()]
+
+
+@pytest.mark.parametrize("key", KEYS)
+def test_every_key_is_refused_or_reruns_nothing(key, tmp_path):
+    """The rule of issue 9: a config change leaves computed results untouched (no job's params
+    change, so Snakemake reruns nothing) or is refused before any job, naming the key."""
+    base = tiny_config()
+    base["system"]["n_systems"] = 3
+    _computed_run(tmp_path, base)
+    sub = dict(leaf_keys())[key]
+    new = None
+    for v in changed_values(_get(base, key), sub):
+        try:
+            new = jconfig.validate(_set(base, key, v), ensemble=True)
+            break
+        except jconfig.ConfigError:
+            continue
+    assert new is not None, f"no valid change of {key} found"
+    if key == "run_name":  # a new name is a new results directory: nothing computed is touched
+        assert not (tmp_path / "results" / new["run_name"]).exists()
+        return
+    try:
+        jconfig.check_run_directory(new, results_root=tmp_path / "results")
+    except jconfig.ConfigError as exc:
+        assert key in str(exc), f"refused without naming {key}: {exc}"
+        return
+    # not refused: no job may see a different configuration
+    assert key in jconfig.NON_RESULT_KEYS, f"{key} changed neither refused nor free of reruns"
+    for sections in (SIM, jconfig.JOB_SECTIONS):
+        assert jconfig.job_config(base, sections) == jconfig.job_config(new, sections), key
+
+
+def test_analysis_change_allowed_once_analysis_results_are_deleted(tmp_path):
+    base = tiny_config()
+    run = _computed_run(tmp_path, base)
+    new = jconfig.validate(_set(base, "analysis.window", 0.001))
+    with pytest.raises(jconfig.ConfigError, match=r"analysis\.window"):
+        jconfig.check_run_directory(new, results_root=tmp_path / "results")
+    (run / "seed1" / "analysis.nc").unlink()
+    (run / "report").rmdir()
+    jconfig.check_run_directory(new, results_root=tmp_path / "results")  # the simulations are kept
+
+
+# ---------------------------------------------------------------------------------------------
+# Bad configurations: each error names the key (validated before anything runs)
+# ---------------------------------------------------------------------------------------------
+BAD_CONFIGS = [
+    ("system.n_particles", 48.0, "integer"),
+    ("system.n_particles", 47, "odd"),
+    ("system.n_particles", 2, "minimum"),
+    ("system.n_particles", "many", "integer"),
+    ("system.n_systems", 0, "minimum"),
+    ("system.seed_start", -1, "minimum"),
+    ("system.phi_initial", 1.2, "maximum"),
+    ("system.diameters", [1.4, 1.0], "small diameter first"),
+    ("system.diameters", [1.0], "too short"),
+    ("system.min_separation", 0.01, "inner distance"),
+    ("compression.dphi", 0.5, "reaches area fraction 1"),
+    ("compression.p_target", -0.02, "minimum"),
+    ("compression.f_tol", 0.0, "minimum"),
+    ("compression.fire_timestep", -0.005, "minimum"),
+    ("shear.dgamma", -1e-5, "minimum"),
+    ("shear.gamma_final", 1e-6, "smaller than shear.dgamma"),
+    ("shear.gamma_final", 0.0100005, "whole number"),
+    ("fire.timestep", "fast", "number"),
+    ("fire.tmin", 1.5, "must be < 1"),
+    ("fire.integrator", "rk4", "is not one of"),
+    ("fire.check_interval", 0, "minimum"),
+    ("fire.on_unconverged", "ignore", "is not one of"),
+    ("fire.dtshrink", 1.5, "maximum"),
+    ("table.style", "cubic", "is not one of"),
+    ("table.n_points", 10, "minimum"),
+    ("analysis.window", 0.05, "exceeds shear.gamma_final"),
+    ("analysis.T_report", [10, 500], "outside 1 .. analysis.T_max"),
+    ("analysis.n_rearrangers", 1000, "exceeds N"),
+    ("analysis.n_extreme", 30, "exceeds N"),
+    ("analysis.min_window_snapshots", 500, "every system would be skipped"),
+    ("analysis.d2min_cutoff", 1.2, "must exceed the largest contact distance"),
+    ("analysis.spearman_top_fraction", 1.5, "maximum"),
+    ("analysis.unknown_key", 1, "unknown key"),
+    ("lammps.mpi_ranks", 0, "minimum"),
+]
+
+
+@pytest.mark.parametrize(("key", "value", "message"), BAD_CONFIGS, ids=[f"{k}={v!r}" for k, v, _ in BAD_CONFIGS])
+def test_bad_config_names_the_key(key, value, message):
+    raw = yaml.safe_load((ROOT / "config.yaml").read_text())
+    raw = jconfig.merge(raw, yaml.safe_load((ROOT / "tests/config/tiny.yaml").read_text()))
+    sec, _, k = key.partition(".")
+    raw.setdefault(sec, {})[k] = value
+    with pytest.raises(jconfig.ConfigError) as exc:
+        jconfig.validate(raw, ensemble=True)
+    text = str(exc.value)
+    assert key in text and message in text, text
+
+
+def test_yaml_syntax_error_names_file_and_line(tmp_path):
+    p = tmp_path / "bad.yaml"
+    p.write_text("run_name: x\nsystem:\n  n_particles: 48\n   n_systems: 2\n")
+    r = subprocess.run([sys.executable, "-m", "jampy.cli", "validate", str(p), "--no-base"], capture_output=True,
+                       text=True)
+    assert r.returncode == 2 and f"{p}:4:" in r.stderr, r.stderr
+
+
+def test_validate_merges_overrides_over_config_yaml():
+    r = subprocess.run([sys.executable, "-m", "jampy.cli", "validate", "tests/config/tiny.yaml"], cwd=ROOT,
+                       capture_output=True, text=True)
+    assert r.returncode == 0 and "config.yaml + tests/config/tiny.yaml: valid" in r.stdout, r.stderr
+    assert "N = 48" in r.stdout
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("key", "value"), [("system.n_particles", 48.0), ("analysis.window", 0.05),
+                                            ("fire.integrator", "rk4")])
+def test_snakemake_stops_before_any_job(key, value, tmp_path):
+    raw = yaml.safe_load((ROOT / "tests/config/tiny.yaml").read_text())
+    sec, _, k = key.partition(".")
+    raw.setdefault(sec, {})[k] = value
+    p = tmp_path / "bad.yaml"
+    p.write_text(yaml.safe_dump(raw))
+    work = tmp_path / "work"
+    r = subprocess.run(snakemake("--cores", "1", "--configfile", p, workdir=work), cwd=ROOT, capture_output=True,
+                       text=True)
+    assert r.returncode != 0 and key in r.stdout + r.stderr
+    assert not (work / "results").exists(), "no job may run"
+
+
+# ---------------------------------------------------------------------------------------------
+# Bad files: one line naming the file and, where it applies, the frame and the atom
+# ---------------------------------------------------------------------------------------------
+def _run_frame(path, *extra):
+    return subprocess.run([sys.executable, "-m", "jampy.cli", "frame", str(path), "--frame", "1", "--out",
+                           str(path) + ".npz", *extra], capture_output=True, text=True)
+
+
+DUMP = """ITEM: TIMESTEP
+0
+ITEM: NUMBER OF ATOMS
+3
+ITEM: BOX BOUNDS xy xz yz pp pp pp
+0 5 0
+0 5 0
+-0.5 0.5 0
+ITEM: ATOMS id type x y
+1 1 0.5 0.5
+2 2 2.0 2.0
+3 1 4.0 1.0
+"""
+
+
+def _one_line_error(r, *needles):
+    assert r.returncode == 1, r.stdout + r.stderr
+    lines = [x for x in r.stderr.strip().splitlines() if x.strip()]
+    assert len(lines) == 1 and "Traceback" not in r.stderr, r.stderr
+    for n in needles:
+        assert n in lines[0], (n, lines[0])
+
+
+def test_truncated_dump(tmp_path):
+    p = tmp_path / "t.dump"
+    p.write_text(DUMP + DUMP.rsplit("\n", 3)[0])  # second frame loses its last two atom lines
+    _one_line_error(_run_frame(p), str(p), "frame 1", "atom line")
+
+
+def test_dump_with_nan_coordinates(tmp_path):
+    p = tmp_path / "n.dump"
+    p.write_text(DUMP + DUMP.replace("2 2 2.0 2.0", "2 2 nan 2.0"))
+    _one_line_error(_run_frame(p), str(p), "frame 1", "atom line 2", "non-finite")
+
+
+def test_dump_with_a_bad_number(tmp_path):
+    p = tmp_path / "b.dump"
+    p.write_text(DUMP + DUMP.replace("3 1 4.0 1.0", "3 1 4.0 1.0e"))
+    _one_line_error(_run_frame(p), str(p), "frame 1")
+
+
+def test_missing_input_file(tmp_path):
+    _one_line_error(_run_frame(tmp_path / "absent.nc"), "absent.nc", "no such file")
+
+
+def test_corrupt_shear_nc(tmp_path):
+    p = tmp_path / "shear.nc"
+    p.write_bytes(b"\x89HDF\r\n\x1a\n" + bytes(range(256)) * 8)
+    _one_line_error(_run_frame(p), str(p), "not a readable netCDF file")
+
+
+def _small_nc(path, tmp_path):
+    from jampy.io.shear_nc import write_shear_netcdf
+
+    rec = tmp_path / "r.tsv"
+    rec.write_text("# frame strain shear_stress potential_energy pressure fire_iterations rms_force energy_change "
+                   "converged box_lx box_ly box_xy\n0 0 0 0 0 0 0 0 1 5 5 0\n0 0 0 0 0 0 0 0 1 5 5 0\n")
+    d = tmp_path / "s.dump"
+    d.write_text(DUMP + DUMP)
+    write_shear_netcdf(path, d, rec, [1.0, 1.4])
+
+
+def test_truncated_shear_nc(tmp_path):
+    p = tmp_path / "shear.nc"
+    _small_nc(p, tmp_path)
+    data = p.read_bytes()
+    p.write_bytes(data[: len(data) // 2])
+    _one_line_error(_run_frame(p), str(p))
+
+
+def test_shear_nc_with_nan_coordinates(tmp_path):
+    import netCDF4
+
+    p = tmp_path / "shear.nc"
+    _small_nc(p, tmp_path)
+    with netCDF4.Dataset(p, "a") as nc:
+        nc["coordinates"][1, 2, 0] = np.nan
+    _one_line_error(_run_frame(p), str(p), "frame 1", "atom 2")
+
+
+def test_analyse_refuses_a_corrupt_trajectory(tmp_path):
+    p = tmp_path / "shear.nc"
+    p.write_bytes(b"not a netcdf file at all")
+    cfg = tmp_path / "c.yaml"
+    jconfig.write_resolved(tiny_config(), cfg)
+    r = subprocess.run([sys.executable, "-m", "jampy.cli", "analyse", "--config", str(cfg), "--nc", str(p),
+                        "--out", str(tmp_path / "a.nc")], capture_output=True, text=True)
+    _one_line_error(r, str(p))
+    assert not (tmp_path / "a.nc").exists()
+
+
+# ---------------------------------------------------------------------------------------------
+# Unconverged states (fire.on_unconverged: flag) are visible, excluded, and never the jammed packing
+# ---------------------------------------------------------------------------------------------
+def test_select_event_skips_unconverged_frames():
+    from jampy.pipeline import events
+
+    pe = np.array([1.0, 0.2, 0.3, 0.1, 0.15])
+    sig = np.ones(5)
+    assert events.select_event(pe, sig) == 0
+    valid = np.array([True, False, True, True, True])  # frame 1 unconverged: pairs (0,1) and (1,2) excluded
+    assert events.select_event(pe, sig, valid=valid) == 2
+    assert events.select_event(pe, sig, valid=np.zeros(5, bool)) is None
+
+
+@pytest.mark.slow
+def test_flagged_compression_never_ends_unconverged(tmp_path):
+    import io
+
+    from jampy.simulate import runner
+
+    raw = jconfig.merge(yaml.safe_load((ROOT / "config.yaml").read_text()),
+                        {"system": {"n_particles": 32}, "compression": {"dphi": 5e-3},
+                         "fire": {"on_unconverged": "flag", "max_iterations": 5, "check_interval": 5, "rounds": 1}})
+    cfg = jconfig.validate(raw)
+    runner.make_table(cfg, tmp_path / "t.table")
+    runner.create(cfg, 1, tmp_path / "t.table", tmp_path / "i.data", tmp_path / "c.log", log=io.StringIO())
+    with pytest.raises(runner.LammpsError, match="jammed packing"):
+        runner.compress(cfg, 1, tmp_path / "t.table", tmp_path / "i.data", tmp_path / "j.data", tmp_path / "c.tsv",
+                        tmp_path / "p.log", log=io.StringIO())
+    rec = np.loadtxt(tmp_path / "c.tsv", ndmin=2)
+    assert (rec[:, -1] == 0).any(), "the test must produce flagged steps"
+    assert not (tmp_path / "j.data").exists()
+
+
+@pytest.mark.slow
+def test_create_refuses_fewer_particles(tmp_path):
+    import io
+
+    from jampy.simulate import runner
+
+    raw = jconfig.merge(yaml.safe_load((ROOT / "config.yaml").read_text()),
+                        {"system": {"n_particles": 48, "min_separation": 1.3}})
+    cfg = jconfig.validate(raw)
+    runner.make_table(cfg, tmp_path / "t.table")
+    with pytest.raises(runner.LammpsError, match=r"placed \d+ of N = 48"):
+        runner.create(cfg, 1, tmp_path / "t.table", tmp_path / "i.data", tmp_path / "c.log", log=io.StringIO())
+    assert not (tmp_path / "i.data").exists()
