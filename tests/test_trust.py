@@ -346,3 +346,89 @@ def test_create_refuses_fewer_particles(tmp_path):
     with pytest.raises(runner.LammpsError, match=r"placed \d+ of N = 48"):
         runner.create(cfg, 1, tmp_path / "t.table", tmp_path / "i.data", tmp_path / "c.log", log=io.StringIO())
     assert not (tmp_path / "i.data").exists()
+
+
+# ---------------------------------------------------------------------------------------------
+# Faults: a job killed with SIGKILL resumes from its checkpoint, bit-identical
+# ---------------------------------------------------------------------------------------------
+def _cli(stage, cfg_json, d, extra):
+    return [sys.executable, "-m", "jampy.cli", stage, "--config-json", cfg_json, "--seed", "1", "--table",
+            str(d.parent / "t.table"), "--lammps-log", str(d / f"{stage}.lammps.log"), "--log", str(d / f"{stage}.log"),
+            *extra]
+
+
+@pytest.mark.slow
+def test_killed_compression_and_shear_resume_bit_identical(tmp_path):
+    """SIGKILL each stage twice at random instants, rerun it: every output equals an uninterrupted run's, byte for
+    byte, and the resumed runs really resumed (their logs say so)."""
+    import filecmp
+    import io
+    import json
+    import os
+    import random
+    import signal
+    import time
+
+    from jampy.simulate import runner
+
+    rng = random.Random(int(os.environ.get("JAMPY_FAULT_SEED", "14")))
+    raw = jconfig.merge(yaml.safe_load((ROOT / "config.yaml").read_text()),
+                        {"system": {"n_particles": 64}, "compression": {"dphi": 1e-3},
+                         "shear": {"gamma_final": 0.004}, "analysis": {"window": 0.001}})
+    cfg = jconfig.validate(raw)
+    cj = json.dumps(cfg)
+    runner.make_table(cfg, tmp_path / "t.table")
+    runner.create(cfg, 1, tmp_path / "t.table", tmp_path / "i.data", tmp_path / "c.log", log=io.StringIO())
+    A, B = tmp_path / "A", tmp_path / "B"
+    A.mkdir()
+    B.mkdir()
+    stages = [("compress", lambda d: ["--data-in", str(tmp_path / "i.data"), "--out", str(d / "j.data"), "--record",
+                                      str(d / "c.tsv")]),
+              ("shear", lambda d: ["--data-in", str(A / "j.data"), "--dump", str(d / "s.dump"), "--record",
+                                   str(d / "s.tsv"), "--nc", str(d / "s.nc")])]
+    for stage, extra in stages:
+        t0 = time.perf_counter()
+        subprocess.run(_cli(stage, cj, A, extra(A)), check=True)
+        ta = time.perf_counter() - t0
+        killed_with_checkpoint = 0
+        for _ in range(2):
+            p = subprocess.Popen(_cli(stage, cj, B, extra(B)), start_new_session=True)
+            time.sleep(rng.uniform(0.4, 0.8) * ta)
+            os.killpg(p.pid, signal.SIGKILL)
+            p.wait()
+            killed_with_checkpoint += any(B.glob("*.partial/restart.done"))
+        assert killed_with_checkpoint, "the kills must hit a running job"
+        subprocess.run(_cli(stage, cj, B, extra(B)), check=True)
+        assert "resuming from the checkpoint" in (B / f"{stage}.log").read_text()
+        assert not list(B.glob("*.partial")), "the checkpoint is removed once the job finished"
+    for f in ("j.data", "c.tsv", "s.dump", "s.tsv"):
+        assert filecmp.cmp(A / f, B / f, shallow=False), f"{f} differs after kill and resume"
+
+
+@pytest.mark.slow
+def test_killed_workflow_reruns_to_identical_outputs(tiny_run, tmp_path):
+    """SIGKILL the whole tiny workflow at a random instant, rerun it: every simulation output is byte-identical
+    to the uninterrupted run's, and the analysis and report agree exactly."""
+    import filecmp
+    import os
+    import random
+    import signal
+    import time
+
+    from _fingerprint import compare, fingerprint
+    from _tiny import TINY
+
+    rng = random.Random(int(os.environ.get("JAMPY_FAULT_SEED", "9")))
+    work = tmp_path / "work"
+    cmd = snakemake("all", "--cores", "2", "--nolock", "--configfile", ROOT / "tests/config/tiny.yaml", workdir=work)
+    p = subprocess.Popen(cmd, cwd=ROOT, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    time.sleep(rng.uniform(4.0, 14.0))
+    os.killpg(p.pid, signal.SIGKILL)
+    p.wait()
+    r = subprocess.run([*cmd, "--rerun-incomplete"], cwd=ROOT, capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    new = work / "results" / "tiny"
+    for seed in jconfig.seeds(tiny_run):
+        for name in ("initial.data", "jammed.data", "compress.tsv", "shear.dump", "shear.tsv"):
+            assert filecmp.cmp(TINY / f"seed{seed}" / name, new / f"seed{seed}" / name, shallow=False), (seed, name)
+    assert not compare(fingerprint(TINY), fingerprint(new), rtol=0, atol=0)

@@ -16,6 +16,7 @@ from pathlib import Path
 from jampy import config as jconfig
 from jampy.log import as_logger
 from jampy.simulate import lammps_env
+from jampy.simulate.checkpoint import Checkpoint
 from jampy.simulate.table import TableSpec, write_table
 
 INPUTS = Path(__file__).resolve().parent / "lammps_inputs"  # package data; ./lammps_inputs links here
@@ -174,9 +175,28 @@ def compress_variables(cfg: dict, seed: int, table_file, data_in, data_out, reco
 
 
 def compress(cfg: dict, seed: int, table_file, data_in, data_out, record, lammps_log, log=None, ranks=1) -> float:
-    """Compress to p_target (jammed data file ``data_out`` + per-step ``record``)."""
-    v = compress_variables(cfg, seed, table_file, data_in, data_out, record)
-    return run_lammps("compress.lmp", v, lammps_log, log, ranks=ranks, label=f"{system_name(seed)} compress")
+    """Compress to p_target (jammed data file ``data_out`` + per-step ``record``).
+
+    Resumes from the checkpoint ``<data_out>.partial/`` of a killed run of the same job
+    (:mod:`jampy.simulate.checkpoint`), bit-identical to an uninterrupted run.
+    """
+    data_out, record = Path(data_out), Path(record)
+    v = compress_variables(cfg, seed, table_file, data_in, data_out, "record.tsv")
+    ck = Checkpoint(data_out.with_suffix(".partial"), {**v, "ranks": ranks}, inputs=("data_in", "table_file"),
+                    outputs=("data_out", "record"))
+    m = ck.last_step()
+    v["record"] = str(ck.path("record.tsv"))
+    v.update(restart=str(ck.restart), resume=0, k0=0, finish=0)
+    label = f"{system_name(seed)} compress"
+    if m is not None:
+        last = ck.truncate_record("record.tsv", m)[-1].split()
+        done = float(last[2]) > cfg["compression"]["p_target"] and last[-1] == "1"
+        v.update(resume=1, k0=m + 1, finish=int(done))
+        ck.write_set_commands(m)
+        as_logger(log, label).info("resuming from the checkpoint of step %d in %s", m, ck.dir)
+    wall = run_lammps("compress.lmp", v, lammps_log, log, ranks=ranks, label=label)
+    ck.finish({"record.tsv": record})
+    return wall
 
 
 def shear_variables(cfg: dict, seed: int, table_file, data_in, dump, record) -> dict:
@@ -196,12 +216,31 @@ def shear_variables(cfg: dict, seed: int, table_file, data_in, dump, record) -> 
 
 
 def shear(cfg: dict, seed: int, table_file, data_in, dump, record, lammps_log, log=None, ranks=1) -> float:
-    """AQS shear to gamma_final (dump + per-frame record)."""
-    dump = Path(dump)
-    if dump.exists():  # write_dump appends: never mix frames of two runs
-        dump.unlink()
+    """AQS shear to gamma_final (dump + per-frame record).
+
+    Resumes from the checkpoint ``<dump>.partial/`` of a killed run of the same job
+    (:mod:`jampy.simulate.checkpoint`), bit-identical to an uninterrupted run.
+    """
+    dump, record = Path(dump), Path(record)
     v = shear_variables(cfg, seed, table_file, data_in, dump, record)
-    return run_lammps("shear.lmp", v, lammps_log, log, ranks=ranks, label=f"{system_name(seed)} shear")
+    ck = Checkpoint(dump.with_suffix(".partial"), {**v, "ranks": ranks}, inputs=("data_in", "table_file"),
+                    outputs=("dump", "record"))
+    m = ck.last_step()
+    v.update(dump=str(ck.path("shear.dump")), record=str(ck.path("record.tsv")), restart=str(ck.restart),
+             resume=0, k0=0)
+    label = f"{system_name(seed)} shear"
+    wall = 0.0
+    last = n_frames(cfg) - 1
+    if m is not None:
+        ck.truncate_record("record.tsv", m)
+        ck.truncate_dump("shear.dump", m + 1)
+        v.update(resume=1, k0=m + 1)
+        ck.write_set_commands(m)
+        as_logger(log, label).info("resuming from the checkpoint of frame %d in %s", m, ck.dir)
+    if m is None or m < last:
+        wall = run_lammps("shear.lmp", v, lammps_log, log, ranks=ranks, label=label)
+    ck.finish({"shear.dump": dump, "record.tsv": record})
+    return wall
 
 
 def n_frames(cfg: dict) -> int:
