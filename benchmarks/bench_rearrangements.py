@@ -219,7 +219,7 @@ def _ms(x):
 def summary():
     from scipy import stats as sst
 
-    rows = [json.loads(p.read_text()) for p in sorted(OUT.glob("N*/*/seed*.json"))]
+    rows = [json.loads(p.read_text()) for p in sorted(OUT.glob("N*/*/seed*.json")) if p.parent.name != "packings"]
     if not rows:
         print("no results under", OUT)
         return

@@ -153,10 +153,13 @@ print("inputs", runner.inputs_dir())
 
 @pytest.mark.slow
 def test_tiny_outputs_unchanged_by_the_redesign(tiny_run):
-    """The tiny ensemble's outputs equal the ones recorded before the package was reorganised.
+    """The tiny ensemble's outputs equal the recorded ones.
 
-    tests/fixtures/tiny_fingerprint.json was written from the tiny run of the flat layout (same
-    configuration, same LAMMPS wheel). LAMMPS is deterministic for a fixed build and rank count,
+    tests/fixtures/tiny_fingerprint.json was first written from the tiny run of the flat layout
+    and compared equal after the reorganisation (issue 11); it was re-recorded once since, when
+    ranks.csv gained the held-out r_c(T_opt) and t_opt.csv every tie rule (issue 12: every other
+    entry, the per-system analysis.nc and shear.nc included, was unchanged). Re-record it only for
+    an intended change of the numbers (``python tests/_fingerprint.py <run dir>``) and say so. LAMMPS is deterministic for a fixed build and rank count,
     so the numbers agree to round-off; rtol 1e-9 leaves room for summation-order differences
     in numpy, while any changed event, rank, packing or frame changes them at O(1).
     """

@@ -54,3 +54,45 @@ def test_analysis_config_errors_name_key(bad):
     cfg["analysis"] = bad
     with pytest.raises(jconfig.ConfigError, match=r"analysis\." + list(bad)[0]):
         jconfig.validate(cfg)
+
+
+def test_heldout_topt_uses_the_other_half():
+    """Even seeds rank best at T = 10, odd seeds at T = 50: each half is scored at the other's T*."""
+    from types import SimpleNamespace
+
+    T = np.arange(1, 101)
+    systems = []
+    for seed in range(1, 7):
+        peak = 50 if seed % 2 else 10
+        rc = np.full((2, 1, 3, 100), 0.2)
+        rc[..., peak - 1] = 0.9
+        rc[..., 10 - 1 if peak == 50 else 50 - 1] = 0.4 + 0.01 * seed  # its rank at the other half's T*
+        systems.append(SimpleNamespace(seed=seed, data={"rank_c": rc, "snapshot_dgamma": np.array([0.0, 1e-4, 2e-4]),
+                                                          "T": T}))
+    held = ensemble.heldout_topt_ranks(systems, 1)
+    for s in systems:
+        np.testing.assert_allclose(held[s.seed], 0.4 + 0.01 * s.seed, rtol=0, atol=1e-15)
+
+
+def test_critical_mode_overlap_finds_the_moving_mode(packing_n128):
+    """A displacement along mode k (plus affine shear and a translation) overlaps 1 with k, 0 with the others."""
+    from jampy.pipeline.frame import analyse_frame
+    from jampy.pipeline.system import critical_mode_overlaps
+
+    p = packing_n128
+    fa = analyse_frame(p.positions, p.diameters, p.box)
+    from jampy.physics import modes
+
+    cls = modes.classify_modes(fa.omega2, fa.evecs, warn=False)
+    cand = np.flatnonzero(cls.nontrivial)
+    low = cand[np.argsort(fa.omega2[cand])][:4]
+    dgamma = 1e-5
+    for which in (0, 2):
+        move = np.zeros_like(p.positions)
+        move[fa.kept] = 1e-6 * fa.evecs[:, low[which]].reshape(-1, 2)
+        pos1 = p.positions + move + np.array([3e-7, -2e-7])
+        pos1[:, 0] += dgamma * p.positions[:, 1]
+        ov = critical_mode_overlaps(fa, p.positions, pos1, p.box, p.box.sheared(dgamma), 4)
+        # tolerance: the mode's own translation content (removed with the mean) and round-off, ~1e-8 here
+        assert ov[which] == pytest.approx(1.0, abs=1e-6)
+        assert np.delete(ov, which).max() < 1e-6

@@ -56,10 +56,34 @@ def test_window_frames():
 
 def test_optimal_horizon_ties_and_nan():
     T = np.arange(1, 6)
-    ranks = np.array([[0.1, 0.9, 0.9, 0.2, 0.3], [np.nan] * 5, [0.5, 0.4, 0.3, 0.2, 1.0]])
-    t_opt, r_opt = events.optimal_horizon(ranks, T)
-    np.testing.assert_array_equal(t_opt, [2, np.nan, 5])
-    np.testing.assert_array_equal(r_opt, [0.9, np.nan, 1.0])
+    ranks = np.array([[0.1, 0.9, 0.9, 0.2, 0.9], [np.nan] * 5, [0.5, 0.4, 0.3, 0.2, 1.0]])
+    # maximisers of row 0: T = 2, 3, 5 -> first 2, last 5, mean 10/3, median 3; row 2: only T = 5
+    expect = {"first": [2, np.nan, 5], "last": [5, np.nan, 5], "mean": [10 / 3, np.nan, 5], "median": [3, np.nan, 5]}
+    for rule, want in expect.items():
+        t_opt, r_opt, tied = events.optimal_horizon(ranks, T, ties=rule)
+        np.testing.assert_allclose(t_opt, want, rtol=0, atol=1e-15, equal_nan=True)
+        np.testing.assert_array_equal(r_opt, [0.9, np.nan, 1.0])  # the rank does not depend on the rule
+        np.testing.assert_allclose(tied, [3 / 5, np.nan, 1 / 5], rtol=0, atol=0, equal_nan=True)
+    with pytest.raises(ValueError, match="ties"):
+        events.optimal_horizon(ranks, T, ties="max")
+
+
+def test_optimal_horizon_median_even_count_and_brute_force():
+    rng = np.random.default_rng(3)
+    T = np.arange(1, 101, dtype=float)
+    ranks = rng.integers(0, 4, size=(50, 100)) / 3.0  # coarse ranks: many ties
+    for rule in events.TIE_RULES:
+        t_opt, r_opt, tied = events.optimal_horizon(ranks, T, ties=rule)
+        for row, t, r, f in zip(ranks, t_opt, r_opt, tied):
+            arg = T[row == row.max()]
+            ref = {"first": arg.min(), "last": arg.max(), "mean": arg.mean(), "median": np.median(arg)}[rule]
+            assert t == ref and r == row.max() and f == len(arg) / 100
+
+
+def test_strain_to_previous_event():
+    strain = np.arange(20) * 1e-4
+    assert events.strain_to_previous_event(12, [3, 7, 12, 15], strain) == pytest.approx(5e-4, rel=0, abs=1e-15)
+    assert np.isnan(events.strain_to_previous_event(3, [3, 7], strain))
 
 
 def test_top_k_excludes():

@@ -101,6 +101,13 @@ def synthetic_system(seed, n, n_frames, ok, rng, event_frame=None, negative_star
         "n_rattlers": np.ones(ns, dtype=int), "n_unstable": np.zeros(ns, dtype=int),
         "omega_c": float(np.sqrt(w2[2])), "omega2_c": float(w2[2]), "spearman": float(rng.uniform(-1, 1)),
     }
+    from jampy.pipeline import events as jev
+
+    opt = [jev.optimal_horizon(rank_c, T, ties=rule) for rule in jev.TIE_RULES]
+    r.data.update(t_opt_rules=np.stack([o[0] for o in opt]), t_opt_tied=opt[0][2], t_opt=opt[0][0],
+                  rank_c_opt=opt[0][1], mode_overlap=rng.uniform(0, 1, 4), critical_overlap=0.5,
+                  max_overlap_mode=0, d2min_top_rattler=0, n_unstable_excluded=0,
+                  strain_to_previous_event=float(g[t] - g[3]), t_opt_ties="first")
     r.data["c_report"][:, :, 0] = np.nan
     r.data["snapshot_dgamma"][np.abs(r.data["snapshot_dgamma"]) < 1e-15] = 0.0
     return r
@@ -158,6 +165,7 @@ def check_rank_csvs(out, t_report):
         assert canon(got3) == canon(want3)
         want4 = [r for r in rank_subset(ranks, {1}, fig4_metrics) if r["definition"] == d]
         assert canon(read_csv(out / f"fig4_{letter}_{d}.csv")) == canon(want4)
+    topt = [r for r in topt if r["selected"] == "1"]  # the figures show T_opt of the configured tie rule
     assert canon(read_csv(out / "fig4_c_t_opt.csv")) == canon([r for r in topt if int(r["rearranger"]) == 1])
     n_r = max([int(r["rearranger"]) for r in ranks] or [1])
     if n_r > 1:

@@ -328,9 +328,10 @@ def test_flagged_compression_never_ends_unconverged(tmp_path):
     with pytest.raises(runner.LammpsError, match="jammed packing"):
         runner.compress(cfg, 1, tmp_path / "t.table", tmp_path / "i.data", tmp_path / "j.data", tmp_path / "c.tsv",
                         tmp_path / "p.log", log=io.StringIO())
-    rec = np.loadtxt(tmp_path / "c.tsv", ndmin=2)
+    assert not (tmp_path / "j.data").exists() and not (tmp_path / "c.tsv").exists()
+    # the record of the failed job stays in its checkpoint (Snakemake never deletes it)
+    rec = np.loadtxt(tmp_path / "j.partial" / "record.tsv", ndmin=2)
     assert (rec[:, -1] == 0).any(), "the test must produce flagged steps"
-    assert not (tmp_path / "j.data").exists()
 
 
 @pytest.mark.slow

@@ -14,6 +14,9 @@ from pathlib import Path
 import netCDF4
 import numpy as np
 
+#: tie rules of T_opt, the order of the tie_rule dimension (jampy.pipeline.events.TIE_RULES)
+TIE_RULES = ("first", "last", "mean", "median")
+
 #: the two definitions of the rearranging particles (dimension ``definition``)
 DEFINITIONS = ("critical_mode", "d2min")
 
@@ -56,6 +59,13 @@ EVENT = {
     "vibrality": ("f8", ("snapshot", "atom"), "m d^2/eps", "vibrality v_i; NaN for rattlers"),
     "n_rattlers": ("i4", ("snapshot",), "1", "rattlers in the snapshot"),
     "n_unstable": ("i4", ("snapshot",), "1", "negative eigenvalues (reported)"),
+    "t_opt_tied": ("f8", ("definition", "rearranger", "snapshot"), "1",
+                   "fraction of the horizons T = 1..T_max that share the highest rank"),
+    "t_opt_rules": ("f8", ("tie_rule", "definition", "rearranger", "snapshot"), "tau",
+                    "T_opt under each tie rule (tie_rule order: attribute tie_rules)"),
+    "mode_overlap": ("f8", ("overlap_mode",), "1",
+                     "|e_k . u| / |u| of the lowest non-trivial modes at t (0 = critical mode) with the non-affine "
+                     "displacement u over (t, t+1)"),
 }
 
 #: global attributes: name -> description ("event" ones only when status == "ok")
@@ -72,8 +82,18 @@ ATTRIBUTES = {
     "omega2_c": "critical-mode eigenvalue (event)",
     "spearman": "Spearman correlation of participation and D2min over the top fraction by D2min (event)",
     "definitions": "names along the definition dimension (event)",
+    "tie_rules": "names along the tie_rule dimension (event)",
+    "t_opt_ties": "the tie rule of t_opt (analysis.t_opt_ties) (event)",
+    "critical_overlap": "overlap of the critical mode with the non-affine displacement of the event (event)",
+    "max_overlap_mode": "which of the lowest non-trivial modes overlaps most (0 = the critical mode) (event)",
+    "d2min_top_rattler": "1 if the top D2min particle of the event is a rattler (rearrangers exclude it) (event)",
+    "n_unstable_excluded": "window snapshots with omega^2 < 0 left out of the ranks (analysis.exclude_unstable) "
+                           "(event)",
+    "strain_to_previous_event": "strain from the selected event back to the previous non-negligible event, the "
+                                "paper's <dgamma> (NaN if none) (event)",
 }
-_EVENT_ATTRS = ("omega_c", "omega2_c", "spearman")
+_EVENT_ATTRS = ("omega_c", "omega2_c", "spearman", "t_opt_ties", "critical_overlap", "max_overlap_mode",
+                "d2min_top_rattler", "n_unstable_excluded", "strain_to_previous_event")
 _PROVENANCE = ("seed", "config_hash", "config", "jampy_version", "lammps_version")
 
 
@@ -110,11 +130,14 @@ def write(path, *, summary: dict, series: dict, event: dict | None = None, prove
         tables = [SERIES]
         if ok:
             for k in _EVENT_ATTRS:
-                setattr(nc, k, summary[k])
+                val = summary[k]
+                setattr(nc, k, int(val) if isinstance(val, (bool, np.bool_)) else val)
             nc.definitions = " ".join(DEFINITIONS)
+            nc.tie_rules = " ".join(TIE_RULES)
             sizes.update(definition=len(DEFINITIONS), rearranger=np.shape(event["rearrangers"])[1],
                          snapshot=len(event["snapshot_frame"]), T=len(event["T"]), T_report=len(event["T_report"]),
-                         mode=len(event["omega2_event"]), group=2)
+                         mode=len(event["omega2_event"]), group=2, tie_rule=len(TIE_RULES),
+                         overlap_mode=len(event["mode_overlap"]))
             tables.append(EVENT)
         for dim, n in sizes.items():
             nc.createDimension(dim, n)

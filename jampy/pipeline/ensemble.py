@@ -67,8 +67,11 @@ def load_system(path) -> SystemResult:
     )
     if r.ok:
         r.data = dict(f["event"])
-        for k in ("omega_c", "omega2_c", "spearman"):
-            r.data[k] = float(at[k])
+        for k in ("omega_c", "omega2_c", "spearman", "critical_overlap", "strain_to_previous_event"):
+            r.data[k] = float(at.get(k, np.nan))
+        for k in ("max_overlap_mode", "d2min_top_rattler", "n_unstable_excluded"):
+            r.data[k] = int(at.get(k, -1))
+        r.data["t_opt_ties"] = str(at.get("t_opt_ties", "first"))
     return r
 
 
@@ -99,6 +102,37 @@ def _stack_by_dgamma(systems, key, extract):
     return np.asarray(grid), out
 
 
+def heldout_topt_ranks(systems, n_r: int) -> dict:
+    """r_c at a T_opt chosen on the other half of the systems (two-fold, per dgamma), per seed.
+
+    r_c(T_opt) picks, per system and snapshot, the horizon after seeing where the particle
+    ranks highest, an optimistic estimate. Here the systems are split by seed parity; for
+    each half, T* maximises the mean rank over T of the *other* half at the same dgamma
+    (definition and rearranger), and the system's value is its rank at T*. Returns
+    ``seed -> array (definition, rearranger, snapshot)``.
+    """
+    grid, st = _stack_by_dgamma(systems, "rank_c",
+                                lambda s: np.moveaxis(s.data["rank_c"][:, :n_r], -1, -2))  # (sys, d, r, T, g)
+    half = np.array([s.seed % 2 for s in systems])
+    best = {}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # a half with no value at some dgamma: NaN
+        for h in (0, 1):
+            other = st[half != h]
+            mean_T = np.nanmean(other, axis=0) if len(other) else np.full(st.shape[1:], np.nan)  # (d, r, T, g)
+            k = np.argmax(np.where(np.isnan(mean_T), -np.inf, mean_T), axis=-2)  # (d, r, g): first maximiser
+            best[h] = np.where(np.all(np.isnan(mean_T), axis=-2), -1, k)
+    pos = {round(float(g), 12): i for i, g in enumerate(grid)}
+    out = {}
+    for i, s in enumerate(systems):
+        k = best[half[i]]
+        vals = np.take_along_axis(st[i], np.maximum(k, 0)[:, :, None, :], axis=-2)[:, :, 0, :]  # (d, r, g)
+        vals = np.where(k < 0, np.nan, vals)
+        idx = [pos[round(float(g), 12)] for g in s.data["snapshot_dgamma"]]
+        out[s.seed] = vals[:, :, idx]
+    return out
+
+
 def rank_curves(systems, T_report=None):
     """Rows of ranks.csv and t_opt.csv from the systems with status ok."""
     good = [s for s in systems if s.ok]
@@ -111,6 +145,8 @@ def rank_curves(systems, T_report=None):
     metrics["c_Topt"] = lambda s: s.data["rank_c_opt"]
     metrics["vibrality"] = lambda s: s.data["rank_v"]
     n_r = min(s.data["rearrangers"].shape[1] for s in good)
+    held = heldout_topt_ranks(good, n_r)
+    metrics["c_Topt_heldout"] = lambda s: held[s.seed]
     for name, fn in metrics.items():
         grid, st = _stack_by_dgamma(good, name, lambda s, fn=fn: fn(s)[:, :n_r])  # (sys, def, r, dgamma)
         m, e, n = mean_sem(st, axis=0)
@@ -119,13 +155,16 @@ def rank_curves(systems, T_report=None):
                 for g, dg in enumerate(grid):
                     rows.append({"definition": dname, "rearranger": r + 1, "metric": name, "dgamma": dg,
                                  "mean": m[d, r, g], "sem": e[d, r, g], "n_systems": int(n[d, r, g])})
-    grid, st = _stack_by_dgamma(good, "t_opt", lambda s: s.data["t_opt"][:, :n_r])
-    m, e, n = mean_sem(st, axis=0)
-    for d, dname in enumerate(DEFINITIONS):
-        for r in range(n_r):
-            for g, dg in enumerate(grid):
-                trows.append({"definition": dname, "rearranger": r + 1, "dgamma": dg, "mean": m[d, r, g],
-                              "sem": e[d, r, g], "n_systems": int(n[d, r, g])})
+    rule_of = good[0].data.get("t_opt_ties", "first")
+    for q, rule in enumerate(analysis_nc.TIE_RULES):
+        grid, st = _stack_by_dgamma(good, "t_opt", lambda s, q=q: s.data["t_opt_rules"][q][:, :n_r])
+        m, e, n = mean_sem(st, axis=0)
+        for d, dname in enumerate(DEFINITIONS):
+            for r in range(n_r):
+                for g, dg in enumerate(grid):
+                    trows.append({"tie_rule": rule, "selected": int(rule == rule_of), "definition": dname,
+                                  "rearranger": r + 1, "dgamma": dg, "mean": m[d, r, g], "sem": e[d, r, g],
+                                  "n_systems": int(n[d, r, g])})
     del T
     return rows, trows
 
@@ -177,6 +216,11 @@ def system_rows(systems):
             "n_events_qualifying": s.n_events_qualifying,
             "first_event_strain": s.first_event_strain,
             "strain_sigma_nonnegative": _first_nonnegative_strain(s),
+            "strain_to_previous_event": s.data.get("strain_to_previous_event", np.nan),
+            "critical_overlap": s.data.get("critical_overlap", np.nan),
+            "max_overlap_mode": s.data.get("max_overlap_mode", -1),
+            "d2min_top_rattler": s.data.get("d2min_top_rattler", ""),
+            "unstable_snapshots_excluded": s.data.get("n_unstable_excluded", 0),
             "unconverged_shear_frames": s.n_unconverged_frames,
             "unconverged_compression_steps": s.compression_unconverged_steps,
             "mean_strain_between_events": ds.mean() if len(ds) else np.nan,
@@ -197,7 +241,7 @@ def write_csv(path, rows, columns=None):
 
 
 RANKS_COLUMNS = ["definition", "rearranger", "metric", "dgamma", "mean", "sem", "n_systems"]
-TOPT_COLUMNS = ["definition", "rearranger", "dgamma", "mean", "sem", "n_systems"]
+TOPT_COLUMNS = ["tie_rule", "selected", "definition", "rearranger", "dgamma", "mean", "sem", "n_systems"]
 
 
 def summarise(analysis_paths, out_dir) -> dict:

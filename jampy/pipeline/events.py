@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from jampy.io.analysis_nc import TIE_RULES  # how T_opt breaks ties (analysis.t_opt_ties); re-exported
+
 #: PE drop above which a rearrangement is non-negligible (method.md section 4), eps.
 EVENT_THRESHOLD = 1.1e-5
 
@@ -82,7 +84,9 @@ def window_frames(t: int, strain, window: float, stride: int = 1) -> np.ndarray:
     return frames[keep][::stride]
 
 
-def optimal_horizon(ranks, T):
+
+
+def optimal_horizon(ranks, T, ties: str = "first"):
     """T_opt: the horizon that gives a particle its highest rank.
 
     Parameters
@@ -91,21 +95,49 @@ def optimal_horizon(ranks, T):
         Normalised rank of the particle at each horizon.
     T : array (len(T),)
         Horizons.
+    ties : {"first", "last", "mean", "median"}
+        Which of the horizons that share the highest rank is T_opt: the smallest, the
+        largest, or the mean or median of all of them (normalised ranks are multiples of
+        1/(n-1), so ties are exact and frequent).
 
     Returns
     -------
-    t_opt, r_opt : arrays (...)
-        The T of the highest rank (ties: the smallest such T) and that rank.
-        NaN where all ranks are NaN (e.g. a rattler).
+    t_opt, r_opt, tied : arrays (...)
+        T_opt by the rule, the highest rank (the same for every rule), and the fraction
+        of the horizons that attain it. NaN where all ranks are NaN (e.g. a rattler).
     """
+    if ties not in TIE_RULES:
+        raise ValueError(f"ties must be one of {TIE_RULES}, got {ties!r}")
     ranks = np.asarray(ranks, dtype=float)
     T = np.asarray(T, dtype=float)
     allnan = np.all(np.isnan(ranks), axis=-1)
     filled = np.where(np.isnan(ranks), -np.inf, ranks)
-    k = np.argmax(filled, axis=-1)  # first maximum: the smallest T
-    t_opt = np.where(allnan, np.nan, T[k])
-    r_opt = np.where(allnan, np.nan, np.take_along_axis(filled, k[..., None], axis=-1)[..., 0])
-    return t_opt, r_opt
+    r_best = filled.max(axis=-1)
+    is_max = filled == r_best[..., None]
+    n_max = is_max.sum(axis=-1)
+    if ties == "first":
+        t_opt = T[np.argmax(is_max, axis=-1)]
+    elif ties == "last":
+        t_opt = T[len(T) - 1 - np.argmax(is_max[..., ::-1], axis=-1)]
+    elif ties == "mean":
+        t_opt = (is_max * T).sum(axis=-1) / np.maximum(n_max, 1)
+    else:  # median of the maximisers (mean of the two middle ones for an even count)
+        Tm = np.where(is_max, T, np.nan)
+        t_opt = np.nanmedian(np.where(allnan[..., None], 0.0, Tm), axis=-1)
+    nan = np.nan
+    return (np.where(allnan, nan, t_opt), np.where(allnan, nan, r_best),
+            np.where(allnan, nan, n_max / len(T)))
+
+
+def strain_to_previous_event(t_event: int, events, strain) -> float:
+    """Strain from the selected event at ``t_event`` back to the previous non-negligible event.
+
+    The paper's <dgamma> (the typical strain between the selected event and the previous
+    non-negligible one, which sets its window of 0.002); NaN if no event precedes it.
+    """
+    events = np.asarray(events, dtype=int)
+    prev = events[events < t_event]
+    return float(strain[t_event] - strain[prev[-1]]) if len(prev) else float("nan")
 
 
 def top_k(values, k: int, exclude=None) -> np.ndarray:

@@ -107,6 +107,10 @@ def analyse_system(nc_path, cfg: dict, out_path, log=None, label: str = "") -> d
         summary["omega_c"] = result["omega_c"]
         summary["omega2_c"] = result["omega2_c"]
         summary["spearman"] = result["spearman"]
+        for k in ("critical_overlap", "max_overlap_mode", "d2min_top_rattler", "n_unstable_excluded"):
+            summary[k] = result[k]
+        summary["strain_to_previous_event"] = ev.strain_to_previous_event(t_ev, sig_events, strain)
+        summary["t_opt_ties"] = a["t_opt_ties"]
     series = {"strain": strain, "shear_stress": sigma, "potential_energy": pe, "dpe": dpe, "d2min_mean": d2m_mean,
               "lowest_omega2": low, "event_frames": sig_events, "event_dpe": dpe[sig_events],
               "event_dstrain": ev.strain_since_previous(sig_events, strain)}
@@ -119,6 +123,30 @@ def analyse_system(nc_path, cfg: dict, out_path, log=None, label: str = "") -> d
     return summary
 
 
+def critical_mode_overlaps(fa, pos_t, pos_t1, box_t, box_t1, k: int) -> np.ndarray:
+    """Overlap |e_k . u| / |u| of the k lowest non-trivial modes at t with the non-affine displacement u.
+
+    u is the displacement t -> t+1 of the non-rattlers (minimum image in the sheared box of
+    frame t+1) minus the affine shear ``dgamma * y_i`` along x and minus its mean (a uniform
+    translation, which lies in the trivial modes). Entry 0 is the critical mode (the lowest
+    non-trivial one); the mode that actually moves is the argmax.
+    """
+    d = box_t1.minimum_image(pos_t1 - pos_t)
+    dgamma = box_t1.strain - box_t.strain
+    u = d[fa.kept].copy()
+    u[:, 0] -= dgamma * pos_t[fa.kept, 1]
+    u -= u.mean(axis=0)
+    flat = u.reshape(-1)
+    norm = np.linalg.norm(flat)
+    cls = modes.classify_modes(fa.omega2, fa.evecs, warn=False)
+    cand = np.flatnonzero(cls.nontrivial)
+    idx = cand[np.argsort(fa.omega2[cand], kind="stable")][:k]
+    out = np.full(k, np.nan)
+    if norm > 0 and len(idx):
+        out[: len(idx)] = np.abs(fa.evecs[:, idx].T @ flat) / norm
+    return out
+
+
 def _event_analysis(frames, diam, t_ev, window, strain, T, T_rep, a, progress):
     n = len(diam)
     k_r = a["n_rearrangers"]
@@ -129,12 +157,18 @@ def _event_analysis(frames, diam, t_ev, window, strain, T, T_rep, a, progress):
     part = np.zeros(n)
     part[fa.kept] = modes.participation(ec[:, None])[:, 0]
     d2_ev = d2min(pos_t, pos_t1, box_t, box_t1, cutoff=a["d2min_cutoff"])
+    # rearrangers by D2min are chosen among the non-rattlers of frame t: a rattler has no c_i or v_i,
+    # so it would drop out of the rank averages and make the averaged set change with dgamma
+    rat = fa.rattlers
+    top_all = ev.top_k(d2_ev, 1)
+    d2min_top_rattler = bool(len(top_all) and rat[top_all[0]])
     rearr = np.vstack([
         ev.top_k(part, k_r),
-        ev.top_k(d2_ev, k_r),
+        ev.top_k(d2_ev, k_r, exclude=rat),
     ])
-    # Spearman correlation over the top fraction of particles by D2min
-    finite = np.flatnonzero(np.isfinite(d2_ev))
+    overlaps = critical_mode_overlaps(fa, pos_t, pos_t1, box_t, box_t1, a["overlap_modes"])
+    # Spearman correlation over the top fraction of non-rattler particles by D2min
+    finite = np.flatnonzero(np.isfinite(d2_ev) & ~rat)
     n_top = max(3, int(round(a["spearman_top_fraction"] * len(finite))))
     top = finite[np.argsort(-d2_ev[finite])[:n_top]]
     rho = float(scipy.stats.spearmanr(part[top], d2_ev[top]).statistic)
@@ -168,8 +202,22 @@ def _event_analysis(frames, diam, t_ev, window, strain, T, T_rep, a, progress):
         n_unst[s] = fr.n_unstable
         if (s + 1) % max(1, ns // 10) == 0:
             progress(f"window snapshot {s + 1}/{ns} ({time.perf_counter() - t0:.1f} s)")
-    t_opt, r_opt = ev.optimal_horizon(rank_c, T)
+    n_excl = 0
+    if a["exclude_unstable"]:
+        bad = n_unst > 0
+        n_excl = int(bad.sum())
+        rank_c[:, :, bad] = np.nan
+        rank_v[:, :, bad] = np.nan
+    t_opt, r_opt, tied = ev.optimal_horizon(rank_c, T, ties=a["t_opt_ties"])
+    t_opt_rules = np.stack([ev.optimal_horizon(rank_c, T, ties=rule)[0] for rule in ev.TIE_RULES])
     return {
+        "t_opt_tied": tied,
+        "t_opt_rules": t_opt_rules,
+        "n_unstable_excluded": n_excl,
+        "d2min_top_rattler": d2min_top_rattler,
+        "mode_overlap": overlaps,
+        "critical_overlap": float(overlaps[0]),
+        "max_overlap_mode": int(np.nanargmax(overlaps)) if np.isfinite(overlaps).any() else -1,
         "omega_c": float(np.sqrt(max(w2c, 0.0))),
         "omega2_c": float(w2c),
         "participation": part,

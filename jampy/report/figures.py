@@ -623,7 +623,7 @@ def _rank_panel(ax, summary, definition, rearranger, metrics, title, legend=True
 def _topt_panel(ax, summary, rearranger, title, legend=True):
     drawn = []
     for d, dname in enumerate(DEFINITIONS):
-        rows = _rows(summary, "t_opt", definition=dname, rearranger=rearranger)
+        rows = _rows(summary, "t_opt", definition=dname, rearranger=rearranger, selected=1)  # the configured tie rule
         if not rows:
             continue
         x, m, e = _curve(rows)

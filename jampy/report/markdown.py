@@ -70,7 +70,8 @@ def _rank_table(summary, t_rep):
         return [f"_{jfig.NO_EVENT}: no rank curves._"]
     grid = sorted({float(r["dgamma"]) for r in rows})
     g0, g1 = grid[0], grid[-1]
-    metrics = [(f"c_T{T}", f"r_c(T = {T})") for T in t_rep] + [("c_Topt", "r_c(T_opt)"), ("vibrality", "r_v")]
+    metrics = [(f"c_T{T}", f"r_c(T = {T})") for T in t_rep] + [
+        ("c_Topt", "r_c(T_opt)"), ("c_Topt_heldout", "r_c(T_opt held out)"), ("vibrality", "r_v")]
 
     def cell(rs, g):
         hit = [r for r in rs if abs(float(r["dgamma"]) - g) <= 1e-12]
@@ -84,9 +85,11 @@ def _rank_table(summary, t_rep):
             rs = [r for r in rows if r["definition"] == d and r["metric"] == metric]
             if rs:
                 lines.append(f"| {dl} | <{label}> | {cell(rs, g0)} | {cell(rs, g1)} |")
-        rs = [r for r in trows if r["definition"] == d]
-        if rs:
-            lines.append(f"| {dl} | <T_opt> (tau) | {cell(rs, g0)} | {cell(rs, g1)} |")
+        for rule in sorted({r.get("tie_rule", "first") for r in trows}, key=lambda x: "0" if x == "first" else x):
+            rs = [r for r in trows if r["definition"] == d and r.get("tie_rule", "first") == rule]
+            sel = " (selected)" if rs and int(rs[0].get("selected", 1)) else ""
+            if rs:
+                lines.append(f"| {dl} | <T_opt> (tau), ties: {rule}{sel} | {cell(rs, g0)} | {cell(rs, g1)} |")
     return lines
 
 
@@ -228,10 +231,36 @@ def write_report(summary, cfg, figures, out_dir):
     oc = st.get("omega_c", (np.nan, np.nan, 0))
     sb = st.get("strain_between_events", (np.nan, np.nan, 0))
     sp = st.get("spearman", (np.nan, np.nan, 0))
+    from jampy.pipeline.ensemble import mean_sem
+
+    def col(key):
+        return np.array([s.data.get(key, np.nan) for s in ok], dtype=float)
+
+    prev = col("strain_to_previous_event")
+    ovl = col("critical_overlap")
+    mom = np.array([s.data.get("max_overlap_mode", -1) for s in ok])
+    n_rat_top = sum(int(s.data.get("d2min_top_rattler", 0)) == 1 for s in ok)
+    n_unst = sum(int(s.data.get("n_unstable_excluded", 0)) for s in ok)
+    tied = np.array([np.nanmean(s.data["t_opt_tied"]) for s in ok if "t_opt_tied" in s.data])
     L += ["## Results", "",
           f"- Critical-mode frequency <omega_C> = {_msn(*oc)} tau^-1 (analysed systems; mean ± SEM).",
-          f"- Strain between consecutive non-negligible events (PE drop > {_num(a.get('event_threshold', np.nan))}"
-          f" eps) = {_msn(*sb)} (all intervals of all systems).",
+          f"- <dgamma> from the selected event back to the previous non-negligible event (the paper's definition, "
+          f"which sets its window 0.002) = {_msn(*mean_sem(prev))} (analysed systems with an earlier event).",
+          f"- Strain between any two consecutive non-negligible events (PE drop > "
+          f"{_num(a.get('event_threshold', np.nan))} eps, whatever the sign of sigma_xy; not the paper's "
+          f"definition) = {_msn(*sb)} (all intervals of all systems).",
+          f"- The critical mode (lowest non-trivial at t) overlaps the event's non-affine displacement by "
+          f"{_msn(*mean_sem(ovl), 3)}; another of the {a.get('overlap_modes', 4)} lowest modes overlaps more in "
+          f"{int((mom > 0).sum())} of {len(ok)} analysed systems.",
+          f"- The top D2min particle of the event was a rattler in {n_rat_top} of {len(ok)} systems (rearrangers by "
+          "D2min are taken among the non-rattlers).",
+          f"- Window snapshots with a negative eigenvalue: {n_unst} "
+          + ("excluded from the rank curves (analysis.exclude_unstable)." if a.get("exclude_unstable", True)
+             else "kept in the rank curves (analysis.exclude_unstable: false)."),
+          f"- T_opt ties (analysis.t_opt_ties = {a.get('t_opt_ties', 'first')}): on average "
+          f"{_msn(*mean_sem(tied), 3)} of the horizons share the highest rank; <T_opt> under every rule is in the "
+          "table below and in t_opt.csv (r_c(T_opt) does not depend on the rule). r_c(T_opt held out) takes T_opt "
+          "from the other half of the systems (split by seed parity) at the same dgamma.",
           f"- Spearman correlation of critical-mode participation and D2min (top "
           f"{100 * a.get('spearman_top_fraction', 0.05):g} % by D2min) = {_msn(*sp, 3)} (analysed systems).",
           "",

@@ -314,3 +314,16 @@ properties:
         minimum: 1
         default: 3
         description: Rattlers have fewer contacts (d + 1 = 3 in 2D), removed iteratively.
+      t_opt_ties:
+        enum: [first, last, mean, median]
+        default: first
+        description: "T_opt when several horizons share the highest rank (the paper is silent): the smallest (first, what an argmax gives), the largest, or the mean or median of them. T_opt under every rule and the tied fraction are stored; r_c(T_opt) does not depend on the rule."
+      exclude_unstable:
+        type: boolean
+        default: true
+        description: "Leave window snapshots with a negative eigenvalue (omega^2 < 0; sinh-continued alpha, negative vibrality terms) out of the rank curves; they are counted per system either way."
+      overlap_modes:
+        type: integer
+        minimum: 1
+        default: 4
+        description: Lowest non-trivial modes at frame t whose overlap with the non-affine displacement (t -> t+1) is stored, to check that the critical mode is the one that moves.

@@ -119,7 +119,7 @@ class Checkpoint:
         p = self.dir / name
         with open(p, "rb+") as fh:
             data = fh.read()
-            starts = [i for i in _find_all(data, b"ITEM: TIMESTEP")]
+            starts = list(_find_all(data, b"ITEM: TIMESTEP"))
             if len(starts) < frames:
                 raise RuntimeError(f"{p}: {len(starts)} frames, the checkpoint needs {frames}")
             end = starts[frames] if len(starts) > frames else len(data)
