@@ -19,6 +19,8 @@ RES = f"results/{RUN}"
 jconfig.check_run_directory(CFG)
 SEEDS = jconfig.seeds(CFG)
 
+report: "rules/captions/workflow.rst"
+
 wildcard_constraints:
     seed=r"\d+",
 

@@ -1,4 +1,4 @@
-"""Command-line interface: ``jampy <subcommand> ...`` (see ``jampy --help``).
+"""jampy: jammed 2D packings, AQS shear in LAMMPS, rearrangement prediction (run a subcommand with --help).
 
 Simulation subcommands are what the Snakemake rules call; each takes the
 validated configuration either as a file (``--config``) or as the JSON string
@@ -160,6 +160,49 @@ def cmd_report(args):
         lg.info(f"wrote {out / 'report.md'}")
 
 
+def cmd_export(args):
+    """Extended-XYZ snapshots with per-particle columns, for OVITO and ASE."""
+    from jampy.config import ConfigError
+    from jampy.io import analysis_nc
+    from jampy.io.export import write_extxyz
+    from jampy.io.shear_nc import ShearTrajectory
+    from jampy.pipeline.frame import analyse_frame
+
+    with ShearTrajectory(args.nc) as tr:
+        nf, diam, types = tr.n_frames, tr.diameters, tr.types
+        strain = tr.series("strain")
+        an = analysis_nc.read(args.analysis) if args.analysis else None
+        ev = an["event"] if an else {}
+        t_ev = int(an["attrs"]["event_frame"]) if an else -1
+        if args.snapshots:
+            if not ev:
+                raise ConfigError(f"--snapshots: {args.analysis or 'no --analysis'} has no window snapshots")
+            frames = [int(f) for f in ev["snapshot_frame"]]
+        else:
+            frames = [f % nf for f in (args.frame or [t_ev if t_ev >= 0 else 0])]
+            bad = [f for f in (args.frame or []) if not -nf <= f < nf]
+            if bad:
+                raise ConfigError(f"--frame {bad[0]}: {args.nc} has {nf} frames")
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        T = np.asarray(args.T, dtype=int)
+        for f in frames:
+            pos, box = tr.frame(f)
+            fa = analyse_frame(pos, diam, box, T=T.astype(float))
+            cols = {"radius": 0.5 * diam, "type": types, "rattler": fa.rattlers.astype(int),
+                    "vibrality": fa.vibrality}
+            for q, t in enumerate(T):
+                cols[f"c_T{t}"] = fa.c[:, q]
+            if f == t_ev and ev:
+                cols["participation"] = np.asarray(ev["participation"])
+                cols["d2min"] = np.asarray(ev["d2min_event"])
+            dg = float(strain[t_ev] - strain[f]) if t_ev >= 0 else float("nan")
+            path = write_extxyz(out / f"frame{f:05d}.extxyz", pos, box, cols,
+                                info={"frame": f, "strain": float(strain[f]), "dgamma_to_event": dg,
+                                      "source": str(args.nc)})
+            print(f"wrote {path} (frame {f}, strain {strain[f]:.6g}, columns {', '.join(cols)})")
+
+
 def cmd_frame(args):
     """One frame end to end, from shear.nc or any LAMMPS dump with a box."""
     from jampy.pipeline.frame import analyse_frame
@@ -182,6 +225,9 @@ def cmd_frame(args):
             raise ConfigError(f"--frame {args.frame}: {path} has {len(frs)} frames")
         fr = frs[args.frame]
         pos, box = fr.positions, fr.box
+        if not args.diameters:
+            raise ConfigError(f"--diameters: {path} is a dump, which does not hold the particle sizes; give one "
+                              "diameter per LAMMPS type (e.g. --diameters 1.0 1.4)")
         d = np.asarray(args.diameters, dtype=float)
         if fr.types.max() > len(d):
             raise ConfigError(f"--diameters {args.diameters}: dump has types up to {fr.types.max()}")
@@ -190,45 +236,77 @@ def cmd_frame(args):
     t0 = time.perf_counter()
     fa = analyse_frame(pos, diam, box, T)
     dt = time.perf_counter() - t0
-    np.savez_compressed(args.out, rattlers=fa.rattlers, omega2=fa.omega2, c=fa.c, vibrality=fa.vibrality, T=T,
-                        positions=pos, diameters=diam, box=[box.lx, box.ly, box.xy])
+    out = {"rattlers": fa.rattlers.astype(np.int8), "omega2": fa.omega2, "c": fa.c, "vibrality": fa.vibrality, "T": T,
+               "positions": pos, "diameters": diam, "box": np.array([box.lx, box.ly, box.xy])}
+    if str(args.out).endswith(".nc"):
+        import netCDF4
+
+        with netCDF4.Dataset(args.out, "w") as nc:
+            nc.Conventions = "CF-1.8"
+            nc.title = f"jampy frame analysis of {path} frame {args.frame}"
+            for dim, n in (("atom", len(pos)), ("mode", len(fa.omega2)), ("T", len(T)), ("xy", 2), ("box", 3)):
+                nc.createDimension(dim, n)
+            spec = {"T": (("T",), "tau", "horizon"), "rattlers": (("atom",), "1", "1 for a rattler"),
+                    "omega2": (("mode",), "eps/(m d^2)", "eigenvalues of the dynamical matrix (rattlers removed)"),
+                    "c": (("atom", "T"), "tau*(1+tau^2)", "average controllability c_i(T); NaN for rattlers"),
+                    "vibrality": (("atom",), "m d^2/eps", "vibrality v_i; NaN for rattlers"),
+                    "positions": (("atom", "xy"), "d", "positions"), "diameters": (("atom",), "d", "diameters"),
+                    "box": (("box",), "d", "box lx, ly, xy")}
+            for k, (dims, units, long_name) in spec.items():
+                v = nc.createVariable(k, out[k].dtype if out[k].dtype != bool else "i1", dims)
+                v.units, v.long_name = units, long_name
+                v[:] = out[k]
+    else:
+        np.savez_compressed(args.out, **out)
     nontriv = np.sort(fa.omega2)[2:4]
     print(f"{path} frame {args.frame}: N = {len(pos)}, {fa.rattlers.sum()} rattlers, lowest non-trivial omega^2 "
           f"{nontriv}, {fa.n_unstable} negative modes; {dt:.2f} s; wrote {args.out}")
 
 
 def add_analysis_subcommands(sub):
-    def cfg_args(q):
-        g = q.add_mutually_exclusive_group(required=True)
-        g.add_argument("--config")
-        g.add_argument("--config-json")
+    cfg_args = _add_cfg
 
     q = sub.add_parser("analyse", help="per-system analysis of shear.nc -> analysis.nc")
     cfg_args(q)
     q.add_argument("--nc", required=True, help="shear.nc of one system")
     q.add_argument("--out", required=True, help="analysis.nc written")
-    q.add_argument("--log")
+    q.add_argument("--log", help="progress log, appended (default: stderr)")
     q.set_defaults(func=cmd_analyse)
 
     q = sub.add_parser("report", help="ensemble statistics, figures and report from analysis.nc files")
     cfg_args(q)
-    q.add_argument("--analysis", nargs="+", required=True)
+    q.add_argument("--analysis", nargs="+", required=True, help="analysis.nc of every system")
     q.add_argument("--shear", nargs="*", help="shear.nc files (for snapshot figures)")
-    q.add_argument("--out-dir", required=True)
-    q.add_argument("--log")
+    q.add_argument("--out-dir", required=True, help="directory of report.md, the figures and the tables")
+    q.add_argument("--log", help="progress log, appended (default: stderr)")
     q.set_defaults(func=cmd_report)
+
+    q = sub.add_parser("export", help="extended-XYZ snapshots (radius, c_i(T), vibrality, participation, D2min) "
+                                      "for OVITO / ASE")
+    q.add_argument("--nc", required=True, help="shear.nc of one system")
+    q.add_argument("--analysis", help="its analysis.nc (event frame, critical-mode participation, D2min, window)")
+    g = q.add_mutually_exclusive_group()
+    g.add_argument("--frame", type=int, nargs="+", help="frames to export (default: the event frame t, else 0)")
+    g.add_argument("--snapshots", action="store_true", help="every window snapshot of the analysis")
+    q.add_argument("--T", type=int, nargs="+", default=[10, 50], help="horizons of the c_T<T> columns (tau)")
+    q.add_argument("--out", required=True, help="directory written (frameNNNNN.extxyz)")
+    q.set_defaults(func=cmd_export)
 
     q = sub.add_parser("frame", help="analyse one frame (rattlers, Hessian, modes, vibrality, c_i(T))")
     q.add_argument("input", help="shear.nc or a LAMMPS text dump")
-    q.add_argument("--frame", type=int, default=0)
-    q.add_argument("--diameters", type=float, nargs="+", default=[1.0, 1.4], help="per LAMMPS type (dumps)")
-    q.add_argument("--T-max", type=int, default=100)
-    q.add_argument("--out", required=True, help=".npz written")
+    q.add_argument("--frame", type=int, default=0, help="frame index (negative counts from the end; default 0)")
+    q.add_argument("--diameters", type=float, nargs="+",
+                   help="diameter per LAMMPS type, required for a dump (a shear.nc holds its own)")
+    q.add_argument("--T-max", type=int, default=100, help="horizons T = 1..T_max for c_i(T) (default 100)")
+    q.add_argument("--out", required=True, help="file written: .npz (numpy) or .nc (netCDF4)")
     q.set_defaults(func=cmd_frame)
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from jampy import __version__
+
     p = argparse.ArgumentParser(prog="jampy", description=__doc__.splitlines()[0])
+    p.add_argument("--version", action="version", version=f"jampy {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
 
     q = sub.add_parser("validate", help="validate config files merged as Snakemake merges them (errors name the key)")
@@ -256,7 +334,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     q = sub.add_parser("table", help="write the Hertzian pair_style table file")
     _add_cfg(q)
-    q.add_argument("--out", required=True)
+    q.add_argument("--out", required=True, help="table file written (sections HERTZ_11, HERTZ_12, HERTZ_22)")
     q.set_defaults(func=cmd_table)
 
     common = argparse.ArgumentParser(add_help=False)
@@ -272,15 +350,15 @@ def build_parser() -> argparse.ArgumentParser:
     q.set_defaults(func=cmd_create)
 
     q = sub.add_parser("compress", parents=[common], help="compress to p_target (LAMMPS compress.lmp)")
-    q.add_argument("--data-in", required=True)
+    q.add_argument("--data-in", required=True, help="random packing (LAMMPS data file from 'jampy create')")
     q.add_argument("--out", required=True, help="jammed LAMMPS data file")
     q.add_argument("--record", required=True, help="per-step record (tsv)")
     q.set_defaults(func=cmd_compress)
 
     q = sub.add_parser("shear", parents=[common], help="AQS shear (LAMMPS shear.lmp) and shear.nc")
-    q.add_argument("--data-in", required=True)
-    q.add_argument("--dump", required=True)
-    q.add_argument("--record", required=True)
+    q.add_argument("--data-in", required=True, help="jammed packing (LAMMPS data file from 'jampy compress')")
+    q.add_argument("--dump", required=True, help="LAMMPS text dump written (every frame, full precision)")
+    q.add_argument("--record", required=True, help="per-frame record written (tsv)")
     q.add_argument("--nc", required=True, help="netCDF4 (AMBER) trajectory written")
     q.add_argument("--compress-record", help="compress.tsv of the packing: its unconverged steps go into shear.nc")
     q.set_defaults(func=cmd_shear)

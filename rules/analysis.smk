@@ -30,10 +30,12 @@ rule report:
         shear=expand(f"{RES}/seed{{seed}}/shear.nc", seed=SEEDS),
     output:
         report=f"{RES}/report/report.md",
-        ranks=f"{RES}/report/ranks.csv",
-        t_opt=f"{RES}/report/t_opt.csv",
-        systems=f"{RES}/report/systems.csv",
-        figures=expand(f"{RES}/report/{{fig}}.png", fig=FIGURES),
+        # report(): `snakemake --report report.html` embeds every figure and table with its caption
+        ranks=report(f"{RES}/report/ranks.csv", caption="captions/table.rst", category="Tables"),
+        t_opt=report(f"{RES}/report/t_opt.csv", caption="captions/table.rst", category="Tables"),
+        systems=report(f"{RES}/report/systems.csv", caption="captions/table.rst", category="Tables"),
+        figures=[report(f"{RES}/report/{fig}.png", caption=f"captions/{fig}.rst", category="Figures")
+                 for fig in FIGURES],
     params:
         cfg=cfg_json(),
         out_dir=lambda wildcards, output: os.path.dirname(output.report),

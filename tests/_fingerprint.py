@@ -32,7 +32,7 @@ def fingerprint(run_dir) -> dict:
     for nc_path in sorted(run_dir.glob("seed*/*.nc")):
         with netCDF4.Dataset(nc_path) as nc:
             for name, v in nc.variables.items():
-                if v.dtype.kind in "fiu":
+                if getattr(v.dtype, "kind", "") in tuple("fiu"):
                     out[f"{nc_path.parent.name}/{nc_path.name}:{name}"] = _summ(v[:])
             for att in ("status", "event_frame", "omega_c", "spearman", "n_events_qualifying"):
                 if att in nc.ncattrs():

@@ -158,7 +158,9 @@ def test_tiny_outputs_unchanged_by_the_redesign(tiny_run):
     tests/fixtures/tiny_fingerprint.json was first written from the tiny run of the flat layout
     and compared equal after the reorganisation (issue 11); it was re-recorded once since, when
     ranks.csv gained the held-out r_c(T_opt) and t_opt.csv every tie rule (issue 12: every other
-    entry, the per-system analysis.nc and shear.nc included, was unchanged). Re-record it only for
+    entry, the per-system analysis.nc and shear.nc included, was unchanged), and when shear.nc's
+    dummy cell thickness c went from 1 to max(lx, |b|) for 3D readers (issue 10; cell_lengths and
+    cell_origin only). Re-record it only for
     an intended change of the numbers (``python tests/_fingerprint.py <run dir>``) and say so. LAMMPS is deterministic for a fixed build and rank count,
     so the numbers agree to round-off; rtol 1e-9 leaves room for summation-order differences
     in numpy, while any changed event, rank, packing or frame changes them at O(1).

@@ -215,8 +215,9 @@ def test_cli_frame_from_dump_equals_netcdf(tiny_run, tmp_path):
     outs = []
     for src in (d / "shear.dump", d / "shear.nc"):
         out = tmp_path / f"{src.suffix[1:]}.npz"
+        extra = ["--diameters", "1.0", "1.4"] if src.suffix == ".dump" else []
         r = subprocess.run([sys.executable, "-m", "jampy.cli", "frame", str(src), "--frame", "3", "--T-max", "20",
-                            "--out", str(out)], capture_output=True, text=True)
+                            "--out", str(out), *extra], capture_output=True, text=True)
         assert r.returncode == 0, r.stderr
         outs.append(np.load(out))
     a, b = outs

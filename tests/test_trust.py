@@ -224,7 +224,7 @@ ITEM: ATOMS id type x y
 
 
 def _one_line_error(r, *needles):
-    assert r.returncode == 1, r.stdout + r.stderr
+    assert r.returncode in (1, 2), r.stdout + r.stderr  # 1: bad input file, 2: bad argument or configuration
     lines = [x for x in r.stderr.strip().splitlines() if x.strip()]
     assert len(lines) == 1 and "Traceback" not in r.stderr, r.stderr
     for n in needles:
@@ -247,6 +247,26 @@ def test_dump_with_a_bad_number(tmp_path):
     p = tmp_path / "b.dump"
     p.write_text(DUMP + DUMP.replace("3 1 4.0 1.0", "3 1 4.0 1.0e"))
     _one_line_error(_run_frame(p), str(p), "frame 1")
+
+
+def test_dump_needs_explicit_diameters(tmp_path):
+    p = tmp_path / "ok.dump"
+    p.write_text(DUMP + DUMP)
+    _one_line_error(_run_frame(p), "--diameters", str(p))  # the success path: test_simulation's frame test
+
+
+def test_cli_version_and_help():
+    r = subprocess.run([sys.executable, "-m", "jampy.cli", "--version"], capture_output=True, text=True)
+    assert r.returncode == 0 and r.stdout.startswith("jampy ")
+    r = subprocess.run([sys.executable, "-m", "jampy.cli", "--help"], capture_output=True, text=True)
+    assert "``" not in r.stdout
+    from jampy.cli import build_parser
+
+    sub = next(a for a in build_parser()._actions if a.dest == "command")
+    for name, parser in sub.choices.items():
+        for act in parser._actions:
+            if act.dest != "help":
+                assert act.help, f"jampy {name} {act.option_strings or act.dest}: no help text"
 
 
 def test_missing_input_file(tmp_path):

@@ -47,21 +47,21 @@ EVENT = {
     "extreme_participation": ("f8", ("T_report", "group", "mode"), "1",
                               "mean |e_omega|^2 over the n_extreme highest (group 0) and lowest (group 1) c_i(T) "
                               "at frame t"),
-    "snapshot_frame": ("i8", ("snapshot",), "1", "frame of each window snapshot"),
-    "snapshot_dgamma": ("f8", ("snapshot",), "1", "gamma_r - gamma_p"),
-    "rank_c": ("f4", ("definition", "rearranger", "snapshot", "T"), "1",
+    "snapshot_frame": ("i8", ("dgamma",), "1", "frame of each window snapshot"),
+    "snapshot_dgamma": ("f8", ("dgamma",), "1", "gamma_r - gamma_p"),
+    "rank_c": ("f4", ("definition", "rearranger", "dgamma", "T"), "1",
                "normalised rank of the rearranger by c_i(T) among non-rattlers"),
-    "rank_v": ("f8", ("definition", "rearranger", "snapshot"), "1", "normalised rank by vibrality"),
-    "t_opt": ("f8", ("definition", "rearranger", "snapshot"), "tau", "optimal horizon T_opt"),
-    "rank_c_opt": ("f8", ("definition", "rearranger", "snapshot"), "1", "normalised rank at T_opt"),
-    "c_report": ("f8", ("snapshot", "T_report", "atom"), "tau*(1+tau^2)",
+    "rank_v": ("f8", ("definition", "rearranger", "dgamma"), "1", "normalised rank by vibrality"),
+    "t_opt": ("f8", ("definition", "rearranger", "dgamma"), "tau", "optimal horizon T_opt"),
+    "rank_c_opt": ("f8", ("definition", "rearranger", "dgamma"), "1", "normalised rank at T_opt"),
+    "c_report": ("f8", ("dgamma", "T_report", "atom"), "tau*(1+tau^2)",
                  "c_i(T) at the reported horizons; NaN for rattlers"),
-    "vibrality": ("f8", ("snapshot", "atom"), "m d^2/eps", "vibrality v_i; NaN for rattlers"),
-    "n_rattlers": ("i4", ("snapshot",), "1", "rattlers in the snapshot"),
-    "n_unstable": ("i4", ("snapshot",), "1", "negative eigenvalues (reported)"),
-    "t_opt_tied": ("f8", ("definition", "rearranger", "snapshot"), "1",
+    "vibrality": ("f8", ("dgamma", "atom"), "m d^2/eps", "vibrality v_i; NaN for rattlers"),
+    "n_rattlers": ("i4", ("dgamma",), "1", "rattlers in the snapshot"),
+    "n_unstable": ("i4", ("dgamma",), "1", "negative eigenvalues (reported)"),
+    "t_opt_tied": ("f8", ("definition", "rearranger", "dgamma"), "1",
                    "fraction of the horizons T = 1..T_max that share the highest rank"),
-    "t_opt_rules": ("f8", ("tie_rule", "definition", "rearranger", "snapshot"), "tau",
+    "t_opt_rules": ("f8", ("tie_rule", "definition", "rearranger", "dgamma"), "tau",
                     "T_opt under each tie rule (tie_rule order: attribute tie_rules)"),
     "mode_overlap": ("f8", ("overlap_mode",), "1",
                      "|e_k . u| / |u| of the lowest non-trivial modes at t (0 = critical mode) with the non-affine "
@@ -135,17 +135,42 @@ def write(path, *, summary: dict, series: dict, event: dict | None = None, prove
             nc.definitions = " ".join(DEFINITIONS)
             nc.tie_rules = " ".join(TIE_RULES)
             sizes.update(definition=len(DEFINITIONS), rearranger=np.shape(event["rearrangers"])[1],
-                         snapshot=len(event["snapshot_frame"]), T=len(event["T"]), T_report=len(event["T_report"]),
+                         dgamma=len(event["snapshot_frame"]), T=len(event["T"]), T_report=len(event["T_report"]),
                          mode=len(event["omega2_event"]), group=2, tie_rule=len(TIE_RULES),
                          overlap_mode=len(event["mode_overlap"]))
             tables.append(EVENT)
+        nc.Conventions = "CF-1.8"
+        nc.title = f"jampy per-system analysis (seed {summary.get('seed', '?')})"
         for dim, n in sizes.items():
             nc.createDimension(dim, n)
+        # coordinate variables (xarray: ds.sel(dgamma=0.0, definition="d2min", T=50))
+        coords = {"frame": ("i4", np.arange(sizes["frame"]), "1", "frame index"),
+                  "pair": ("i4", np.arange(sizes["pair"]), "1", "frame t of the pair (t, t+1)"),
+                  "lowest": ("i4", np.arange(1, sizes["lowest"] + 1), "1", "k-th lowest non-translation mode"),
+                  "event": ("i4", np.arange(sizes["event"]), "1", "index of the non-negligible event")}
+        if ok:
+            coords.update(
+                dgamma=("f8", np.asarray(event["snapshot_dgamma"]), "1", "strain before the event, gamma_r - gamma_p"),
+                rearranger=("i4", np.arange(1, sizes["rearranger"] + 1), "1", "rank of the rearranger (1 = top)"),
+                overlap_mode=("i4", np.arange(sizes["overlap_mode"]), "1", "k-th lowest non-trivial mode (0 = critical)"),
+                group=("i4", np.arange(2), "1", "0: highest, 1: lowest controllability"),
+                mode=("i4", np.arange(sizes["mode"]), "1", "mode index (ascending omega^2)"))
+        for name, (dtype, vals, units, long_name) in coords.items():
+            v = nc.createVariable(name, dtype, (name,))
+            v.units, v.long_name = units, long_name
+            v[:] = vals
+        if ok:
+            for name, labels in (("definition", DEFINITIONS), ("tie_rule", TIE_RULES)):
+                v = nc.createVariable(name, str, (name,))
+                v.long_name = f"{name} label"
+                for i, lab in enumerate(labels):
+                    v[i] = lab
         data = {**series, **(event or {})}
         for table in tables:
             for name, (dtype, dims, units, desc) in table.items():
                 v = nc.createVariable(name, dtype, dims, zlib=True, complevel=1)
                 v.units = units
+                v.long_name = desc
                 v.description = desc
                 v[:] = np.asarray(data[name])
     tmp.replace(path)

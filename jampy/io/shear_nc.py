@@ -1,21 +1,29 @@
-"""The AQS shear trajectory as a netCDF4 file in the AMBER convention.
+"""The AQS shear trajectory ``shear.nc``: the AMBER NetCDF trajectory convention, for every reader.
 
-``shear.nc`` opens in ASE (``ase.io.netcdftrajectory.NetCDFTrajectory``), in
-OVITO and with plain netCDF4. Layout (dimensions ``frame`` (unlimited),
-``atom``, ``spatial`` = 3, ``cell_spatial`` = 3, ``cell_angular`` = 3):
+The file is the classic 64-bit-offset netCDF format with the AMBER convention's names and
+units, so that MDAnalysis (``mda.Universe(topology, "shear.nc")``), ASE
+(``ase.io.read("shear.nc", ":", format="netcdftrajectory")``), OVITO and plain netCDF4 open
+it. Layout (dimensions ``frame`` (unlimited), ``atom``, ``spatial`` = 3, ``cell_spatial`` = 3,
+``cell_angular`` = 3, ``label`` = 5):
 
-- ``coordinates(frame, atom, spatial)`` float64, Cartesian, z = 0 (length);
-- ``cell_lengths(frame, cell_spatial)``, ``cell_angles(frame, cell_angular)``:
-  the AMBER cell (a = (lx, 0, 0), b = (xy, ly, 0), c = (0, 0, lz)), degrees;
+- ``coordinates(frame, atom, spatial)`` float64, Cartesian, z = 0. **Units:** lengths are in
+  units of the small diameter d; the AMBER convention requires the unit names ``angstrom``
+  and ``picosecond``, which are therefore the ``units`` attributes (1 d written as 1 Angstrom;
+  the attribute ``jampy_units`` says so);
+- ``cell_lengths(frame, cell_spatial)``, ``cell_angles(frame, cell_angular)``: the AMBER
+  cell a = (lx, 0, 0), b = (xy, ly, 0), c = (0, 0, lz). The system is 2D: c is a dummy
+  thickness lz = max(lx, |b|), longer than any neighbour cutoff inside the plane, so 3D
+  readers (ASE neighbour lists, OVITO coordination) find no image along z;
 - ``cell_origin(frame, cell_spatial)``: (xlo, ylo, zlo) of the LAMMPS box;
-- exact box per frame ``box_lx``, ``box_ly``, ``box_xy`` (length);
-- per atom ``atom_id`` (LAMMPS id; not ``id``, which ASE would take for a per-frame index), ``atom_types`` (1 small, 2 large), ``diameter``;
-- per frame ``time`` (= frame index), ``strain``, ``shear_stress``
-  (sigma_xy, eps/d^2), ``potential_energy`` (total, eps), ``pressure``
-  (eps/d^2), ``fire_iterations``, ``rms_force`` (per dof, eps/d),
-  ``energy_change`` (per particle, eps), ``converged`` (1/0);
-- global attributes: Conventions, program, versions, seed, config (YAML) and
-  config_hash (:func:`jampy.config.simulation_hash`).
+- exact box per frame ``box_lx``, ``box_ly``, ``box_xy`` (d);
+- per atom ``atom_id`` (LAMMPS id; not ``id``, which ASE would take for a per-frame index),
+  ``atom_types`` (1 small, 2 large), ``diameter`` and ``radius`` (d; OVITO's Radius);
+- per frame ``time`` (= frame index, named picosecond by the convention), ``strain``,
+  ``shear_stress`` (sigma_xy, eps/d^2), ``potential_energy`` (total, eps), ``pressure``
+  (eps/d^2), ``fire_iterations``, ``rms_force`` (per dof, eps/d), ``energy_change`` (per
+  particle, eps), ``converged`` (1/0); each variable has ``units`` and ``long_name``;
+- global attributes: Conventions, ConventionVersion, program, programVersion, title, seed,
+  config (YAML) and config_hash (:func:`jampy.config.simulation_hash`).
 """
 
 from __future__ import annotations
@@ -43,6 +51,21 @@ RECORD_COLUMNS = (
     "box_xy",
 )
 
+#: the one unit vocabulary of jampy's files: d (small diameter), eps (energy), tau (time), 1
+LONG_NAMES = {
+    "strain": "simple shear strain gamma = tilt / ly",
+    "shear_stress": "shear stress sigma_xy = -P_xy (virial)",
+    "potential_energy": "total potential energy",
+    "pressure": "virial pressure",
+    "fire_iterations": "FIRE iterations of the minimisation",
+    "rms_force": "final rms force per degree of freedom",
+    "energy_change": "energy change per particle between the two FIRE tests",
+    "converged": "1 if the state met both FIRE criteria",
+    "box_lx": "box length x (exact)",
+    "box_ly": "box length y (exact)",
+    "box_xy": "box tilt xy (exact)",
+}
+
 _UNITS = {
     "strain": "1",
     "shear_stress": "eps/d^2",
@@ -69,11 +92,15 @@ def read_record(path) -> dict:
     return {name: data[:, k] for k, name in enumerate(header)}
 
 
-def cell_lengths_angles(box: Box, lz: float = 1.0):
-    """AMBER cell lengths and angles (degrees) of a 2D LAMMPS box."""
+def cell_lengths_angles(box: Box, lz: float | None = None):
+    """AMBER cell lengths and angles (degrees) of a 2D LAMMPS box.
+
+    ``lz`` (default max(lx, |b|)) is the dummy thickness of the 2D system, longer than any
+    in-plane cutoff, so that 3D readers see no periodic image along z.
+    """
     b = np.hypot(box.xy, box.ly)
     gamma = np.degrees(np.arccos(box.xy / b))
-    return np.array([box.lx, b, lz]), np.array([90.0, 90.0, gamma])
+    return np.array([box.lx, b, max(box.lx, b) if lz is None else lz]), np.array([90.0, 90.0, gamma])
 
 
 def write_shear_netcdf(path, dump_path, record_path, diameters, attrs=None) -> int:
@@ -82,13 +109,17 @@ def write_shear_netcdf(path, dump_path, record_path, diameters, attrs=None) -> i
     nrec = len(rec["frame"])
     path = Path(path)
     tmp = path.with_suffix(".nc.part")
-    with netCDF4.Dataset(tmp, "w", format="NETCDF4") as nc:
+    with netCDF4.Dataset(tmp, "w", format="NETCDF3_64BIT_OFFSET") as nc:
         nc.Conventions = "AMBER"
         nc.ConventionVersion = "1.0"
         nc.program = "jampy"
         from jampy import __version__
 
         nc.programVersion = __version__
+        nc.title = "jampy AQS shear trajectory (2D, lengths in small diameters d)"
+        nc.application = "jampy"
+        nc.jampy_units = ("lengths in d (small diameter), written as 'angstrom' as the AMBER convention requires; "
+                          "time is the frame index, written as 'picosecond'; energies in eps")
         for k, v in (attrs or {}).items():
             setattr(nc, k, v)
         nc.createDimension("frame", None)
@@ -102,34 +133,37 @@ def write_shear_netcdf(path, dump_path, record_path, diameters, attrs=None) -> i
         v[:] = np.array(list("abc"), dtype="S1")
         v = nc.createVariable("cell_angular", "S1", ("cell_angular", "label"))
         v[:] = netCDF4.stringtochar(np.array(["alpha", "beta", "gamma"], dtype="S5"))
+
+        def mk(name, dtype, dims, units, long_name):
+            var = nc.createVariable(name, dtype, dims)
+            var.units = units
+            var.long_name = long_name
+            return var
+
         nframes = 0
         for k, fr in enumerate(iter_frames(dump_path)):
             if k == 0:
                 n = len(fr.ids)
                 nc.createDimension("atom", n)
-                coords = nc.createVariable("coordinates", "f8", ("frame", "atom", "spatial"), zlib=True, complevel=1)
-                coords.units = "d"
-                cl = nc.createVariable("cell_lengths", "f8", ("frame", "cell_spatial"))
-                cl.units = "d"
-                ca = nc.createVariable("cell_angles", "f8", ("frame", "cell_angular"))
-                ca.units = "degree"
-                co = nc.createVariable("cell_origin", "f8", ("frame", "cell_spatial"))
-                co.units = "d"
-                t = nc.createVariable("time", "f8", ("frame",))
-                t.units = "frame"
-                ids = nc.createVariable("atom_id", "i8", ("atom",))
+                coords = mk("coordinates", "f8", ("frame", "atom", "spatial"), "angstrom",
+                            "Cartesian positions, z = 0 (lengths in d)")
+                cl = mk("cell_lengths", "f8", ("frame", "cell_spatial"), "angstrom",
+                        "cell lengths a, b, c (c: dummy thickness of the 2D system)")
+                ca = mk("cell_angles", "f8", ("frame", "cell_angular"), "degree", "cell angles alpha, beta, gamma")
+                co = mk("cell_origin", "f8", ("frame", "cell_spatial"), "angstrom", "origin (xlo, ylo, zlo) of the box")
+                t = mk("time", "f8", ("frame",), "picosecond", "frame index (AMBER unit name)")
+                ids = mk("atom_id", "i4", ("atom",), "1", "LAMMPS atom id")
                 ids[:] = fr.ids
-                ty = nc.createVariable("atom_types", "i4", ("atom",))
+                ty = mk("atom_types", "i4", ("atom",), "1", "particle type (1 small, 2 large)")
                 ty[:] = fr.types
-                dm = nc.createVariable("diameter", "f8", ("atom",))
-                dm.units = "d"
+                dm = mk("diameter", "f8", ("atom",), "d", "disk diameter")
                 dm[:] = np.asarray(diameters, dtype=float)[fr.types - 1]
+                rd = mk("radius", "f8", ("atom",), "d", "disk radius (OVITO's Radius)")
+                rd[:] = 0.5 * np.asarray(diameters, dtype=float)[fr.types - 1]
                 box_vars = {}
                 for name in RECORD_COLUMNS[1:]:
-                    dtype = "i8" if name in ("fire_iterations", "converged") else "f8"
-                    var = nc.createVariable(name, dtype, ("frame",))
-                    var.units = _UNITS[name]
-                    box_vars[name] = var
+                    dtype = "i4" if name in ("fire_iterations", "converged") else "f8"
+                    box_vars[name] = mk(name, dtype, ("frame",), _UNITS[name], LONG_NAMES[name])
                 ids0 = fr.ids
             elif not np.array_equal(fr.ids, ids0):
                 raise ValueError(f"{dump_path}: frame {k} has different atom ids than frame 0")
@@ -139,7 +173,7 @@ def write_shear_netcdf(path, dump_path, record_path, diameters, attrs=None) -> i
             lengths, angles = cell_lengths_angles(fr.box)
             cl[k] = lengths
             ca[k] = angles
-            co[k] = [fr.origin[0], fr.origin[1], -0.5]
+            co[k] = [fr.origin[0], fr.origin[1], -0.5 * lengths[2]]
             t[k] = k
             nframes += 1
         if nframes != nrec:

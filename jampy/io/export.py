@@ -1,0 +1,50 @@
+"""Extended-XYZ snapshots for visualisation (OVITO, ASE): positions, the 2D cell and per-particle columns.
+
+One frame per file (or one file per window snapshot), with the in-plane periodic cell, a
+dummy thickness along z and ``pbc="T T F"``, and the per-particle columns a user colours by:
+``radius``, ``type``, ``rattler``, ``c_T<T>`` (average controllability at horizon T),
+``vibrality``, and at the event frame t ``participation`` (critical mode) and ``d2min``
+(over t, t+1). Values a frame does not have (rattlers, or no event) are NaN. Species are
+placeholder elements, H for the small and He for the large disks (ASE needs element symbols);
+the sizes are in ``radius``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from jampy.geometry.box import Box
+
+
+def cell_matrix(box: Box) -> np.ndarray:
+    """ASE/OVITO cell rows a = (lx, 0, 0), b = (xy, ly, 0), c = (0, 0, max(lx, |b|)) (dummy thickness)."""
+    c = max(box.lx, float(np.hypot(box.xy, box.ly)))
+    return np.array([[box.lx, 0.0, 0.0], [box.xy, box.ly, 0.0], [0.0, 0.0, c]])
+
+
+def write_extxyz(path, positions, box: Box, columns: dict, info: dict | None = None) -> Path:
+    """Write one frame as extended XYZ at full precision (``%.17g``); ``columns`` maps name -> (N,) array.
+
+    The header follows the extended-XYZ convention read by ASE and OVITO: ``Lattice`` (the three
+    cell vectors), ``Properties`` (species, pos and every column: integer columns as I, the rest
+    as R) and ``pbc="T T F"``; ``info`` entries become further key=value pairs.
+    """
+    pos = np.zeros((len(positions), 3))
+    pos[:, :2] = box.wrap(np.asarray(positions, dtype=float))
+    n = len(pos)
+    types = np.asarray(columns.get("type", np.ones(n, int)), dtype=int)
+    species = np.where(types == 1, "H", "He")  # placeholder elements (ASE needs real symbols): H small, He large
+    cols = {k: np.asarray(v) for k, v in columns.items()}
+    props = ["species:S:1", "pos:R:3"] + [f"{k}:{'I' if v.dtype.kind in 'iub' else 'R'}:1" for k, v in cols.items()]
+    lattice = " ".join(f"{x:.17g}" for x in cell_matrix(box).ravel())
+    extra = " ".join(f"{k}={v:.17g}" if isinstance(v, float) else f'{k}="{v}"' for k, v in (info or {}).items())
+    lines = [str(n), f'Lattice="{lattice}" Properties={":".join(props)} pbc="T T F" {extra}'.rstrip()]
+    for i in range(n):
+        vals = [species[i], *(f"{x:.17g}" for x in pos[i])]
+        vals += [str(int(v[i])) if v.dtype.kind in "iub" else f"{float(v[i]):.17g}" for v in cols.values()]
+        lines.append(" ".join(vals))
+    path = Path(path)
+    path.write_text("\n".join(lines) + "\n")
+    return path
