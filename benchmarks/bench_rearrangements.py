@@ -228,12 +228,15 @@ def summary():
         cells.setdefault((r["N"], r["setting"]), []).append(r)
     order = list(SETTINGS)
     print(f"## Rearrangement statistics per setting (mean ± SEM over systems; {len(rows)} systems)\n")
-    hdr = ["N", "setting", "systems", "no event (sigma>=0)"] + [q[1] for q in QUANTS]
+    hdr = ["N", "setting", "systems", "no event > 1.1e-5 (sigma>=0)", "selectable (any drop, sigma>=0)"] + [
+        q[1] for q in QUANTS]
     print("| " + " | ".join(hdr) + " |\n|" + "---|" * len(hdr))
     for (N, s) in sorted(cells, key=lambda c: (c[0], order.index(c[1]))):
         rs = cells[(N, s)]
         none = sum(r["n_events_qualifying"] == 0 for r in rs)
-        line = [str(N), s, str(len(rs)), f"{none}/{len(rs)}"] + [_ms([r[q] for r in rs]) for q, _, _ in QUANTS]
+        sel = sum(bool(r["any_drop_qualifying"]) for r in rs)
+        line = [str(N), s, str(len(rs)), f"{none}/{len(rs)}", f"{sel}/{len(rs)}"] + [
+            _ms([r[q] for r in rs]) for q, _, _ in QUANTS]
         print("| " + " | ".join(line) + " |")
     # paired / two-sample tests against the paper's compression time step
     print("\n## Tests against comp005 (FIRE 2.0, compression dt 0.005) and hoomd_comp005, same seeds\n")
@@ -245,7 +248,12 @@ def summary():
                 continue
             A = {r["seed"]: r for r in cells[(N, s)]}
             B = {r["seed"]: r for r in cells[(N, ref)]}
-            for q in ("phi_p002", "z", "G", "n_events_qualifying", "n_d2min_spikes", "gamma_first_event", "lowest_omega2"):
+            fa = [sum(bool(r["any_drop_qualifying"]) for r in X.values()) for X in (A, B)]
+            pf = sst.fisher_exact([[fa[0], len(A) - fa[0]], [fa[1], len(B) - fa[1]]]).pvalue
+            print(f"| {N} | {s} | {ref} | selectable fraction | {fa[0]}/{len(A)} | {fa[1]}/{len(B)} | "
+                  f"{pf:.3g} (Fisher) | - |")
+            for q in ("phi_p002", "z", "rattler_fraction", "pe_per_particle", "G", "sigma0", "n_events_qualifying",
+                      "n_d2min_spikes", "gamma_first_event", "mean_drop", "lowest_omega2"):
                 a = np.array([A[k][q] for k in A], float)
                 b = np.array([B[k][q] for k in B], float)
                 a, b = a[np.isfinite(a)], b[np.isfinite(b)]

@@ -1,6 +1,6 @@
 # The paper's parameters (Teich, Kim & Bassett; method.md): 100 systems of N = 2500,
-# dphi = 1e-4 to p = 0.02, AQS steps of 1e-5 to 0.01, FIRE maximum time step 0.005 with
-# f_tol 1e-7 / 1e-8 and E_tol 1e-10 tested every 100 iterations. Merged over config.yaml:
+# dphi = 1e-4 to p = 0.02, AQS steps of 1e-5 to 0.01, HOOMD-blue FIRE with maximum time step
+# 0.005, f_tol 1e-7 / 1e-8 and E_tol 1e-10 tested every 100 iterations. Merged over config.yaml:
 #   snakemake --profile profiles/slurm --configfile config/paper.yaml
 run_name: paper
 system:
@@ -20,5 +20,20 @@ shear:
   f_tol: 1.0e-8
   e_tol: 1.0e-10
 fire:
+  # HOOMD-blue v2's FIRE (Bitzek et al. 2006), the paper's minimiser, as close as LAMMPS gets
+  # (README, "Which FIRE"); BENCHMARKS.md finds the same packings and event statistics as the
+  # default FIRE 2.0 at N = 256, but this is the faithful setting for a reproduction.
   timestep: 0.005
+  integrator: verlet
+  halfstepback: false
+  initialdelay: false
+  delaystep: 5
+  dtgrow: 1.1
+  dtshrink: 0.5
+  alpha0: 0.1
+  alphashrink: 0.99
+  tmax: 10.0
+  tmin: 1.0e-8
+  dmax: 100.0
+  vdfmax: 0
   check_interval: 100

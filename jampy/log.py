@@ -41,6 +41,14 @@ def job_logger(stream=None, label: str = "jampy") -> logging.Logger:
     return lg
 
 
+def eta_text(done: float, total: float, elapsed: float) -> str:
+    """``rate/s, ETA s`` of a job ``done`` of ``total`` units into it, ``elapsed`` seconds in."""
+    if done <= 0 or elapsed <= 0:
+        return ""
+    rate = done / elapsed
+    return f"{rate:.3g}/s, ETA {max(total - done, 0) / rate:.0f} s"
+
+
 def as_logger(log, label: str) -> logging.Logger:
     """``log`` if it is already a logger, else a :func:`job_logger` on that stream."""
     return log if isinstance(log, logging.Logger) else job_logger(log, label)

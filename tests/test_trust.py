@@ -453,3 +453,14 @@ def test_killed_workflow_reruns_to_identical_outputs(tiny_run, tmp_path):
         for name in ("initial.data", "jammed.data", "compress.tsv", "shear.dump", "shear.tsv"):
             assert filecmp.cmp(TINY / f"seed{seed}" / name, new / f"seed{seed}" / name, shallow=False), (seed, name)
     assert not compare(fingerprint(TINY), fingerprint(new), rtol=0, atol=0)
+
+
+def test_progress_lines_carry_rate_and_eta():
+    from jampy.log import eta_text
+    from jampy.simulate.runner import _rate
+
+    assert eta_text(25, 100, 5.0) == "5/s, ETA 15 s"
+    assert "ETA 15 s" in _rate("jampy: seed1 shear frame 25/100 strain 0.00025 FIRE 300 it", 5.0, {"k0": 0})
+    assert "ETA 10 s" in _rate("jampy: seed1 shear frame 50/100 strain 5e-4 FIRE 3 it", 5.0, {"k0": 25})  # resumed
+    line = "jampy: seed1 compression step 200 phi 0.800000 p 0.01 FIRE 3 it"
+    assert "p/p_target 0.5" in _rate(line, 10.0, {"p_target": 0.02, "k0": 0})

@@ -15,7 +15,7 @@ import numpy as np
 import scipy.stats
 
 from jampy.io import analysis_nc
-from jampy.log import as_logger
+from jampy.log import as_logger, eta_text
 from jampy.io.analysis_nc import DEFINITIONS  # noqa: F401  (re-exported: the definition names)
 from jampy.io.shear_nc import ShearTrajectory
 from jampy.physics import controllability as ctl
@@ -77,7 +77,7 @@ def analyse_system(nc_path, cfg: dict, out_path, log=None, label: str = "") -> d
                                a["min_contacts"])
         if (j + 1) % max(1, len(spectrum_frames) // 10) == 0:
             progress(f"lowest eigenfrequencies {j + 1}/{len(spectrum_frames)} frames "
-                     f"({time.perf_counter() - t0:.1f} s)")
+                     f"({time.perf_counter() - t0:.1f} s; {eta_text(j + 1, len(spectrum_frames), time.perf_counter() - t0)})")
 
     summary = {"seed": int(attrs.get("seed", -1)), "status": "ok", "reason": "", "event_frame": -1,
                "n_unconverged_frames": int((~converged).sum()),
@@ -201,7 +201,8 @@ def _event_analysis(frames, diam, t_ev, window, strain, T, T_rep, a, progress):
         n_rat[s] = fr.rattlers.sum()
         n_unst[s] = fr.n_unstable
         if (s + 1) % max(1, ns // 10) == 0:
-            progress(f"window snapshot {s + 1}/{ns} ({time.perf_counter() - t0:.1f} s)")
+            progress(f"window snapshot {s + 1}/{ns} ({time.perf_counter() - t0:.1f} s; "
+                     f"{eta_text(s + 1, ns, time.perf_counter() - t0)})")
     n_excl = 0
     if a["exclude_unstable"]:
         bad = n_unst > 0

@@ -14,7 +14,7 @@ import time
 from pathlib import Path
 
 from jampy import config as jconfig
-from jampy.log import as_logger
+from jampy.log import as_logger, eta_text
 from jampy.simulate import lammps_env
 from jampy.simulate.checkpoint import Checkpoint
 from jampy.simulate.table import TableSpec, write_table
@@ -51,6 +51,22 @@ def lammps_command(script: str, variables: dict, lammps_log, ranks: int = 1) -> 
     return cmd
 
 
+def _rate(line: str, elapsed: float, variables: dict) -> str:
+    """Rate and ETA for the progress lines of shear.lmp (frame k/n) and compress.lmp (step, p)."""
+    import re
+
+    m = re.search(r"shear frame (\d+)/(\d+)", line)
+    if m:
+        k0 = int(variables.get("k0", 0))
+        return f" [{eta_text(int(m.group(1)) - k0, int(m.group(2)) - k0, elapsed)}]"
+    m = re.search(r"compression step (\d+) phi \S+ p (\S+)", line)
+    if m:
+        k = int(m.group(1)) - int(variables.get("k0", 0))
+        p, pt = float(m.group(2)), float(variables.get("p_target", 1.0))
+        return f" [{k / elapsed:.3g} steps/s; p/p_target {p / pt:.3g}]" if elapsed > 0 else ""
+    return ""
+
+
 def run_lammps(script: str, variables: dict, lammps_log, log=None, ranks: int = 1, label: str = "") -> float:
     """Run ``lmp -in lammps_inputs/<script> -var k v ...``; return wall seconds.
 
@@ -69,7 +85,7 @@ def run_lammps(script: str, variables: dict, lammps_log, log=None, ranks: int = 
         tail = (tail + [line.rstrip()])[-40:]
         if line.startswith("jampy:") or line.startswith("ERROR") or "WARNING" in line:
             messages.append(line.strip())
-            lg.info("%s", line.rstrip())
+            lg.info("%s%s", line.rstrip(), _rate(line, time.perf_counter() - t0, variables))
     rc = proc.wait()
     wall = time.perf_counter() - t0
     if rc != 0:
