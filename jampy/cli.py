@@ -55,6 +55,22 @@ def cmd_validate(args):
         jconfig.write_resolved(cfg, args.resolved)
 
 
+def _merged(files, base_arg, no_base):
+    base = None
+    if not no_base:
+        cand = Path(base_arg) if base_arg else Path("config.yaml")
+        if cand.exists() and all(Path(f).resolve() != cand.resolve() for f in files):
+            base = cand
+    return jconfig.load(*files, base=base, ensemble=True) if files else jconfig.load(base, ensemble=True)
+
+
+def cmd_estimate(args):
+    from jampy.pipeline.estimate import estimate, format_estimate
+
+    cfg = _merged(args.config or [], args.base, False)
+    print(format_estimate(cfg, estimate(cfg), cores=args.cores))
+
+
 def cmd_resolve_config(args):
     jconfig.write_resolved(_load_cfg(args), args.out)
 
@@ -315,6 +331,12 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--no-base", action="store_true", help="validate the files alone")
     q.add_argument("--resolved", help="also write the configuration with defaults to this file")
     q.set_defaults(func=cmd_validate)
+
+    q = sub.add_parser("estimate", help="expected CPU-hours per stage and disk use of a configuration")
+    q.add_argument("config", nargs="*", help="override files merged over the base (like --configfile)")
+    q.add_argument("--base", help="base file (default: ./config.yaml)")
+    q.add_argument("--cores", type=int, default=2, help="cores for the wall-time estimate (default 2)")
+    q.set_defaults(func=cmd_estimate)
 
     q = sub.add_parser("config-doc", help="print the configuration keys as a Markdown table")
     q.set_defaults(func=lambda a: print(jconfig.markdown_table()))

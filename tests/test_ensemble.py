@@ -96,3 +96,24 @@ def test_critical_mode_overlap_finds_the_moving_mode(packing_n128):
         # tolerance: the mode's own translation content (removed with the mean) and round-off, ~1e-8 here
         assert ov[which] == pytest.approx(1.0, abs=1e-6)
         assert np.delete(ov, which).max() < 1e-6
+
+
+def test_cost_model_reproduces_its_anchors():
+    """jampy estimate: the measured anchors come back (N = 256 default protocol; dt ratio 17x in compression)."""
+    import yaml
+
+    from _tiny import ROOT
+    from jampy import config as jconfig
+    from jampy.pipeline import estimate as est
+
+    cfg = jconfig.validate(yaml.safe_load((ROOT / "config.yaml").read_text()), ensemble=True)
+    cfg["system"]["n_particles"] = 256
+    e = est.estimate(cfg)
+    # phi from 0.6 to 0.94 in steps of 1e-4: 3400 steps, the anchor's protocol
+    assert e["compression_steps"] == pytest.approx(3400, rel=1e-9)
+    assert e["per_system_s"]["compression"] == pytest.approx(est.COMPRESS_S_256 + est.OVERHEAD_S / 2, rel=1e-9)
+    slow = jconfig.validate({**cfg, "fire": {**cfg["fire"], "timestep": 0.005}}, ensemble=True)
+    ratio = (est.estimate(slow)["per_system_s"]["compression"] - est.OVERHEAD_S / 2) / est.COMPRESS_S_256
+    assert ratio == pytest.approx(est.DT_FACTOR["compression"], rel=1e-9)
+    big = jconfig.validate({**cfg, "system": {**cfg["system"], "n_particles": 1024}}, ensemble=True)
+    assert est.estimate(big)["per_system_s"]["analysis"] > 10 * e["per_system_s"]["analysis"]  # ~N^3 eigensolve

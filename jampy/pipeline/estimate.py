@@ -1,0 +1,94 @@
+"""Cost of a configuration before running it: CPU time per stage and disk use (``jampy estimate``).
+
+A power-law model fitted to runs measured on the project's 2-core machine (BENCHMARKS.md,
+"Cost model"): per system, compression CPU = a_c (N / 256)^b_c x (steps / 3400) x f_dt,
+shear CPU = a_s (N / 256)^b_s x (frames / 1001) x f_dt, analysis = window snapshots x t_eigh(N)
++ frames x t_frame(N). The FIRE-step factors f_dt are the measured iteration ratios of the
+paper's step 0.005 to 0.05 (compression 17x, shear 32x), interpolated in log(dt). Errors of
+the model on measured configurations are in BENCHMARKS.md; treat it as +-50 %.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+#: measured anchors (CPU seconds on the project machine, one core per job)
+COMPRESS_S_256 = 48.9  # default FIRE, dphi 1e-4 from 0.6 to p = 0.02 (3400 steps), N = 256
+COMPRESS_EXP = 1.29  # from 48.9 s, 116 s, 292 s at N = 256, 512, 1024
+SHEAR_S_256 = 8.6  # 1001 AQS frames, N = 256
+SHEAR_EXP = 1.06  # 8.6 s, 17.0 s, 37 s at N = 256, 512, 1024
+STEPS_REF = 3400  # compression steps of the reference protocol
+DT_REF = 0.05
+DT_FACTOR = {"compression": 17.0, "shear": 32.0}  # cost ratio of dt 0.005 to dt 0.05 at N = 256 ...
+DT_FACTOR_EXP = {"compression": 0.09, "shear": 0.17}  # ... growing as N^x (21x and 47x measured at N = 2500)
+OVERHEAD_S = 8.0  # per system: start-up of 4 jobs (Python, LAMMPS, table read), measured on the tiny run
+REPORT_S = 15.0  # the report job (figures), small ensembles
+#: one full analysed frame (rattlers, Hessian, dense spectrum, vibrality, c_i for T = 1..100), seconds
+EIGH_S = {256: 0.047, 512: 0.203, 1024: 1.56, 2500: 22.4}
+PER_FRAME_S_256 = 1.6e-3  # <D2min>(t, t+1) and the lowest modes of one frame, N = 256 (linear in N)
+#: bytes per atom and frame: shear.dump (text, %.17g) and shear.nc (3 float64 coordinates)
+DUMP_BYTES, NC_BYTES = 75, 24
+
+
+def _dt_factor(stage: str, dt: float, n: int) -> float:
+    """Cost factor of a FIRE maximum step dt relative to 0.05 (log-linear in dt through the measurements)."""
+    ratio = DT_FACTOR[stage] * (n / 256) ** DT_FACTOR_EXP[stage]
+    slope = math.log(ratio) / math.log(10.0)  # per decade of dt
+    return math.exp(slope * math.log(DT_REF / dt))
+
+
+def _eigh_seconds(n: int) -> float:
+    ns = np.array(sorted(EIGH_S))
+    ts = np.array([EIGH_S[k] for k in ns])
+    if n >= ns[-1]:
+        return float(ts[-1] * (n / ns[-1]) ** 3)
+    return float(np.exp(np.interp(np.log(n), np.log(ns), np.log(ts))))
+
+
+def estimate(cfg: dict) -> dict:
+    """CPU seconds per system and stage, totals, and disk bytes, for a validated configuration."""
+    from jampy.simulate.runner import fire_timestep, n_frames
+
+    n = cfg["system"]["n_particles"]
+    n_sys = cfg["system"].get("n_systems", 1)
+    c = cfg["compression"]
+    phi_end = 0.94  # phi at p = 0.02 (measured 0.939-0.941); scaled with p_target as phi_J + (phi - phi_J)
+    phi_j = 0.84
+    phi_end = phi_j + (phi_end - phi_j) * (c["p_target"] / 0.02) ** (2 / 3)
+    steps = max(1.0, (phi_end - cfg["system"]["phi_initial"]) / c["dphi"])
+    frames = n_frames(cfg)
+    a = cfg["analysis"]
+    window = int(a["window"] / (cfg["shear"]["dgamma"] * a["window_stride"])) + 1
+    comp = (COMPRESS_S_256 * (n / 256) ** COMPRESS_EXP * steps / STEPS_REF
+            * _dt_factor("compression", fire_timestep(cfg, "compression"), n) + OVERHEAD_S / 2)
+    shear = (SHEAR_S_256 * (n / 256) ** SHEAR_EXP * frames / 1001 * _dt_factor("shear", fire_timestep(cfg, "shear"), n)
+             + OVERHEAD_S / 4)
+    frames_spec = frames / a["spectrum_stride"]
+    analysis = window * _eigh_seconds(n) + (frames + frames_spec) / 2 * PER_FRAME_S_256 * n / 256 + OVERHEAD_S / 4
+    per = {"compression": comp, "shear": shear, "analysis": analysis}
+    disk = n_sys * frames * n * (DUMP_BYTES + NC_BYTES)
+    return {"per_system_s": per, "total_cpu_h": {k: v * n_sys / 3600 for k, v in per.items()},
+            "all_cpu_h": (sum(per.values()) * n_sys + REPORT_S) / 3600, "disk_bytes": disk, "n_systems": n_sys,
+            "window_snapshots": window, "frames": frames, "compression_steps": steps}
+
+
+def _wall(hours: float) -> str:
+    return f"{hours * 60:.1f} min" if hours < 2 else f"{hours:.1f} h"
+
+
+def format_estimate(cfg: dict, est: dict, cores: int = 2) -> str:
+    """The human-readable table printed by ``jampy estimate``."""
+    s = cfg["system"]
+    lines = [f"jampy estimate: {est['n_systems']} systems of N = {s['n_particles']}, "
+             f"{est['compression_steps']:.0f} compression steps, {est['frames']} shear frames, "
+             f"{est['window_snapshots']} window snapshots (model of BENCHMARKS.md, about +-50 %)",
+             "stage         per system      all systems",
+             *(f"{k:<12}  {v / 60:8.2f} CPU-min  {est['total_cpu_h'][k]:8.3f} CPU-h"
+               for k, v in est["per_system_s"].items()),
+             f"total                         {est['all_cpu_h']:8.3f} CPU-h "
+             f"(~{_wall(est['all_cpu_h'] / cores)} wall on {cores} cores; analysis assumes every system "
+             "has an event)",
+             f"disk: {est['disk_bytes'] / 1e9:.3f} GB (shear.dump + shear.nc; analysis files are small)"]
+    return "\n".join(lines)
