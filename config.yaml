@@ -5,8 +5,10 @@
 run_name: default
 
 system:
-  n_particles: 256        # N (even): half diameter 1.0, half 1.4
-  n_systems: 24           # ensemble size; seeds seed_start .. seed_start + n_systems - 1
+  n_particles: 512        # N (even): half diameter 1.0, half 1.4. 512, not 256: at N = 256 only 3 of 8
+                          # systems have a PE drop at sigma_xy >= 0 in gamma <= 0.01, at 512 6 of 8
+                          # (BENCHMARKS.md, rearrangement statistics); the paper has N = 2500
+  n_systems: 10           # ensemble size; seeds seed_start .. seed_start + n_systems - 1
   seed_start: 1
   phi_initial: 0.6        # area fraction of the random start
   diameters: [1.0, 1.4]
@@ -26,7 +28,8 @@ shear:
   e_tol: 1.0e-10          # paper 1e-10
 
 fire:
-  timestep: 0.05          # maximum FIRE time step (paper 0.005; see BENCHMARKS.md)
+  timestep: 0.05          # maximum FIRE time step (paper 0.005: same packings and event statistics
+                          # within error at 17x the cost, BENCHMARKS.md; config/paper.yaml uses it)
   tmax: 10.0              # first step = timestep / tmax
   tmin: 0.02
   vdfmax: 2000

@@ -32,14 +32,7 @@ from jampy.physics.rattlers import find_rattlers  # noqa: E402
 SCRATCH = Path(os.environ.get("JAMPY_BENCH_SCRATCH", ROOT / "benchmarks" / "out"))
 
 
-def deep_update(base: dict, over: dict) -> dict:
-    out = copy.deepcopy(base)
-    for k, v in over.items():
-        if isinstance(v, dict) and isinstance(out.get(k), dict):
-            out[k] = deep_update(out[k], v)
-        else:
-            out[k] = copy.deepcopy(v)
-    return out
+deep_update = jconfig.merge  # over merged into base recursively (as Snakemake merges --configfile)
 
 
 def make_cfg(overrides: dict | None = None, base: str = "config.yaml") -> dict:
