@@ -32,18 +32,34 @@ from jampy.simulate import lammps_env
 from jampy.simulate import runner as simulation  # noqa: E402
 from jampy.simulate.table import TableSpec, pair_commands, write_table  # noqa: E402
 
+
+def _spec(**kw):
+    """The schema's default table settings (defaults live only there), with some replaced."""
+    import dataclasses
+
+    from jampy import config as _jc
+    from jampy.simulate.runner import table_spec as _ts
+
+    cfg = _jc.validate({"run_name": "t", "system": {"n_particles": 64}, "compression": {}, "shear": {}, "fire": {},
+                        "table": {}})
+    return dataclasses.replace(_ts(cfg), **kw)
+
+
+DIAM = (1.0, 1.4)  # the paper's diameters (method.md section 1), explicit as the table writer requires
+
+
 F_TOL, E_TOL, CHECK, ROUNDS = 1e-8, 1e-10, 100, 5
 DTMAX, TMAX, TMIN = 0.05, 10.0, 0.02
 
 
 def lammps_side(data, x_pert, wd, n_it, reps):
-    spec = TableSpec()
+    spec = _spec()
     path = wd / "hertz.table"
-    write_table(path, spec)
+    write_table(path, spec, diameters=DIAM)
     lmp = lammps_env.lammps()
     N = None
     for c in ["units lj", "dimension 2", "atom_style atomic", "boundary p p p", "atom_modify map array sort 0 0.0",
-              f"read_data {data}", *pair_commands(path, spec), "neighbor 0.3 bin",
+              f"read_data {data}", *pair_commands(path, spec, diameters=DIAM), "neighbor 0.3 bin",
               "neigh_modify delay 0 every 1 check yes", "fix plane all enforce2d", "min_style fire",
               f"min_modify integrator eulerimplicit tmax {TMAX} tmin {TMIN} vdfmax 2000 halfstepback yes",
               f"timestep {DTMAX / TMAX}", "thermo_style custom step pe fnorm", "thermo_modify norm no", "thermo 100000"]:

@@ -29,6 +29,22 @@ from jampy.physics import potential
 from jampy.geometry.neighbors import contacts
 from jampy.simulate.table import TableSpec, pair_commands, write_table
 
+
+def _spec(**kw):
+    """The schema's default table settings (defaults live only there), with some replaced."""
+    import dataclasses
+
+    from jampy import config as _jc
+    from jampy.simulate.runner import table_spec as _ts
+
+    cfg = _jc.validate({"run_name": "t", "system": {"n_particles": 64}, "compression": {}, "shear": {}, "fire": {},
+                        "table": {}})
+    return dataclasses.replace(_ts(cfg), **kw)
+
+
+DIAM = (1.0, 1.4)  # the paper's diameters (method.md section 1), explicit as the table writer requires
+
+
 FIRE = ["min_style fire", "min_modify integrator eulerimplicit tmax 10.0 tmin 0.02 vdfmax 2000 halfstepback yes",
         "timestep 0.005"]
 
@@ -149,11 +165,11 @@ def main():
         if n == "lepton":
             cmds, label = lepton_cmds(), ("lepton", "-", "analytic")
         else:
-            spec = TableSpec(n_points=n, style=st, spacing=sp)
+            spec = _spec(n_points=n, style=st, spacing=sp)
             path = wd / f"hertz_{sp}_{n}.table"
             if not path.exists():
-                write_table(path, spec)
-            cmds, label = pair_commands(path, spec), (n, sp, st)
+                write_table(path, spec, diameters=DIAM)
+            cmds, label = pair_commands(path, spec, diameters=DIAM), (n, sp, st)
         lmp = lammps_instance(data, cmds)
         results[label] = [lmp, evaluate(lmp, ref), [], []]
         tiny[label] = tiny_overlap_errors(lmp, wd, "_".join(map(str, label)))

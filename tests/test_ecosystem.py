@@ -162,3 +162,18 @@ def test_analysis_nc_is_self_describing_for_xarray(tiny_run):
         for name, var in ds.data_vars.items():
             assert "long_name" in var.attrs and "units" in var.attrs, name
         assert list(ds["definition"].values) == ["critical_mode", "d2min"]
+
+
+def test_readme_analysis_by_hand_runs_on_the_tiny_results(tiny_run):
+    """The README's "Analysis by hand" block runs as printed on the tiny results."""
+    import re
+
+    from _tiny import ROOT
+
+    text = (ROOT / "README.md").read_text()
+    section = text[text.index("## Analysis by hand"):]
+    code = re.search(r"```python\n(.*?)```", section, re.S).group(1)
+    assert "results/tiny/seed2/shear.nc" in code
+    ns = {}
+    exec(compile(code.replace("results/tiny", str(TINY)), "README", "exec"), ns)  # noqa: S102
+    assert ns["c"].shape[1] == 100 and np.isfinite(ns["r"]).all() and len(ns["d2"]) == len(ns["pos"])

@@ -10,7 +10,23 @@ import pytest
 from jampy.simulate import lammps_env
 
 from jampy.physics import potential
-from jampy.simulate.table import TableSpec, grid, pair_commands, write_table
+from jampy.simulate.table import grid, pair_commands, write_table
+
+
+def _spec(**kw):
+    """The schema's default table settings (defaults live only there), with some replaced."""
+    import dataclasses
+
+    from jampy import config as _jc
+    from jampy.simulate.runner import table_spec as _ts
+
+    cfg = _jc.validate({"run_name": "t", "system": {"n_particles": 64}, "compression": {}, "shear": {}, "fire": {},
+                        "table": {}})
+    return dataclasses.replace(_ts(cfg), **kw)
+
+
+DIAM = (1.0, 1.4)  # the paper's diameters (method.md section 1), explicit as the table writer requires
+
 
 # Largest force error of the default table (spline, N = 100000, rsq) anywhere in
 # [0.5 s, s), contact included (measured 1.3e-9, in the last bins before contact,
@@ -27,13 +43,13 @@ DEFAULT_FORCE_RTOL_BULK = 1e-11
 
 def lammps_pair_write(tmp_path, spec, ti, tj, r_lo, r_hi, n=20011):
     tf = tmp_path / "h.table"
-    write_table(tf, spec)
+    write_table(tf, spec, diameters=DIAM)
     lmp = lammps_env.lammps()
     lmp.commands_string(
         "units lj\ndimension 2\natom_style atomic\n"
         "region b block 0 10 0 10 -0.5 0.5\ncreate_box 2 b\nmass * 1\n"
     )
-    lmp.commands_list(pair_commands(tf, spec))
+    lmp.commands_list(pair_commands(tf, spec, diameters=DIAM))
     out = tmp_path / f"pw_{ti}{tj}_{r_lo:.6f}.txt"
     lmp.command(f"pair_write {ti} {tj} {n} r {r_lo!r} {r_hi!r} {out} T")
     lmp.close()
@@ -43,7 +59,7 @@ def lammps_pair_write(tmp_path, spec, ti, tj, r_lo, r_hi, n=20011):
 
 @pytest.mark.parametrize("ti, tj, s", [(1, 1, 1.0), (1, 2, 1.2), (2, 2, 1.4)])
 def test_default_table_matches_analytic(tmp_path, ti, tj, s):
-    spec = TableSpec()
+    spec = _spec()
     assert spec.n_points == 100000 and spec.style == "spline" and spec.spacing == "rsq"
     r, e, f = lammps_pair_write(tmp_path, spec, ti, tj, 0.5 * s, s * (1 - 1e-12))
     ea, fa = potential.energy(r, s), potential.force(r, s)
@@ -56,14 +72,14 @@ def test_default_table_matches_analytic(tmp_path, ti, tj, s):
 def test_default_table_near_contact(tmp_path):
     """Overlaps 1e-9 .. 1e-3, where (1 - r/s)^(3/2) is steep in relative terms."""
     s = 1.2
-    r, e, f = lammps_pair_write(tmp_path, TableSpec(), 1, 2, s * (1 - 1e-3), s * (1 - 1e-9), n=5001)
+    r, e, f = lammps_pair_write(tmp_path, _spec(), 1, 2, s * (1 - 1e-3), s * (1 - 1e-9), n=5001)
     fa = potential.force(r, s)
     np.testing.assert_allclose(f, fa, rtol=0, atol=DEFAULT_FORCE_ATOL)
     # and the table is zero beyond contact (no spurious tail)
     assert potential.force(s * (1 + 1e-9), s) == 0.0
 
 
-@pytest.mark.parametrize("spec", [TableSpec(n_points=2000), TableSpec(n_points=20000, style="linear")])
+@pytest.mark.parametrize("spec", [_spec(n_points=2000), _spec(n_points=20000, style="linear")])
 def test_coarser_tables_are_detectably_worse(tmp_path, spec):
     """The checks above can fail: coarser or linear tables miss the force tolerance near contact."""
     s = 1.0
@@ -74,8 +90,8 @@ def test_coarser_tables_are_detectably_worse(tmp_path, spec):
 def test_rsq_grid_is_what_lammps_recomputes(tmp_path):
     """File distances equal rlo^2 + i (rhi^2 - rlo^2)/(N-1) to round-off, so LAMMPS'
     RSQ recomputation assigns each value to its own distance."""
-    spec = TableSpec(n_points=1001)
-    write_table(tmp_path / "t.table", spec)
+    spec = _spec(n_points=1001)
+    write_table(tmp_path / "t.table", spec, diameters=DIAM)
     lines = (tmp_path / "t.table").read_text().splitlines()
     start = lines.index("HERTZ_22") + 3
     data = np.array([ln.split() for ln in lines[start : start + spec.n_points]], dtype=float)
@@ -87,6 +103,6 @@ def test_rsq_grid_is_what_lammps_recomputes(tmp_path):
 
 def test_spec_rejects_bad_values():
     with pytest.raises(ValueError, match="spacing"):
-        TableSpec(spacing="log")
+        _spec(spacing="log")
     with pytest.raises(ValueError, match="r_min_fraction"):
-        TableSpec(r_min_fraction=1.0)
+        _spec(r_min_fraction=1.0)

@@ -114,8 +114,8 @@ def _captions(summary, cfg, t_rep):
         "fig1": ("Strain series of one system: (a) shear stress sigma_xy, (b) potential energy, "
                  "(c) <D2min>(t, t+1) over all particles (plotted at gamma_t) and (d) the lowest "
                  f"{a.get('n_lowest', 4)} non-trivial eigenfrequencies omega = sqrt(omega^2) of the dynamical "
-                 "matrix (rattlers removed; red triangles: frames with omega^2 < 0, omega left out). The red band "
-                 "marks the selected event (t, t+1), the largest PE drop with sigma_xy(t) >= 0. (e-h) The packing "
+                 "matrix (rattlers removed; red triangles: frames with omega^2 < 0, omega left out). The dashed red line "
+                 "(and the shaded step, one strain step wide) marks the selected event (t, t+1), the largest PE drop with sigma_xy(t) >= 0. (e-h) The packing "
                  "at frame t, disks at true size in the periodic sheared cell, coloured by the participation "
                  "|e_i,C|^2 in the critical mode and by D2min over the event (log colour scale); rattlers grey; "
                  f"the top {n_r} particles of the matching definition outlined. " + shown),

@@ -24,7 +24,6 @@ import numpy as np
 
 from jampy.physics import potential
 
-TYPE_DIAMETERS = (1.0, 1.4)
 SPACINGS = ("rsq", "r")
 STYLES = ("linear", "spline", "lookup")
 
@@ -46,10 +45,10 @@ class TableSpec:
         stops with "Pair distance < table inner cutoff" below it.
     """
 
-    n_points: int = 100000
-    style: str = "spline"
-    spacing: str = "rsq"
-    r_min_fraction: float = 0.05
+    n_points: int
+    style: str
+    spacing: str
+    r_min_fraction: float
 
     def __post_init__(self):
         if self.spacing not in SPACINGS:
@@ -82,7 +81,7 @@ def grid(s: float, spec: TableSpec) -> np.ndarray:
     return r
 
 
-def write_table(path, spec: TableSpec, diameters=TYPE_DIAMETERS, eps: float = 1.0) -> dict:
+def write_table(path, spec: TableSpec, *, diameters, eps: float = 1.0) -> dict:
     """Write the table file and return ``{(ti, tj): (section, cutoff)}``.
 
     Parameters
@@ -127,7 +126,7 @@ def write_table(path, spec: TableSpec, diameters=TYPE_DIAMETERS, eps: float = 1.
     return coeffs
 
 
-def pair_commands(table_path, spec: TableSpec, diameters=TYPE_DIAMETERS) -> list[str]:
+def pair_commands(table_path, spec: TableSpec, *, diameters) -> list[str]:
     """LAMMPS commands (pair_style and pair_coeff) that use a written table."""
     cmds = [f"pair_style table {spec.style} {spec.n_points}"]
     ntypes = len(diameters)
