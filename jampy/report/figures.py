@@ -197,8 +197,7 @@ def _periodic_copies(pos, diam, box):
     Returns (index into the particles, Cartesian centres) of every drawn disk.
     The cell is spanned by a = (lx, 0) and b = (xy, ly) from the origin.
     """
-    s = box.to_fractional(pos)
-    s -= np.floor(s)
+    s = box.to_fractional(box.wrap(pos))  # fractional coordinates in the primary cell
     r = 0.5 * float(np.max(diam)) * 1.01
     wa = box.area / np.hypot(box.xy, box.ly)  # distance between the two b-edges
     ma, mb = r / wa, r / box.ly
@@ -259,9 +258,7 @@ def _draw_packing(fig, ax, frame, values, *, label, cmap="viridis", log=False, h
         ax.set_title(title, fontsize=9)
     fig.colorbar(coll, ax=ax, shrink=0.85, label=label)
     n = len(pos)
-    s = box.to_fractional(pos)
-    s -= np.floor(s)
-    wrapped = box.to_cartesian(s)
+    wrapped = box.wrap(pos)
     return [{"particle": i, "x": wrapped[i, 0], "y": wrapped[i, 1], "diameter": diam[i], "value": values[i]}
             for i in range(n)]
 
