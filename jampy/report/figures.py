@@ -590,7 +590,7 @@ def fig2(summary, cfg, shear_paths, out_dir, cache):
 def _rank_panel(ax, summary, definition, rearranger, metrics, title, legend=True):
     """Curves of <r> vs dgamma for the given metrics; returns the ranks.csv rows drawn."""
     drawn = []
-    styles = ["C3", "C1", "C4", "C5"]
+    styles = ["C3", "C2", "C4", "C5"]  # red and green for the first two horizons: distinct hues, not red/orange
     k = 0
     for metric, label in metrics:
         rows = _rows(summary, "ranks", definition=definition, rearranger=rearranger, metric=metric)
@@ -606,7 +606,7 @@ def _rank_panel(ax, summary, definition, rearranger, metrics, title, legend=True
     if not drawn:
         _no_data(ax)
     else:
-        ax.axhline(0.5, color="0.6", lw=0.6, ls=":")
+        ax.axhline(0.5, color="0.6", lw=0.6, ls=":", label="chance (0.5)")
         ax.set_ylim(-0.02, 1.02)
         if legend:
             ax.legend(fontsize=7, loc="lower left")

@@ -46,7 +46,7 @@ def _msn(m, s, n, digits=4):
     m, s = float(np.asarray(m)), float(np.asarray(s))
     if np.isfinite(s):
         return f"{_num(m, digits)} ± {_num(s, 2)} (n = {n})"
-    return f"{_num(m, digits)} (n = {n}; SEM undefined)"
+    return f"{_num(m, digits)} (n = {n})"  # one system: no SEM (the report says so once, in the ensemble section)
 
 
 def _recorded(systems):
@@ -172,6 +172,7 @@ def write_report(summary, cfg, figures, out_dir):
     seeds = seeds if systems else "none"
     L += ["## Ensemble", "",
           f"- Systems: **{len(systems)}** ({seeds}); analysed: **{len(ok)}**; skipped: **{len(skipped)}**.",
+          "- Values are mean ± SEM over systems (n = systems with a value); a single system has no SEM.",
           f"- N = {sysc.get('n_particles', '?')} particles per system (half of diameter "
           f"{(sysc.get('diameters') or ['?'])[0]}, half {(sysc.get('diameters') or ['?', '?'])[-1]}); strain step "
           f"dgamma = {_num(shear.get('dgamma', np.nan))}, final strain {_num(shear.get('gamma_final', np.nan))}.",
