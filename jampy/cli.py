@@ -41,12 +41,18 @@ def _open_log(path):
     return open(path, "a")
 
 
+def _base_file(files, base_arg, no_base):
+    """The file merged under ``files``: --base, else ./config.yaml if it exists and is not among them."""
+    if no_base:
+        return None
+    cand = Path(base_arg) if base_arg else Path("config.yaml")
+    if cand.exists() and all(Path(f).resolve() != cand.resolve() for f in files):
+        return cand
+    return None
+
+
 def cmd_validate(args):
-    base = None
-    if not args.no_base:
-        cand = Path(args.base) if args.base else Path("config.yaml")
-        if cand.exists() and all(Path(f).resolve() != cand.resolve() for f in args.config):
-            base = cand
+    base = _base_file(args.config, args.base, args.no_base)
     cfg = jconfig.load(*args.config, base=base, ensemble=True)
     files = " + ".join(str(f) for f in ([base] if base else []) + list(args.config))
     print(f"{files}: valid (hash {jconfig.config_hash(cfg)}); {cfg['system']['n_systems']} systems of "
@@ -56,11 +62,7 @@ def cmd_validate(args):
 
 
 def _merged(files, base_arg, no_base):
-    base = None
-    if not no_base:
-        cand = Path(base_arg) if base_arg else Path("config.yaml")
-        if cand.exists() and all(Path(f).resolve() != cand.resolve() for f in files):
-            base = cand
+    base = _base_file(files, base_arg, no_base)
     return jconfig.load(*files, base=base, ensemble=True) if files else jconfig.load(base, ensemble=True)
 
 

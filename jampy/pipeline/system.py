@@ -209,8 +209,10 @@ def _event_analysis(frames, diam, t_ev, window, strain, T, T_rep, a, progress):
         n_excl = int(bad.sum())
         rank_c[:, :, bad] = np.nan
         rank_v[:, :, bad] = np.nan
-    t_opt, r_opt, tied = ev.optimal_horizon(rank_c, T, ties=a["t_opt_ties"])
-    t_opt_rules = np.stack([ev.optimal_horizon(rank_c, T, ties=rule)[0] for rule in ev.TIE_RULES])
+    by_rule = [ev.optimal_horizon(rank_c, T, ties=rule) for rule in ev.TIE_RULES]  # r_opt, tied: rule-free
+    t_opt_rules = np.stack([o[0] for o in by_rule])
+    _, r_opt, tied = by_rule[0]
+    t_opt = t_opt_rules[ev.TIE_RULES.index(a["t_opt_ties"])]
     return {
         "t_opt_tied": tied,
         "t_opt_rules": t_opt_rules,
