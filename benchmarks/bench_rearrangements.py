@@ -63,11 +63,15 @@ SETTINGS = {
     "hoomd_both005": ({"fire": {**HOOMD, "timestep": 0.005}}, {"fire": {**HOOMD, "timestep": 0.005}}),
     # not the paper's protocol (issue 8 item 1): 10x larger area-fraction steps while p < 1e-6
     "dphi10": ({"compression": {"dphi_unjammed": 1e-3, "p_unjammed": 1e-6}}, {}),
+    # issue 8 item 1: the paper's steps, each started from the extrapolated path of minima
+    "extrap": ({"compression": {"extrapolate": True}}, {}),
+    "extrap_dphi10": ({"compression": {"extrapolate": True, "dphi_unjammed": 1e-3, "p_unjammed": 1e-6}}, {}),
     # issue 8 item 2: the default packing sheared with a 4x larger maximum FIRE step
     "shear02": ({}, {"fire": {"timestep": 0.2}}),
 }
 #: reference settings each setting is tested against (same seeds); default: the paper's time step
-REFS = {"dphi10": ("default", "hoomd_comp005"), "shear02": ("default",)}
+REFS = {"dphi10": ("default", "hoomd_comp005"), "extrap": ("default", "hoomd_comp005"),
+        "extrap_dphi10": ("default", "hoomd_comp005"), "shear02": ("default",)}
 
 
 def _key(over: dict) -> str:

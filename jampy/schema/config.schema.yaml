@@ -69,7 +69,12 @@ properties:
         type: number
         exclusiveMinimum: 0
         default: 1.0e-6
-        description: Pressure (eps / d^2) below which compression.dphi_unjammed applies.
+        description: Pressure (eps / d^2) below which compression.dphi_unjammed applies, and below which compression.extrapolate keeps its start without the energy test.
+      extrapolate:
+        x-omit-at-default: true
+        type: boolean
+        default: false
+        description: "Opt-in speed-up, the paper's protocol otherwise: each step starts from the affinely compressed previous minimum plus the previous step's non-affine displacement (scaled by the ratio of the steps), a linear extrapolation of the path of minima; above p_unjammed kept only where it lowers the energy. The same FIRE and criteria from a closer start; false is the paper (the affine start). BENCHMARKS.md, compression predictor, measures its cost and its effect on the packings."
       p_target:
         type: number
         exclusiveMinimum: 0

@@ -184,6 +184,7 @@ def compress_variables(cfg: dict, seed: int, table_file, data_in, data_out, reco
         "dphi_unjammed": float(c["dphi_unjammed"] if c.get("dphi_unjammed") is not None else c["dphi"]),
         "p_unjammed": float(c.get("p_unjammed", 1e-6)),
         "p_last": 0.0,
+        "predictor": int(bool(c.get("extrapolate", False))),
         "p_target": float(c["p_target"]),
         "max_steps": c["max_steps"],
         "system": system_name(seed),
