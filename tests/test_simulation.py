@@ -283,3 +283,40 @@ def test_compression_dphi_unjammed_two_step_sizes(tmp_path):
     assert (step > 2e-3).any() and (step < 2e-3).any(), "both regimes must occur"
     assert two[-1, 2] > 0.02 and recs["plain"][-1, 2] > 0.02
     assert len(two) < len(recs["plain"])
+
+
+# same minimum with and without compression.extrapolate: FIRE stops at rms force < 1e-7 per dof, which on
+# contact stiffnesses ~0.1-1 leaves positions ~1e-7..1e-6 from the minimum. The energy is quadratic there
+# (< 1e-12 per particle; measured 5e-14) and the pressure linear: force errors ~1e-7 on ~100 contacts over
+# an area ~60 give ~2e-7 (measured 4e-8 on the tiny packing)
+SAME_MINIMUM_PE_ATOL = 1e-12
+SAME_MINIMUM_P_ATOL = 5e-7
+
+
+@pytest.mark.slow
+def test_compression_extrapolate_same_minima_fewer_iterations(tiny_run, tmp_path):
+    """compression.extrapolate changes only where FIRE starts: compressing a jammed packing further (far
+    above jamming, small steps) with and without it reaches the same minimum at every step, to the precision
+    of the force criterion, and the extrapolated starts (steps >= 2, which have a previous step to
+    extrapolate) need fewer FIRE iterations."""
+    import io
+
+    seed = jconfig.seeds(tiny_run)[0]
+    n = tiny_run["system"]["n_particles"]
+    recs = {}
+    for name, ex in (("affine", False), ("extrapolated", True)):
+        cfg = jconfig.validate({**tiny_run, "compression": {
+            **tiny_run["compression"], "dphi": 2e-4, "p_target": 1.05 * tiny_run["compression"]["p_target"],
+            "extrapolate": ex}})
+        d = tmp_path / name
+        d.mkdir()
+        simulation.compress(cfg, seed, TINY / "hertz.table", TINY / f"seed{seed}" / "jammed.data", d / "j.data",
+                            d / "c.tsv", d / "c.log", log=io.StringIO())
+        recs[name] = np.loadtxt(d / "c.tsv", ndmin=2)
+    a, e = recs["affine"], recs["extrapolated"]
+    assert len(a) == len(e) >= 6, "the same steps must be taken"
+    assert (a[:, -1] == 1).all() and (e[:, -1] == 1).all()
+    np.testing.assert_allclose(e[:, 3] / n, a[:, 3] / n, rtol=0, atol=SAME_MINIMUM_PE_ATOL)
+    np.testing.assert_allclose(e[:, 2], a[:, 2], rtol=0, atol=SAME_MINIMUM_P_ATOL)
+    # measured: 324 FIRE iterations per affine step, 101 (the energy test alone) per extrapolated one
+    assert e[2:, 4].sum() < 0.8 * a[2:, 4].sum(), (e[:, 4], a[:, 4])

@@ -398,7 +398,8 @@ def test_killed_compression_and_shear_resume_bit_identical(tmp_path):
     raw = jconfig.merge(yaml.safe_load((ROOT / "config.yaml").read_text()),
                         {"system": {"n_particles": 64},
                          # two step sizes: a resume must take the step size of the state it resumes from
-                         "compression": {"dphi": 1e-3, "dphi_unjammed": 3e-3},
+                         # and the extrapolated start: a resume must restore the previous non-affine step
+                         "compression": {"dphi": 1e-3, "dphi_unjammed": 3e-3, "extrapolate": True},
                          "shear": {"gamma_final": 0.004}, "analysis": {"window": 0.001}})
     cfg = jconfig.validate(raw)
     cj = json.dumps(cfg)
