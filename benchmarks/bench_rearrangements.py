@@ -68,10 +68,13 @@ SETTINGS = {
     "extrap_dphi10": ({"compression": {"extrapolate": True, "dphi_unjammed": 1e-3, "p_unjammed": 1e-6}}, {}),
     # issue 8 item 2: the default packing sheared with a 4x larger maximum FIRE step
     "shear02": ({}, {"fire": {"timestep": 0.2}}),
+    # issue 8 item 2: the default packing sheared from the extrapolated path of minima
+    "shear_extrap": ({}, {"shear": {"extrapolate": True}}),
 }
 #: reference settings each setting is tested against (same seeds); default: the paper's time step
 REFS = {"dphi10": ("default", "hoomd_comp005"), "extrap": ("default", "hoomd_comp005"),
-        "extrap_dphi10": ("default", "hoomd_comp005"), "shear02": ("default",)}
+        "extrap_dphi10": ("default", "hoomd_comp005"), "shear02": ("default",),
+        "shear_extrap": ("default",)}
 
 
 def _key(over: dict) -> str:

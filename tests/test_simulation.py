@@ -320,3 +320,37 @@ def test_compression_extrapolate_same_minima_fewer_iterations(tiny_run, tmp_path
     np.testing.assert_allclose(e[:, 2], a[:, 2], rtol=0, atol=SAME_MINIMUM_P_ATOL)
     # measured: 324 FIRE iterations per affine step, 101 (the energy test alone) per extrapolated one
     assert e[2:, 4].sum() < 0.8 * a[2:, 4].sum(), (e[:, 4], a[:, 4])
+
+
+# same AQS trajectory with and without shear.extrapolate: FIRE stops at rms force < 1e-8 per dof, i.e.
+# positions ~1e-8..1e-7 from the minimum; sigma_xy is linear in that (measured 4e-8 on 300 frames of a
+# 64-particle packing, against |sigma_xy| ~ 1e-4), the energy quadratic (measured 1e-14 per particle)
+SAME_TRAJECTORY_SIGMA_ATOL = 2e-7
+SAME_TRAJECTORY_PE_ATOL = 1e-12
+
+
+@pytest.mark.slow
+def test_shear_extrapolate_same_trajectory_fewer_iterations(tiny_run, tmp_path):
+    """shear.extrapolate changes only where FIRE starts: the AQS shear of a tiny packing with and without
+    it gives the same stress and energy at every frame, to the precision of the force criterion, the same
+    rearrangements, and fewer FIRE iterations from frame 2 on (the first with a previous frame to
+    extrapolate)."""
+    import io
+
+    seed = jconfig.seeds(tiny_run)[0]
+    n = tiny_run["system"]["n_particles"]
+    recs = {}
+    for name, ex in (("affine", False), ("extrapolated", True)):
+        cfg = jconfig.validate({**tiny_run, "shear": {**tiny_run["shear"], "extrapolate": ex}})
+        d = tmp_path / name
+        d.mkdir()
+        simulation.shear(cfg, seed, TINY / "hertz.table", TINY / f"seed{seed}" / "jammed.data", d / "s.dump",
+                         d / "s.tsv", d / "s.log", log=io.StringIO())
+        recs[name] = read_record(d / "s.tsv")
+    a, e = recs["affine"], recs["extrapolated"]
+    assert len(a["strain"]) == len(e["strain"]) >= 10
+    assert (a["converged"] == 1).all() and (e["converged"] == 1).all()
+    np.testing.assert_allclose(e["shear_stress"], a["shear_stress"], rtol=0, atol=SAME_TRAJECTORY_SIGMA_ATOL)
+    np.testing.assert_allclose(e["potential_energy"] / n, a["potential_energy"] / n, rtol=0,
+                               atol=SAME_TRAJECTORY_PE_ATOL)
+    assert e["fire_iterations"][2:].sum() < 0.8 * a["fire_iterations"][2:].sum()

@@ -398,9 +398,10 @@ def test_killed_compression_and_shear_resume_bit_identical(tmp_path):
     raw = jconfig.merge(yaml.safe_load((ROOT / "config.yaml").read_text()),
                         {"system": {"n_particles": 64},
                          # two step sizes: a resume must take the step size of the state it resumes from
-                         # and the extrapolated start: a resume must restore the previous non-affine step
+                         # and the extrapolated starts: a resume must restore the previous non-affine step
+                         # (the default, affine path is resumed by test_killed_workflow_reruns_to_identical_outputs)
                          "compression": {"dphi": 1e-3, "dphi_unjammed": 3e-3, "extrapolate": True},
-                         "shear": {"gamma_final": 0.004}, "analysis": {"window": 0.001}})
+                         "shear": {"gamma_final": 0.008, "extrapolate": True}, "analysis": {"window": 0.001}})
     cfg = jconfig.validate(raw)
     cj = json.dumps(cfg)
     runner.make_table(cfg, tmp_path / "t.table")

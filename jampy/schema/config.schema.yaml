@@ -124,6 +124,11 @@ properties:
         exclusiveMinimum: 0
         default: 1.0e-10
         description: FIRE convergence, energy change per particle between two tests (eps). Paper 1e-10.
+      extrapolate:
+        x-omit-at-default: true
+        type: boolean
+        default: false
+        description: "Opt-in speed-up, the paper's protocol otherwise: each frame starts from the affinely sheared previous minimum plus the previous frame's non-affine displacement, kept only where it does not raise the energy. The same FIRE and criteria from a closer start; false is the paper (the affine start). BENCHMARKS.md, shear predictor, measures its cost and whether the events stay on the same frames."
       fire_timestep:
         type: [number, "null"]
         exclusiveMinimum: 0

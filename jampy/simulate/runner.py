@@ -228,6 +228,7 @@ def shear_variables(cfg: dict, seed: int, table_file, data_in, dump, record) -> 
         "record": str(record),
         "dgamma": float(s["dgamma"]),
         "gamma_f": float(s["gamma_final"]),
+        "predictor": int(bool(s.get("extrapolate", False))),
         "system": system_name(seed),
         **_table_vars(cfg, table_file),
         **_fire_vars(cfg, "shear"),
