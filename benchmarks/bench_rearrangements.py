@@ -280,6 +280,44 @@ def summary():
                       f"{b.mean() if len(b) else np.nan:.4g} | {p:.3g} | {pd} |")
 
 
+    # cost per setting: FIRE iterations are exact (load-independent); CPU seconds are of a shared machine
+    print("\n## Cost per setting (medians over seeds; iteration ratio against default of the same N and seeds)\n")
+    print("| N | setting | systems | compression FIRE it | ratio | compression CPU s | shear FIRE it | ratio "
+          "| shear CPU s |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for (N, s) in sorted(cells, key=lambda c: (c[0], order.index(c[1]))):
+        rs = cells[(N, s)]
+        ref = {r["seed"]: r for r in cells.get((N, "default"), [])}
+        common = [r for r in rs if r["seed"] in ref]
+
+        def ratio(key, common=common, ref=ref):
+            if not common:
+                return "-"
+            return f"{np.median([ref[r['seed']][key] / r[key] for r in common]):.2f}x"
+
+        print(f"| {N} | {s} | {len(rs)} | {np.median([r['compress_iterations'] for r in rs]):.3g} | "
+              f"{ratio('compress_iterations')} | {np.median([r['compress_cpu_s'] for r in rs]):.1f} | "
+              f"{np.median([r['shear_iterations'] for r in rs]):.3g} | {ratio('shear_iterations')} | "
+              f"{np.median([r['shear_cpu_s'] for r in rs]):.1f} |")
+    # shear-only settings: the same packings as default, so the events can be compared frame by frame
+    shear_only = [c for c in cells if c[1] != "default" and not SETTINGS[c[1]][0]]
+    for (N, s) in sorted(shear_only):
+        ref = {r["seed"]: r for r in cells.get((N, "default"), [])}
+        print(f"\n## Events of {s} against default at N = {N} (same packings; PE drops > {EVENT:g})\n")
+        print("| seed | event frames, default | event frames, " + s + " | same frames and sizes (4 digits) |")
+        print("|---|---|---|---|")
+        n_same = 0
+        for r in sorted(cells[(N, s)], key=lambda r: r["seed"]):
+            if r["seed"] not in ref:
+                continue
+            d = ref[r["seed"]]
+            same = d["event_frames"] == r["event_frames"] and np.allclose(d["event_drops"], r["event_drops"],
+                                                                          rtol=5e-4, atol=0)
+            n_same += same
+            print(f"| {r['seed']} | {d['event_frames']} | {r['event_frames']} | {'yes' if same else 'no'} |")
+        print(f"\n{n_same} of {sum(r['seed'] in ref for r in cells[(N, s)])} packings with the same events.")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--n", type=int, nargs="*", default=[256], help="system sizes N")
