@@ -115,5 +115,11 @@ def test_cost_model_reproduces_its_anchors():
     slow = jconfig.validate({**cfg, "fire": {**cfg["fire"], "timestep": 0.005}}, ensemble=True)
     ratio = (est.estimate(slow)["per_system_s"]["compression"] - est.OVERHEAD_S / 2) / est.COMPRESS_S_256
     assert ratio == pytest.approx(est.DT_FACTOR["compression"], rel=1e-9)
+    for stage in ("compression", "shear"):  # the extrapolated start divides its stage by the measured speed-up
+        on = jconfig.validate({**cfg, stage: {**cfg[stage], "extrapolate": True}}, ensemble=True)
+        off = jconfig.validate({**cfg, stage: {**cfg[stage], "extrapolate": False}}, ensemble=True)
+        work = {k: est.estimate(c)["per_system_s"][stage] - est.OVERHEAD_S / (2 if stage == "compression" else 4)
+                for k, c in (("on", on), ("off", off))}
+        assert work["off"] / work["on"] == pytest.approx(est.EXTRAPOLATE_FACTOR[stage], rel=1e-9)
     big = jconfig.validate({**cfg, "system": {**cfg["system"], "n_particles": 1024}}, ensemble=True)
     assert est.estimate(big)["per_system_s"]["analysis"] > 10 * e["per_system_s"]["analysis"]  # ~N^3 eigensolve
