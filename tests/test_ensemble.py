@@ -115,11 +115,19 @@ def test_cost_model_reproduces_its_anchors():
     slow = jconfig.validate({**cfg, "fire": {**cfg["fire"], "timestep": 0.005}}, ensemble=True)
     ratio = (est.estimate(slow)["per_system_s"]["compression"] - est.OVERHEAD_S / 2) / est.COMPRESS_S_256
     assert ratio == pytest.approx(est.DT_FACTOR["compression"], rel=1e-9)
-    for stage in ("compression", "shear"):  # the extrapolated start divides its stage by the measured speed-up
-        on = jconfig.validate({**cfg, stage: {**cfg[stage], "extrapolate": True}}, ensemble=True)
-        off = jconfig.validate({**cfg, stage: {**cfg[stage], "extrapolate": False}}, ensemble=True)
-        work = {k: est.estimate(c)["per_system_s"][stage] - est.OVERHEAD_S / (2 if stage == "compression" else 4)
-                for k, c in (("on", on), ("off", off))}
-        assert work["off"] / work["on"] == pytest.approx(est.EXTRAPOLATE_FACTOR[stage], rel=1e-9)
+    # the opt-in speed-ups come back as measured at N = 256 (BENCHMARKS.md, "Extrapolated starts": CPU 47.0 s
+    # default, 29.1 s dphi10, 22.6 s extrap, 14.7 s extrap + dphi10, medians of 8 seeds); the model's fit
+    # is within 5 %
+    def compression_s(over):
+        c = jconfig.validate({**cfg, "compression": {**cfg["compression"], **over}}, ensemble=True)
+        return est.estimate(c)["per_system_s"]["compression"] - est.OVERHEAD_S / 2
+
+    for over, measured in (({"dphi_unjammed": 1e-3}, 47.0 / 29.1), ({"extrapolate": True}, 47.0 / 22.6),
+                           ({"extrapolate": True, "dphi_unjammed": 1e-3}, 47.0 / 14.7)):
+        assert compression_s({}) / compression_s(over) == pytest.approx(measured, rel=0.05), over
+    on = jconfig.validate({**cfg, "shear": {**cfg["shear"], "extrapolate": True}}, ensemble=True)
+    shear_on = est.estimate(on)["per_system_s"]["shear"] - est.OVERHEAD_S / 4
+    assert (e["per_system_s"]["shear"] - est.OVERHEAD_S / 4) / shear_on == pytest.approx(
+        est.EXTRAPOLATE_FACTOR["shear"], rel=1e-9)
     big = jconfig.validate({**cfg, "system": {**cfg["system"], "n_particles": 1024}}, ensemble=True)
     assert est.estimate(big)["per_system_s"]["analysis"] > 10 * e["per_system_s"]["analysis"]  # ~N^3 eigensolve

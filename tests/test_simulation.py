@@ -323,8 +323,8 @@ def test_compression_extrapolate_same_minima_fewer_iterations(tiny_run, tmp_path
 
 
 # same AQS trajectory with and without shear.extrapolate: FIRE stops at rms force < 1e-8 per dof, i.e.
-# positions ~1e-8..1e-7 from the minimum; sigma_xy is linear in that (measured 4e-8 on 300 frames of a
-# 64-particle packing, against |sigma_xy| ~ 1e-4), the energy quadratic (measured 1e-14 per particle)
+# positions ~1e-8..1e-7 from the minimum; sigma_xy is linear in that (measured 4.7e-8 on the 151 frames of
+# the tiny 48-particle packing, against |sigma_xy| ~ 1e-4), the energy quadratic (measured 8e-15 per particle)
 SAME_TRAJECTORY_SIGMA_ATOL = 2e-7
 SAME_TRAJECTORY_PE_ATOL = 1e-12
 

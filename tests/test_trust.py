@@ -381,9 +381,11 @@ def _cli(stage, cfg_json, d, extra):
 
 
 @pytest.mark.slow
-def test_killed_compression_and_shear_resume_bit_identical(tmp_path):
+@pytest.mark.parametrize("extrapolate", [False, True], ids=["affine", "extrapolated"])
+def test_killed_compression_and_shear_resume_bit_identical(tmp_path, extrapolate):
     """SIGKILL each stage twice at random instants, rerun it: every output equals an uninterrupted run's, byte for
-    byte, and the resumed runs really resumed (their logs say so)."""
+    byte, and the resumed runs really resumed (their logs say so); with the paper's affine starts and with the
+    extrapolated ones (a resume must restore the previous non-affine step and the exact positions)."""
     import filecmp
     import io
     import json
@@ -398,10 +400,8 @@ def test_killed_compression_and_shear_resume_bit_identical(tmp_path):
     raw = jconfig.merge(yaml.safe_load((ROOT / "config.yaml").read_text()),
                         {"system": {"n_particles": 64},
                          # two step sizes: a resume must take the step size of the state it resumes from
-                         # and the extrapolated starts: a resume must restore the previous non-affine step
-                         # (the default, affine path is resumed by test_killed_workflow_reruns_to_identical_outputs)
-                         "compression": {"dphi": 1e-3, "dphi_unjammed": 3e-3, "extrapolate": True},
-                         "shear": {"gamma_final": 0.008, "extrapolate": True}, "analysis": {"window": 0.001}})
+                         "compression": {"dphi": 1e-3, "dphi_unjammed": 3e-3, "extrapolate": extrapolate},
+                         "shear": {"gamma_final": 0.008, "extrapolate": extrapolate}, "analysis": {"window": 0.001}})
     cfg = jconfig.validate(raw)
     cj = json.dumps(cfg)
     runner.make_table(cfg, tmp_path / "t.table")

@@ -4,8 +4,10 @@ A power-law model fitted to runs measured on the project's 2-core machine (BENCH
 "Cost model"): per system, compression CPU = a_c (N / 256)^b_c x (steps / 3400) x f_dt,
 shear CPU = a_s (N / 256)^b_s x (frames / 1001) x f_dt, analysis = window snapshots x t_eigh(N)
 + frames x t_frame(N). The FIRE-step factors f_dt are the measured iteration ratios of the
-paper's step 0.005 to 0.05 (compression 17x, shear 32x), interpolated in log(dt); the
-extrapolated starts (``*.extrapolate``) divide a stage by its measured speed-up. Errors of
+paper's step 0.005 to 0.05 (compression 17x, shear 32x), interpolated in log(dt). Compression
+steps below jamming (phi < 0.84) and above it are counted apart, so that larger steps below jamming
+(``compression.dphi_unjammed``) and the extrapolated starts (``*.extrapolate``) take their measured
+factors. Errors of
 the model on measured configurations are in BENCHMARKS.md; treat it as +-50 %.
 """
 
@@ -24,10 +26,16 @@ STEPS_REF = 3400  # compression steps of the reference protocol
 DT_REF = 0.05
 DT_FACTOR = {"compression": 17.0, "shear": 32.0}  # cost ratio of dt 0.005 to dt 0.05 at N = 256 ...
 DT_FACTOR_EXP = {"compression": 0.09, "shear": 0.17}  # ... growing as N^x (21x and 47x measured at N = 2500)
-#: compression.extrapolate / shear.extrapolate: measured CPU ratio of the affine to the extrapolated
-#: start (compression 2.08x, 2.09x and 1.93x at N = 256, 512 (8 seeds each) and 2500 (1); shear 1.94x
-#: at N = 1024 (8 packings) and 1.55x at N = 2500 (1); BENCHMARKS.md, "Extrapolated starts")
-EXTRAPOLATE_FACTOR = {"compression": 2.0, "shear": 1.7}
+#: compression.dphi_unjammed: a step below jamming of dphi_unjammed costs (dphi_unjammed / dphi)^0.66
+#: steps of dphi (fitted to dphi10's measured 1.62x and 1.63x less compression CPU at N = 256 and 512,
+#: where step counting alone predicts 2.7x)
+UNJAMMED_STEP_EXP = 0.66
+#: compression.extrapolate: CPU ratio of the affine to the extrapolated start, below and above jamming
+#: (fitted to the measured 2.08x for extrap and 3.2x for extrap + dphi10 at N = 256; the model then gives
+#: 2.08x and 3.2x at every N, measured 2.09x and 2.7x at N = 512, 1.93x and 1.8x at N = 2500 (1 seed));
+#: shear.extrapolate: 1.94x at N = 1024 (8 packings), 1.55x at N = 2500 (1); BENCHMARKS.md,
+#: "Extrapolated starts"
+EXTRAPOLATE_FACTOR = {"unjammed": 2.27, "jammed": 1.73, "shear": 1.7}
 OVERHEAD_S = 8.0  # per system: start-up of 4 jobs (Python, LAMMPS, table read), measured on the tiny run
 REPORT_S = 15.0  # the report job (figures), small ensembles
 #: one full analysed frame (rattlers, Hessian, dense spectrum, vibrality, c_i for T = 1..100), seconds
@@ -70,19 +78,21 @@ def estimate(cfg: dict) -> dict:
     phi_j = 0.84
     phi_end = phi_j + (phi_end - phi_j) * (c["p_target"] / 0.02) ** (2 / 3)
     phi0 = cfg["system"]["phi_initial"]
-    if c.get("dphi_unjammed") is not None:  # larger steps up to jamming (phi_J), then dphi
-        steps = max(1.0, max(phi_j - phi0, 0.0) / c["dphi_unjammed"] + (phi_end - max(phi_j, phi0)) / c["dphi"])
-    else:
-        steps = max(1.0, (phi_end - phi0) / c["dphi"])
+    dphi_u = c["dphi"] if c.get("dphi_unjammed") is None else c["dphi_unjammed"]  # steps up to jamming (phi_J)
+    steps_u = max(phi_j - phi0, 0.0) / dphi_u
+    steps_j = max(phi_end - max(phi_j, phi0), 0.0) / c["dphi"]
+    steps = max(1.0, steps_u + steps_j)
+    ex = bool(c.get("extrapolate"))
+    # compression work in units of one paper step (dphi) from the affine start
+    work = max(1.0, steps_u * (dphi_u / c["dphi"]) ** UNJAMMED_STEP_EXP / (EXTRAPOLATE_FACTOR["unjammed"] if ex else 1.0)
+               + steps_j / (EXTRAPOLATE_FACTOR["jammed"] if ex else 1.0))
     frames = n_frames(cfg)
     a = cfg["analysis"]
     window = int(a["window"] / (cfg["shear"]["dgamma"] * a["window_stride"])) + 1
-    speedup = {k: EXTRAPOLATE_FACTOR[k] if cfg[k].get("extrapolate") else 1.0 for k in ("compression", "shear")}
-    comp = (COMPRESS_S_256 * (n / 256) ** COMPRESS_EXP * steps / STEPS_REF
-            * _dt_factor("compression", fire_timestep(cfg, "compression"), n) / speedup["compression"]
-            + OVERHEAD_S / 2)
+    comp = (COMPRESS_S_256 * (n / 256) ** COMPRESS_EXP * work / STEPS_REF
+            * _dt_factor("compression", fire_timestep(cfg, "compression"), n) + OVERHEAD_S / 2)
     shear = (SHEAR_S_256 * (n / 256) ** SHEAR_EXP * frames / 1001 * _dt_factor("shear", fire_timestep(cfg, "shear"), n)
-             / speedup["shear"] + OVERHEAD_S / 4)
+             / (EXTRAPOLATE_FACTOR["shear"] if cfg["shear"].get("extrapolate") else 1.0) + OVERHEAD_S / 4)
     frames_spec = frames / a["spectrum_stride"]
     windows = EVERY_EVENT_WINDOWS if a.get("every_event") else 1.0
     analysis = (windows * window * _eigh_seconds(n) + (frames + frames_spec) / 2 * PER_FRAME_S_256 * n / 256

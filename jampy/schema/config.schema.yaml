@@ -74,7 +74,7 @@ properties:
         x-omit-at-default: true
         type: boolean
         default: false
-        description: "Opt-in speed-up, the paper's protocol otherwise: each step starts from the affinely compressed previous minimum plus the previous step's non-affine displacement (scaled by the ratio of the steps), a linear extrapolation of the path of minima; above p_unjammed kept only where it lowers the energy. The same FIRE and criteria from a closer start; false is the paper (the affine start). BENCHMARKS.md, compression predictor, measures its cost and its effect on the packings."
+        description: "Opt-in speed-up, the paper's protocol otherwise: each step starts from the affinely compressed previous minimum plus the previous step's non-affine displacement (scaled by the ratio of the steps), a linear extrapolation of the path of minima; above p_unjammed kept only where it does not raise the energy. The same FIRE and criteria from a closer start; false is the paper (the affine start). BENCHMARKS.md, \"Extrapolated starts\", measures its cost and its effect on the packings."
       p_target:
         type: number
         exclusiveMinimum: 0
@@ -128,7 +128,7 @@ properties:
         x-omit-at-default: true
         type: boolean
         default: false
-        description: "Opt-in speed-up, the paper's protocol otherwise: each frame starts from the affinely sheared previous minimum plus the previous frame's non-affine displacement, kept only where it does not raise the energy. The same FIRE and criteria from a closer start; false is the paper (the affine start). BENCHMARKS.md, shear predictor, measures its cost and whether the events stay on the same frames."
+        description: "Opt-in speed-up, the paper's protocol otherwise: each frame starts from the affinely sheared previous minimum plus the previous frame's non-affine displacement, kept only where it does not raise the energy. The same FIRE and criteria from a closer start; false is the paper (the affine start). BENCHMARKS.md, \"Extrapolated starts\", measures its cost and whether the events stay on the same frames (not always: off for frame-faithful event timing)."
       fire_timestep:
         type: [number, "null"]
         exclusiveMinimum: 0
