@@ -32,7 +32,8 @@ DT_FACTOR_EXP = {"compression": 0.09, "shear": 0.17}  # ... growing as N^x (21x 
 UNJAMMED_STEP_EXP = 0.66
 #: compression.extrapolate: CPU ratio of the affine to the extrapolated start, below and above jamming
 #: (fitted to the measured 2.08x for extrap and 3.2x for extrap + dphi10 at N = 256; the model then gives
-#: 2.08x and 3.2x at every N, measured 2.09x and 2.7x at N = 512, 1.93x and 1.8x at N = 2500 (1 seed));
+#: 2.08x and 3.2x at every N, measured 2.09x and 2.7x at N = 512, 2.06x for extrap at N = 1024, 1.93x
+#: and 1.8x at N = 2500 (1 seed));
 #: shear.extrapolate: 1.94x at N = 1024 (8 packings), 1.55x at N = 2500 (1); BENCHMARKS.md,
 #: "Extrapolated starts"
 EXTRAPOLATE_FACTOR = {"unjammed": 2.27, "jammed": 1.73, "shear": 1.7}
