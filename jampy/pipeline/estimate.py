@@ -83,7 +83,7 @@ def estimate(cfg: dict) -> dict:
     steps_u = max(phi_j - phi0, 0.0) / dphi_u
     steps_j = max(phi_end - max(phi_j, phi0), 0.0) / c["dphi"]
     steps = max(1.0, steps_u + steps_j)
-    ex = bool(c.get("extrapolate"))
+    ex = c["extrapolate"]
     # compression work in units of one paper step (dphi) from the affine start
     work = max(1.0, steps_u * (dphi_u / c["dphi"]) ** UNJAMMED_STEP_EXP / (EXTRAPOLATE_FACTOR["unjammed"] if ex else 1.0)
                + steps_j / (EXTRAPOLATE_FACTOR["jammed"] if ex else 1.0))
@@ -93,7 +93,7 @@ def estimate(cfg: dict) -> dict:
     comp = (COMPRESS_S_256 * (n / 256) ** COMPRESS_EXP * work / STEPS_REF
             * _dt_factor("compression", fire_timestep(cfg, "compression"), n) + OVERHEAD_S / 2)
     shear = (SHEAR_S_256 * (n / 256) ** SHEAR_EXP * frames / 1001 * _dt_factor("shear", fire_timestep(cfg, "shear"), n)
-             / (EXTRAPOLATE_FACTOR["shear"] if cfg["shear"].get("extrapolate") else 1.0) + OVERHEAD_S / 4)
+             / (EXTRAPOLATE_FACTOR["shear"] if cfg["shear"]["extrapolate"] else 1.0) + OVERHEAD_S / 4)
     frames_spec = frames / a["spectrum_stride"]
     windows = EVERY_EVENT_WINDOWS if a.get("every_event") else 1.0
     analysis = (windows * window * _eigh_seconds(n) + (frames + frames_spec) / 2 * PER_FRAME_S_256 * n / 256
