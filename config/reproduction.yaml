@@ -1,0 +1,23 @@
+# The paper at its own scale (issue 22): N = 2500 systems with the paper's protocol, analysed one
+# by one; each finished system leaves a compact committed record in reproduction/seed<K>.nc
+# (REPRODUCTION.md). Merged over config.yaml:
+#   snakemake --cores 2 --configfile config/reproduction.yaml
+# The paper's parameters (method.md) except the FIRE time step: config.yaml's FIRE 2.0 at a maximum
+# time step of 0.05 (BENCHMARKS.md: same packings and event statistics as the paper's HOOMD-like FIRE
+# at 0.005) and the extrapolated compression start (BENCHMARKS.md, "Extrapolated starts": same
+# packings and events at N = 256-1024, 2x less CPU).
+run_name: reproduction
+system:
+  n_particles: 2500
+  n_systems: 24
+  seed_start: 1
+compression:
+  dphi: 1.0e-4
+  p_target: 0.02
+  extrapolate: true
+shear:
+  dgamma: 1.0e-5
+  gamma_final: 0.01
+analysis:
+  window_stride: 1
+  every_event: false
