@@ -18,6 +18,14 @@ RUN = CFG["run_name"]
 RES = f"results/{RUN}"
 jconfig.check_run_directory(CFG)
 SEEDS = jconfig.seeds(CFG)
+# records.enabled: a seed whose analysed record exists (committed, REPRODUCTION.md) is not recomputed
+if CFG["records"]["enabled"]:
+    from jampy.pipeline import record as jrecord
+
+    RECORDED = jrecord.recorded_seeds(CFG)
+else:
+    RECORDED = []
+TO_COMPUTE = [s for s in SEEDS if s not in RECORDED]
 
 report: "rules/captions/workflow.rst"
 
@@ -35,6 +43,6 @@ rule all:
     default_target: True
     input:
         f"{RES}/config.yaml",
-        expand(f"{RES}/seed{{seed}}/shear.nc", seed=SEEDS),
+        expand(f"{RES}/seed{{seed}}/shear.nc", seed=TO_COMPUTE),
         f"{RES}/report/report.md",
         [f"{RES}/league/league.md"] if CFG["analysis"]["league"]["enabled"] else [],

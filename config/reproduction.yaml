@@ -21,3 +21,8 @@ shear:
 analysis:
   window_stride: 1
   every_event: false
+  league:
+    enabled: false   # the league needs every shear.nc; records keep the event frame only
+records:
+  enabled: true
+  dir: reproduction

@@ -183,6 +183,9 @@ def cmd_report(args):
         from jampy.report import markdown as report
 
         shear = {int(Path(p).parent.name.removeprefix("seed")): p for p in (args.shear or [])}
+        # records (jampy record) hold their own event frame for the snapshot panels
+        shear.update({s.seed: s.path for s in summary["systems"] if s.seed not in shear and s.path.suffix == ".nc"
+                      and s.path.name != "analysis.nc"})
         figs = figures.make_all(summary, cfg, shear, out)
         from jampy.report.figs import every_event
 
@@ -190,6 +193,16 @@ def cmd_report(args):
         lg.info(f"{len(figs) + 1} figures ({summary['stats']['events_analysed']} events in the every-event figure)")
         report.write_report(summary, cfg, figs, out)
         lg.info(f"wrote {out / 'report.md'}")
+
+
+def cmd_record(args):
+    from jampy.pipeline.record import make_record
+
+    cfg = _load_cfg(args)
+    bench = dict(b.split("=", 1) for b in (args.benchmark or []))
+    with _open_log(args.log) as log:
+        make_record(cfg, args.nc, args.out, analysis_path=args.analysis, compress_tsv=args.compress_record,
+                    benchmarks={k: v.split(",") for k, v in bench.items()}, log=job_logger(log, "record"))
 
 
 def cmd_league_system(args):
@@ -346,6 +359,18 @@ def add_analysis_subcommands(sub):
     q.add_argument("--out-dir", required=True, help="directory of report.md, the figures and the tables")
     q.add_argument("--log", help="progress log, appended (default: stderr)")
     q.set_defaults(func=cmd_report)
+
+    q = sub.add_parser("record", help="compact per-system record to commit (records.dir/seed<K>.nc): the "
+                       "analysis without per-snapshot particle arrays, or the simulation stage alone")
+    cfg_args(q)
+    q.add_argument("--nc", required=True, help="shear.nc of one system")
+    q.add_argument("--analysis", help="its analysis.nc (analysis stage; without it: the simulation stage)")
+    q.add_argument("--compress-record", help="its compress.tsv (compression steps and FIRE iterations)")
+    q.add_argument("--benchmark", nargs="*", help="STAGE=FILE[,FILE...] Snakemake benchmark files "
+                   "(stages prepare, jam, shear, analyse): the record keeps their CPU and wall time")
+    q.add_argument("--out", required=True, help="record written (netCDF4)")
+    q.add_argument("--log", help="progress log, appended (default: stderr)")
+    q.set_defaults(func=cmd_record)
 
     q = sub.add_parser("league-system", help="league table, one system: score every predictor on the window "
                        "snapshots -> league.nc")

@@ -157,6 +157,9 @@ def _analysis_errors(a: dict, cfg: dict) -> list[str]:
                         f"{n_snap} snapshots a full window holds (analysis.window {a['window']} / "
                         f"(shear.dgamma {sh['dgamma']} x analysis.window_stride {a['window_stride']}) + 1): "
                         "every system would be skipped")
+    if cfg.get("records", {}).get("enabled") and lg.get("enabled"):
+        msgs.append("config key 'records.enabled': the league table needs every system's shear.nc, which a record "
+                    "does not keep; set analysis.league.enabled: false in a records run")
     d = cfg.get("system", {}).get("diameters")
     if d and a["d2min_cutoff"] <= max(d):
         msgs.append(f"config key 'analysis.d2min_cutoff': {a['d2min_cutoff']} must exceed the largest contact "

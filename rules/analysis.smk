@@ -49,13 +49,56 @@ rule analyse_system:
         + (" --frames {input.chunks}" if N_CHUNKS else "")
 
 
+if CFG["records"]["enabled"]:
+    REC_DIR = CFG["records"]["dir"]
+    # the record files of the ensemble: the report's input (they keep the snapshot frames too)
+    SYSTEM_FILES = [f"{REC_DIR}/seed{s}.nc" for s in SEEDS]
+    SHEAR_FILES = []
+else:
+    SYSTEM_FILES = expand(f"{RES}/seed{{seed}}/analysis.nc", seed=SEEDS)
+    SHEAR_FILES = expand(f"{RES}/seed{{seed}}/shear.nc", seed=SEEDS)
+
+
+if CFG["records"]["enabled"] and TO_COMPUTE:
+
+    rule record:
+        """The compact record of one analysed system, meant to be committed (records.dir/seed<K>.nc)."""
+        input:
+            nc=rules.shear.output.nc,
+            analysis=rules.analyse_system.output,
+            compress_record=rules.jam.output.record,
+        output:
+            f"{REC_DIR}/seed{{seed}}.nc",
+        wildcard_constraints:
+            # only seeds without an analysed record: an existing one is an input, never remade
+            seed="|".join(str(s) for s in TO_COMPUTE),
+        params:
+            cfg=cfg_json(),
+            benchmarks=lambda w: " ".join(
+                [f"{stage}={RES}/benchmarks/{rule}/seed{w.seed}.tsv"
+                 for stage, rule in (("prepare", "prepare"), ("jam", "jam"), ("shear", "shear"))]
+                + ["analyse=" + ",".join([f"{RES}/benchmarks/analyse_system/seed{w.seed}.tsv"]
+                                         + [f"{RES}/benchmarks/analyse_window/seed{w.seed}_chunk{c}.tsv"
+                                            for c in range(N_CHUNKS)])]),
+        log:
+            f"{RES}/logs/record/seed{{seed}}.log",
+        benchmark:
+            f"{RES}/benchmarks/record/seed{{seed}}.tsv"
+        threads: 1
+        conda:
+            CONDA_ENV
+        shell:
+            "jampy record --config-json {params.cfg} --nc {input.nc} --analysis {input.analysis} "
+            "--compress-record {input.compress_record} --benchmark {params.benchmarks} --out {output} --log {log}"
+
+
 rule report:
     """Ensemble curves (ranks.csv, t_opt.csv, ranks_all_events.csv), figures 1-4 and S1-S12, the every-event figure, report.md."""
     input:
         # the run's recorded configuration is refreshed whenever ensemble results are (the run guard reads it)
         run_config=rules.run_config.output,
-        analysis=expand(f"{RES}/seed{{seed}}/analysis.nc", seed=SEEDS),
-        shear=expand(f"{RES}/seed{{seed}}/shear.nc", seed=SEEDS),
+        analysis=SYSTEM_FILES,
+        shear=SHEAR_FILES,
     output:
         report=f"{RES}/report/report.md",
         # report(): `snakemake --report report.html` embeds every figure and table with its caption

@@ -404,3 +404,18 @@ properties:
             exclusiveMinimum: 0
             default: 1.0
             description: Inverse regularisation strength of the linear softness classifier (scikit-learn LogisticRegression C, features standardised).
+  records:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: "Compact per-system records meant to be committed (jampy.io.record; REPRODUCTION.md): a campaign that outlives the machine. The report is then built from the records, and a seed whose analysed record exists is not recomputed."
+    properties:
+      enabled:
+        type: boolean
+        default: false
+        description: "Write <dir>/seed<K>.nc for every analysed system (rule record) and build the report from the records."
+      dir:
+        type: string
+        minLength: 1
+        default: reproduction
+        description: "Folder of the records, relative to the working directory (outside results/, so that git can keep them)."

@@ -22,6 +22,16 @@ def read_frame(shear_paths, seed, frame):
     path = shear_paths.get(int(seed)) if shear_paths else None
     if path is None or not Path(path).exists():
         return f"shear.nc of seed {seed} not available"
+    from jampy.io import record
+
+    if record.is_record(path):  # a committed record keeps the event frame only
+        r = record.read(path)
+        if r["event_state"] is None or int(r["attrs"].get("event_frame", -1)) != frame:
+            return f"{Path(path).name} of seed {seed} keeps the event frame only, not frame {frame}"
+        from jampy.geometry.box import Box
+
+        pos, box, diam = r["event_state"]
+        return pos, Box(*box), diam
     try:
         with ShearTrajectory(path) as tr:
             if not 0 <= frame < tr.n_frames:

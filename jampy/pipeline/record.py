@@ -1,0 +1,235 @@
+"""One system's committed record (:mod:`jampy.io.record`) made from its workflow files.
+
+:func:`make_record` reads ``shear.nc`` (and ``analysis.nc`` once the system is analysed,
+``compress.tsv`` and the Snakemake benchmark files where they exist) and writes
+``<records.dir>/seed<K>.nc``; :func:`summarise_records` gives the event statistics of an
+ensemble of records of either stage (REPRODUCTION.md).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from jampy import config as jconfig
+from jampy.geometry.box import Box
+from jampy.io import record as rec_io
+from jampy.io.shear_nc import ShearTrajectory, read_record
+from jampy.physics.rattlers import find_rattlers
+from jampy.pipeline.system import AnalysisSettings, plan_events
+
+#: AQS steps of the least-squares shear modulus (as benchmarks/bench_compression.py)
+SHEAR_MODULUS_STEPS = 10
+
+
+def analysis_hash(cfg: dict) -> str:
+    """Hash of the analysis keys that change a result (all but ``frames_per_job``, how the work is split)."""
+    a = jconfig.job_config(cfg, ("analysis",))["analysis"]
+    return jconfig.config_hash({"analysis": {k: v for k, v in a.items() if k != "frames_per_job"}})
+
+
+def record_path(cfg: dict, seed: int) -> Path:
+    """Where the record of ``seed`` lives: ``<records.dir>/seed<K>.nc``."""
+    return Path(cfg["records"]["dir"]) / f"seed{int(seed)}.nc"
+
+
+def _shear_series(tr) -> dict:
+    nf = tr.n_frames
+    out = {}
+    for k in rec_io.SHEAR_SERIES:
+        out[k] = tr.series(k) if k in tr.variables else np.ones(nf) if k == "converged" else np.full(nf, np.nan)
+    return out
+
+
+def shear_modulus(strain, stress, converged, steps: int = SHEAR_MODULUS_STEPS) -> float:
+    """G = d sigma_xy / d gamma: least-squares slope over the first ``steps`` AQS steps (NaN if an
+    unconverged frame or a PE-drop-sized stress drop falls inside; eps/d^2)."""
+    k = slice(0, steps + 1)
+    g, s = np.asarray(strain[k], float), np.asarray(stress[k], float)
+    if len(g) < 3 or not np.all(np.asarray(converged[k]) > 0) or np.any(np.diff(s) < 0):
+        return float("nan")
+    return float(np.polyfit(g, s, 1)[0])
+
+
+def packing_properties(tr, series, compress_tsv=None, min_contacts: int = 3) -> dict:
+    """The :data:`jampy.io.record.PACKING` attributes of a system, from frame 0 of its shear."""
+    pos, box = tr.frame(0)
+    d = tr.diameters
+    ratt, info = find_rattlers(pos, d, box, min_contacts=min_contacts, return_info=True)
+    out = {
+        "phi": float(np.pi / 4 * np.sum(d**2) / box.area),
+        "pressure_0": float(series["pressure"][0]),
+        "shear_stress_0": float(series["shear_stress"][0]),
+        "contact_number": float(info["contacts"][~ratt].mean()) if (~ratt).any() else 0.0,
+        "rattler_fraction": float(ratt.mean()),
+        "shear_modulus": shear_modulus(series["strain"], series["shear_stress"], series["converged"]),
+        "shear_fire_iterations": int(np.nansum(series["fire_iterations"])),
+        "compression_steps": -1, "compression_fire_iterations": -1,
+    }
+    if compress_tsv is not None and Path(compress_tsv).exists():
+        c = read_record(compress_tsv)
+        out["compression_steps"] = int(len(c["converged"]))
+        if "fire_iterations" in c:
+            out["compression_fire_iterations"] = int(np.sum(c["fire_iterations"]))
+    return out
+
+
+def benchmark_cost(benchmarks: dict) -> dict:
+    """``cpu_s_<stage>``, ``wall_s_<stage>`` from Snakemake benchmark files ``{stage: path}`` (NaN if absent).
+
+    A stage may be given several files (the window chunks of one system): their times are summed."""
+    out = {k: float("nan") for k in rec_io.COST}
+    for stage, paths in benchmarks.items():
+        paths = [paths] if isinstance(paths, (str, Path)) else list(paths)
+        cpu = wall = 0.0
+        found = False
+        for p in paths:
+            if p is None or not Path(p).exists():
+                continue
+            with Path(p).open() as fh:
+                rows = list(csv.DictReader(fh, delimiter="\t"))
+            if rows:
+                found = True
+                cpu += float(rows[-1]["cpu_time"])
+                wall += float(rows[-1]["s"])
+        if found:
+            out[f"cpu_s_{stage}"], out[f"wall_s_{stage}"] = cpu, wall
+    return out
+
+
+def make_record(cfg: dict, shear_path, out_path, *, analysis_path=None, compress_tsv=None,
+                benchmarks: dict | None = None, log=None) -> Path:
+    """Write the record of one system; the analysis stage if ``analysis_path`` is given.
+
+    Refuses (``RecordError``) inputs that do not belong together: an ``analysis.nc`` of
+    another seed or simulation, a ``shear.nc`` of another configuration than ``cfg``.
+    """
+    shear_path = Path(shear_path)
+    with ShearTrajectory(shear_path) as tr:
+        sa = tr.attrs()
+        seed = int(sa.get("seed", -1))
+        want = jconfig.simulation_hash(cfg)
+        if str(sa.get("config_hash", "")) != want:
+            raise rec_io.RecordError(f"{shear_path}: simulated with configuration hash {sa.get('config_hash')}, "
+                                     f"the configuration given hashes to {want}")
+        series = _shear_series(tr)
+        props = packing_properties(tr, series, compress_tsv, cfg["analysis"]["min_contacts"])
+        n = len(tr.diameters)
+        attrs = {
+            "record_stage": "analysis" if analysis_path is not None else "simulation",
+            "seed": seed, "n_atoms": n, "run_name": cfg["run_name"],
+            "config": json.dumps(jconfig.job_config(cfg), sort_keys=True),
+            "config_hash": want,
+            "analysis_hash": analysis_hash(cfg),
+            "jampy_version": str(sa.get("jampy_version", "")), "lammps_version": str(sa.get("lammps_version", "")),
+            "source_shear": rec_io.file_identity(shear_path),
+            "shear_modulus_steps": SHEAR_MODULUS_STEPS,
+            **props, **benchmark_cost(benchmarks or {}),
+        }
+        from jampy import __version__
+
+        attrs["jampy_version"] = __version__
+        state = None
+        if analysis_path is not None:
+            from jampy.io import analysis_nc
+
+            an = analysis_nc.read(analysis_path)["attrs"]
+            for key, mine in (("seed", seed), ("config_hash", want)):
+                if str(an.get(key)) != str(mine):
+                    raise rec_io.RecordError(f"{analysis_path} has {key} {an.get(key)}, {shear_path} {mine}: "
+                                             "they are not of the same system")
+            attrs["source_analysis"] = rec_io.file_identity(analysis_path)
+            t = int(an["event_frame"])
+            if t >= 0:
+                pos, box = tr.frame(t)
+                state = (pos, (box.lx, box.ly, box.xy), tr.diameters)
+        else:
+            a = AnalysisSettings.from_config(cfg["analysis"])
+            plan = plan_events(series["strain"], series["shear_stress"], series["potential_energy"],
+                               series["converged"].astype(bool), a)
+            q = plan["qual_events"]
+            attrs.update(status=plan["status"], reason=plan["reason"],
+                         event_frame=-1 if plan["t_ev"] is None else int(plan["t_ev"]),
+                         n_events_qualifying=len(q),
+                         first_event_strain=float(series["strain"][q[0]]) if len(q) else math.nan,
+                         n_unconverged_frames=int((series["converged"] == 0).sum()),
+                         event_dpe=float(plan["dpe"][plan["t_ev"]]) if plan["t_ev"] is not None else math.nan,
+                         qualifying_event_frames=np.asarray(q, dtype="i4"))
+    out = rec_io.write(out_path, attrs=attrs, shear=series, event_frame_state=state, analysis_path=analysis_path)
+    if log is not None:
+        log.info("wrote %s (stage %s, %.2f MB)", out, attrs["record_stage"], Path(out).stat().st_size / 1e6)
+    return out
+
+
+def recorded_seeds(cfg: dict) -> list[int]:
+    """Seeds of the ensemble whose analysed record exists in ``records.dir`` (the workflow skips them).
+
+    Raises ``RecordError`` for a record there of another simulation configuration or seed (one
+    line naming the file): records of different runs are never mixed.
+    """
+    out = []
+    want = jconfig.simulation_hash(cfg)
+    for seed in jconfig.seeds(cfg):
+        path = record_path(cfg, seed)
+        if not path.exists():
+            continue
+        at = rec_io.read(path)["attrs"]
+        if int(at.get("seed", -1)) != seed:
+            raise rec_io.RecordError(f"{path}: the record of seed {at.get('seed')}, not {seed}")
+        if str(at.get("config_hash")) != want:
+            raise rec_io.RecordError(f"{path}: a record of simulation configuration {at.get('config_hash')}, this "
+                                     f"run's is {want}: give records.dir another folder or restore the configuration")
+        if at.get("record_stage") == "analysis":
+            mine = analysis_hash(cfg)
+            if str(at.get("analysis_hash")) != mine:
+                raise rec_io.RecordError(f"{path}: analysed with analysis configuration {at.get('analysis_hash')}, "
+                                         f"this run's is {mine}: give records.dir another folder")
+            out.append(seed)
+    return out
+
+
+def read_summary(path) -> dict:
+    """The per-system numbers of one record (either stage) for the ensemble event statistics."""
+    r = rec_io.read(path)
+    at, sh = r["attrs"], r["shear"]
+    row = {k: at.get(k) for k in ("seed", "n_atoms", "record_stage", "status", "reason", "event_frame",
+                                  "n_events_qualifying", "first_event_strain", *rec_io.PACKING, *rec_io.COST)}
+    row["path"] = str(path)
+    row["config_hash"] = at.get("config_hash")
+    sig = sh["shear_stress"]
+    k = np.flatnonzero(sig >= 0)
+    row["strain_sigma_nonnegative"] = float(sh["strain"][k[0]]) if len(k) else math.nan
+    dpe = np.diff(sh["potential_energy"])
+    row["event_dpe"] = float(dpe[row["event_frame"]]) if row["event_frame"] is not None and row["event_frame"] >= 0 \
+        else math.nan
+    row["max_drop"] = float(-dpe.min()) if len(dpe) else math.nan
+    row["strain_final"] = float(sh["strain"][-1])
+    return row
+
+
+def wilson_interval(k: int, n: int, z: float = 1.959964) -> tuple[float, float]:
+    """Wilson score interval of a binomial proportion k/n (95 % for the default z; Wilson 1927)."""
+    if n == 0:
+        return (math.nan, math.nan)
+    p = k / n
+    den = 1 + z**2 / n
+    c = (p + z**2 / (2 * n)) / den
+    h = z * math.sqrt(p * (1 - p) / n + z**2 / (4 * n**2)) / den
+    return (max(0.0, c - h), min(1.0, c + h))
+
+
+def check_same_run(rows) -> None:
+    """Refuse records of different simulation configurations or duplicated seeds (one line, both files)."""
+    by_seed, hashes = {}, {}
+    for r in rows:
+        if r["seed"] in by_seed:
+            raise rec_io.RecordError(f"{by_seed[r['seed']]} and {r['path']} are both seed {r['seed']}")
+        by_seed[r["seed"]] = r["path"]
+        hashes.setdefault(r["config_hash"], r["path"])
+    if len(hashes) > 1:
+        (h1, p1), (h2, p2) = list(hashes.items())[:2]
+        raise rec_io.RecordError(f"{p1} (configuration hash {h1}) and {p2} ({h2}) are of different simulations")

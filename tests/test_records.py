@@ -1,0 +1,158 @@
+"""Committed per-system records (jampy.io.record, jampy.pipeline.record): the report from records alone.
+
+Oracles: the ensemble tables built from the tiny run's analysis.nc files (the records must
+reproduce them byte for byte), the analysis' own event selection (the simulation-stage
+record's event plan), scipy's Wilson interval, an analytic stress-strain line.
+"""
+
+from __future__ import annotations
+
+import math
+
+import netCDF4
+import numpy as np
+import pytest
+import scipy.stats
+
+from jampy.io import record as rec_io
+from jampy.pipeline import ensemble
+from jampy.pipeline import record as rec
+
+#: the shear modulus of an exact line is recovered to round-off (least squares on 11 points)
+LINE_RTOL = 1e-10
+
+
+@pytest.fixture(scope="module")
+def tiny_records(tiny_run, tmp_path_factory):
+    from _tiny import TINY
+
+    cfg = tiny_run
+    out = tmp_path_factory.mktemp("records")
+    paths = {}
+    for seed in (1, 2, 3):
+        d = TINY / f"seed{seed}"
+        paths[seed] = {
+            "analysis": rec.make_record(cfg, d / "shear.nc", out / f"seed{seed}.nc", analysis_path=d / "analysis.nc",
+                                        compress_tsv=d / "compress.tsv",
+                                        benchmarks={"jam": TINY / f"benchmarks/jam/seed{seed}.tsv"}),
+            "simulation": rec.make_record(cfg, d / "shear.nc", out / f"sim{seed}.nc", compress_tsv=d / "compress.tsv"),
+        }
+    return cfg, paths, out
+
+
+def test_report_tables_from_records_equal_those_from_analysis(tiny_records, tmp_path):
+    from _tiny import TINY
+
+    _, paths, _ = tiny_records
+    ensemble.summarise([paths[s]["analysis"] for s in (1, 2, 3)], tmp_path / "rec")
+    ensemble.summarise([TINY / f"seed{s}/analysis.nc" for s in (1, 2, 3)], tmp_path / "nc")
+    for name in ("ranks.csv", "t_opt.csv", "ranks_all_events.csv", "systems.csv"):
+        assert (tmp_path / "rec" / name).read_bytes() == (tmp_path / "nc" / name).read_bytes(), name
+
+
+def test_record_keeps_event_snapshot_and_drops_the_others(tiny_records):
+    from _tiny import TINY
+
+    _, paths, _ = tiny_records
+    for seed in (1, 2, 3):
+        with netCDF4.Dataset(TINY / f"seed{seed}/analysis.nc") as a, netCDF4.Dataset(paths[seed]["analysis"]) as r:
+            if a.status != "ok":
+                assert "event_positions" not in r.variables
+                continue
+            sf = a["snapshot_frame"][:]
+            s0 = int(np.flatnonzero(sf == a.event_frame)[0])
+            for name in rec_io.THINNED:
+                full, thin = np.ma.filled(a[name][:], np.nan), np.ma.filled(r[name][:], np.nan)
+                np.testing.assert_array_equal(thin[s0], full[s0].astype(np.float32))
+                others = np.delete(thin, s0, axis=0)
+                assert np.isnan(others).all(), name
+            with netCDF4.Dataset(TINY / f"seed{seed}/shear.nc") as sh:
+                np.testing.assert_array_equal(r["event_positions"][:], sh["coordinates"][a.event_frame, :, :2])
+
+
+def test_simulation_record_event_plan_matches_the_analysis(tiny_records):
+    from _tiny import TINY
+
+    _, paths, _ = tiny_records
+    for seed in (1, 2, 3):
+        s = ensemble.load_system(TINY / f"seed{seed}/analysis.nc")
+        row = rec.read_summary(paths[seed]["simulation"])
+        assert row["record_stage"] == "simulation"
+        assert row["status"] == s.status and row["event_frame"] == s.event_frame
+        assert row["n_events_qualifying"] == s.n_events_qualifying
+        assert (math.isnan(row["first_event_strain"]) and math.isnan(s.first_event_strain)) or \
+            row["first_event_strain"] == s.first_event_strain
+
+
+def test_packing_area_fraction_from_the_trajectory(tiny_records):
+    from _tiny import TINY
+
+    _, paths, _ = tiny_records
+    with netCDF4.Dataset(TINY / "seed1/shear.nc") as sh:
+        d = sh["diameter"][:]
+        area = float(sh["box_lx"][0]) * float(sh["box_ly"][0])
+    row = rec.read_summary(paths[1]["analysis"])
+    assert row["phi"] == pytest.approx(np.pi / 4 * np.sum(d**2) / area, rel=1e-14)
+    assert row["cpu_s_jam"] > 0 and math.isnan(row["cpu_s_analyse"])
+
+
+def test_record_of_two_systems_is_refused(tiny_run, tmp_path):
+    from _tiny import TINY
+
+    with pytest.raises(rec_io.RecordError, match="seed2/analysis.nc.*seed1/shear.nc|not of the same system"):
+        rec.make_record(tiny_run, TINY / "seed1/shear.nc", tmp_path / "x.nc", analysis_path=TINY / "seed2/analysis.nc")
+    assert not (tmp_path / "x.nc").exists() and not list(tmp_path.iterdir())
+
+
+def test_record_of_another_configuration_is_refused(tiny_run, tmp_path):
+    from _tiny import TINY
+
+    other = {**tiny_run, "shear": {**tiny_run["shear"], "f_tol": 2e-8}}
+    with pytest.raises(rec_io.RecordError, match="configuration hash"):
+        rec.make_record(other, TINY / "seed1/shear.nc", tmp_path / "x.nc")
+
+
+def test_recorded_seeds_and_foreign_records(tiny_records, tmp_path):
+    cfg, paths, out = tiny_records
+    cfg = {**cfg, "system": {**cfg["system"], "n_systems": 3, "seed_start": 1},
+           "records": {"enabled": True, "dir": str(tmp_path)}}
+    assert rec.recorded_seeds(cfg) == []
+    for s in (1, 3):
+        (tmp_path / f"seed{s}.nc").write_bytes(paths[s]["analysis"].read_bytes())
+    (tmp_path / "seed2.nc").write_bytes(paths[2]["simulation"].read_bytes())
+    assert rec.recorded_seeds(cfg) == [1, 3]  # a simulation-stage record is not an analysed system
+    (tmp_path / "seed2.nc").write_bytes(paths[1]["analysis"].read_bytes())  # seed 1's record under seed 2's name
+    with pytest.raises(rec_io.RecordError, match="seed2.nc: the record of seed 1"):
+        rec.recorded_seeds(cfg)
+    (tmp_path / "seed2.nc").unlink()
+    changed = {**cfg, "analysis": {**cfg["analysis"], "n_rearrangers": 3}}
+    with pytest.raises(rec_io.RecordError, match="analysis configuration"):
+        rec.recorded_seeds(changed)
+    split = {**cfg, "analysis": {**cfg["analysis"], "frames_per_job": 7}}  # how the work is split: same results
+    assert rec.recorded_seeds(split) == [1, 3]
+
+
+def test_check_same_run_refuses_duplicates(tiny_records):
+    _, paths, _ = tiny_records
+    rows = [rec.read_summary(paths[1]["analysis"]), rec.read_summary(paths[1]["simulation"])]
+    with pytest.raises(rec_io.RecordError, match="both seed 1"):
+        rec.check_same_run(rows)
+
+
+@pytest.mark.parametrize("k,n", [(0, 24), (18, 24), (24, 24), (3, 7), (50, 100)])
+def test_wilson_interval_matches_scipy(k, n):
+    ci = scipy.stats.binomtest(k, n).proportion_ci(confidence_level=0.95, method="wilson")
+    lo, hi = rec.wilson_interval(k, n)
+    assert lo == pytest.approx(ci.low, abs=1e-6) and hi == pytest.approx(ci.high, abs=1e-6)
+
+
+def test_shear_modulus_of_a_line_and_of_a_drop():
+    g = np.arange(12) * 1e-5
+    s = -3e-4 + 0.137 * g
+    assert rec.shear_modulus(g, s, np.ones(12)) == pytest.approx(0.137, rel=LINE_RTOL)
+    s_drop = s.copy()
+    s_drop[5:] -= 1e-4  # a rearrangement inside the fit range: no modulus
+    assert math.isnan(rec.shear_modulus(g, s_drop, np.ones(12)))
+    conv = np.ones(12)
+    conv[3] = 0
+    assert math.isnan(rec.shear_modulus(g, s, conv))
