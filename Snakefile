@@ -17,6 +17,10 @@ CFG = jconfig.validate(config, ensemble=True)
 RUN = CFG["run_name"]
 RES = f"results/{RUN}"
 jconfig.check_run_directory(CFG)
+# the run's folder must be writable before any job starts (one line, not a failed job later)
+from jampy.io.paths import check_output
+
+check_output(RES, option=f"results folder of run {RUN!r}", directory=True)
 SEEDS = jconfig.seeds(CFG)
 # records.enabled: a seed whose analysed record exists (committed, REPRODUCTION.md) is not recomputed
 if CFG["records"]["enabled"]:
@@ -44,5 +48,8 @@ rule all:
     input:
         f"{RES}/config.yaml",
         expand(f"{RES}/seed{{seed}}/shear.nc", seed=TO_COMPUTE),
+        # every per-system result is a target: a deleted intermediate is remade, and the report after it
+        SYSTEM_FILES,
         f"{RES}/report/report.md",
         [f"{RES}/league/league.md"] if CFG["analysis"]["league"]["enabled"] else [],
+        expand(f"{RES}/seed{{seed}}/league.nc", seed=TO_COMPUTE) if CFG["analysis"]["league"]["enabled"] else [],

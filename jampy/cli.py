@@ -34,6 +34,52 @@ def _add_cfg(p):
     g.add_argument("--config-json", help="configuration as a JSON string (what the Snakemake rules pass)")
 
 
+def _out(args, *inputs, attr="out", option="--out", directory=False):
+    """Check an output before any work (:func:`jampy.io.paths.check_output`): not an input, not an existing
+    file without --force, writable."""
+    from jampy.io.paths import check_output
+
+    return check_output(getattr(args, attr), [p for p in inputs if p], force=getattr(args, "force", False),
+                        option=option, directory=directory)
+
+
+def _check_trajectory(nc, cfg=None) -> dict:
+    """Refuse, before any work, a shear.nc of another configuration than ``cfg`` or one that sits in the
+    folder of another seed (``.../seed<K>/shear.nc`` must hold seed K); returns its attributes."""
+    from jampy.io.shear_nc import ShearTrajectory
+
+    with ShearTrajectory(nc) as tr:
+        at = tr.attrs()
+    folder = Path(nc).resolve().parent.name
+    if folder.startswith("seed") and folder[4:].isdigit() and "seed" in at and int(at["seed"]) != int(folder[4:]):
+        raise jconfig.ConfigError(f"{nc} holds the trajectory of seed {at['seed']}, not of {folder}: a copied file? "
+                                  f"Delete it and rerun the shear rule")
+    if cfg is not None and "config_hash" in at and str(at["config_hash"]) != jconfig.simulation_hash(cfg):
+        raise jconfig.ConfigError(f"{nc} was simulated with configuration {at['config_hash']}, the configuration "
+                                  f"given hashes to {jconfig.simulation_hash(cfg)}: give the run's configuration "
+                                  "(results/<run>/config.yaml)")
+    return at
+
+
+def _check_analysis(analysis, shear_at: dict, nc, cfg=None) -> None:
+    """Refuse an analysis.nc that is not of the trajectory ``nc`` (seed, simulation hash) or, with ``cfg``,
+    not of its analysis configuration: one line naming both files."""
+    import netCDF4
+
+    try:
+        with netCDF4.Dataset(analysis) as ds:
+            at = {k: ds.getncattr(k) for k in ds.ncattrs()}
+    except OSError as exc:
+        raise ValueError(f"{analysis}: not a readable netCDF file ({exc}); delete it and rerun the analysis") from None
+    for key in ("seed", "config_hash"):
+        if key in at and key in shear_at and str(at[key]) != str(shear_at[key]):
+            raise jconfig.ConfigError(f"{analysis} ({key} {at[key]}) is not the analysis of {nc} ({key} "
+                                      f"{shear_at[key]}): give the analysis.nc of the same system")
+    if cfg is not None and "analysis_hash" in at and str(at["analysis_hash"]) != jconfig.analysis_hash(cfg):
+        raise jconfig.ConfigError(f"{analysis} was analysed with analysis configuration {at['analysis_hash']}, the "
+                                  f"configuration given hashes to {jconfig.analysis_hash(cfg)}")
+
+
 def _open_log(path):
     if path is None:
         return contextlib.nullcontext(sys.stderr)
@@ -74,7 +120,9 @@ def cmd_estimate(args):
 
 
 def cmd_resolve_config(args):
-    jconfig.write_resolved(_load_cfg(args), args.out)
+    cfg = _load_cfg(args)
+    _out(args, getattr(args, "config", None))
+    jconfig.write_resolved(cfg, args.out)
 
 
 def cmd_lammps_command(args):
@@ -106,6 +154,7 @@ def cmd_table(args):
     from jampy.simulate.runner import make_table
 
     cfg = _load_cfg(args)
+    _out(args, getattr(args, "config", None))
     make_table(cfg, args.out)
 
 
@@ -113,6 +162,7 @@ def cmd_create(args):
     from jampy.simulate import runner as sim
 
     cfg = _load_cfg(args)
+    _out(args, args.table)
     with _open_log(args.log) as log:
         sim.create(cfg, args.seed, args.table, args.out, args.lammps_log, log)
 
@@ -121,6 +171,8 @@ def cmd_compress(args):
     from jampy.simulate import runner as sim
 
     cfg = _load_cfg(args)
+    _out(args, args.table, args.data_in)
+    _out(args, args.table, args.data_in, args.out, attr="record", option="--record")
     with _open_log(args.log) as log:
         sim.compress(cfg, args.seed, args.table, args.data_in, args.out, args.record, args.lammps_log, log,
                      ranks=args.ranks)
@@ -131,6 +183,10 @@ def cmd_shear(args):
     from jampy.io.shear_nc import write_shear_netcdf
 
     cfg = _load_cfg(args)
+    ins = (args.table, args.data_in, args.compress_record)
+    _out(args, *ins, attr="dump", option="--dump")
+    _out(args, *ins, args.dump, attr="record", option="--record")
+    _out(args, *ins, args.dump, args.record, attr="nc", option="--nc")
     with _open_log(args.log) as log:
         sim.shear(cfg, args.seed, args.table, args.data_in, args.dump, args.record, args.lammps_log, log,
                   ranks=args.ranks)
@@ -152,6 +208,8 @@ def cmd_analyse(args):
     from jampy.pipeline.system import analyse_system
 
     cfg = _load_cfg(args)
+    _out(args, args.nc, *(args.frames or ()))
+    _check_trajectory(args.nc, cfg)
     with _open_log(args.log) as log:
         s = analyse_system(args.nc, cfg, args.out, log=log, label=Path(args.nc).parent.name,
                            frame_files=args.frames or ())
@@ -164,6 +222,8 @@ def cmd_analyse_window(args):
     cfg = _load_cfg(args)
     if not cfg["analysis"]["frames_per_job"]:
         raise jconfig.ConfigError("config key 'analysis.frames_per_job' is 0: the window is not split into jobs")
+    _out(args, args.nc)
+    _check_trajectory(args.nc, cfg)
     with _open_log(args.log) as log:
         analyse_window_chunk(args.nc, cfg, args.chunk, args.out, log=log, label=Path(args.nc).parent.name)
 
@@ -172,10 +232,10 @@ def cmd_report(args):
     from jampy.pipeline import ensemble
 
     cfg = _load_cfg(args)
-    out = Path(args.out_dir)
+    out = _out(args, attr="out_dir", option="--out-dir", directory=True)
     with _open_log(args.log) as log:
         t0 = time.perf_counter()
-        summary = ensemble.summarise(args.analysis, out)
+        summary = ensemble.summarise(args.analysis, out, cfg=cfg, shear_paths=args.shear or ())
         lg = job_logger(log, "report")
         lg.info(f"ensemble statistics of {len(args.analysis)} systems "
                 f"({summary['stats']['n_ok']} analysed) in {time.perf_counter() - t0:.1f} s")
@@ -199,6 +259,10 @@ def cmd_record(args):
     from jampy.pipeline.record import make_record
 
     cfg = _load_cfg(args)
+    _out(args, args.nc, args.analysis, args.compress_record)
+    at = _check_trajectory(args.nc, cfg)
+    if args.analysis:
+        _check_analysis(args.analysis, at, args.nc, cfg)
     bench = dict(b.split("=", 1) for b in (args.benchmark or []))
     with _open_log(args.log) as log:
         make_record(cfg, args.nc, args.out, analysis_path=args.analysis, compress_tsv=args.compress_record,
@@ -209,6 +273,8 @@ def cmd_league_system(args):
     from jampy.pipeline.league import evaluate_system
 
     cfg = _load_cfg(args)
+    _out(args, args.nc, args.analysis)
+    _check_analysis(args.analysis, _check_trajectory(args.nc, cfg), args.nc, cfg)
     with _open_log(args.log) as log:
         s = evaluate_system(args.nc, args.analysis, cfg, args.out, log=log, label=Path(args.nc).parent.name)
         print(json.dumps(s), file=log, flush=True)
@@ -219,7 +285,7 @@ def cmd_league(args):
     from jampy.report.figs import league as league_figure
 
     cfg = _load_cfg(args)
-    out = Path(args.out_dir)
+    out = _out(args, attr="out_dir", option="--out-dir", directory=True)
     with _open_log(args.log) as log:
         t0 = time.perf_counter()
         res = league.league_table(args.analysis, args.league, args.shear, cfg, out, log=log)
@@ -237,6 +303,13 @@ def cmd_export(args):
     from jampy.io.shear_nc import ShearTrajectory
     from jampy.pipeline.frame import analyse_frame
 
+    bad_T = [t for t in args.T if t < 1]
+    if bad_T or len(set(args.T)) != len(args.T):
+        raise ConfigError(f"--T {' '.join(map(str, args.T))}: horizons must be distinct integers >= 1 (tau)")
+    at = _check_trajectory(args.nc)
+    if args.analysis:
+        _check_analysis(args.analysis, at, args.nc)
+    _out(args, args.nc, args.analysis, directory=True)
     with ShearTrajectory(args.nc) as tr:
         nf, diam, types = tr.n_frames, tr.diameters, tr.types
         strain = tr.series("strain")
@@ -417,6 +490,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = argparse.ArgumentParser(prog="jampy", description=__doc__.splitlines()[0])
     p.add_argument("--version", action="version", version=f"jampy {__version__}")
+    p.add_argument("--debug", action="store_true", help="show the Python traceback of an error")
     sub = p.add_subparsers(dest="command", required=True)
 
     q = sub.add_parser("validate", help="validate config files merged as Snakemake merges them (errors name the key)")
@@ -460,6 +534,7 @@ def build_parser() -> argparse.ArgumentParser:
     common.add_argument("--lammps-log", required=True, help="LAMMPS log file")
     common.add_argument("--log", help="progress log (default: stderr)")
     common.add_argument("--ranks", type=int, default=1, help="MPI ranks")
+    common.add_argument("--force", action="store_true", help="replace existing output files")
 
     q = sub.add_parser("create", parents=[common], help="random initial packing (LAMMPS create.lmp)")
     q.add_argument("--out", required=True, help="LAMMPS data file")
@@ -480,6 +555,8 @@ def build_parser() -> argparse.ArgumentParser:
     q.set_defaults(func=cmd_shear)
 
     add_analysis_subcommands(sub)
+    for name in ("resolve-config", "table", "analyse", "analyse-window", "record", "league-system", "export", "frame"):
+        sub.choices[name].add_argument("--force", action="store_true", help="replace an existing output file")
     return p
 
 
@@ -488,16 +565,32 @@ def main(argv=None):
     try:
         args.func(args)
     except jconfig.ConfigError as exc:
+        if args.debug:
+            raise
         print(f"jampy: {exc}", file=sys.stderr)
         return 2
-    except Exception as exc:  # LammpsError and friends: one clear line, non-zero status
-        from jampy.simulate.runner import LammpsError
-
-        if isinstance(exc, (LammpsError, FileNotFoundError, ValueError)):
-            print(f"jampy: error: {exc}", file=sys.stderr)
-            return 1
-        raise
+    except KeyboardInterrupt:
+        print("jampy: interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:  # LammpsError, I/O, HDF, bad files: one clear line, non-zero status
+        if args.debug:
+            raise
+        print(f"jampy: error: {_one_line(exc)}", file=sys.stderr)
+        return 1
     return 0
+
+
+def _one_line(exc) -> str:
+    """An exception as one line that names the file where Python knows it (OSError), with a remedy."""
+    if isinstance(exc, OSError) and getattr(exc, "filename", None):
+        hint = {PermissionError: "check the permissions of the file or folder",
+                IsADirectoryError: "give a file name, not a folder",
+                FileNotFoundError: "check the path"}.get(type(exc), "check the file")
+        return f"{exc.filename}: {exc.strerror or exc} ({hint}; --debug shows the traceback)"
+    text = " ".join(str(exc).split()) or type(exc).__name__
+    if isinstance(exc, (ValueError, OSError)):
+        return text
+    return f"{type(exc).__name__}: {text} (--debug shows the traceback)"
 
 
 if __name__ == "__main__":

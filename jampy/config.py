@@ -10,6 +10,7 @@ from __future__ import annotations
 import copy
 import hashlib
 import json
+import math
 from functools import cache
 from importlib import resources
 from pathlib import Path
@@ -59,10 +60,37 @@ def _strict_integer(checker, instance) -> bool:
     return isinstance(instance, int) and not isinstance(instance, bool)
 
 
+def _finite_number(checker, instance) -> bool:
+    """JSON Schema's "number" accepts NaN and +-inf (YAML's .nan, .inf); no key of jampy means them."""
+    return isinstance(instance, (int, float)) and not isinstance(instance, bool) and math.isfinite(instance)
+
+
 _Validator = jsonschema.validators.extend(
     jsonschema.Draft202012Validator,
-    type_checker=jsonschema.Draft202012Validator.TYPE_CHECKER.redefine("integer", _strict_integer),
+    type_checker=jsonschema.Draft202012Validator.TYPE_CHECKER.redefine_many(
+        {"integer": _strict_integer, "number": _finite_number}),
 )
+
+
+def _type_message(err) -> str:
+    """A type error in words a user can act on (NaN, inf, a number YAML read as a string)."""
+    x = err.instance
+    if isinstance(x, float) and not math.isfinite(x):
+        return f"{x} is not allowed: give a finite number"
+    if isinstance(x, str):
+        try:
+            float(x)
+        except ValueError:
+            return err.message
+        if math.isfinite(float(x)):
+            return f"{x!r} was read as a string (YAML 1.1 needs a dot in the mantissa): write {_yaml_float(x)}"
+        return f"{x!r} is not allowed: give a finite number"
+    return err.message
+
+
+def _yaml_float(text: str) -> str:
+    m, _, e = text.lower().partition("e")
+    return f"{m if '.' in m else m + '.0'}e{e}" if e else text
 
 
 def _schema_errors(cfg: dict) -> list[str]:
@@ -77,6 +105,13 @@ def _schema_errors(cfg: dict) -> list[str]:
                 msgs.append(f"config key '{_key(path + [k])}': unknown key (allowed here: {', '.join(allowed)})")
         elif err.validator == "required":
             msgs.append(f"config key '{_key(path)}': {err.message}")
+        elif err.validator == "type":
+            msgs.append(f"config key '{_key(path)}': {_type_message(err)}")
+        elif err.validator == "uniqueItems":
+            msgs.append(f"config key '{_key(path)}': {err.instance} lists an entry twice")
+        elif err.validator == "pattern" and path == ["run_name"]:
+            msgs.append(f"config key 'run_name': {err.instance!r} must start with a letter or digit and contain only "
+                        "letters, digits, '_', '.' and '-' (it names the folder results/<run_name>)")
         else:
             msgs.append(f"config key '{_key(path)}': {err.message}")
     return msgs
@@ -344,6 +379,30 @@ def simulation_hash(cfg: dict) -> str:
     return config_hash(per_system(cfg), sections=SIMULATION_SECTIONS)
 
 
+def analysis_identity(cfg: dict) -> dict:
+    """The analysis keys that change a result: the job's analysis section without ``frames_per_job``
+    (how the work is split). Recorded in every analysis.nc (``analysis_config``)."""
+    a = job_config(cfg, ("analysis",)).get("analysis", {})
+    return {k: v for k, v in a.items() if k != "frames_per_job"}
+
+
+def analysis_hash(cfg: dict) -> str:
+    """Hash of :func:`analysis_identity` (``analysis_hash`` of analysis.nc and of the records)."""
+    return config_hash({"analysis": analysis_identity(cfg)})
+
+
+def identity_diffs(old: dict, new: dict) -> list[str]:
+    """``key: old -> new`` for every leaf that differs between two (nested) configuration dicts."""
+    out = []
+    for k in sorted(set(old) | set(new)):
+        a, b = old.get(k, "(absent)"), new.get(k, "(absent)")
+        if isinstance(a, dict) and isinstance(b, dict):
+            out += [f"{k}.{d}" for d in identity_diffs(a, b)]
+        elif a != b:
+            out.append(f"{k}: {a} -> {b}")
+    return out
+
+
 def _leaf_diffs(old: dict, new: dict, sections) -> list[str]:
     """``"dotted.key: old -> new"`` for every differing leaf of ``sections`` (nested sections recursed)."""
     diffs = []
@@ -381,6 +440,8 @@ def check_run_directory(cfg: dict, results_root="results") -> Path:
     """
     run_dir = Path(results_root) / cfg["run_name"]
     saved = run_dir / "config.yaml"
+    if not saved.exists():
+        _check_run_files(cfg, run_dir)
     if saved.exists():
         old = _without_defaulted(yaml.safe_load(saved.read_text()) or {})
         diffs = _leaf_diffs(old, _without_defaulted(cfg), SIMULATION_SECTIONS)
@@ -400,6 +461,29 @@ def check_run_directory(cfg: dict, results_root="results") -> Path:
                 "to re-analyse them with the new keys, or give the new configuration its own run_name."
             )
     return run_dir
+
+
+def _check_run_files(cfg: dict, run_dir: Path) -> None:
+    """The run guard without ``results/<run>/config.yaml``: every shear.nc and analysis.nc records the
+    configuration it was made with (``config_hash``, ``analysis_hash``); refuse a configuration that
+    would recompute them."""
+    import netCDF4
+
+    sim, ana = simulation_hash(cfg), analysis_hash(cfg)
+    for name, key, want, what in (("shear.nc", "config_hash", sim, "simulation"),
+                                  ("analysis.nc", "config_hash", sim, "simulation"),
+                                  ("analysis.nc", "analysis_hash", ana, "analysis")):
+        for path in sorted(run_dir.glob(f"seed*/{name}")):
+            try:
+                with netCDF4.Dataset(path) as nc:
+                    have = str(getattr(nc, key)) if key in nc.ncattrs() else None
+            except OSError:
+                continue  # an unreadable file is remade by its rule
+            if have is not None and have != want:
+                raise ConfigError(
+                    f"{path} was computed with {what} configuration {have}, this configuration's is {want} "
+                    f"({run_dir / 'config.yaml'} is missing, so the keys that differ cannot be named). Give the "
+                    f"new configuration its own run_name, or delete {run_dir} to recompute.")
 
 
 def write_resolved(cfg: dict, path) -> None:

@@ -127,7 +127,7 @@ ATTRIBUTES = {
 }
 _EVENT_ATTRS = ("omega_c", "omega2_c", "spearman", "t_opt_ties", "critical_overlap", "max_overlap_mode",
                 "d2min_top_rattler", "n_unstable_excluded", "strain_to_previous_event")
-_PROVENANCE = ("seed", "config_hash", "config", "jampy_version", "lammps_version")
+_PROVENANCE = ("seed", "config_hash", "config", "jampy_version", "lammps_version", "analysis_config", "analysis_hash")
 
 
 def write(path, *, summary: dict, series: dict, event: dict | None = None, provenance: dict | None = None) -> Path:
@@ -219,6 +219,14 @@ def read(path) -> dict:
     files of older versions are absent from ``attrs``.
     """
     path = Path(path)
+    try:
+        return _read(path)
+    except (OSError, RuntimeError, KeyError, IndexError) as exc:
+        raise ValueError(f"{path}: cannot be read ({' '.join(str(exc).split())}); it may be truncated: delete it "
+                         "and rerun the analysis (rule analyse_system)") from None
+
+
+def _read(path: Path) -> dict:
     with netCDF4.Dataset(path) as nc:
         def get(name):
             v = nc[name]

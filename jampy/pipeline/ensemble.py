@@ -9,6 +9,7 @@ snapshot, or a snapshot a short window lacks) are left out and counted in
 from __future__ import annotations
 
 import csv
+import json
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -42,6 +43,8 @@ class SystemResult:
     n_unconverged_frames: int = 0
     compression_unconverged_steps: int = 0
     data: dict = field(default_factory=dict)
+    #: what the file says it is: config_hash (simulation), analysis_hash, analysis_config (JSON)
+    provenance: dict = field(default_factory=dict)
 
     @property
     def ok(self) -> bool:
@@ -63,6 +66,7 @@ def load_system(path) -> SystemResult:
         first_event_strain=float(at.get("first_event_strain", np.nan)),
         n_unconverged_frames=int(at.get("n_unconverged_frames", 0)),
         compression_unconverged_steps=int(at.get("compression_unconverged_steps", 0)),
+        provenance={k: str(at[k]) for k in ("config_hash", "analysis_hash", "analysis_config") if k in at},
         **{k: se[k] for k in ("strain", "shear_stress", "potential_energy", "dpe", "d2min_mean", "lowest_omega2",
                               "event_frames", "event_dstrain", "event_spearman")},
     )
@@ -301,9 +305,80 @@ RANKS_COLUMNS = ["definition", "rearranger", "metric", "dgamma", "mean", "sem", 
 TOPT_COLUMNS = ["tie_rule", "selected", "definition", "rearranger", "dgamma", "mean", "sem", "n_systems"]
 
 
-def summarise(analysis_paths, out_dir) -> dict:
-    """Write ranks.csv, t_opt.csv and systems.csv into ``out_dir``; return the loaded systems and stats."""
+class MismatchError(ValueError):
+    """Files that do not belong to one ensemble; the message names both files and what differs."""
+
+
+def check_ensemble(systems, cfg: dict | None = None, shear_paths=()) -> None:
+    """Refuse systems that do not belong together, before any statistics.
+
+    - two files of one seed (a system counted twice);
+    - different simulation configurations (``config_hash``);
+    - different analysis configurations (``analysis_hash``), naming the keys that differ;
+    - with ``cfg``: a file of another configuration than the run's;
+    - with ``shear_paths``: a ``seed<K>/shear.nc`` whose seed or configuration is not its analysis'.
+    """
+    from jampy import config as jconfig
+
+    seen = {}
+    for s in systems:
+        if s.seed in seen:
+            raise MismatchError(f"{seen[s.seed].path} and {s.path} are both seed {s.seed}: one system would be "
+                                "counted twice (a copied shear.nc or analysis.nc?)")
+        seen[s.seed] = s
+    want = {}
+    if cfg is not None:
+        want = {"config_hash": jconfig.simulation_hash(cfg), "analysis_hash": jconfig.analysis_hash(cfg),
+                "analysis_config": json.dumps(jconfig.analysis_identity(cfg), sort_keys=True)}
+    first = systems[0] if systems else None
+    for s in systems:
+        for key, what in (("config_hash", "simulation"), ("analysis_hash", "analysis")):
+            mine = s.provenance.get(key)
+            if mine is None:
+                continue
+            if key in want and mine != want[key]:
+                raise MismatchError(f"{s.path}: {what} configuration {mine}, the run's is {want[key]}"
+                                    + _analysis_diff(s.provenance, want) + ": re-analyse it (delete it and rerun) "
+                                    "or report it in its own run")
+            ref = first.provenance.get(key)
+            if ref is not None and mine != ref:
+                raise MismatchError(f"{first.path} and {s.path} have different {what} configurations ({ref} and "
+                                    f"{mine}{_analysis_diff(first.provenance, s.provenance)})")
+    by_seed = {}
+    for p in shear_paths:
+        p = Path(p)
+        if p.parent.name.startswith("seed") and p.parent.name[4:].isdigit():
+            by_seed[int(p.parent.name[4:])] = p
+    for s in systems:
+        p = by_seed.get(s.seed)
+        if p is None or not p.exists():
+            continue
+        from jampy.io.shear_nc import ShearTrajectory
+
+        with ShearTrajectory(p) as tr:
+            at = tr.attrs()
+        if int(at.get("seed", -1)) != s.seed or str(at.get("config_hash")) != s.provenance.get("config_hash",
+                                                                                                 at.get("config_hash")):
+            raise MismatchError(f"{p} (seed {at.get('seed')}, configuration {at.get('config_hash')}) is not the "
+                                f"trajectory of {s.path} (seed {s.seed}, {s.provenance.get('config_hash')})")
+
+
+def _analysis_diff(a: dict, b: dict) -> str:
+    from jampy import config as jconfig
+
+    try:
+        d = jconfig.identity_diffs(json.loads(a["analysis_config"]), json.loads(b["analysis_config"]))
+    except (KeyError, TypeError, ValueError):
+        return ""
+    return f"; analysis.{', analysis.'.join(d)}" if d else ""
+
+
+def summarise(analysis_paths, out_dir, cfg: dict | None = None, shear_paths=()) -> dict:
+    """Write ranks.csv, t_opt.csv and systems.csv into ``out_dir``; return the loaded systems and stats.
+
+    The files are first checked to belong together (:func:`check_ensemble`)."""
     systems = [load_system(p) for p in analysis_paths]
+    check_ensemble(systems, cfg, shear_paths)
     out_dir = Path(out_dir)
     rows, trows = rank_curves(systems)
     write_csv(out_dir / "ranks.csv", rows, RANKS_COLUMNS)

@@ -41,7 +41,7 @@ from jampy.log import as_logger, eta_text
 from jampy.physics import predictors as pr
 from jampy.physics.structure import CUT_WIDTHS, radial_structure_functions, species_of
 from jampy.pipeline import scores
-from jampy.pipeline.ensemble import best_index, load_system, mean_sem, stack_by_dgamma, value_at, write_csv
+from jampy.pipeline.ensemble import MismatchError, check_ensemble, best_index, load_system, mean_sem, stack_by_dgamma, value_at, write_csv
 
 #: name -> (orientation: +1 higher = predicted to rearrange, -1 lower, description)
 PREDICTORS = {
@@ -94,7 +94,8 @@ def evaluate_system(shear_path, analysis_path, cfg: dict, out_path, log=None, la
     progress = as_logger(log, label or Path(analysis_path).parent.name).info
     f = analysis_nc.read(analysis_path)
     at = f["attrs"]
-    out = {"status": str(at["status"]), "reason": str(at["reason"]), "seed": int(at.get("seed", -1))}
+    out = {"status": str(at["status"]), "reason": str(at["reason"]), "seed": int(at.get("seed", -1)),
+           **{k: str(at[k]) for k in ("config_hash", "analysis_hash") if k in at}}
     if out["status"] != "ok":
         _write_system(out_path, out, None)
         progress(f"wrote {out_path} (no selected event: nothing to score)")
@@ -186,6 +187,14 @@ def _write_system(path, attrs, data):
 
 def read_system(path) -> dict:
     """``league.nc`` as a dict (attrs and arrays)."""
+    try:
+        return _read_system(path)
+    except (OSError, RuntimeError, KeyError, IndexError) as exc:
+        raise ValueError(f"{path}: cannot be read ({' '.join(str(exc).split())}); it may be truncated: delete it "
+                         "and rerun the rule league_system") from None
+
+
+def _read_system(path) -> dict:
     with netCDF4.Dataset(path) as nc:
         out = {k: getattr(nc, k) for k in nc.ncattrs()}
         for k in nc.variables:
@@ -311,7 +320,21 @@ def league_table(analysis_paths, league_paths, shear_paths, cfg: dict, out_dir, 
     progress = as_logger(log, "league").info
     out_dir = Path(out_dir)
     systems = [load_system(p) for p in analysis_paths]
-    leagues = {int(lr["seed"]): lr for lr in map(read_system, league_paths)}
+    check_ensemble(systems, cfg, shear_paths)
+    leagues = {}
+    by_seed = {s.seed: s for s in systems}
+    for path in league_paths:
+        lr = read_system(path)
+        seed = int(lr["seed"])
+        if seed in leagues:
+            raise MismatchError(f"{leagues[seed]['_path']} and {path} are both the league file of seed {seed}")
+        s = by_seed.get(seed)
+        for key in ("config_hash", "analysis_hash"):
+            if s is not None and key in lr and key in s.provenance and str(lr[key]) != s.provenance[key]:
+                raise MismatchError(f"{path} was scored from another analysis than {s.path} ({key} {lr[key]} "
+                                    f"and {s.provenance[key]}): delete it and rerun the rule league_system")
+        lr["_path"] = str(path)
+        leagues[seed] = lr
     shear = {int(Path(p).parent.name.removeprefix("seed")): p for p in shear_paths}
     good = [s for s in systems if s.ok and s.seed in leagues and "scores_c" in s.data]
     per = {}

@@ -26,12 +26,6 @@ from jampy.pipeline.system import AnalysisSettings, plan_events
 SHEAR_MODULUS_STEPS = 10
 
 
-def analysis_hash(cfg: dict) -> str:
-    """Hash of the analysis keys that change a result (all but ``frames_per_job``, how the work is split)."""
-    a = jconfig.job_config(cfg, ("analysis",))["analysis"]
-    return jconfig.config_hash({"analysis": {k: v for k, v in a.items() if k != "frames_per_job"}})
-
-
 def record_path(cfg: dict, seed: int) -> Path:
     """Where the record of ``seed`` lives: ``<records.dir>/seed<K>.nc``."""
     return Path(cfg["records"]["dir"]) / f"seed{int(seed)}.nc"
@@ -124,7 +118,7 @@ def make_record(cfg: dict, shear_path, out_path, *, analysis_path=None, compress
             "seed": seed, "n_atoms": n, "run_name": cfg["run_name"],
             "config": json.dumps(jconfig.job_config(cfg), sort_keys=True),
             "config_hash": want,
-            "analysis_hash": analysis_hash(cfg),
+            "analysis_hash": jconfig.analysis_hash(cfg),
             "jampy_version": str(sa.get("jampy_version", "")), "lammps_version": str(sa.get("lammps_version", "")),
             "source_shear": rec_io.file_identity(shear_path),
             "shear_modulus_steps": SHEAR_MODULUS_STEPS,
@@ -184,7 +178,7 @@ def recorded_seeds(cfg: dict) -> list[int]:
             raise rec_io.RecordError(f"{path}: a record of simulation configuration {at.get('config_hash')}, this "
                                      f"run's is {want}: give records.dir another folder or restore the configuration")
         if at.get("record_stage") == "analysis":
-            mine = analysis_hash(cfg)
+            mine = jconfig.analysis_hash(cfg)
             if str(at.get("analysis_hash")) != mine:
                 raise rec_io.RecordError(f"{path}: analysed with analysis configuration {at.get('analysis_hash')}, "
                                          f"this run's is {mine}: give records.dir another folder")

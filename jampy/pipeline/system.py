@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import scipy.stats
 
+from jampy import config as jconfig
 from jampy.io import analysis_nc
 from jampy.log import as_logger, eta_text
 from jampy.io.analysis_nc import DEFINITIONS  # noqa: F401  (re-exported: the definition names)
@@ -170,7 +171,9 @@ def analyse_system(nc_path, cfg: dict, out_path, log=None, label: str = "", fram
     if summary["status"] == "ok":
         event = {**result, "T": T, "T_report": T_rep, "rattler_event": result["rattlers_event"].astype(np.int8),
                  "rank_c": result["rank_c"]}
-    analysis_nc.write(out_path, summary={**summary, "n_atoms": n}, series=series, event=event, provenance=attrs)
+    ident = {**attrs, "analysis_config": json.dumps(jconfig.analysis_identity(cfg), sort_keys=True),
+             "analysis_hash": jconfig.analysis_hash(cfg)}
+    analysis_nc.write(out_path, summary={**summary, "n_atoms": n}, series=series, event=event, provenance=ident)
     progress(f"wrote {out_path} (status {summary['status']}{': ' + summary['reason'] if summary['reason'] else ''})")
     return summary
 

@@ -9,7 +9,7 @@ required: [run_name, system, compression, shear, fire, table]
 properties:
   run_name:
     type: string
-    pattern: "^[A-Za-z0-9_.-]+$"
+    pattern: "^[A-Za-z0-9][A-Za-z0-9_.-]*$"
     description: Name of the run; every output goes under results/<run_name>/.
   system:
     type: object
@@ -271,6 +271,7 @@ properties:
         type: array
         items: {type: integer, minimum: 1}
         minItems: 1
+        uniqueItems: true
         default: [10, 50]
         description: Horizons whose c_i are stored for every particle and reported as <r_c> curves (figures 2, 3).
       window:

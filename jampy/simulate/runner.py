@@ -216,7 +216,24 @@ def compress(cfg: dict, seed: int, table_file, data_in, data_out, record, lammps
         as_logger(log, label).info("resuming from the checkpoint of step %d in %s", m, ck.dir)
     wall = run_lammps("compress.lmp", v, lammps_log, log, ranks=ranks, label=label)
     ck.finish({"record.tsv": record})
+    report_overshoot(record, cfg["compression"]["p_target"], as_logger(log, label))
     return wall
+
+
+#: a final pressure above this multiple of compression.p_target is reported: dphi is too coarse there
+P_OVERSHOOT_FACTOR = 1.5
+
+
+def report_overshoot(record, p_target: float, logger) -> float:
+    """Warn (in the job log) when the last compression step overshoots ``p_target`` by more than
+    :data:`P_OVERSHOOT_FACTOR`; returns p_final / p_target."""
+    rows = [ln.split() for ln in Path(record).read_text().splitlines() if ln.strip() and not ln.startswith("#")]
+    ratio = float(rows[-1][2]) / p_target if rows else float("nan")
+    if ratio > P_OVERSHOOT_FACTOR:
+        logger.warning("WARNING: the last compression step overshoots: p = %.4g is %.2f x compression.p_target = %g "
+                       "(more than %.1f x); a smaller compression.dphi ends closer to the target", float(rows[-1][2]),
+                       ratio, p_target, P_OVERSHOOT_FACTOR)
+    return ratio
 
 
 def shear_variables(cfg: dict, seed: int, table_file, data_in, dump, record) -> dict:

@@ -1,0 +1,82 @@
+"""Output paths that are safe: never an input, never silently over an existing file, checked writable
+before any work starts, and written under a temporary name that is renamed at the end."""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import tempfile
+from pathlib import Path
+
+
+class OutputError(ValueError):
+    """An output path that cannot or must not be written; the message names it and the remedy."""
+
+
+def _same(a: Path, b: Path) -> bool:
+    try:
+        return a.resolve() == b.resolve() or (a.exists() and b.exists() and os.path.samefile(a, b))
+    except OSError:
+        return False
+
+
+def check_output(out, inputs=(), *, force: bool = False, option: str = "--out", directory: bool = False) -> Path:
+    """Refuse, before any work, an output that would destroy an input or an earlier result, or cannot be written.
+
+    Parameters
+    ----------
+    out : path-like
+        The output file (or, with ``directory=True``, the output folder).
+    inputs : iterable of path-like
+        Every input of the command: ``out`` must be none of them (nor, for a folder, contain one
+        that it would overwrite).
+    force : bool
+        Allow replacing an existing output file.
+    option : str
+        The option's name, for the message.
+    directory : bool
+        ``out`` is a folder that is created if needed.
+
+    Returns
+    -------
+    Path
+    """
+    out = Path(out)
+    for p in inputs:
+        if p is not None and _same(out, Path(p)):
+            raise OutputError(f"{option} {out} is also an input of this command: give another output path")
+    if directory:
+        if out.exists() and not out.is_dir():
+            raise OutputError(f"{option} {out} exists and is not a folder")
+        target = out
+    else:
+        if out.is_dir():
+            raise OutputError(f"{option} {out} is a folder: give a file name")
+        if out.exists() and not force:
+            raise OutputError(f"{option} {out} exists: pass --force to replace it, or give another path")
+        target = out.parent
+    try:
+        target.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=target, prefix=".jampy-write-test-"):
+            pass
+    except OSError as exc:
+        raise OutputError(f"{option} {out}: cannot write into {target} ({exc.strerror or exc})") from None
+    return out
+
+
+@contextlib.contextmanager
+def atomic(out):
+    """Yield a temporary path next to ``out``; rename it to ``out`` only if the block succeeds.
+
+    The temporary name keeps the suffix of ``out`` (writers that choose the format by it still do).
+    """
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=out.parent, prefix=f".{out.stem}.", suffix=f".part{out.suffix}")
+    os.close(fd)
+    tmp = Path(tmp)
+    try:
+        yield tmp
+        os.replace(tmp, out)
+    finally:
+        tmp.unlink(missing_ok=True)
