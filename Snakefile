@@ -53,3 +53,17 @@ rule all:
         f"{RES}/report/report.md",
         [f"{RES}/league/league.md"] if CFG["analysis"]["league"]["enabled"] else [],
         expand(f"{RES}/seed{{seed}}/league.nc", seed=TO_COMPUTE) if CFG["analysis"]["league"]["enabled"] else [],
+
+
+def _summary():
+    from jampy.pipeline import status
+
+    print(status.summary_line(RES, status.run_status(RES, SEEDS)) + f" (details: jampy status {RES})")
+
+
+onsuccess:
+    _summary()
+
+
+onerror:
+    _summary()

@@ -107,10 +107,21 @@ def run_shear(cfg, seed, wd, data_in, tag="", table=None):
     return r, w
 
 
+def _log_lines(lammps_log):
+    """The whole LAMMPS log: the gzipped copy that jampy keeps after a successful run, else the file."""
+    import gzip
+
+    gz = Path(str(lammps_log) + ".gz")
+    if gz.exists():
+        with gzip.open(gz, "rt", errors="replace") as fh:
+            return fh.read().splitlines()
+    return Path(lammps_log).read_text().splitlines()
+
+
 def loop_cpu(lammps_log) -> float:
     """CPU seconds inside the minimize loops: sum of LAMMPS 'Loop time' x its '% CPU use' (no start-up)."""
     t, last = 0.0, 0.0
-    for line in Path(lammps_log).read_text().splitlines():
+    for line in _log_lines(lammps_log):
         if line.startswith("Loop time of "):
             last = float(line.split()[3])
         elif "% CPU use with" in line:
@@ -121,7 +132,7 @@ def loop_cpu(lammps_log) -> float:
 def loop_time(lammps_log) -> float:
     """Sum of LAMMPS 'Loop time' of all minimize calls in a log (excludes start-up, table reading)."""
     t = 0.0
-    for line in Path(lammps_log).read_text().splitlines():
+    for line in _log_lines(lammps_log):
         if line.startswith("Loop time of "):
             t += float(line.split()[3])
     return t

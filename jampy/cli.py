@@ -98,6 +98,10 @@ def _base_file(files, base_arg, no_base):
 
 
 def cmd_validate(args):
+    if not args.config:
+        if not Path(args.base or "config.yaml").exists():
+            raise jconfig.ConfigError(f"{args.base or 'config.yaml'}: no such file here; give the files to validate")
+        args.config, args.base, args.no_base = [args.base or "config.yaml"], None, True
     base = _base_file(args.config, args.base, args.no_base)
     cfg = jconfig.load(*args.config, base=base, ensemble=True)
     files = " + ".join(str(f) for f in ([base] if base else []) + list(args.config))
@@ -117,6 +121,32 @@ def cmd_estimate(args):
 
     cfg = _merged(args.config or [], args.base, False)
     print(format_estimate(cfg, estimate(cfg), cores=args.cores))
+
+
+def cmd_status(args):
+    """How far a run is: per system the stage, running jobs with rate and ETA, skipped and failed ones."""
+    import yaml
+
+    from jampy.pipeline import status
+
+    run_dir = Path(args.run) if args.run else None
+    if run_dir is None:
+        cfg0 = jconfig.read_yaml("config.yaml") if Path("config.yaml").exists() else {}
+        run_dir = Path("results") / str(cfg0.get("run_name", "default"))
+    if not run_dir.is_dir():
+        raise jconfig.ConfigError(f"{run_dir}: no such run folder (give results/<run_name>)")
+    saved = run_dir / "config.yaml"
+    expected, seeds = None, None
+    if saved.exists():
+        cfg = jconfig.validate(yaml.safe_load(saved.read_text()), ensemble=True)
+        seeds = jconfig.seeds(cfg)
+        from jampy.pipeline.estimate import estimate
+
+        expected = estimate(cfg)["compression_steps"]
+    if seeds is None:
+        seeds = sorted(int(p.name[4:]) for p in run_dir.glob("seed*") if p.name[4:].isdigit())
+    statuses = status.run_status(run_dir, seeds, expected)
+    print(status.summary_line(run_dir, statuses) if args.summary else status.format_status(run_dir, statuses))
 
 
 def cmd_resolve_config(args):
@@ -267,6 +297,15 @@ def cmd_record(args):
     with _open_log(args.log) as log:
         make_record(cfg, args.nc, args.out, analysis_path=args.analysis, compress_tsv=args.compress_record,
                     benchmarks={k: v.split(",") for k, v in bench.items()}, log=job_logger(log, "record"))
+
+
+def cmd_records(args):
+    from jampy.pipeline.record import format_records, summarise_records
+
+    paths = sorted(Path(args.dir).glob("seed*.nc"))
+    if not paths:
+        raise jconfig.ConfigError(f"{args.dir}: no records (seed<K>.nc) there")
+    print(format_records(summarise_records(paths)))
 
 
 def cmd_league_system(args):
@@ -445,6 +484,10 @@ def add_analysis_subcommands(sub):
     q.add_argument("--log", help="progress log, appended (default: stderr)")
     q.set_defaults(func=cmd_record)
 
+    q = sub.add_parser("records", help="event and packing statistics of a folder of records (REPRODUCTION.md)")
+    q.add_argument("dir", nargs="?", default="reproduction", help="folder of seed<K>.nc records (default reproduction)")
+    q.set_defaults(func=cmd_records)
+
     q = sub.add_parser("league-system", help="league table, one system: score every predictor on the window "
                        "snapshots -> league.nc")
     cfg_args(q)
@@ -488,13 +531,15 @@ def add_analysis_subcommands(sub):
 def build_parser() -> argparse.ArgumentParser:
     from jampy import __version__
 
-    p = argparse.ArgumentParser(prog="jampy", description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(prog="jampy", description=__doc__.splitlines()[0],
+                                usage="jampy [-h] [--version] [--debug] COMMAND ...")
     p.add_argument("--version", action="version", version=f"jampy {__version__}")
     p.add_argument("--debug", action="store_true", help="show the Python traceback of an error")
-    sub = p.add_subparsers(dest="command", required=True)
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     q = sub.add_parser("validate", help="validate config files merged as Snakemake merges them (errors name the key)")
-    q.add_argument("config", nargs="+", help="YAML files, merged in order over the base (like --configfile)")
+    q.add_argument("config", nargs="*", help="YAML files, merged in order over the base (like --configfile); "
+                   "none: ./config.yaml alone")
     q.add_argument("--base", help="file merged under them (default: ./config.yaml if it exists)")
     q.add_argument("--no-base", action="store_true", help="validate the files alone")
     q.add_argument("--resolved", help="also write the configuration with defaults to this file")
@@ -505,6 +550,12 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--base", help="base file (default: ./config.yaml)")
     q.add_argument("--cores", type=int, default=2, help="cores for the wall-time estimate (default 2)")
     q.set_defaults(func=cmd_estimate)
+
+    q = sub.add_parser("status", help="how far a run is: stage per system, running jobs with rate and ETA, "
+                       "skipped and failed systems")
+    q.add_argument("run", nargs="?", help="results/<run_name> (default: the run of ./config.yaml)")
+    q.add_argument("--summary", action="store_true", help="only the one-line summary")
+    q.set_defaults(func=cmd_status)
 
     q = sub.add_parser("config-doc", help="print the configuration keys as a Markdown table")
     q.set_defaults(func=lambda a: print(jconfig.markdown_table()))
@@ -557,7 +608,27 @@ def build_parser() -> argparse.ArgumentParser:
     add_analysis_subcommands(sub)
     for name in ("resolve-config", "table", "analyse", "analyse-window", "record", "league-system", "export", "frame"):
         sub.choices[name].add_argument("--force", action="store_true", help="replace an existing output file")
+    _group_help(p, sub)
     return p
+
+
+#: the commands a user types; the others are what the Snakemake rules call (one per rule)
+USER_COMMANDS = ("validate", "estimate", "status", "records", "config-doc", "lammps-command", "report", "export", "frame")
+
+
+def _group_help(p, sub) -> None:
+    """``jampy --help``: the user commands first, the commands the rules call apart."""
+    helps = {a.dest: a.help for a in sub._choices_actions}
+    sub.help = argparse.SUPPRESS
+
+    def block(names):
+        return "\n".join(f"  {n:<16}{helps.get(n, '')}" for n in names)
+
+    rules = [n for n in sub.choices if n not in USER_COMMANDS]
+    p.epilog = ("commands for you:\n" + block([n for n in USER_COMMANDS if n in sub.choices])
+                + "\n\ncommands the Snakemake rules call (by hand too, each with explicit paths):\n" + block(rules)
+                + "\n\n`jampy COMMAND --help` describes one.")
+    p.formatter_class = argparse.RawDescriptionHelpFormatter
 
 
 def main(argv=None):

@@ -89,7 +89,8 @@ rule shear:
         data=rules.jam.output.data,
         compress_record=rules.jam.output.record,
     output:
-        dump=f"{RES}/seed{{seed}}/shear.dump",
+        # the text dump is converted to shear.nc (the kept trajectory) and then deleted (`--notemp` keeps it)
+        dump=temp(f"{RES}/seed{{seed}}/shear.dump"),
         record=f"{RES}/seed{{seed}}/shear.tsv",
         nc=f"{RES}/seed{{seed}}/shear.nc",
     params:

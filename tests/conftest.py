@@ -113,7 +113,8 @@ def tiny_run():
     if TINY.exists():
         shutil.rmtree(TINY)
     r = subprocess.run(
-        snakemake("all", "--cores", "2", "--nolock", "--configfile", ROOT / "tests/config/tiny.yaml"),
+        # --notemp keeps shear.dump (a temp() output) for the dump-versus-netCDF oracle tests
+        snakemake("all", "--cores", "2", "--nolock", "--notemp", "--configfile", ROOT / "tests/config/tiny.yaml"),
         cwd=ROOT,
         capture_output=True,
         text=True,

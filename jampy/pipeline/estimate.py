@@ -49,8 +49,15 @@ LEAGUE_SNAPSHOT_S_512 = 0.024
 #: analysis.every_event: windows per analysed system (10 events in 6 systems of the default N = 512
 #: ensemble; the windows hardly overlap), a measured factor on the window work
 EVERY_EVENT_WINDOWS = 1.67
-#: bytes per atom and frame: shear.dump (text, %.17g) and shear.nc (3 float64 coordinates)
-DUMP_BYTES, NC_BYTES = 75, 24
+#: bytes per atom and frame of shear.nc (3 float64 coordinates); shear.dump (text, %.17g, ~75 B) is a
+#: temp() output, deleted once shear.nc is written
+NC_BYTES = 24
+#: measured on the tiny run (N = 48) and an N = 2500 compression: the gzipped LAMMPS logs per compression
+#: step and per shear frame (650 and 500 B, independent of N: the echoed commands and minimisation
+#: summaries), the plain head and tail kept next to them, the per-step records (.tsv), the job logs
+LOG_GZ_STEP, LOG_GZ_FRAME, LOG_PLAIN, TSV_ROW = 650, 500, 3 * 10_000, 120
+#: bytes per atom of a LAMMPS data file (initial.data, jammed.data)
+DATA_ATOM = 100
 
 
 def _dt_factor(stage: str, dt: float, n: int) -> float:
@@ -101,10 +108,40 @@ def estimate(cfg: dict) -> dict:
     per = {"compression": comp, "shear": shear, "analysis": analysis}
     if a.get("league", {}).get("enabled", False):
         per["league"] = window * LEAGUE_SNAPSHOT_S_512 * n / 512 + OVERHEAD_S / 4
-    disk = n_sys * frames * n * (DUMP_BYTES + NC_BYTES)
+    files = disk_per_system(cfg, n, frames, steps, window)
+    disk = n_sys * sum(files.values())
     return {"per_system_s": per, "total_cpu_h": {k: v * n_sys / 3600 for k, v in per.items()},
             "all_cpu_h": (sum(per.values()) * n_sys + REPORT_S) / 3600, "disk_bytes": disk, "n_systems": n_sys,
+            "disk_per_system": files,
             "window_snapshots": window, "frames": frames, "compression_steps": steps}
+
+
+def disk_per_system(cfg: dict, n: int, frames: int, steps: float, window: int) -> dict:
+    """Bytes of every file one system's folder keeps (``results/<run>/seed<K>/``), by file.
+
+    shear.nc: float64 coordinates and per-frame series; analysis.nc: the per-frame series, the
+    window's per-particle arrays (c_i at T_report, vibrality, soft spots; float64, zlib level 1 saves
+    ~10 %) and ranks/scores; league.nc: the event frame's structure functions; the gzipped LAMMPS
+    logs and their plain head and tail; records, data files. Checked against the tiny run
+    (tests/test_estimate.py).
+    """
+    a = cfg["analysis"]
+    n_rep, T = len(a["T_report"]), a["T_max"]
+    windows = EVERY_EVENT_WINDOWS if a["every_event"] else 1.0
+    per_snap_atoms = window * n * (n_rep + 2) * 8 * 0.9
+    ranks = window * (2 * a["n_rearrangers"] * T * 4 * (1 + windows) + 6 * T * 8 + 2 * a["n_rearrangers"] * 60)
+    out = {
+        "shear.nc": frames * (n * NC_BYTES + 120) + n * 40 + 10_000,
+        "analysis.nc": frames * 120 + per_snap_atoms + ranks + n * 60 + 2 * n * 8 + 30_000,
+        "LAMMPS logs (.gz + head/tail)": steps * LOG_GZ_STEP + frames * LOG_GZ_FRAME + 2_700 + LOG_PLAIN,
+        "compress.tsv, shear.tsv": (steps + frames) * TSV_ROW,
+        "initial.data, jammed.data": 2 * n * DATA_ATOM,
+    }
+    lg = a["league"]
+    if lg["enabled"]:
+        n_mu = int(round((lg["softness_mu_max"] - 0.5) / lg["softness_dmu"])) + 1
+        out["league.nc"] = n * (2 * n_mu * 4 + 12) + window * 7 * 6 * 8 + 10_000
+    return out
 
 
 def _wall(hours: float) -> str:
@@ -124,5 +161,6 @@ def format_estimate(cfg: dict, est: dict, cores: int = 2) -> str:
              f"(~{_wall(est['all_cpu_h'] / cores)} wall on {cores} cores; analysis assumes every system "
              "has an event" + (f"; analysis.every_event: {EVERY_EVENT_WINDOWS} windows per system, as measured "
                                "at N = 512" if cfg.get("analysis", {}).get("every_event") else "") + ")",
-             f"disk: {est['disk_bytes'] / 1e9:.3f} GB (shear.dump + shear.nc; analysis files are small)"]
+             f"disk: {est['disk_bytes'] / 1e9:.3f} GB, {sum(est['disk_per_system'].values()) / 1e6:.2f} MB per system ("
+             + ", ".join(f"{k} {v / 1e6:.2f}" for k, v in est["disk_per_system"].items()) + " MB)"]
     return "\n".join(lines)

@@ -227,3 +227,73 @@ def check_same_run(rows) -> None:
     if len(hashes) > 1:
         (h1, p1), (h2, p2) = list(hashes.items())[:2]
         raise rec_io.RecordError(f"{p1} (configuration hash {h1}) and {p2} ({h2}) are of different simulations")
+
+
+def _mean_sem(x) -> tuple[float, float, int]:
+    x = np.asarray([v for v in x if v is not None and np.isfinite(v)], dtype=float)
+    if len(x) == 0:
+        return (math.nan, math.nan, 0)
+    return (float(x.mean()), float(x.std(ddof=1) / np.sqrt(len(x))) if len(x) > 1 else math.nan, len(x))
+
+
+def summarise_records(paths) -> dict:
+    """Event and packing statistics of an ensemble of records (either stage), checked to be one run.
+
+    Returns ``{"rows": per-system rows, "stats": {...}}``: the fraction of systems with a selectable
+    event (the paper's rule: a PE drop starting at sigma_xy >= 0 within the strain range) and with a
+    non-negligible one (drop > event_threshold), each with its 95 % Wilson interval; events per
+    system, first-event strain, sigma_xy(0), phi, z, G (mean, SEM, n); CPU per stage.
+    """
+    rows = sorted((read_summary(p) for p in paths), key=lambda r: int(r["seed"]))
+    check_same_run(rows)
+    n = len(rows)
+    sel = sum(int(r["event_frame"]) >= 0 for r in rows)
+    sig = sum(int(r["n_events_qualifying"]) > 0 for r in rows)
+    stats = {
+        "n_systems": n,
+        "n_analysed": sum(r["record_stage"] == "analysis" for r in rows),
+        "selectable": (sel, wilson_interval(sel, n)),
+        "non_negligible": (sig, wilson_interval(sig, n)),
+        "events_per_system": _mean_sem([r["n_events_qualifying"] for r in rows]),
+        "first_event_strain": _mean_sem([r["first_event_strain"] for r in rows]),
+        "shear_stress_0": _mean_sem([r["shear_stress_0"] for r in rows]),
+        "negative_start": sum(r["shear_stress_0"] < 0 for r in rows),
+        "strain_sigma_nonnegative": _mean_sem([r["strain_sigma_nonnegative"] for r in rows]),
+        **{k: _mean_sem([r[k] for r in rows]) for k in ("phi", "contact_number", "shear_modulus", "rattler_fraction",
+                                                        "pressure_0")},
+        **{k: _mean_sem([r[k] for r in rows]) for k in rec_io.COST},
+    }
+    return {"rows": rows, "stats": stats}
+
+
+def format_records(summary: dict) -> str:
+    """The Markdown of :func:`summarise_records`: the ensemble statistics and one row per system."""
+    st, rows = summary["stats"], summary["rows"]
+
+    def ms(key, fmt=".4g"):
+        m, e, k = st[key]
+        return f"{m:{fmt}} ± {e:{fmt}} (n = {k})" if k else "n/a"
+
+    n = st["n_systems"]
+    (s, (lo, hi)), (q, (qlo, qhi)) = st["selectable"], st["non_negligible"]
+    out = [f"| quantity | value |", "| --- | --- |",
+           f"| systems | {n} ({st['n_analysed']} analysed) |",
+           f"| with a selectable event (PE drop at sigma_xy >= 0) | {s}/{n} = {s / n:.2f}, 95 % CI [{lo:.2f}, {hi:.2f}] |",
+           f"| with a non-negligible one (drop > event_threshold) | {q}/{n} = {q / n:.2f}, 95 % CI [{qlo:.2f}, {qhi:.2f}] |",
+           f"| non-negligible events per system | {ms('events_per_system', '.3g')} |",
+           f"| strain of the first non-negligible event | {ms('first_event_strain')} |",
+           f"| sigma_xy(gamma = 0) (eps/d^2) | {ms('shear_stress_0')}; {st['negative_start']}/{n} negative |",
+           f"| strain where sigma_xy first >= 0 | {ms('strain_sigma_nonnegative')} |",
+           f"| phi | {ms('phi', '.5f')} |", f"| z (non-rattlers) | {ms('contact_number')} |",
+           f"| rattler fraction | {ms('rattler_fraction', '.3g')} |",
+           f"| G (eps/d^2, first 10 AQS steps) | {ms('shear_modulus')} |",
+           *(f"| CPU {k.removeprefix('cpu_s_')} (min per system) | "
+             f"{st[k][0] / 60:.1f} ± {st[k][1] / 60:.1f} (n = {st[k][2]}) |" for k in rec_io.COST
+             if k.startswith("cpu_s_") and st[k][2]),
+           "", "| seed | stage | event frame | PE drop (eps) | non-negligible events | first event strain | "
+               "sigma_xy(0) | phi | z | G |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for r in rows:
+        out.append(f"| {r['seed']} | {r['record_stage']} | {r['event_frame']} | {-r['event_dpe']:.3g} | "
+                   f"{r['n_events_qualifying']} | {r['first_event_strain']:.5g} | {r['shear_stress_0']:.3g} | "
+                   f"{r['phi']:.5f} | {r['contact_number']:.4f} | {r['shear_modulus']:.4g} |")
+    return "\n".join(out)

@@ -93,7 +93,36 @@ def run_lammps(script: str, variables: dict, lammps_log, log=None, ranks: int = 
         detail = reason or "\n".join(tail[-15:])
         raise LammpsError(f"{label}: LAMMPS {script} exited with status {rc}: {detail} (full log: {lammps_log})")
     lg.info("done in %.1f s", wall)
+    compress_log(lammps_log)
     return wall
+
+
+#: lines of a LAMMPS log kept in plain text after a successful run (head and tail); the whole log is gzipped
+LOG_HEAD, LOG_TAIL = 40, 120
+
+
+def compress_log(path) -> Path | None:
+    """Gzip a finished LAMMPS log to ``<log>.gz`` and keep only its head and tail in ``<log>``.
+
+    A compression or shear echoes every command of every step (tens of MB at N = 2500); the
+    per-step numbers are in the stage's record (.tsv) anyway. A failed run keeps its log whole.
+    """
+    import gzip
+    import shutil
+
+    path = Path(path)
+    if not path.exists():
+        return None
+    gz = path.with_name(path.name + ".gz")
+    with path.open("rb") as src, gzip.open(gz, "wb", compresslevel=6) as dst:
+        shutil.copyfileobj(src, dst)
+    lines = path.read_text(errors="replace").splitlines()
+    if len(lines) > LOG_HEAD + LOG_TAIL:
+        cut = len(lines) - LOG_HEAD - LOG_TAIL
+        lines = (lines[:LOG_HEAD] + [f"... {cut} lines left out here: the whole log is {gz.name} "
+                                     f"(zcat {gz.name} | less) ..."] + lines[-LOG_TAIL:])
+    path.write_text("\n".join(lines) + "\n")
+    return gz
 
 
 def _table_vars(cfg: dict, table_file) -> dict:

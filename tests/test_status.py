@@ -1,0 +1,57 @@
+"""`jampy status`: the stage of every system, running jobs with their progress, skipped and failed ones."""
+
+from __future__ import annotations
+
+import os
+import time
+
+from jampy import cli
+from jampy.pipeline import status
+
+
+def test_status_of_the_tiny_run(tiny_run, capsys):
+    from _tiny import TINY
+
+    import netCDF4
+
+    sts = status.run_status(TINY, [1, 2, 3])
+    for st in sts:
+        with netCDF4.Dataset(TINY / f"seed{st.seed}/analysis.nc") as nc:
+            assert st.state == ("done" if nc.status == "ok" else "skipped")
+            if nc.status != "ok":
+                assert st.detail == nc.reason
+    line = status.summary_line(TINY, sts)
+    n_ok = sum(st.state == "done" for st in sts)
+    assert line.startswith(f"run tiny: 3 systems: {n_ok} analysed") and "job time" in line
+    assert cli.main(["status", str(TINY)]) == 0
+    out = capsys.readouterr().out
+    assert out.count("\n") == 5 and "seed" in out.splitlines()[0]
+
+
+def test_running_waiting_failed_and_stopped(tmp_path):
+    run = tmp_path / "results" / "r"
+    for seed in (1, 2, 3, 4):
+        (run / f"seed{seed}").mkdir(parents=True)
+        (run / f"seed{seed}/initial.data").write_text("x")
+    (run / "logs/jam").mkdir(parents=True)
+    # seed 1 compressing: step 1200 of its checkpoint record
+    part = run / "seed1/jammed.partial"
+    part.mkdir()
+    (part / "record.tsv").write_text("# step phi pressure pe fire_iterations rms_force energy_change converged\n"
+                                     "1200 0.72 1e-7 1e-8 300 1e-8 1e-12 1\n")
+    (run / "logs/jam/seed1.log").write_text("[12:00:00 +  60.0s] seed1 compress: jampy: seed1 compression step 1200 "
+                                            "[13.3 steps/s; ETA 120 s]\n")
+    # seed 2 failed
+    (run / "logs/jam/seed2.log").write_text("jampy: error: seed2 compress: LAMMPS compress.lmp exited with status 1\n")
+    # seed 3 killed long ago
+    (run / "logs/jam/seed3.log").write_text("[12:00:00 +  60.0s] seed3 compress: step 100\n")
+    old = time.time() - 2 * status.RUNNING_S
+    os.utime(run / "logs/jam/seed3.log", (old, old))
+    sts = {st.seed: st for st in status.run_status(run, [1, 2, 3, 4], expected_steps=3400)}
+    assert sts[1].state == "running" and "compression step 1200 of ~3400 expected (35 %)" in sts[1].detail
+    assert "ETA 120 s" in sts[1].detail
+    assert sts[2].state == "failed" and sts[2].log.endswith("logs/jam/seed2.log")
+    assert sts[3].state == "stopped" and "resumes" in sts[3].detail
+    assert sts[4].state == "waiting"
+    line = status.summary_line(run, list(sts.values()))
+    assert "1 failed, 1 running, 1 stopped, 1 waiting" in line
