@@ -17,3 +17,12 @@ The package follows the pipeline; each layer imports only the layers below it
 """
 
 __version__ = "0.1.0"
+
+
+def __getattr__(name):
+    """``jampy.load_ensemble`` without importing the pipeline at ``import jampy``."""
+    if name == "load_ensemble":
+        from jampy.pipeline.ensemble import load_ensemble
+
+        return load_ensemble
+    raise AttributeError(f"module 'jampy' has no attribute {name!r}")

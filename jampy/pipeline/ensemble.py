@@ -401,3 +401,51 @@ def summarise(analysis_paths, out_dir, cfg: dict | None = None, shear_paths=()) 
         "events_analysed": int(sum(len(s.data.get("all_event_frame", ())) for s in good)),
     }
     return {"systems": systems, "stats": stats, "ranks": rows, "t_opt": trows, "ranks_all_events": arows}
+
+
+def load_ensemble(path, status: str = "ok"):
+    """Every system's analysis as one ``xarray.Dataset`` with a ``seed`` dimension.
+
+    Parameters
+    ----------
+    path : path-like
+        A run folder (``results/<run>``: its ``seed*/analysis.nc``) or a records folder
+        (``reproduction/``: its ``seed*.nc``), or an iterable of files.
+    status : str or None
+        Keep only systems with this ``status`` (default ``"ok"``: those with a selected event,
+        which have the window variables); None keeps all.
+
+    Returns
+    -------
+    xarray.Dataset
+        Variables of analysis.nc (docs/outputs.md) stacked along ``seed``; coordinates that
+        differ between systems (``event``, ``mode``, ``all_event``: per-system counts) are
+        outer-joined and padded with NaN. ``dgamma`` is exact (step count x shear.dgamma), so
+        the systems share one window grid. The files are first checked to belong to one run
+        (:func:`check_ensemble`).
+    """
+    import xarray as xr
+
+    p = Path(path) if isinstance(path, (str, Path)) else None
+    if p is not None and p.is_dir():
+        files = sorted(p.glob("seed*/analysis.nc")) or sorted(p.glob("seed*.nc"))
+    else:
+        files = [Path(f) for f in ([path] if p is not None else path)]
+    if not files:
+        raise FileNotFoundError(f"{path}: no seed*/analysis.nc or seed*.nc files")
+    systems = [load_system(f) for f in files]
+    check_ensemble(systems)
+    keep = [(s.seed, f) for s, f in zip(systems, files) if status is None or s.status == status]
+    if not keep:
+        raise ValueError(f"{path}: no system with status {status!r}")
+    parts = []
+    for seed, f in sorted(keep):
+        with xr.open_dataset(f, engine="netcdf4") as ds:
+            ds = ds.load()
+        # an index for every dimension, so that per-system counts (all_event, all_dgamma) outer-join
+        ds = ds.assign_coords({d: np.arange(n) for d, n in ds.sizes.items() if d not in ds.coords})
+        if "dgamma" in ds.coords:  # files written before dgamma was exact: one grid to 12 digits
+            ds = ds.assign_coords(dgamma=np.round(ds["dgamma"].values, 12))
+        parts.append(ds.expand_dims(seed=[seed]))
+    return xr.concat(parts, dim="seed", join="outer", combine_attrs="drop_conflicts", data_vars="all",
+                     coords="different", compat="equals")

@@ -130,6 +130,7 @@ def analyse_system(nc_path, cfg: dict, out_path, log=None, label: str = "", fram
     if summary["status"] == "ok":
         others = plan["others"]
         result = _event_analysis(frames, diam, t_ev, window, strain, T, T_rep, a, progress, others=others,
+                                 dgamma_step=float(cfg["shear"]["dgamma"]),
                                  stored=stored)
         progress(f"{len(others)} events analysed ({'every non-negligible event' if a.every_event else 'the selected one'})")
         summary["omega_c"] = result["omega_c"]
@@ -200,7 +201,15 @@ def critical_mode_overlaps(fa, pos_t, pos_t1, box_t, box_t1, k: int) -> np.ndarr
     return out
 
 
-def _event_analysis(frames, diam, t_ev, window, strain, T, T_rep, a, progress, others=(), stored=None):
+def snapshot_dgamma(t: int, window, dgamma_step: float) -> np.ndarray:
+    """gamma_r - gamma_p of window frames before the event at ``t``: the AQS step count times
+    ``shear.dgamma``, one rounding, so that every system shares the same dgamma coordinate exactly
+    (differences of the trajectory's strains differ by ~1e-18 between systems)."""
+    return (t - np.asarray(window, dtype=np.int64)) * dgamma_step
+
+
+def _event_analysis(frames, diam, t_ev, window, strain, T, T_rep, a, progress, others=(), stored=None,
+                    dgamma_step=None):
     n = len(diam)
     k_r = a.n_rearrangers
     pos_t, box_t = frames[t_ev]
@@ -304,7 +313,7 @@ def _event_analysis(frames, diam, t_ev, window, strain, T, T_rep, a, progress, o
     t_opt_rules = np.stack([o[0] for o in by_rule])
     _, r_opt, tied = by_rule[0]
     t_opt = t_opt_rules[ev.TIE_RULES.index(a.t_opt_ties)]
-    every = _every_event_arrays(evs, t_ev, strain, T, k_r, a)
+    every = _every_event_arrays(evs, t_ev, strain, T, k_r, a, dgamma_step)
     return {
         **every,
         "t_opt_tied": tied,
@@ -324,7 +333,8 @@ def _event_analysis(frames, diam, t_ev, window, strain, T, T_rep, a, progress, o
         "omega2_event": fa.omega2,
         "extreme_participation": ext,
         "snapshot_frame": window,
-        "snapshot_dgamma": strain[t_ev] - strain[window],
+        "snapshot_dgamma": (strain[t_ev] - strain[window] if dgamma_step is None
+                            else snapshot_dgamma(t_ev, window, dgamma_step)),
         "rank_c": rank_c,
         "rank_v": rank_v,
         "t_opt": t_opt,
@@ -358,7 +368,7 @@ def _rearrangers(fa, frame_t, frame_t1, k_r, a):
     return w2c, part, d2, rearr
 
 
-def _every_event_arrays(evs, t_ev, strain, T, k_r, a) -> dict:
+def _every_event_arrays(evs, t_ev, strain, T, k_r, a, dgamma_step=None) -> dict:
     """The ``all_event_*`` variables of analysis.nc: one row per analysed event, windows NaN-padded."""
     n_ev = len(evs)
     width = max([len(e["window"]) for e in evs] or [1])
@@ -380,7 +390,8 @@ def _every_event_arrays(evs, t_ev, strain, T, k_r, a) -> dict:
             e["rank_c"][:, :, bad] = np.nan
             e["rank_v"][:, :, bad] = np.nan
         t_opt, r_opt, _ = ev.optimal_horizon(e["rank_c"], T, ties=a.t_opt_ties)
-        out["all_event_dgamma"][i, :w] = strain[e["t"]] - strain[e["window"]]
+        out["all_event_dgamma"][i, :w] = (strain[e["t"]] - strain[e["window"]] if dgamma_step is None
+                                          else snapshot_dgamma(e["t"], e["window"], dgamma_step))
         out["all_event_snapshot_frame"][i, :w] = e["window"]
         out["all_event_rank_c"][i, :, :, :w] = e["rank_c"]
         out["all_event_rank_v"][i, :, :, :w] = e["rank_v"]

@@ -1,0 +1,63 @@
+"""The "load and plot it yourself" example of docs/outputs.md runs as written, and load_ensemble stacks."""
+
+from __future__ import annotations
+
+import os
+import re
+
+import numpy as np
+import pytest
+
+from _tiny import ROOT
+
+
+def _example(name: str) -> str:
+    text = (ROOT / "docs/outputs.md").read_text()
+    m = re.search(rf"<!-- example: {name} -->\s*```python\n(.*?)```", text, re.S)
+    assert m, f"docs/outputs.md has no example {name}"
+    return m.group(1)
+
+
+def test_docs_example_runs(tiny_run, tmp_path, capsys):
+    from _tiny import TINY
+
+    code = _example("load_ensemble").replace('"results/tiny"', repr(str(TINY)))
+    cwd = os.getcwd()
+    os.chdir(tmp_path)
+    try:
+        exec(compile(code, "docs/outputs.md", "exec"), {})
+    finally:
+        os.chdir(cwd)
+    assert (tmp_path / "rank_T50.png").stat().st_size > 10_000
+    assert "systems," in capsys.readouterr().out
+
+
+def test_load_ensemble_shares_one_dgamma_grid(tiny_run):
+    import jampy
+    from _tiny import TINY
+    from jampy.pipeline.ensemble import load_system
+
+    ds = jampy.load_ensemble(TINY)
+    ok = [load_system(TINY / f"seed{s}/analysis.nc") for s in (1, 2, 3)]
+    ok = [s for s in ok if s.ok]
+    assert ds.sizes["seed"] == len(ok)
+    grid = sorted({float(g) for s in ok for g in s.data["snapshot_dgamma"]})
+    assert ds.sizes["dgamma"] == len(grid)  # no doubled grid from 1e-18 differences
+    step = tiny_run["shear"]["dgamma"]
+    np.testing.assert_array_equal(ds["dgamma"].values, np.round(ds["dgamma"].values / step) * step)
+    for s in ok:  # the stacked values are the file's, at the file's own snapshots
+        sub = ds["rank_v"].sel(seed=s.seed, dgamma=s.data["snapshot_dgamma"])
+        np.testing.assert_array_equal(sub.values, s.data["rank_v"])
+
+
+def test_load_ensemble_refuses_duplicates(tiny_run, tmp_path):
+    import shutil
+
+    import jampy
+    from _tiny import TINY
+    from jampy.pipeline.ensemble import MismatchError
+
+    (tmp_path / "seed9").mkdir()
+    shutil.copy(TINY / "seed2/analysis.nc", tmp_path / "seed9/analysis.nc")
+    with pytest.raises(MismatchError, match="both seed 2"):
+        jampy.load_ensemble([TINY / "seed2/analysis.nc", tmp_path / "seed9/analysis.nc"])
