@@ -3,6 +3,7 @@
 #   snakemake --cores 2 --configfile tests/config/tiny.yaml
 #   snakemake --profile profiles/slurm --configfile config/paper.yaml
 import os
+import sys
 
 from jampy import config as jconfig
 
@@ -20,7 +21,7 @@ jconfig.check_run_directory(CFG)
 # the run's folder must be writable before any job starts (one line, not a failed job later)
 from jampy.io.paths import check_output
 
-check_output(RES, option=f"results folder of run {RUN!r}", directory=True)
+check_output(RES, option=f"results folder of run {RUN!r}", directory=True, create=False)
 SEEDS = jconfig.seeds(CFG)
 # records.enabled: a seed whose analysed record exists (committed, REPRODUCTION.md) is not recomputed
 if CFG["records"]["enabled"]:
@@ -30,6 +31,11 @@ if CFG["records"]["enabled"]:
 else:
     RECORDED = []
 TO_COMPUTE = [s for s in SEEDS if s not in RECORDED]
+# the league table needs every system's shear.nc, which a record does not keep: a records run leaves it out
+LEAGUE = CFG["analysis"]["league"]["enabled"] and not CFG["records"]["enabled"]
+if CFG["analysis"]["league"]["enabled"] and CFG["records"]["enabled"]:
+    print("jampy: records.enabled: the league table is not built (it needs every system's shear.nc); "
+          "run it in a run without records", file=sys.stderr)
 
 report: "rules/captions/workflow.rst"
 
@@ -51,19 +57,13 @@ rule all:
         # every per-system result is a target: a deleted intermediate is remade, and the report after it
         SYSTEM_FILES,
         f"{RES}/report/report.md",
-        [f"{RES}/league/league.md"] if CFG["analysis"]["league"]["enabled"] else [],
-        expand(f"{RES}/seed{{seed}}/league.nc", seed=TO_COMPUTE) if CFG["analysis"]["league"]["enabled"] else [],
-
-
-def _summary():
-    from jampy.pipeline import status
-
-    print(status.summary_line(RES, status.run_status(RES, SEEDS)) + f" (details: jampy status {RES})")
+        [f"{RES}/league/league.md"] if LEAGUE else [],
+        expand(f"{RES}/seed{{seed}}/league.nc", seed=TO_COMPUTE) if LEAGUE else [],
 
 
 onsuccess:
-    _summary()
+    run_summary()
 
 
 onerror:
-    _summary()
+    run_summary()

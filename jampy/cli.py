@@ -34,12 +34,13 @@ def _add_cfg(p):
     g.add_argument("--config-json", help="configuration as a JSON string (what the Snakemake rules pass)")
 
 
-def _out(args, *inputs, attr="out", option="--out", directory=False):
+def _out(args, *inputs, attr="out", option="--out", directory=False, replace=False):
     """Check an output before any work (:func:`jampy.io.paths.check_output`): not an input, not an existing
-    file without --force, writable."""
+    file without --force (``replace``: the LAMMPS stages, which resume from or replace their own partial
+    outputs by design), writable."""
     from jampy.io.paths import check_output
 
-    return check_output(getattr(args, attr), [p for p in inputs if p], force=getattr(args, "force", False),
+    return check_output(getattr(args, attr), [p for p in inputs if p], force=replace or getattr(args, "force", False),
                         option=option, directory=directory)
 
 
@@ -192,7 +193,7 @@ def cmd_create(args):
     from jampy.simulate import runner as sim
 
     cfg = _load_cfg(args)
-    _out(args, args.table)
+    _out(args, args.table, replace=True)
     with _open_log(args.log) as log:
         sim.create(cfg, args.seed, args.table, args.out, args.lammps_log, log)
 
@@ -201,8 +202,8 @@ def cmd_compress(args):
     from jampy.simulate import runner as sim
 
     cfg = _load_cfg(args)
-    _out(args, args.table, args.data_in)
-    _out(args, args.table, args.data_in, args.out, attr="record", option="--record")
+    _out(args, args.table, args.data_in, replace=True)
+    _out(args, args.table, args.data_in, args.out, attr="record", option="--record", replace=True)
     with _open_log(args.log) as log:
         sim.compress(cfg, args.seed, args.table, args.data_in, args.out, args.record, args.lammps_log, log,
                      ranks=args.ranks)
@@ -214,9 +215,9 @@ def cmd_shear(args):
 
     cfg = _load_cfg(args)
     ins = (args.table, args.data_in, args.compress_record)
-    _out(args, *ins, attr="dump", option="--dump")
-    _out(args, *ins, args.dump, attr="record", option="--record")
-    _out(args, *ins, args.dump, args.record, attr="nc", option="--nc")
+    _out(args, *ins, attr="dump", option="--dump", replace=True)
+    _out(args, *ins, args.dump, attr="record", option="--record", replace=True)
+    _out(args, *ins, args.dump, args.record, attr="nc", option="--nc", replace=True)
     with _open_log(args.log) as log:
         sim.shear(cfg, args.seed, args.table, args.data_in, args.dump, args.record, args.lammps_log, log,
                   ranks=args.ranks)
@@ -300,9 +301,9 @@ def cmd_record(args):
 
 
 def cmd_records(args):
-    from jampy.pipeline.record import format_records, summarise_records
+    from jampy.pipeline.record import format_records, record_files, summarise_records
 
-    paths = sorted(Path(args.dir).glob("seed*.nc"))
+    paths = record_files(args.dir)
     if not paths:
         raise jconfig.ConfigError(f"{args.dir}: no records (seed<K>.nc) there")
     print(format_records(summarise_records(paths)))
@@ -313,6 +314,9 @@ def cmd_league_system(args):
 
     cfg = _load_cfg(args)
     _out(args, args.nc, args.analysis)
+    from jampy.io import analysis_nc
+
+    analysis_nc.read(args.analysis)  # readable, of this jampy version (the message names the file)
     _check_analysis(args.analysis, _check_trajectory(args.nc, cfg), args.nc, cfg)
     with _open_log(args.log) as log:
         s = evaluate_system(args.nc, args.analysis, cfg, args.out, log=log, label=Path(args.nc).parent.name)
@@ -348,7 +352,7 @@ def cmd_export(args):
     at = _check_trajectory(args.nc)
     if args.analysis:
         _check_analysis(args.analysis, at, args.nc)
-    _out(args, args.nc, args.analysis, directory=True)
+    _out(args, args.nc, args.analysis, directory=Path(args.out).suffix not in (".extxyz", ".xyz"))
     with ShearTrajectory(args.nc) as tr:
         nf, diam, types = tr.n_frames, tr.diameters, tr.types
         strain = tr.series("strain")
@@ -365,8 +369,11 @@ def cmd_export(args):
             if bad:
                 raise ConfigError(f"--frame {bad[0]}: {args.nc} has {nf} frames")
         out = Path(args.out)
-        out.mkdir(parents=True, exist_ok=True)
+        one_file = out.suffix in (".extxyz", ".xyz")
+        if not one_file:
+            out.mkdir(parents=True, exist_ok=True)
         T = np.asarray(args.T, dtype=int)
+        collected = []
         for f in frames:
             pos, box = tr.frame(f)
             fa = analyse_frame(pos, diam, box, T=T.astype(float))
@@ -378,10 +385,17 @@ def cmd_export(args):
                 cols["participation"] = np.asarray(ev["participation"])
                 cols["d2min"] = np.asarray(ev["d2min_event"])
             dg = float(strain[t_ev] - strain[f]) if t_ev >= 0 else float("nan")
-            path = write_extxyz(out / f"frame{f:05d}.extxyz", pos, box, cols,
-                                info={"frame": f, "strain": float(strain[f]), "dgamma_to_event": dg,
-                                      "source": str(args.nc)})
+            info = {"frame": f, "strain": float(strain[f]), "dgamma_to_event": dg, "source": str(args.nc)}
+            if one_file:
+                collected.append({"positions": pos, "box": box, "columns": cols, "info": info})
+                continue
+            path = write_extxyz(out / f"frame{f:05d}.extxyz", pos, box, cols, info=info)
             print(f"wrote {path} (frame {f}, strain {strain[f]:.6g}, columns {', '.join(cols)})")
+        if one_file:
+            from jampy.io.export import write_extxyz_frames
+
+            write_extxyz_frames(out, collected)
+            print(f"wrote {out}: {len(collected)} frames ({', '.join(str(c['info']['frame']) for c in collected)})")
 
 
 def cmd_frame(args):
@@ -515,7 +529,8 @@ def add_analysis_subcommands(sub):
     g.add_argument("--frame", type=int, nargs="+", help="frames to export (default: the event frame t, else 0)")
     g.add_argument("--snapshots", action="store_true", help="every window snapshot of the analysis")
     q.add_argument("--T", type=int, nargs="+", default=[10, 50], help="horizons of the c_T<T> columns (tau)")
-    q.add_argument("--out", required=True, help="directory written (frameNNNNN.extxyz)")
+    q.add_argument("--out", required=True, help="FILE.extxyz: one multi-frame file (ase.io.write); otherwise a "
+                   "directory of frameNNNNN.extxyz")
     q.set_defaults(func=cmd_export)
 
     q = sub.add_parser("frame", help="analyse one frame (rattlers, Hessian, modes, vibrality, c_i(T))")
@@ -585,7 +600,6 @@ def build_parser() -> argparse.ArgumentParser:
     common.add_argument("--lammps-log", required=True, help="LAMMPS log file")
     common.add_argument("--log", help="progress log (default: stderr)")
     common.add_argument("--ranks", type=int, default=1, help="MPI ranks")
-    common.add_argument("--force", action="store_true", help="replace existing output files")
 
     q = sub.add_parser("create", parents=[common], help="random initial packing (LAMMPS create.lmp)")
     q.add_argument("--out", required=True, help="LAMMPS data file")

@@ -29,7 +29,7 @@ ENSEMBLE_KEYS = tuple(f"system.{k}" for k in ENSEMBLE_SYSTEM_KEYS)
 JOB_SECTIONS = ("run_name", *SIMULATION_SECTIONS, "analysis")
 #: keys that never change a computed result, left out of the jobs' params: the ensemble
 #: keys (which systems exist) and the MPI rank count (passed to LAMMPS as the rule's threads)
-NON_RESULT_KEYS = (*ENSEMBLE_KEYS, "lammps.mpi_ranks")
+NON_RESULT_KEYS = (*ENSEMBLE_KEYS, "lammps.mpi_ranks", "records.enabled", "records.dir")
 
 
 class ConfigError(ValueError):
@@ -81,6 +81,8 @@ def _type_message(err) -> str:
         try:
             float(x)
         except ValueError:
+            return err.message
+        if "e" not in x.lower():
             return err.message
         if math.isfinite(float(x)):
             return f"{x!r} was read as a string (YAML 1.1 needs a dot in the mantissa): write {_yaml_float(x)}"
@@ -192,9 +194,6 @@ def _analysis_errors(a: dict, cfg: dict) -> list[str]:
                         f"{n_snap} snapshots a full window holds (analysis.window {a['window']} / "
                         f"(shear.dgamma {sh['dgamma']} x analysis.window_stride {a['window_stride']}) + 1): "
                         "every system would be skipped")
-    if cfg.get("records", {}).get("enabled") and lg.get("enabled"):
-        msgs.append("config key 'records.enabled': the league table needs every system's shear.nc, which a record "
-                    "does not keep; set analysis.league.enabled: false in a records run")
     d = cfg.get("system", {}).get("diameters")
     if d and a["d2min_cutoff"] <= max(d):
         msgs.append(f"config key 'analysis.d2min_cutoff': {a['d2min_cutoff']} must exceed the largest contact "

@@ -17,3 +17,10 @@ def cfg_json(keys=None):
     already computed.
     """
     return shlex.quote(json.dumps(jconfig.job_config(CFG, keys), sort_keys=True))
+
+
+def run_summary():
+    """The end-of-run line (Snakemake's onsuccess / onerror): systems analysed, skipped, failed; job time."""
+    from jampy.pipeline import status
+
+    print(status.summary_line(RES, status.run_status(RES, SEEDS)) + f" (details: jampy status {RES})")

@@ -10,6 +10,9 @@ import pytest
 
 from _tiny import ROOT
 
+#: ase.io.write's extxyz writes positions with 8 decimals (%16.8f): a visualisation file, not a restart
+ASE_POSITION_ATOL = 1e-8
+
 
 def _example(name: str) -> str:
     text = (ROOT / "docs/outputs.md").read_text()
@@ -61,3 +64,34 @@ def test_load_ensemble_refuses_duplicates(tiny_run, tmp_path):
     shutil.copy(TINY / "seed2/analysis.nc", tmp_path / "seed9/analysis.nc")
     with pytest.raises(MismatchError, match="both seed 2"):
         jampy.load_ensemble([TINY / "seed2/analysis.nc", tmp_path / "seed9/analysis.nc"])
+
+
+def test_export_one_multiframe_file_through_ase(tiny_run, tmp_path):
+    from ase.io import read
+
+    from _tiny import TINY
+    from jampy.io import analysis_nc
+    from jampy.io.shear_nc import ShearTrajectory
+
+    d = TINY / "seed2"
+    an = analysis_nc.read(d / "analysis.nc")
+    out = tmp_path / "snapshots.extxyz"
+    from jampy import cli
+
+    assert cli.main(["export", "--nc", str(d / "shear.nc"), "--analysis", str(d / "analysis.nc"), "--snapshots",
+                     "--out", str(out)]) == 0
+    frames = read(out, index=":")
+    sf = [int(f) for f in an["event"]["snapshot_frame"]]
+    assert [int(a.info["frame"]) for a in frames] == sf
+    t = int(an["attrs"]["event_frame"])
+    with ShearTrajectory(d / "shear.nc") as tr:
+        for a in frames:
+            assert list(a.pbc) == [True, True, False]
+            np.testing.assert_array_equal(a.get_masses(), 1.0)  # lj masses, not the placeholder elements'
+            pos, box = tr.frame(int(a.info["frame"]))
+            np.testing.assert_allclose(a.positions[:, :2], box.wrap(pos), rtol=0, atol=ASE_POSITION_ATOL)
+            if int(a.info["frame"]) == t:
+                np.testing.assert_allclose(a.arrays["d2min"], an["event"]["d2min_event"], rtol=1e-12, equal_nan=True)
+            else:
+                assert np.isnan(a.arrays["d2min"]).all()
+    assert cli.main(["export", "--nc", str(d / "shear.nc"), "--out", str(out)]) == 1  # exists: needs --force

@@ -156,3 +156,15 @@ def test_shear_modulus_of_a_line_and_of_a_drop():
     conv = np.ones(12)
     conv[3] = 0
     assert math.isnan(rec.shear_modulus(g, s, conv))
+
+
+def test_record_files_prefer_the_analysed_record(tiny_records, tmp_path):
+    _, paths, _ = tiny_records
+    (tmp_path / "seed1.simulation.nc").write_bytes(paths[1]["simulation"].read_bytes())
+    (tmp_path / "seed1.nc").write_bytes(paths[1]["analysis"].read_bytes())
+    (tmp_path / "seed2.simulation.nc").write_bytes(paths[2]["simulation"].read_bytes())
+    (tmp_path / "notes.nc").write_bytes(b"")
+    assert [p.name for p in rec.record_files(tmp_path)] == ["seed1.nc", "seed2.simulation.nc"]
+    s = rec.summarise_records(rec.record_files(tmp_path))
+    assert s["stats"]["n_systems"] == 2 and s["stats"]["n_analysed"] == 1
+    assert "| 1 | analysis |" in rec.format_records(s)

@@ -447,7 +447,8 @@ def test_killed_workflow_reruns_to_identical_outputs(tiny_run, tmp_path):
 
     rng = random.Random(int(os.environ.get("JAMPY_FAULT_SEED", "9")))
     work = tmp_path / "work"
-    cmd = snakemake("all", "--cores", "2", "--nolock", "--configfile", ROOT / "tests/config/tiny.yaml", workdir=work)
+    cmd = snakemake("all", "--cores", "2", "--nolock", "--notemp", "--configfile", ROOT / "tests/config/tiny.yaml",
+                    workdir=work)
     p = subprocess.Popen(cmd, cwd=ROOT, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     time.sleep(rng.uniform(4.0, 14.0))
     os.killpg(p.pid, signal.SIGKILL)

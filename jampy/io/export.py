@@ -48,3 +48,51 @@ def write_extxyz(path, positions, box: Box, columns: dict, info: dict | None = N
     path = Path(path)
     path.write_text("\n".join(lines) + "\n")
     return path
+
+
+def frames_to_atoms(frames):
+    """ASE ``Atoms`` of exported frames: masses 1 (lj), pbc (T, T, F), the 2D cell with a dummy
+    thickness, one per-atom array per column and the frame's ``info``.
+
+    ``frames``: iterable of dicts with ``positions`` (N, 2), ``box`` (:class:`Box`), ``columns``
+    (name -> (N,) array; ``type`` chooses the placeholder element, H small and He large) and ``info``.
+    Every frame gets the union of the columns (NaN where a frame has none, e.g. ``d2min`` away from
+    the event), so that readers of the multi-frame file see one set of properties.
+    """
+    from ase import Atoms
+
+    frames = list(frames)
+    names = []
+    for fr in frames:
+        names += [k for k in fr["columns"] if k not in names and k != "type"]
+    out = []
+    for fr in frames:
+        box, n = fr["box"], len(fr["positions"])
+        pos = np.zeros((n, 3))
+        pos[:, :2] = box.wrap(np.asarray(fr["positions"], dtype=float))
+        types = np.asarray(fr["columns"].get("type", np.ones(n, int)), dtype=int)
+        at = Atoms(symbols=np.where(types == 1, "H", "He"), positions=pos, cell=cell_matrix(box),
+                   pbc=(True, True, False))
+        at.set_masses(np.ones(n))
+        at.new_array("type", types)
+        for k in names:
+            v = fr["columns"].get(k)
+            at.new_array(k, np.asarray(v) if v is not None else np.full(n, np.nan))
+        at.info.update(fr.get("info", {}))
+        out.append(at)
+    return out
+
+
+def write_extxyz_frames(path, frames) -> Path:
+    """Write exported frames as one multi-frame extended-XYZ file through ``ase.io.write``, atomically
+    (``ase.io.read(path, index=":")`` gives every frame; OVITO reads it as a trajectory). ASE writes
+    positions with 8 decimals: a file to look at and colour by; shear.nc keeps the exact positions."""
+    from ase.io import write
+
+    from jampy.io.paths import atomic
+
+    path = Path(path)
+    atoms = frames_to_atoms(frames)
+    with atomic(path) as tmp:
+        write(tmp, atoms, format="extxyz")
+    return path

@@ -20,7 +20,8 @@ def _same(a: Path, b: Path) -> bool:
         return False
 
 
-def check_output(out, inputs=(), *, force: bool = False, option: str = "--out", directory: bool = False) -> Path:
+def check_output(out, inputs=(), *, force: bool = False, option: str = "--out", directory: bool = False,
+                 create: bool = True) -> Path:
     """Refuse, before any work, an output that would destroy an input or an earlier result, or cannot be written.
 
     Parameters
@@ -36,6 +37,9 @@ def check_output(out, inputs=(), *, force: bool = False, option: str = "--out", 
         The option's name, for the message.
     directory : bool
         ``out`` is a folder that is created if needed.
+    create : bool
+        With ``directory``: False only checks that the folder (or its nearest existing parent) is
+        writable, and creates nothing.
 
     Returns
     -------
@@ -48,6 +52,13 @@ def check_output(out, inputs=(), *, force: bool = False, option: str = "--out", 
     if directory:
         if out.exists() and not out.is_dir():
             raise OutputError(f"{option} {out} exists and is not a folder")
+        if not create:  # check, create nothing (a dry run must leave no trace)
+            anc = out
+            while not anc.exists() and anc != anc.parent:
+                anc = anc.parent
+            if not os.access(anc, os.W_OK | os.X_OK):
+                raise OutputError(f"{option} {out}: cannot write into {anc} (permission denied)")
+            return out
         target = out
     else:
         if out.is_dir():

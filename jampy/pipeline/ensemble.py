@@ -428,7 +428,8 @@ def load_ensemble(path, status: str = "ok"):
 
     p = Path(path) if isinstance(path, (str, Path)) else None
     if p is not None and p.is_dir():
-        files = sorted(p.glob("seed*/analysis.nc")) or sorted(p.glob("seed*.nc"))
+        files = sorted(p.glob("seed*/analysis.nc")) or [f for f in sorted(p.glob("seed*.nc"))
+                                                          if f.name[4:-3].isdigit()]  # analysed records
     else:
         files = [Path(f) for f in ([path] if p is not None else path)]
     if not files:
@@ -444,8 +445,11 @@ def load_ensemble(path, status: str = "ok"):
             ds = ds.load()
         # an index for every dimension, so that per-system counts (all_event, all_dgamma) outer-join
         ds = ds.assign_coords({d: np.arange(n) for d, n in ds.sizes.items() if d not in ds.coords})
-        if "dgamma" in ds.coords:  # files written before dgamma was exact: one grid to 12 digits
-            ds = ds.assign_coords(dgamma=np.round(ds["dgamma"].values, 12))
         parts.append(ds.expand_dims(seed=[seed]))
+    grids = [p["dgamma"].values for p in parts if "dgamma" in p.coords]
+    exact = np.unique(np.concatenate(grids)) if grids else np.zeros(0)
+    if len(exact) != len(np.unique(np.round(exact, 12))):  # files written before dgamma was exact
+        parts = [p.assign_coords(dgamma=np.round(p["dgamma"].values, 12)) if "dgamma" in p.coords else p
+                 for p in parts]
     return xr.concat(parts, dim="seed", join="outer", combine_attrs="drop_conflicts", data_vars="all",
                      coords="different", compat="equals")

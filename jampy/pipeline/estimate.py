@@ -52,10 +52,10 @@ EVERY_EVENT_WINDOWS = 1.67
 #: bytes per atom and frame of shear.nc (3 float64 coordinates); shear.dump (text, %.17g, ~75 B) is a
 #: temp() output, deleted once shear.nc is written
 NC_BYTES = 24
-#: measured on the tiny run (N = 48) and an N = 2500 compression: the gzipped LAMMPS logs per compression
-#: step and per shear frame (650 and 500 B, independent of N: the echoed commands and minimisation
-#: summaries), the plain head and tail kept next to them, the per-step records (.tsv), the job logs
-LOG_GZ_STEP, LOG_GZ_FRAME, LOG_PLAIN, TSV_ROW = 650, 500, 3 * 10_000, 120
+#: measured on the tiny run (N = 48): the gzipped LAMMPS logs (run with -echo none) per compression step
+#: and per shear frame (390 and 320 B, independent of N: minimisation summaries), the plain head and
+#: tail kept next to them, the per-step records (.tsv)
+LOG_GZ_STEP, LOG_GZ_FRAME, LOG_PLAIN, TSV_ROW = 390, 320, 3 * 7_500, 150
 #: bytes per atom of a LAMMPS data file (initial.data, jammed.data)
 DATA_ATOM = 100
 

@@ -26,9 +26,23 @@ from jampy.pipeline.system import AnalysisSettings, plan_events
 SHEAR_MODULUS_STEPS = 10
 
 
-def record_path(cfg: dict, seed: int) -> Path:
-    """Where the record of ``seed`` lives: ``<records.dir>/seed<K>.nc``."""
-    return Path(cfg["records"]["dir"]) / f"seed{int(seed)}.nc"
+def record_path(cfg: dict, seed: int, stage: str = "analysis") -> Path:
+    """Where the record of ``seed`` lives: ``<records.dir>/seed<K>.nc`` (analysed) or
+    ``seed<K>.simulation.nc`` (the simulation stage, kept until the system is analysed)."""
+    return Path(cfg["records"]["dir"]) / (f"seed{int(seed)}.nc" if stage == "analysis" else
+                                          f"seed{int(seed)}.simulation.nc")
+
+
+def record_files(folder) -> list[Path]:
+    """The records of a folder, one per seed: the analysed one where it exists, else the simulation one."""
+    import re
+
+    best = {}
+    for p in Path(folder).glob("seed*.nc"):
+        m = re.fullmatch(r"seed(\d+)(\.simulation)?\.nc", p.name)
+        if m and (int(m.group(1)) not in best or not m.group(2)):
+            best[int(m.group(1))] = p
+    return [best[k] for k in sorted(best)]
 
 
 def _shear_series(tr) -> dict:

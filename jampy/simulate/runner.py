@@ -44,7 +44,9 @@ def _fmt(v) -> str:
 
 def lammps_command(script: str, variables: dict, lammps_log, ranks: int = 1) -> list[str]:
     """The command line ``lmp -in <inputs>/<script> -log ... -var k v ...`` (what a job runs)."""
-    cmd = lammps_env.lmp_command(ranks) + ["-in", str(inputs_dir() / script), "-log", str(lammps_log), "-nocite"]
+    # -echo none: the log keeps LAMMPS' output, not every command of every step again (tens of MB at N = 2500)
+    cmd = lammps_env.lmp_command(ranks) + ["-in", str(inputs_dir() / script), "-log", str(lammps_log), "-nocite",
+                                           "-echo", "none"]
     cmd += ["-var", "inputs", str(inputs_dir())]
     for k, v in variables.items():
         cmd += ["-var", k, _fmt(v)]
