@@ -40,6 +40,10 @@ rule analyse_system:
         f"{RES}/logs/analyse_system/seed{{seed}}.log",
     benchmark:
         f"{RES}/benchmarks/analyse_system/seed{{seed}}.tsv"
+    priority: 20
+    # `--resources analysis_jobs=1` keeps one core on the analysis and the others on simulations
+    resources:
+        analysis_jobs=1,
     threads: 1
     conda:
         CONDA_ENV
@@ -84,6 +88,7 @@ if CFG["records"]["enabled"] and TO_COMPUTE:
             f"{RES}/logs/record/seed{{seed}}.log",
         benchmark:
             f"{RES}/benchmarks/record/seed{{seed}}.tsv"
+        priority: 40
         threads: 1
         conda:
             CONDA_ENV

@@ -73,6 +73,7 @@ rule jam:
         lammps=f"{RES}/seed{{seed}}/compress.lammps.log",
     benchmark:
         f"{RES}/benchmarks/jam/seed{{seed}}.tsv"
+    priority: 10
     threads: RANKS
     conda:
         CONDA_ENV
@@ -101,6 +102,8 @@ rule shear:
         lammps=f"{RES}/seed{{seed}}/shear.lammps.log",
     benchmark:
         f"{RES}/benchmarks/shear/seed{{seed}}.tsv"
+    # finish a system before starting the next (depth first): a campaign's records then come one by one
+    priority: 30
     threads: RANKS
     conda:
         CONDA_ENV
