@@ -385,7 +385,8 @@ def cmd_export(args):
                 cols["participation"] = np.asarray(ev["participation"])
                 cols["d2min"] = np.asarray(ev["d2min_event"])
             dg = float(strain[t_ev] - strain[f]) if t_ev >= 0 else float("nan")
-            info = {"frame": f, "strain": float(strain[f]), "dgamma_to_event": dg, "source": str(args.nc)}
+            info = {"frame": f, "strain": float(strain[f]), "dgamma_to_event": dg, "source": str(args.nc),
+                    "seed": int(at.get("seed", -1)), "config_hash": str(at.get("config_hash", ""))}
             if one_file:
                 collected.append({"positions": pos, "box": box, "columns": cols, "info": info})
                 continue

@@ -263,8 +263,13 @@ def test_files_record_what_they_are(run_copy):
         assert nc.analysis_hash == jconfig.analysis_hash(cfg)
         assert json.loads(nc.analysis_config) == jconfig.analysis_identity(cfg)
         assert nc.config_hash == jconfig.simulation_hash(cfg) and int(nc.seed) == 1
+    from jampy.io.record import file_identity
+
+    with netCDF4.Dataset(d / "seed1/analysis.nc") as nc:
+        assert nc.source_shear == file_identity(d / "seed1/shear.nc")  # name, size, SHA-256 of the input
     with netCDF4.Dataset(d / "seed1/league.nc") as nc:
         assert nc.analysis_hash == jconfig.analysis_hash(cfg) and int(nc.seed) == 1
+        assert nc.source_analysis == file_identity(d / "seed1/analysis.nc")
 
 
 # ---------------------------------------------------------------- the run guard without results/<run>/config.yaml

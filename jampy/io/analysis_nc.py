@@ -127,7 +127,8 @@ ATTRIBUTES = {
 }
 _EVENT_ATTRS = ("omega_c", "omega2_c", "spearman", "t_opt_ties", "critical_overlap", "max_overlap_mode",
                 "d2min_top_rattler", "n_unstable_excluded", "strain_to_previous_event")
-_PROVENANCE = ("seed", "config_hash", "config", "jampy_version", "lammps_version", "analysis_config", "analysis_hash")
+_PROVENANCE = ("seed", "config_hash", "config", "jampy_version", "lammps_version", "analysis_config", "analysis_hash",
+               "source_shear")
 
 
 def write(path, *, summary: dict, series: dict, event: dict | None = None, provenance: dict | None = None) -> Path:

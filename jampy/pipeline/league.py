@@ -36,6 +36,7 @@ import numpy as np
 from jampy.geometry.neighbors import contacts, min_width
 from jampy.io import analysis_nc
 from jampy.io.analysis_nc import METRICS
+from jampy.io.record import file_identity
 from jampy.io.shear_nc import ShearTrajectory
 from jampy.log import as_logger, eta_text
 from jampy.physics import predictors as pr
@@ -95,7 +96,8 @@ def evaluate_system(shear_path, analysis_path, cfg: dict, out_path, log=None, la
     f = analysis_nc.read(analysis_path)
     at = f["attrs"]
     out = {"status": str(at["status"]), "reason": str(at["reason"]), "seed": int(at.get("seed", -1)),
-           **{k: str(at[k]) for k in ("config_hash", "analysis_hash") if k in at}}
+           **{k: str(at[k]) for k in ("config_hash", "analysis_hash") if k in at},
+           "source_analysis": file_identity(analysis_path), "source_shear": file_identity(shear_path)}
     if out["status"] != "ok":
         _write_system(out_path, out, None)
         progress(f"wrote {out_path} (no selected event: nothing to score)")

@@ -172,8 +172,10 @@ def analyse_system(nc_path, cfg: dict, out_path, log=None, label: str = "", fram
     if summary["status"] == "ok":
         event = {**result, "T": T, "T_report": T_rep, "rattler_event": result["rattlers_event"].astype(np.int8),
                  "rank_c": result["rank_c"]}
+    from jampy.io.record import file_identity
+
     ident = {**attrs, "analysis_config": json.dumps(jconfig.analysis_identity(cfg), sort_keys=True),
-             "analysis_hash": jconfig.analysis_hash(cfg)}
+             "analysis_hash": jconfig.analysis_hash(cfg), "source_shear": file_identity(nc_path)}
     analysis_nc.write(out_path, summary={**summary, "n_atoms": n}, series=series, event=event, provenance=ident)
     progress(f"wrote {out_path} (status {summary['status']}{': ' + summary['reason'] if summary['reason'] else ''})")
     return summary
