@@ -56,6 +56,8 @@ rule all:
         expand(f"{RES}/seed{{seed}}/shear.nc", seed=TO_COMPUTE),
         # every per-system result is a target: a deleted intermediate is remade, and the report after it
         SYSTEM_FILES,
+        # records.enabled: each sheared system's simulation record, written before its analysis
+        [f"{CFG['records']['dir']}/seed{s}.simulation.nc" for s in TO_COMPUTE] if CFG["records"]["enabled"] else [],
         f"{RES}/report/report.md",
         [f"{RES}/league/league.md"] if LEAGUE else [],
         expand(f"{RES}/seed{{seed}}/league.nc", seed=TO_COMPUTE) if LEAGUE else [],

@@ -97,6 +97,35 @@ if CFG["records"]["enabled"] and TO_COMPUTE:
             "--compress-record {input.compress_record} --benchmark {params.benchmarks} --out {output} --log {log}"
 
 
+if CFG["records"]["enabled"] and TO_COMPUTE:
+
+    rule record_simulation:
+        """The simulation-stage record of a sheared system (records.dir/seed<K>.simulation.nc): its
+        stress-strain series and event plan, committed before the long analysis runs."""
+        input:
+            nc=rules.shear.output.nc,
+            compress_record=rules.jam.output.record,
+        output:
+            f"{REC_DIR}/seed{{seed}}.simulation.nc",
+        wildcard_constraints:
+            seed="|".join(str(s) for s in TO_COMPUTE),
+        params:
+            cfg=cfg_json(),
+            benchmarks=lambda w: " ".join(f"{stage}={RES}/benchmarks/{stage}/seed{w.seed}.tsv"
+                                          for stage in ("prepare", "jam", "shear")),
+        log:
+            f"{RES}/logs/record_simulation/seed{{seed}}.log",
+        benchmark:
+            f"{RES}/benchmarks/record_simulation/seed{{seed}}.tsv"
+        priority: 40
+        threads: 1
+        conda:
+            CONDA_ENV
+        shell:
+            "jampy record --config-json {params.cfg} --nc {input.nc} --compress-record {input.compress_record} "
+            "--benchmark {params.benchmarks} --out {output} --force --log {log}"
+
+
 rule report:
     """Ensemble curves (ranks.csv, t_opt.csv, ranks_all_events.csv), figures 1-4 and S1-S12, the every-event figure, report.md."""
     input:

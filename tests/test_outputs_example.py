@@ -10,8 +10,8 @@ import pytest
 
 from _tiny import ROOT
 
-#: ase.io.write's extxyz writes positions with 8 decimals (%16.8f): a visualisation file, not a restart
-ASE_POSITION_ATOL = 1e-8
+#: the export writes %.17g and shear.nc holds float64: positions agree to the wrap's round-off
+ASE_POSITION_ATOL = 1e-12
 
 
 def _example(name: str) -> str:
@@ -66,7 +66,7 @@ def test_load_ensemble_refuses_duplicates(tiny_run, tmp_path):
         jampy.load_ensemble([TINY / "seed2/analysis.nc", tmp_path / "seed9/analysis.nc"])
 
 
-def test_export_one_multiframe_file_through_ase(tiny_run, tmp_path):
+def test_export_one_multiframe_file_read_by_ase(tiny_run, tmp_path):
     from ase.io import read
 
     from _tiny import TINY

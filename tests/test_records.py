@@ -119,8 +119,11 @@ def test_recorded_seeds_and_foreign_records(tiny_records, tmp_path):
     assert rec.recorded_seeds(cfg) == []
     for s in (1, 3):
         (tmp_path / f"seed{s}.nc").write_bytes(paths[s]["analysis"].read_bytes())
-    (tmp_path / "seed2.nc").write_bytes(paths[2]["simulation"].read_bytes())
+    (tmp_path / "seed2.simulation.nc").write_bytes(paths[2]["simulation"].read_bytes())
     assert rec.recorded_seeds(cfg) == [1, 3]  # a simulation-stage record is not an analysed system
+    (tmp_path / "seed2.nc").write_bytes(paths[2]["simulation"].read_bytes())
+    with pytest.raises(rec_io.RecordError, match="rename it to seed2.simulation.nc"):
+        rec.recorded_seeds(cfg)
     (tmp_path / "seed2.nc").write_bytes(paths[1]["analysis"].read_bytes())  # seed 1's record under seed 2's name
     with pytest.raises(rec_io.RecordError, match="seed2.nc: the record of seed 1"):
         rec.recorded_seeds(cfg)

@@ -31,6 +31,12 @@ def write_extxyz(path, positions, box: Box, columns: dict, info: dict | None = N
     cell vectors), ``Properties`` (species, pos and every column: integer columns as I, the rest
     as R) and ``pbc="T T F"``; ``info`` entries become further key=value pairs.
     """
+    path = Path(path)
+    path.write_text("\n".join(_frame_lines(positions, box, columns, info)) + "\n")
+    return path
+
+
+def _frame_lines(positions, box: Box, columns: dict, info: dict | None = None) -> list[str]:
     pos = np.zeros((len(positions), 3))
     pos[:, :2] = box.wrap(np.asarray(positions, dtype=float))
     n = len(pos)
@@ -45,9 +51,7 @@ def write_extxyz(path, positions, box: Box, columns: dict, info: dict | None = N
         vals = [species[i], *(f"{x:.17g}" for x in pos[i])]
         vals += [str(int(v[i])) if v.dtype.kind in "iub" else f"{float(v[i]):.17g}" for v in cols.values()]
         lines.append(" ".join(vals))
-    path = Path(path)
-    path.write_text("\n".join(lines) + "\n")
-    return path
+    return lines
 
 
 def frames_to_atoms(frames):
@@ -84,15 +88,23 @@ def frames_to_atoms(frames):
 
 
 def write_extxyz_frames(path, frames) -> Path:
-    """Write exported frames as one multi-frame extended-XYZ file through ``ase.io.write``, atomically
-    (``ase.io.read(path, index=":")`` gives every frame; OVITO reads it as a trajectory). ASE writes
-    positions with 8 decimals: a file to look at and colour by; shear.nc keeps the exact positions."""
-    from ase.io import write
+    """Write exported frames as one multi-frame extended-XYZ file, atomically: ``ase.io.read(path,
+    index=":")`` gives every frame (masses 1, pbc T T F, every column), OVITO reads it as a trajectory.
 
+    The frames are those of :func:`frames_to_atoms` (one set of columns, NaN where a frame has none,
+    a ``masses`` column of 1), written at full precision (``%.17g``) rather than by ``ase.io.write``,
+    whose extxyz writer fixes every float at ``%16.8f``: a critical-mode participation of 1e-5 would
+    keep one digit (tests/test_outputs_example.py reads the file back through ASE).
+    """
     from jampy.io.paths import atomic
 
     path = Path(path)
-    atoms = frames_to_atoms(frames)
+    lines = []
+    for at in frames_to_atoms(frames):
+        cols = {"masses": at.get_masses(), "type": at.arrays["type"],
+                **{k: v for k, v in at.arrays.items() if k not in ("numbers", "positions", "masses", "type")}}
+        box = Box(float(at.cell[0, 0]), float(at.cell[1, 1]), float(at.cell[1, 0]))
+        lines += _frame_lines(at.positions[:, :2], box, cols, dict(at.info))
     with atomic(path) as tmp:
-        write(tmp, atoms, format="extxyz")
+        tmp.write_text("\n".join(lines) + "\n")
     return path

@@ -191,6 +191,9 @@ def recorded_seeds(cfg: dict) -> list[int]:
         if str(at.get("config_hash")) != want:
             raise rec_io.RecordError(f"{path}: a record of simulation configuration {at.get('config_hash')}, this "
                                      f"run's is {want}: give records.dir another folder or restore the configuration")
+        if at.get("record_stage") != "analysis":
+            raise rec_io.RecordError(f"{path}: a {at.get('record_stage')}-stage record under the analysed record's "
+                                     f"name: rename it to {record_path(cfg, seed, 'simulation').name}")
         if at.get("record_stage") == "analysis":
             mine = jconfig.analysis_hash(cfg)
             if str(at.get("analysis_hash")) != mine:
