@@ -49,6 +49,31 @@ def eta_text(done: float, total: float, elapsed: float) -> str:
     return f"{rate:.3g}/s, ETA {max(total - done, 0) / rate:.0f} s"
 
 
+#: a long loop logs its progress at least this often (seconds), and at every tenth of the work
+PROGRESS_EVERY_S = 60.0
+
+
+class Progress:
+    """When a loop of ``total`` units should log: at every ``total // parts`` units and whenever
+    :data:`PROGRESS_EVERY_S` seconds have passed since the last line (an N = 2500 window frame takes
+    ~20 s, so a tenth of 201 frames would otherwise be ~7 min of silence)."""
+
+    def __init__(self, total: int, parts: int = 10, every_s: float = PROGRESS_EVERY_S):
+        self.total, self.step, self.every_s = total, max(1, total // parts), every_s
+        self.t0 = self.last = time.perf_counter()
+
+    def due(self, done: int) -> bool:
+        now = time.perf_counter()
+        if done % self.step == 0 or done == self.total or now - self.last >= self.every_s:
+            self.last = now
+            return True
+        return False
+
+    def text(self, done: int) -> str:
+        el = time.perf_counter() - self.t0
+        return f"{done}/{self.total} ({el:.1f} s; {eta_text(done, self.total, el)})"
+
+
 def as_logger(log, label: str) -> logging.Logger:
     """``log`` if it is already a logger, else a :func:`job_logger` on that stream."""
     return log if isinstance(log, logging.Logger) else job_logger(log, label)

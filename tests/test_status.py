@@ -55,3 +55,13 @@ def test_running_waiting_failed_and_stopped(tmp_path):
     assert sts[4].state == "waiting"
     line = status.summary_line(run, list(sts.values()))
     assert "1 failed, 1 running, 1 stopped, 1 waiting" in line
+
+
+def test_progress_logs_every_tenth_and_at_least_every_minute():
+    from jampy.log import Progress
+
+    p = Progress(201, every_s=1e9)
+    assert [k for k in range(1, 202) if p.due(k)] == [*range(20, 201, 20), 201]
+    q = Progress(201, every_s=0.0)  # a slow loop: every unit is past the time bound
+    assert all(q.due(k) for k in range(1, 202))
+    assert q.text(50).startswith("50/201 (") and "ETA" in q.text(50)

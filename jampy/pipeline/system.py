@@ -18,7 +18,7 @@ import scipy.stats
 
 from jampy import config as jconfig
 from jampy.io import analysis_nc
-from jampy.log import as_logger, eta_text
+from jampy.log import Progress, as_logger, eta_text
 from jampy.io.analysis_nc import DEFINITIONS  # noqa: F401  (re-exported: the definition names)
 from jampy.io.shear_nc import ShearTrajectory
 from jampy.physics import controllability as ctl
@@ -264,7 +264,7 @@ def _event_analysis(frames, diam, t_ev, window, strain, T, T_rep, a, progress, o
     window_lowest = {}
     main = {int(f): q for q, f in enumerate(window)}
     todo = sorted(set(main).union(*(e["index"] for e in evs)))
-    t0 = time.perf_counter()
+    pr = Progress(len(todo))
     for j, f in enumerate(todo):
         fr = cache.pop(f, None) or stored.pop(f, None)
         if fr is None:
@@ -284,9 +284,8 @@ def _event_analysis(frames, diam, t_ev, window, strain, T, T_rep, a, progress, o
                 e["rank_c"][d, : len(idx), q] = rc[idx]
                 e["rank_v"][d, : len(idx), q] = rv[idx]
             e["n_unstable"][q] = fr.n_unstable
-        if (j + 1) % max(1, len(todo) // 10) == 0:
-            progress(f"window snapshot {j + 1}/{len(todo)} ({time.perf_counter() - t0:.1f} s; "
-                     f"{eta_text(j + 1, len(todo), time.perf_counter() - t0)})")
+        if pr.due(j + 1):
+            progress(f"window snapshot {pr.text(j + 1)}")
         s = main.get(f)
         if s is None:
             continue
@@ -471,15 +470,14 @@ def analyse_window_chunk(nc_path, cfg: dict, chunk: int, out_path, log=None, lab
         mine = chunk_frames(plan, cfg["analysis"]["frames_per_job"], chunk) if plan["status"] == "ok" else []
         data = {"frames": np.asarray(mine, dtype=np.int64),
                 "provenance": np.asarray(chunk_provenance(tr.attrs(), cfg))}
-        t0 = time.perf_counter()
+        pr = Progress(len(mine), parts=5)
         for j, f in enumerate(mine):
             pos, box = tr.frame(f)
             st = stored_frame(analyse_frame(pos, diam, box, T, a.min_contacts), len(diam), a)
             for name in STORED_FIELDS:
                 data[f"{name}_{f}"] = np.asarray(getattr(st, name))
-            if (j + 1) % max(1, len(mine) // 5) == 0:
-                el = time.perf_counter() - t0
-                progress(f"window chunk {chunk}: frame {j + 1}/{len(mine)} ({el:.1f} s; {eta_text(j + 1, len(mine), el)})")
+            if pr.due(j + 1):
+                progress(f"window chunk {chunk}: frame {pr.text(j + 1)}")
     finally:
         tr.close()
     tmp = Path(str(out_path) + ".part.npz")
