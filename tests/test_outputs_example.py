@@ -95,3 +95,25 @@ def test_export_one_multiframe_file_read_by_ase(tiny_run, tmp_path):
             else:
                 assert np.isnan(a.arrays["d2min"]).all()
     assert cli.main(["export", "--nc", str(d / "shear.nc"), "--out", str(out)]) == 1  # exists: needs --force
+
+
+def test_readme_readers_example_runs(tiny_run):
+    """README's reader block on the tiny run (N = 48, not the 256 an older snippet assumed)."""
+    from _tiny import TINY
+
+    text = (ROOT / "README.md").read_text()
+    m = re.search(r"<!-- example: readers -->\s*```python\n(.*?)```", text, re.S)
+    assert m, "README.md has no readers example"
+    env = {}
+    exec(compile(m.group(1).replace('"results/default/seed1/shear.nc"', repr(str(TINY / "seed2/shear.nc"))),
+                 "README.md", "exec"), env)
+    import netCDF4
+
+    with netCDF4.Dataset(TINY / "seed2/shear.nc") as nc:
+        n, nf = len(nc.dimensions["atom"]), len(nc.dimensions["frame"])
+        x_last = np.asarray(nc["coordinates"][nf - 1])
+    assert env["u"].atoms.n_atoms == n and len(env["u"].trajectory) == nf
+    assert len(env["frames"]) == nf and all(list(a.pbc) == [True, True, False] for a in env["frames"])
+    env["u"].trajectory[nf - 1]
+    np.testing.assert_allclose(env["u"].atoms.positions, x_last, rtol=0, atol=1e-4)  # MDAnalysis reads float32
+    assert env["r"].sizes["dgamma"] >= 2
