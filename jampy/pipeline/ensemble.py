@@ -291,10 +291,11 @@ def system_rows(systems):
 
 
 def write_csv(path, rows, columns=None):
+    from jampy.io.paths import atomic
+
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     columns = columns or (list(rows[0]) if rows else [])
-    with path.open("w", newline="") as fh:
+    with atomic(path) as tmp, tmp.open("w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=columns)
         w.writeheader()
         for r in rows:
