@@ -309,6 +309,17 @@ def cmd_records(args):
     print(format_records(summarise_records(paths)))
 
 
+def cmd_stride_study(args):
+    from jampy.pipeline.ensemble import load_system
+    from jampy.pipeline.stride import format_stride_errors, stride_errors
+
+    p = Path(args.path)
+    files = sorted(p.glob("seed*/analysis.nc")) or [f for f in sorted(p.glob("seed*.nc")) if f.name[4:-3].isdigit()]
+    if not files:
+        raise jconfig.ConfigError(f"{p}: no seed*/analysis.nc or analysed records seed*.nc")
+    print(format_stride_errors(stride_errors([load_system(f) for f in files], strides=args.strides)))
+
+
 def cmd_league_system(args):
     from jampy.pipeline.league import evaluate_system
 
@@ -503,6 +514,12 @@ def add_analysis_subcommands(sub):
     q.add_argument("dir", nargs="?", default="reproduction", help="folder of seed<K>.nc records (default reproduction)")
     q.set_defaults(func=cmd_records)
 
+    q = sub.add_parser("stride-study", help="what analysis.window_stride k costs: stride-1 analyses subsampled, "
+                       "deviations in units of the SEM over systems (REPRODUCTION.md)")
+    q.add_argument("path", help="a run folder (seed*/analysis.nc) or a records folder, analysed at stride 1")
+    q.add_argument("--strides", type=int, nargs="+", default=[2, 5, 10, 20], help="strides to test")
+    q.set_defaults(func=cmd_stride_study)
+
     q = sub.add_parser("league-system", help="league table, one system: score every predictor on the window "
                        "snapshots -> league.nc")
     cfg_args(q)
@@ -628,7 +645,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 #: the commands a user types; the others are what the Snakemake rules call (one per rule)
-USER_COMMANDS = ("validate", "estimate", "status", "records", "config-doc", "lammps-command", "report", "export", "frame")
+USER_COMMANDS = ("validate", "estimate", "status", "records", "stride-study", "config-doc", "lammps-command", "report", "export", "frame")
 
 
 def _group_help(p, sub) -> None:

@@ -147,20 +147,28 @@ def value_at(a, k, axis: int = -2) -> np.ndarray:
     return np.where(k < 0, np.nan, v)
 
 
-def rank_curves(systems, T_report=None):
-    """Rows of ranks.csv and t_opt.csv from the systems with status ok."""
-    good = [s for s in systems if s.ok]
-    if not good:
-        return [], []
-    T = good[0].data["T"]
+def rank_metrics(good, T_report=None):
+    """The rank curves of figures 3-4 and S4-S11 as ``name -> (system -> (definition, rearranger,
+    snapshot) array)``: c_i at the reported horizons, at T_opt, at the held-out T*, vibrality; and
+    the number of rearrangers every system has."""
     T_report = list(good[0].data["T_report"]) if T_report is None else list(T_report)
-    rows, trows = [], []
     metrics = {f"c_T{int(t)}": (lambda s, t=t: s.data["rank_c"][..., int(t) - 1]) for t in T_report}
     metrics["c_Topt"] = lambda s: s.data["rank_c_opt"]
     metrics["vibrality"] = lambda s: s.data["rank_v"]
     n_r = min(s.data["rearrangers"].shape[1] for s in good)
     held = heldout_topt_ranks(good, n_r)
     metrics["c_Topt_heldout"] = lambda s: held[s.seed]
+    return metrics, n_r
+
+
+def rank_curves(systems, T_report=None):
+    """Rows of ranks.csv and t_opt.csv from the systems with status ok."""
+    good = [s for s in systems if s.ok]
+    if not good:
+        return [], []
+    T = good[0].data["T"]
+    rows, trows = [], []
+    metrics, n_r = rank_metrics(good, T_report)
     for name, fn in metrics.items():
         grid, st = stack_by_dgamma(good, name, lambda s, fn=fn: fn(s)[:, :n_r])  # (sys, def, r, dgamma)
         m, e, n = mean_sem(st, axis=0)

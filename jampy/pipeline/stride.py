@@ -1,0 +1,73 @@
+"""What ``analysis.window_stride`` costs in accuracy, measured on stride-1 analyses (issue 22 item 3).
+
+A stride-k analysis diagonalises the window frames t, t - k, t - 2k, ...; every quantity of one
+snapshot (ranks, T_opt) depends on that snapshot only, and the held-out T* is chosen per dgamma, so
+the stride-k curves are the stride-1 curves at every k-th dgamma, exactly. What a stride loses is
+(1) the curve between its points: the stride-1 value at each dropped dgamma against the linear
+interpolation of the kept ones, in units of the SEM over systems there; (2) every average over the
+window (a system's window-mean rank, the T_opt distribution of figure 4 (c, d)): the stride-k
+window mean against the stride-1 one, in units of the stride-1 SEM over systems.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from jampy.pipeline.ensemble import mean_sem, rank_metrics, stack_by_dgamma
+
+
+def _kept(grid, step: float, k: int) -> np.ndarray:
+    """Grid points at a multiple of k AQS steps from the event (dgamma = 0)."""
+    n = np.rint(np.asarray(grid) / step).astype(int)
+    return n % k == 0
+
+
+def stride_errors(systems, strides=(2, 5, 10, 20), dgamma_step: float | None = None) -> list[dict]:
+    """Rows ``{metric, stride, n_dropped, max_interp_sem, max_window_mean_sem}`` per rank curve
+    (largest over definitions and rearrangers) and for ``t_opt``; ``systems``: loaded stride-1
+    analyses (:func:`jampy.pipeline.ensemble.load_system`) with status ok."""
+    good = [s for s in systems if s.ok]
+    if len(good) < 2:
+        raise ValueError(f"{len(good)} analysed systems: the SEM over systems needs at least 2")
+    metrics, n_r = rank_metrics(good)
+    metrics["t_opt"] = lambda s: s.data["t_opt"]
+    if dgamma_step is None:
+        g = np.unique(np.concatenate([s.data["snapshot_dgamma"] for s in good]))
+        dgamma_step = float(np.min(np.diff(g))) if len(g) > 1 else 1.0
+    rows = []
+    for name, fn in metrics.items():
+        grid, st = stack_by_dgamma(good, name, lambda s, fn=fn: fn(s)[:, :n_r])  # (sys, def, r, dgamma)
+        m, e, _ = mean_sem(st, axis=0)
+        w1, we1, _ = mean_sem(np.nanmean(st, axis=-1), axis=0)  # per-system window mean, then over systems
+        for k in strides:
+            keep = _kept(grid, dgamma_step, k)
+            drop = ~keep
+            worst = 0.0
+            if drop.any() and keep.sum() >= 2:
+                for d in range(m.shape[0]):
+                    for r in range(m.shape[1]):
+                        ok = keep & np.isfinite(m[d, r])
+                        if ok.sum() < 2:
+                            continue
+                        interp = np.interp(grid[drop], grid[ok], m[d, r, ok])
+                        with np.errstate(invalid="ignore", divide="ignore"):  # SEM 0: a constant curve
+                            z = np.abs(interp - m[d, r, drop]) / e[d, r, drop]
+                        z = z[np.isfinite(z)]
+                        worst = max(worst, float(z.max()) if len(z) else 0.0)
+            wk, _, _ = mean_sem(np.nanmean(st[..., keep], axis=-1), axis=0)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                zw = np.abs(wk - w1) / we1
+            rows.append({"metric": name, "stride": k, "n_kept": int(keep.sum()), "n_dropped": int(drop.sum()),
+                         "max_interp_sem": worst,
+                         "max_window_mean_sem": float(np.nanmax(zw)) if np.isfinite(zw).any() else float("nan")})
+    return rows
+
+
+def format_stride_errors(rows) -> str:
+    """Markdown table of :func:`stride_errors`."""
+    out = ["| curve | stride | snapshots kept | max deviation between kept points (SEM) | window mean (SEM) |",
+           "|---|---|---|---|---|"]
+    for r in rows:
+        out.append(f"| {r['metric']} | {r['stride']} | {r['n_kept']} | {r['max_interp_sem']:.2f} | "
+                   f"{r['max_window_mean_sem']:.2f} |")
+    return "\n".join(out)
