@@ -310,13 +310,12 @@ def cmd_records(args):
 
 
 def cmd_stride_study(args):
-    from jampy.pipeline.ensemble import load_system
+    from jampy.pipeline.ensemble import load_system, system_files
     from jampy.pipeline.stride import format_stride_errors, stride_errors
 
-    p = Path(args.path)
-    files = sorted(p.glob("seed*/analysis.nc")) or [f for f in sorted(p.glob("seed*.nc")) if f.name[4:-3].isdigit()]
+    files = system_files(args.path)
     if not files:
-        raise jconfig.ConfigError(f"{p}: no seed*/analysis.nc or analysed records seed*.nc")
+        raise jconfig.ConfigError(f"{args.path}: no seed*/analysis.nc or analysed records seed*.nc")
     print(format_stride_errors(stride_errors([load_system(f) for f in files], strides=args.strides)))
 
 

@@ -412,6 +412,14 @@ def summarise(analysis_paths, out_dir, cfg: dict | None = None, shear_paths=()) 
     return {"systems": systems, "stats": stats, "ranks": rows, "t_opt": trows, "ranks_all_events": arows}
 
 
+def system_files(folder) -> list[Path]:
+    """The per-system analysis files of a folder: a run's ``seed*/analysis.nc``, else a records
+    folder's analysed records ``seed<K>.nc`` (not the ``seed<K>.simulation.nc`` ones)."""
+    folder = Path(folder)
+    return sorted(folder.glob("seed*/analysis.nc")) or [f for f in sorted(folder.glob("seed*.nc"))
+                                                         if f.name[4:-3].isdigit()]
+
+
 def load_ensemble(path, status: str = "ok"):
     """Every system's analysis as one ``xarray.Dataset`` with a ``seed`` dimension.
 
@@ -437,8 +445,7 @@ def load_ensemble(path, status: str = "ok"):
 
     p = Path(path) if isinstance(path, (str, Path)) else None
     if p is not None and p.is_dir():
-        files = sorted(p.glob("seed*/analysis.nc")) or [f for f in sorted(p.glob("seed*.nc"))
-                                                          if f.name[4:-3].isdigit()]  # analysed records
+        files = system_files(p)
     else:
         files = [Path(f) for f in ([path] if p is not None else path)]
     if not files:
