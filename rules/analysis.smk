@@ -18,6 +18,8 @@ rule analyse_window:
         f"{RES}/logs/analyse_window/seed{{seed}}_chunk{{chunk}}.log",
     benchmark:
         f"{RES}/benchmarks/analyse_window/seed{{seed}}_chunk{{chunk}}.tsv"
+    # the analysis' priority: a sheared system's chunks run before the next compression starts
+    priority: 20
     threads: 1
     conda:
         CONDA_ENV
