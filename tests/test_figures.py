@@ -3,12 +3,15 @@
 Two sources: a synthetic ensemble built here (fast; analysed, skipped and
 missing-shear.nc systems, plus the no-event and no-system edge cases) and the
 tiny workflow's real outputs (results/tiny/report if it exists, else the
-``tiny_run`` fixture of test_simulation.py runs the workflow).
+``tiny_run`` fixture of test_simulation.py runs the workflow). The layout tests (issue 20) build every
+figure and check its width (journal columns), fonts, panel letters and titles, and that the markdown
+holds no TeX.
 """
 
 from __future__ import annotations
 
 import csv
+import re
 from pathlib import Path
 
 import netCDF4
@@ -20,6 +23,7 @@ from jampy.pipeline import ensemble
 from jampy.report import figures
 
 from jampy.report import markdown as report
+from jampy.report.figs import style
 from jampy.io.analysis_nc import DEFINITIONS
 from jampy.geometry.box import Box
 from jampy.pipeline.ensemble import SystemResult
@@ -516,3 +520,179 @@ def test_tiny_report(tiny_run):
         assert f"| {r['seed']} |" in text and r["reason"] in text
     for name in names:
         assert f"({name}.png)" in text
+
+
+# ---------------------------------------------------------------------------
+# journal layout (issue 20): widths, fonts, panel letters, no titles, no TeX in the markdown
+# ---------------------------------------------------------------------------
+
+#: how far a figure (or a PNG's pixels / dpi) may be from a journal width [in]
+WIDTH_TOLERANCE_IN = 0.02
+#: the longest axes title (raw text, mathtext markup included): a short label telling panels apart
+MAX_AXES_TITLE_CHARS = 40
+#: TeX in markdown: math delimiters, commands, braced sub- and superscripts
+TEX = re.compile(r"\$|\\[A-Za-z]+|[_^]\{")
+LEAGUE_CFG = {"analysis": {"league": {"top_fraction": 0.05}}}
+
+
+def journal_width(width_in):
+    """The journal width (single or double column) ``width_in`` is, or None."""
+    for w in (style.SINGLE_COLUMN_IN, style.DOUBLE_COLUMN_IN):
+        if abs(width_in - w) <= WIDTH_TOLERANCE_IN:
+            return w
+    return None
+
+
+def synthetic_league_result(rng, n_grid=6):
+    """What jampy.pipeline.league.league_table returns, for the predictors of a two-horizon analysis."""
+    from jampy.io.analysis_nc import METRICS
+    from jampy.pipeline.league import PREDICTORS
+
+    names = ["c_T10", "c_T50", "c_Tbest_heldout", "c_Tbest_insample", "c_Topt", *PREDICTORS]
+    curves, table = [], []
+    for name in names:
+        for met in METRICS:
+            m = rng.uniform(0.2, 1.0, n_grid) if not (name == "c_Topt" and met in ("auc", "precision")) \
+                else np.full(n_grid, np.nan)
+            curves += [{"predictor": name, "metric": met, "dgamma": 2e-4 * g, "mean": m[g], "sem": 0.05,
+                        "n_systems": 3} for g in range(n_grid)]
+            table.append({"predictor": name, "metric": met, "window_mean": float(np.mean(m)), "window_sem": 0.05,
+                          "event_mean": float(m[0]), "event_sem": 0.05, "n_systems": 3, "chance": 0.5})
+    return {"curves": curves, "table": table, "n_systems": 3, "softness": "softness scored on 3 of 3 systems",
+            "predictors": names, "by_T": []}
+
+
+@pytest.fixture(scope="module")
+def built_figures(synthetic, tmp_path_factory, request):
+    """Every figure builder's Figure objects (style.save captured): the synthetic ensemble, one system with two
+    rearrangers (text figures), no system at all, the every-event and league figures, a placeholder."""
+    from jampy.report.figs import every_event, league as league_figure
+
+    built = []
+    mp = pytest.MonkeyPatch()
+    request.addfinalizer(mp.undo)
+    save = style.save
+    mp.setattr(style, "save", lambda fig, out_dir, name: (built.append((name, fig)), save(fig, out_dir, name)))
+    out, _, summary = synthetic
+    base = tmp_path_factory.mktemp("layout")
+    shear = {s: out.parent / f"shear{s}.nc" for s in (1, 2)}
+    figures.make_all(summary, CFG, shear, base / "synthetic", strict=True)
+    rng = np.random.default_rng(5)
+    one = [synthetic_system(8, 30, 40, True, rng, n_r=2), synthetic_system(9, 30, 40, False, rng, n_r=2)]
+    (base / "one").mkdir()
+    figures.make_all(synthetic_summary(base / "one", one), CFG, {}, base / "one", strict=True)
+    (base / "empty").mkdir()
+    empty = synthetic_summary(base / "empty", [])
+    figures.make_all(empty, CFG, {}, base / "empty", strict=True)
+    every = dict(summary, ranks_all_events=[{**r, "n_events": 2} for r in summary["ranks"]  # the metrics it has
+                                            if r["metric"] != "c_Topt_heldout"],
+                 stats={**summary["stats"], "events_analysed": 9})
+    every_event.figure(every, base / "synthetic")
+    every_event.figure(dict(empty, stats={**empty["stats"], "events_analysed": 0}), base / "empty")
+    league_figure.figure(synthetic_league_result(rng), LEAGUE_CFG, base / "league")
+    league_figure.figure({"curves": [], "table": [], "n_systems": 0, "softness": "", "predictors": []},
+                         LEAGUE_CFG, base / "league_empty")
+    figures._placeholder(base / "empty", "fig1", "RuntimeError: a bug")
+    return built
+
+
+def test_every_figure_at_a_journal_width_without_suptitle(built_figures):
+    """3.4 in (one column) or 7 in (two columns), never wider than 7.5 in; no figure title."""
+    assert len(built_figures) >= 3 * len(figures.FIGURES)
+    for name, fig in built_figures:
+        w, _ = fig.get_size_inches()
+        assert w <= style.MAX_WIDTH_IN + WIDTH_TOLERANCE_IN, (name, w)
+        assert journal_width(w), (name, w)
+        assert not fig.get_suptitle(), (name, fig.get_suptitle())
+        assert not [t.get_text() for t in fig.texts if t.get_text().strip()], name  # no figure-level text
+        for ax in fig.axes:
+            for loc in ("left", "center", "right"):
+                assert len(ax.get_title(loc)) <= MAX_AXES_TITLE_CHARS, (name, ax.get_title(loc))
+
+
+def test_every_text_at_least_the_minimum_font_and_one_kind_of_panel_letter(built_figures):
+    """Tick labels, legends, annotations, colour-bar labels, panel letters, text panels: >= style.MIN_FONT_PT."""
+    import matplotlib.text
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    assert style.MIN_FONT_PT >= 7
+    for name, fig in built_figures:
+        FigureCanvasAgg(fig).draw()  # tick labels and offsets get their text when drawn
+        texts = [t for t in fig.findobj(matplotlib.text.Text) if t.get_visible() and t.get_text().strip()]
+        assert texts, name
+        small = [(t.get_text(), t.get_fontsize()) for t in texts if t.get_fontsize() < style.MIN_FONT_PT - 1e-9]
+        assert not small, (name, small)
+        letters = [t for t in texts if t.get_fontweight() == "bold" and len(t.get_text()) == 1]
+        for t in letters:
+            assert t.get_text() in "abcdefghi" and t.get_fontsize() == style.LETTER_PT, (name, t.get_text())
+        assert not [t.get_text() for t in texts if re.fullmatch(r"\([a-z]\)", t.get_text())], name
+
+
+def test_style_is_the_one_place_of_sizes():
+    """Named widths and font minimum; a figure wider than the page is refused."""
+    assert (style.SINGLE_COLUMN_IN, style.DOUBLE_COLUMN_IN, style.MAX_WIDTH_IN) == (3.4, 7.0, 7.5)
+    fonts = [v for k, v in style.RC.items() if k == "font.size" or k.endswith(("labelsize", "titlesize", "fontsize"))]
+    assert len(fonts) >= 6 and min(fonts) >= style.MIN_FONT_PT
+    with pytest.raises(ValueError):
+        style.figure(11.0, 4.0)
+    import inspect
+
+    from jampy.report.figs import every_event, fig1, fig2, fig3, fig4, figS1, figS2, figS3, league, ranks, snapshot
+
+    for mod in (every_event, fig1, fig2, fig3, fig4, figS1, figS2, figS3, league, ranks, snapshot, figures):
+        src = inspect.getsource(mod)
+        assert "suptitle" not in src and "figsize" not in src, mod.__name__
+        assert not re.findall(r"fontsize=\d", src), mod.__name__  # sizes come from style
+
+
+def test_captions_carry_what_the_figures_no_longer_say(synthetic):
+    """The seeds, frames, counts that were figure titles are in report.md's captions."""
+    from jampy.report.figs import fig1, figS2
+
+    out, _, summary = synthetic
+    text = (out / "report.md").read_text()
+    best, worst = figures.best_worst(summary)
+    zoom = fig1.zoom_frames(fig1.series_data(best))
+    assert f"frames t = {best.event_frame}, t+1" in text and f"covers frames {zoom[0]}..{zoom[-1]}" in text
+    assert f"seed {worst.seed} (the lowest" in text and f"at frame t = {worst.event_frame}" in text
+    n_pairs = figS2.n_pairs(figS2.pairs_data(summary["systems"], CFG["analysis"]["event_threshold"]))
+    assert f"{n_pairs} frame pairs of 4 systems" in text
+    n_modes = sum(len(s.data["omega2_event"]) - 2 for s in summary["systems"] if s.ok)
+    assert f"{n_modes} non-trivial modes of 3 analysed systems" in text
+    assert "Systems per point: n = " in text and "4 systems, curves offset by" in text
+    assert "Panel (b): " in text and "events with a finite Spearman correlation in 3 systems" in text
+
+
+def test_markdown_without_tex(synthetic, tmp_path):
+    """report.md and league.md: Unicode or plain words, never $...$ or TeX commands."""
+    from jampy.report.figs import league as league_figure
+
+    out, _, _ = synthetic
+    text = (out / "report.md").read_text()
+    assert not TEX.findall(text), TEX.findall(text)[:5]
+    res = synthetic_league_result(np.random.default_rng(2))
+    md = league_figure.markdown(res, LEAGUE_CFG, tmp_path).read_text()
+    assert not TEX.findall(md), TEX.findall(md)[:5]
+    assert "c_i(T_opt) (ranks only)" in md and "c_i(T*), T* held out" in md
+    lead = league_figure.leaders(res)
+    assert set(lead) == {m for m, _ in league_figure.PANELS} and not set(lead.values()) & set(league_figure.IN_SAMPLE)
+    for met, name in lead.items():  # the highest window mean of the table's rows, as league.md says
+        rows = [r for r in res["table"] if r["metric"] == met and r["predictor"] not in league_figure.IN_SAMPLE]
+        assert name == max(rows, key=lambda r: r["window_mean"])["predictor"]
+
+
+@pytest.mark.slow
+def test_tiny_pngs_at_journal_widths_and_markdown_without_tex(tiny_run):
+    """Every PNG the tiny run writes (report and league) is 3.4 or 7 in wide at its dpi; no TeX in the markdown."""
+    from PIL import Image
+
+    pngs = sorted((TINY / "report").glob("*.png")) + sorted((TINY / "league").glob("*.png"))
+    assert {p.stem for p in pngs} >= {*figures.FIGURES, "every_event", "league"}
+    for p in pngs:
+        with Image.open(p) as im:
+            dpi = im.info.get("dpi", (style.DPI,))[0]
+            w = im.size[0] / dpi
+        assert w <= style.MAX_WIDTH_IN + WIDTH_TOLERANCE_IN and journal_width(w), (p.name, w)
+    for md in (TINY / "report" / "report.md", TINY / "league" / "league.md"):
+        found = TEX.findall(md.read_text())
+        assert not found, (md.name, found[:5])

@@ -56,6 +56,11 @@ Choices (documented here and in report.md):
 - *T_opt limits* (figures 4, S8-S11): a dgamma is flagged where <T_opt> is 1
   or T_max, or at least half of the systems' T_opt are (jampy.report.figs.fig4).
 - ``<D2min>(t, t+1)`` is plotted at ``gamma_t``.
+- Layout (:mod:`jampy.report.figs.style`): every figure at a journal width, 3.4 in (one column:
+  figure S2) or 7 in (two columns: the multi-panel figures), in one matplotlib style with no text
+  below 7 pt, bold lowercase panel letters in the same place, no figure titles: what a figure shows,
+  for how many systems and at which frame is its caption's (report.md; rules/captions for
+  ``snakemake --report``), axes carry at most a short label telling panels apart.
 - Units: reduced Lennard-Jones-like units of the simulation, small diameter
   ``d``, energy ``eps``, mass ``m``, time ``tau = sqrt(m d^2 / eps)``.
 
@@ -95,8 +100,9 @@ assert set(FIGURES) == set(BUILDERS), sorted(set(FIGURES) ^ set(BUILDERS))
 __all__ = ["ERRORS_FILE", "FIGURES", "NO_EVENT", "best_worst", "fig2_T", "make_all", "t_report"]
 
 
+@style.styled
 def _placeholder(out_dir, name, msg):
-    fig, ax = plt.subplots(figsize=(6, 3))
+    fig, ax = style.subplots(1, 1, style.SINGLE_COLUMN_IN, 2.0)
     style.no_data(ax, f"{name} could not be drawn:\n{msg}")
     style.save(fig, out_dir, name)
 
@@ -126,7 +132,7 @@ def make_all(summary, cfg, shear_paths, out_dir, strict: bool = False) -> list[s
     shear_paths = {int(k): v for k, v in (shear_paths or {}).items()}
     errors = []
     cache = {}
-    with plt.rc_context({"font.size": 9, "axes.titlesize": 9, "pdf.compression": 6}):
+    with style.rc():  # every builder applies it too (style.styled)
         for name in FIGURES:
             for old in out_dir.glob(f"{name}_*.csv"):  # panels of an earlier layout must not linger
                 old.unlink()

@@ -18,6 +18,7 @@ import netCDF4
 import numpy as np
 
 from jampy.report import figures as jfig
+from jampy.report.figs import fig1, fig2, figS1, figS2, figS3, ranks, style
 from jampy.io.analysis_nc import DEFINITIONS
 from jampy.config import config_hash, simulation_hash
 
@@ -93,24 +94,63 @@ def _rank_table(summary, t_rep):
     return lines
 
 
+def _fig1_facts(summary, n_ok):
+    """The data-dependent sentences of figure 1's caption: the systems shown, the frames of the zoom and snapshots."""
+    f = fig1.caption_facts(summary)
+    shown, zoom = f["series"], f["zoom"]
+    if shown is None:
+        return f"No systems, so every panel says so (\"no systems\", \"{jfig.NO_EVENT}\")."
+    best = f["rows"][0][1]
+    if best is None:
+        why = f" (not analysed: {shown.reason})" if shown.reason else ""
+        return (f"No system has a selected event, so the event-dependent panels say \"{jfig.NO_EVENT}\". "
+                f"Panels (a)-(e) show the series of seed {shown.seed}{why} instead.")
+    t = shown.event_frame
+    highest = "" if f["same"] else ", the highest of the analysed systems"
+    out = (f"Shown in (a)-(e): seed {shown.seed} (Spearman rho = {_num(shown.data['spearman'], 3)}{highest}), its "
+           f"selected event at frames t = {t}, t+1 (gamma_t = {_num(shown.strain[t])}); the zoom (e) covers frames "
+           f"{zoom[0]}..{zoom[-1]} (sigma_xy: circles, PE: squares). ")
+    if f["same"]:
+        why = "only one system was analysed" if n_ok == 1 else "no analysed system has a finite Spearman correlation"
+        return out + (f"Snapshots (f, g): seed {best.seed} at frame t = {best.event_frame}; {why}, so the best and "
+                      "worst Spearman systems are the same and only one row of snapshots (f, g) is drawn.")
+    worst = f["rows"][1][1]
+    return out + (f"Snapshots (f, g): seed {best.seed} (best Spearman) at frame t = {best.event_frame}; (h, i): "
+                  f"seed {worst.seed} (the lowest, rho = {_num(worst.data['spearman'], 3)}) at frame t = "
+                  f"{worst.event_frame}.")
+
+
+def _fig2_facts(summary):
+    """Figure 2's counts: systems and modes in the density of states, negative omega^2 left out, the snapshot."""
+    ok = [s for s in summary.get("systems", []) if s.ok]
+    bins = fig2.omega_bins(ok) if ok else None
+    if bins is None:
+        return f"No analysed spectrum: panels (b)-(g) say \"{jfig.NO_EVENT}\"."
+    d = fig2.dos_data(ok, bins)
+    neg = f"; {d['n_negative']} modes with omega^2 < 0 left out" if d["n_negative"] else ""
+    best, _ = jfig.best_worst(summary)
+    return (f"Panels (b)-(d): {d['n_modes']} non-trivial modes of {style.pl(d['n_systems'], 'analysed system')} at "
+            f"their frame t{neg}. Snapshots (e-g): seed {best.seed} at frame t = {best.event_frame}.")
+
+
+def _ensemble_size(summary, rearranger):
+    n = ranks.n_systems_text(summary, rearranger)
+    return f" Systems per point: {n}." if n else ""
+
+
 def _captions(summary, cfg, t_rep):
     a = cfg.get("analysis", {})
-    best, worst = jfig.best_worst(summary)
-    n_all = len(summary.get("systems", []))
-    n_ok = sum(1 for s in summary.get("systems", []) if s.ok)
-    if best is None:
-        shown = f"No system has a selected event, so the event-dependent panels say \"{jfig.NO_EVENT}\"."
-        if n_all:
-            first = summary["systems"][0]
-            shown += f" Panels (a)-(e) show the series of seed {first.seed} instead."
-    elif best is worst:
-        why = "only one system was analysed" if n_ok == 1 else "no analysed system has a finite Spearman correlation"
-        shown = (f"Shown: seed {best.seed} (rho = {_num(best.data['spearman'], 3)}); {why}, so the best and worst "
-                 "Spearman systems are the same and only one row of snapshots (f, g) is drawn.")
-    else:
-        shown = (f"Shown: seed {best.seed} (the analysed system with the highest Spearman correlation, "
-                 f"rho = {_num(best.data['spearman'], 3)}); snapshots (h, i): seed {worst.seed} (the lowest, "
-                 f"rho = {_num(worst.data['spearman'], 3)}).")
+    systems = summary.get("systems", [])
+    n_ok = sum(1 for s in systems if s.ok)
+    shown = _fig1_facts(summary, n_ok)
+    s1 = figS1.caption_facts(summary, cfg)
+    s1_text = (f" {style.pl(s1['n'], 'system')}, curves offset by {_num(s1['offset'], 2)} eps/d^2; "
+               f"{s1['n_negative']} of {s1['n']} start with sigma_xy < 0." if s1["n"] else " No systems.")
+    pairs = figS2.pairs_data(systems, float(a.get("event_threshold", 1.1e-5)))
+    s3 = figS3.caption_facts(summary)
+    s3_text = (f" Panel (b): {s3['n_events']} events with a finite Spearman correlation in "
+               f"{style.pl(s3['n_systems'], 'system')}, against the selected events of {n_ok}."
+               if s3 else "")
     T2 = jfig.fig2_T(t_rep)
     T2s = " and ".join(f"T = {T}" for T in T2)
     n_r = a.get("n_rearrangers", 5)
@@ -119,7 +159,8 @@ def _captions(summary, cfg, t_rep):
     def later(fig, r):
         miss = f" The analysis has {n_r} rearrangers per definition (analysis.n_rearrangers), so this figure is " \
                "a text panel saying so." if r > n_r else ""
-        return f"Figure {fig} for the rearranger ranked {r} by each definition (panels as in figure {fig}).{miss}"
+        return (f"Figure {fig} for the rearranger ranked {r} by each definition (panels as in figure {fig})."
+                f"{miss or _ensemble_size(summary, r)}")
 
     caps = {
         "fig1": ("Strain series of one system: (a) shear stress sigma_xy, (b) potential energy, "
@@ -140,34 +181,37 @@ def _captions(summary, cfg, t_rep):
                  "on the bins of (b), pooling the modes of all analysed systems per bin as the paper does (the "
                  "per-system mean +- SEM is figure S12). (e-g) The shown system of figure 1 at frame t coloured "
                  f"by critical-mode participation and by c_i(T) at {T2s} (log colour scale, high c red, low c "
-                 "blue); the top critical-mode particles are ringed."),
+                 "blue); the top critical-mode particles are ringed. " + _fig2_facts(summary)),
         "fig3": ("Mean normalised rank (1 = highest in the packing, 0 = lowest; 0.5 = chance, dotted) of the "
                  f"rearranging particle by average controllability c_i(T) at {T2s} (one colour per horizon) and "
                  "by vibrality (black dashed, open squares), versus the strain dgamma before the event: (a, b) "
-                 "the top critical-mode particle, (c, d) the top D2min particle; bands: SEM over systems."),
+                 "the top critical-mode particle, (c, d) the top D2min particle; bands: SEM over systems."
+                 + _ensemble_size(summary, 1)),
         "fig4": ("(a, b) Rank of the rearranging particle at its optimal horizon T_opt (the T in 1.."
                  f"{t_max} that ranks it highest, chosen per system and snapshot; purple) and its vibrality rank "
                  "(black dashed, drawn on top) for the top critical-mode and the top D2min particle; (c, d) the "
                  f"mean optimal horizon <T_opt> (tie rule analysis.t_opt_ties = {a.get('t_opt_ties', 'first')}) "
                  f"for each definition, the search range 1..{t_max} dashed; red crosses flag a dgamma where "
                  "<T_opt> is at 1 or T_max or at least half of the systems' T_opt are (the range cuts the "
-                 "estimate there; listed in the *_limits.csv). Bands: SEM over systems."),
+                 "estimate there; listed in the *_limits.csv). Bands: SEM over systems." + _ensemble_size(summary, 1)),
         "figS1": ("(a) Shear stress sigma_xy versus strain of every system (offset by 4 median |sigma_xy| "
                   "per system, seed at the right; analysed systems in colour, skipped in grey), with its "
                   "non-negligible events (PE drop > event threshold at sigma_xy(t) >= 0; dots) and the selected "
                   "event (star). (b) Distribution of the initial shear stress sigma_xy(gamma = 0) over all "
-                  "systems; isotropically prepared finite packings start with either sign."),
+                  "systems; isotropically prepared finite packings start with either sign." + s1_text),
         "figS2": ("<D2min>(t, t+1) versus |dPE(t, t+1)| over every frame pair of every system (filled: PE "
                   "drops, open: rises); the dashed line is the event threshold "
-                  f"{_num(a.get('event_threshold', 1.1e-5), 3)} eps, stars the selected events."),
+                  f"{_num(a.get('event_threshold', 1.1e-5), 3)} eps, stars the selected events. "
+                  f"{figS2.n_pairs(pairs)} frame pairs of {style.pl(len(systems), 'system')}."),
         "figS3": ("(a) Distribution over analysed systems of the Spearman correlation between critical-mode "
                   f"participation and D2min over the top {100 * a.get('spearman_top_fraction', 0.05):g} % of "
                   "particles by D2min, at the selected event. (b) The same as a fraction of events, against "
                   "every non-negligible event of every system (the per-event event_spearman series, when the "
-                  "analysis stores it; otherwise the panel says so)."),
+                  "analysis stores it; otherwise the panel says so)." + s3_text),
         "figS12": ("Figure 2 (c, d) averaged per system first: per-system bin means of |e_i,omega|^2 of the "
                    f"{a.get('n_extreme', 10)} highest- and lowest-controllability particles ({T2s}), then mean "
-                   "+- SEM over the systems with modes in the bin (the same 100 bins)."),
+                   f"+- SEM over the systems with modes in the bin (the same 100 bins; "
+                   f"{style.pl(n_ok, 'analysed system')})."),
     }
     caps.update({f"figS{3 + r}": later(3, r + 1) for r in range(1, 5)})
     caps.update({f"figS{7 + r}": later(4, r + 1) for r in range(1, 5)})

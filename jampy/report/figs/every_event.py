@@ -5,7 +5,9 @@ particle): <r_c(T)> at the reported horizons, <r_c(T_opt)> and <r_v> versus dgam
 solid for the selected (largest) event of each system (``ranks.csv``) and dashed for
 every analysed event (``ranks_all_events.csv``: per system the mean over its events,
 then mean and SEM over systems). The numbers drawn are written to
-``every_event_<letter>_<definition>.csv`` (rows of the two tables).
+``every_event_<letter>_<definition>.csv`` (rows of the two tables). Double column, the two panels
+side by side with one legend below (colour: the metric, line: selected or every event); the
+number of events and systems is report.md's caption.
 """
 
 from __future__ import annotations
@@ -16,16 +18,17 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.lines import Line2D
 
 from jampy.io.analysis_nc import DEFINITIONS
 from jampy.pipeline.ensemble import ALL_EVENTS_COLUMNS, write_csv
+from jampy.report.figs import style
 from jampy.report.figs.ranks import rank_label
+WIDTH, HEIGHT = style.DOUBLE_COLUMN_IN, 3.0
 
-TITLE = {"critical_mode": "top critical-mode particle", "d2min": r"top $D^2_{\min}$ particle"}
 
-
+@style.styled
 def figure(summary: dict, out_dir) -> Path:
     """Draw the comparison from :func:`jampy.pipeline.ensemble.summarise`'s result; returns the PNG path."""
     out_dir = Path(out_dir)
@@ -36,39 +39,39 @@ def figure(summary: dict, out_dir) -> Path:
     n_ok = summary["stats"].get("n_ok", 0)
     if n_ev <= n_ok:  # one event per system: the curves are the selected-event ones (analysis.every_event off)
         every = []
-    fig, axs = plt.subplots(1, 2, figsize=(12, 4.6), sharey=True)
-    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.13, top=0.84, wspace=0.06)
-    fig.suptitle(f"Every event ({n_ev} events in {n_ok} systems; dashed) against the selected event of each "
-                 "system (solid); mean $\\pm$ SEM over systems")
+    fig, axs = style.subplots(1, 2, WIDTH, HEIGHT, sharey=True)
+    colours = {}
     for ax, letter, dname in zip(axs, "ab", DEFINITIONS):
-        ax.text(-0.08, 1.03, letter, transform=ax.transAxes, fontweight="bold", fontsize=12)
+        style.letter(ax, letter)
         drawn = []
         for k, metric in enumerate(metrics):
             col = f"C{k}"
-            for rows, ls, mk, tag in ((sel, "-", "o", "selected"), (every, "--", "s", "every event")):
+            for rows, ls, mk in ((sel, "-", "o"), (every, "--", "s")):
                 rr = [r for r in rows if r["definition"] == dname and r["rearranger"] == 1 and r["metric"] == metric]
                 if not rr:
                     continue
+                colours[metric] = col
                 x = np.array([r["dgamma"] for r in rr], dtype=float)
                 m = np.array([r["mean"] for r in rr], dtype=float)
                 e = np.nan_to_num(np.array([r["sem"] for r in rr], dtype=float))
-                ax.plot(x, m, ls=ls, color=col, marker=mk, ms=2.5, mfc="none" if ls == "--" else col, lw=1.1,
-                        label=f"{rank_label(metric)}, {tag}")
+                ax.plot(x, m, ls=ls, color=col, marker=mk, ms=2.5, mfc="none" if ls == "--" else col, lw=1.1)
                 ax.fill_between(x, m - e, m + e, color=col, alpha=0.12, lw=0)
                 if rows is every:
                     drawn += [{**r} for r in rr]
-        ax.axhline(0.5, color="k", ls=":", lw=0.8, label="chance")
-        ax.set_title(TITLE[dname])
-        ax.set_xlabel(r"$\Delta\gamma = \gamma_r - \gamma_p$ [1]")
+        ax.axhline(0.5, color="k", ls=":", lw=0.8)
+        ax.set_title(style.DEF_LABEL[dname])
+        ax.set_xlabel(style.LABEL_DGAMMA)
         ax.ticklabel_format(axis="x", style="sci", scilimits=(-2, 2))
         if not every:
             why = ("no analysed event" if not n_ok else
                    "one event per system: set analysis.every_event: true\nto analyse every non-negligible event")
-            ax.text(0.5, 0.5, why, ha="center", va="center", transform=ax.transAxes)
+            ax.text(0.5, 0.5, style.wrapped(ax, why), ha="center", va="center", transform=ax.transAxes)
         write_csv(out_dir / f"every_event_{letter}_{dname}.csv", drawn, ALL_EVENTS_COLUMNS)
-    axs[0].set_ylabel(r"normalised rank $\langle r\rangle$ [1]")
-    axs[0].legend(fontsize=7, ncol=2, loc="lower left")
-    for ext in ("png", "pdf"):
-        fig.savefig(out_dir / f"every_event.{ext}", dpi=150)
-    plt.close(fig)
+    axs[0].set_ylabel(style.LABEL_RANK)
+    handles = [Line2D([], [], color=c, lw=1.1, label=rank_label(m)) for m, c in colours.items()]
+    handles += [Line2D([], [], color="0.3", ls="-", marker="o", ms=2.5, lw=1.1, label="selected event"),
+                Line2D([], [], color="0.3", ls="--", marker="s", ms=2.5, mfc="none", lw=1.1, label="every event"),
+                Line2D([], [], color="k", ls=":", lw=0.8, label="chance")]
+    fig.legend(handles=handles, loc="outside lower center", ncol=min(len(handles), 7))
+    style.save(fig, out_dir, "every_event")
     return out_dir / "every_event.png"

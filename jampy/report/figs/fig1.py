@@ -4,12 +4,13 @@
 the event marked; (e) a zoom on sigma_xy and PE around the event; (f, g) the best-Spearman system at
 frame t coloured by critical-mode participation and by D2min, (h, i) the same for the worst-Spearman
 system. With one analysed system (or no finite Spearman) best and worst are the same system: one row
-of snapshots, and the title says so.
+of snapshots, and the panel below it says so. Double column (:data:`style.DOUBLE_COLUMN_IN`): the
+series (a-d) on the left, the zoom (e) and the snapshots on the right; seeds, Spearman values and
+frames are the caption's (:func:`caption_facts`).
 """
 
 from __future__ import annotations
 
-import matplotlib.pyplot as plt
 import numpy as np
 
 from jampy.report.figs import select, snapshot, style
@@ -17,6 +18,7 @@ from jampy.report.figs import select, snapshot, style
 NAME = "fig1"
 SERIES_COLUMNS = ["seed", "frame", "strain"]
 ZOOM_HALF_WIDTH = 8  # frames either side of the event in panel (e)
+WIDTH, HEIGHT = style.DOUBLE_COLUMN_IN, 5.0
 
 
 # --- data -------------------------------------------------------------------
@@ -101,7 +103,7 @@ def panel_frequencies(ax, d):
     ax.set_xlabel(r"strain $\gamma$ [1]")
     style.sci_x(ax)
     _event_span(ax, d)
-    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0, frameon=False)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     return rows
 
 
@@ -122,10 +124,7 @@ def panel_zoom(ax, d, frames):
     _event_span(ax, d)
     ax.set_xlabel(r"strain $\gamma$ [1]")
     style.sci_x(ax)
-    t = d["event_frame"]
-    # no legend to cover the curves: the axis labels carry the colours, the title the markers
-    ax.set_title(f"zoom on frames {frames[0]}..{frames[-1]} around the event (t = {t}, t+1): "
-                 r"$\sigma_{xy}$ (circles, left), PE (squares, right)", fontsize=8, loc="left")
+    # no legend to cover the curves: the axis labels carry the colours, the caption the markers and frames
     return [{"seed": d["seed"], "frame": int(k), "strain": d["strain"][k], "shear_stress": d["shear_stress"][k],
              "potential_energy": d["potential_energy"][k]} for k in frames]
 
@@ -138,25 +137,37 @@ SNAPSHOTS = [  # (slug part, key in system.data, what, colour-bar label, log, cm
 ]
 
 
-def build(summary, cfg, shear_paths, out_dir, cache):
-    name = NAME
+def caption_facts(summary):
+    """What the caption of figure 1 says about the data shown: the series' system, zoom frames, snapshot rows.
+
+    Returns a dict: ``series`` (the system of panels a-e or None), ``zoom`` (its zoom frames), ``rows``
+    (``[(which, system), ...]`` of the snapshot rows, which = "best" / "worst"), ``same`` (best is worst).
+    """
     best, worst = select.best_worst(summary)
     systems = summary.get("systems", [])
     shown = best if best is not None else (systems[0] if systems else None)
     same = best is not None and best is worst
-    rows_snap = [("best", best)] if same or best is None else [("best", best), ("worst", worst)]
+    rows = [("best", best)] if same or best is None else [("best", best), ("worst", worst)]
     if best is None:
-        rows_snap = [("best", None), ("worst", None)]
-    fig = plt.figure(figsize=(16, 10.5))
-    outer = fig.add_gridspec(1, 3, width_ratios=[1.3, 0.16, 2], left=0.06, right=0.975, bottom=0.055, top=0.9,
-                             wspace=0.05)
-    left = outer[0].subgridspec(2, 1, height_ratios=[4, 1.2], hspace=0.24)
-    series = left[0].subgridspec(4, 1, hspace=0.2)
-    right = outer[2].subgridspec(2, 2, hspace=0.3, wspace=0.3)
+        rows = [("best", None), ("worst", None)]
+    zoom = zoom_frames(series_data(shown)) if shown is not None else np.zeros(0, dtype=int)
+    return {"series": shown, "zoom": zoom, "rows": rows, "same": same}
+
+
+@style.styled
+def build(summary, cfg, shear_paths, out_dir, cache):
+    name = NAME
+    facts = caption_facts(summary)
+    shown, rows_snap, same = facts["series"], facts["rows"], facts["same"]
+    best = rows_snap[0][1]
+    fig = style.figure(WIDTH, HEIGHT)
+    outer = fig.add_gridspec(1, 2, width_ratios=[1, 1.05])
+    series = outer[0].subgridspec(4, 1)
+    right = outer[1].subgridspec(3, 2, height_ratios=[1.1, 1, 1])
     axs = [fig.add_subplot(series[0])]
     for k in range(1, 4):
         axs.append(fig.add_subplot(series[k], sharex=axs[0]))
-    zax = fig.add_subplot(left[1])
+    zax = fig.add_subplot(right[0, :])
     panels = [("a_shear_stress", "shear_stress", panel_shear_stress),
               ("b_potential_energy", "potential_energy", panel_potential_energy),
               ("c_d2min_mean", "d2min_mean", panel_d2min_mean),
@@ -173,15 +184,12 @@ def build(summary, cfg, shear_paths, out_dir, cache):
         style.panel_csv(out_dir, name, "e_zoom", [], zoom_cols)
     else:
         d = series_data(shown)
-        head = f"seed {shown.seed}" + ("" if shown.ok else f" (not analysed: {shown.reason})")
-        rho = f", Spearman {shown.data['spearman']:.3f} (best)" if shown.ok else ""
-        fig.suptitle(f"Figure 1: system {head}{rho}")
         for (slug, col, fn), ax in zip(panels, axs):
             style.letter(ax, slug[0])
             rows = fn(ax, d)
             style.panel_csv(out_dir, name, slug, rows, freq_cols if col is None else [*SERIES_COLUMNS, col])
         if shown.ok:
-            axs[0].text(d["strain"][d["event_frame"]], 1.0, " event", color="C3", fontsize=8, va="top",
+            axs[0].text(d["strain"][d["event_frame"]], 1.0, " event", color="C3", va="top",
                         transform=axs[0].get_xaxis_transform())
         else:
             axs[0].text(0.5, 0.9, style.NO_EVENT, ha="center", va="top", transform=axs[0].transAxes, color="0.3",
@@ -189,29 +197,25 @@ def build(summary, cfg, shear_paths, out_dir, cache):
         for ax in axs[:3]:
             ax.tick_params(labelbottom=False)
         style.letter(zax, "e")
-        style.panel_csv(out_dir, name, "e_zoom", panel_zoom(zax, d, zoom_frames(d)), zoom_cols)
+        style.panel_csv(out_dir, name, "e_zoom", panel_zoom(zax, d, facts["zoom"]), zoom_cols)
     if len(rows_snap) == 1:  # one system: one row of snapshots, and the second row says why
-        tax = fig.add_subplot(right[1, :])
+        tax = fig.add_subplot(right[2, :])
         tax.axis("off")
-        why = ("only one system was analysed" if len(select.ok_systems(summary)) == 1
-               else "no analysed system has a finite Spearman correlation")
-        tax.text(0.5, 0.6, f"Best and worst Spearman are the same system (seed {best.seed}): {why},\n"
-                 "so one row of snapshots is shown.", ha="center", va="center", fontsize=11, color="0.25",
-                 transform=tax.transAxes)
+        tax.text(0.5, 0.6, f"best and worst Spearman: the same system\n(seed {best.seed}): one row of snapshots",
+                 ha="center", va="center", color="0.25", transform=tax.transAxes)
     letters = iter("fghi")
+    snaps = np.empty((len(rows_snap), len(SNAPSHOTS)), dtype=object)
     for i, (which, sysm) in enumerate(rows_snap):
-        for j, (part, key, what, label, log, cmap, dfn) in enumerate(SNAPSHOTS):
-            ax = fig.add_subplot(right[i, j])
+        for j, (part, key, _, label, log, cmap, dfn) in enumerate(SNAPSHOTS):
+            ax = snaps[i, j] = fig.add_subplot(right[1 + i, j])
             lt = next(letters)
             slug = f"snapshot_{which}_{part}"
             if sysm is None:
-                snapshot.snapshot(ax, lt, out_dir, name, slug, style.NO_EVENT, key, label=label,
-                                  title=f"{which} Spearman: {style.NO_EVENT}")
+                snapshot.snapshot(ax, lt, out_dir, name, slug, style.NO_EVENT, key, label=label)
                 continue
-            role = "best = worst" if same else which
-            title = (f"{role} Spearman: seed {sysm.seed}, $\\rho$ = {sysm.data['spearman']:.3f}\n"
-                     f"{what} at t = {sysm.event_frame}")
+            title = f"{'best = worst' if same else which}: seed {sysm.seed}"
             data = snapshot.snapshot_data(sysm, sysm.data[key], shear_paths, key, cache)
             snapshot.snapshot(ax, lt, out_dir, name, slug, data, key, label=label, title=title, log=log, cmap=cmap,
                               highlight=sysm.data["rearrangers"][dfn])
+    style.outer_labels(snaps)
     style.save(fig, out_dir, name)

@@ -7,6 +7,8 @@ best-Spearman system at frame t coloured by critical-mode participation, c_i(50)
 Figure S12 is (c, d) as per-system bin means, then mean +- SEM over the systems. Both use
 :data:`N_BINS` linear omega bins from 0 to the largest omega of all analysed spectra; the two
 smallest |omega^2| of a spectrum (the translations) are left out, negative omega^2 counted.
+Figure 2 is double column, (a, b) and (c, d) in two rows, the snapshots (e-g) in a third; figure S12
+double column, one row. Counts (systems, modes, negative omega^2) are the caption's and the CSVs'.
 """
 
 from __future__ import annotations
@@ -24,6 +26,8 @@ GROUPS = (("high", style.COLOR_HIGH), ("low", style.COLOR_LOW))
 DOS_COLUMNS = ["omega_lo", "omega_hi", "omega_mid", "count", "density", "n_systems", "n_modes", "n_negative"]
 POOLED_COLUMNS = ["T", "group", "omega_lo", "omega_hi", "omega_mid", "mean", "n_modes", "n_systems"]
 PER_SYSTEM_COLUMNS = ["T", "group", "omega_lo", "omega_hi", "omega_mid", "mean", "sem", "n_systems"]
+WIDTH, HEIGHT = style.DOUBLE_COLUMN_IN, 6.2
+S12_HEIGHT = 2.6
 
 
 # --- data -------------------------------------------------------------------
@@ -157,7 +161,6 @@ def panel_alpha(ax, d):
     ax.set_ylabel(r"$\alpha(\omega, T)$ " + style.UNIT_C)
     sm = plt.cm.ScalarMappable(cmap=cmap, norm=mcolors.Normalize(Ts.min(), Ts.max()))
     ax.figure.colorbar(sm, ax=ax, label=r"$T$ " + style.UNIT_TIME)
-    ax.set_title(rf"$\alpha(\omega,T)$, $T = {Ts.min()}..{Ts.max()}$", fontsize=9)
     return rows
 
 
@@ -167,15 +170,13 @@ def panel_dos(ax, d):
     ax.stairs(dens, bins, color="0.2", lw=0.8)
     ax.set_xlabel(r"$\omega$ " + style.UNIT_OMEGA)
     ax.set_ylabel(r"density of states $D(\omega)$ [$\tau$]")
-    ax.set_title(f"frame t, {style.pl(d['n_systems'], 'system')}, {d['n_modes']} modes, {len(bins) - 1} bins"
-                 + (f"\n{d['n_negative']} with $\\omega^2<0$ left out" if d["n_negative"] else ""), fontsize=9)
     mid = 0.5 * (bins[1:] + bins[:-1])
     return [{"omega_lo": bins[k], "omega_hi": bins[k + 1], "omega_mid": mid[k], "count": int(d["count"][k]),
              "density": dens[k], "n_systems": d["n_systems"], "n_modes": d["n_modes"], "n_negative": d["n_negative"]}
             for k in range(len(dens))]
 
 
-def panel_extreme(ax, d, n_extreme, n_systems):
+def panel_extreme(ax, d, n_extreme):
     """Mean |e_omega|^2 of the high (red) and low (blue) c_i(T) groups; pooled or per-system mean +- SEM."""
     bins, T = d["bins"], d["T"]
     mid = 0.5 * (bins[1:] + bins[:-1])
@@ -183,7 +184,7 @@ def panel_extreme(ax, d, n_extreme, n_systems):
     for grp in d["groups"]:
         m = grp["mean"]
         sel = np.isfinite(m) & (m > 0)
-        label = f"{n_extreme} {grp['group']}est $c_i(T={T})$"
+        label = f"{n_extreme} {grp['group']}est $c_i$"
         if d["kind"] == "pooled":
             ax.plot(mid[sel], m[sel], "o-", ms=2.5, lw=0.9, color=grp["color"], label=label)
             rows += [{"T": T, "group": grp["group"], "omega_lo": bins[j], "omega_hi": bins[j + 1], "omega_mid": mid[j],
@@ -197,9 +198,8 @@ def panel_extreme(ax, d, n_extreme, n_systems):
     ax.set_yscale("log")
     ax.set_xlabel(r"$\omega$ " + style.UNIT_OMEGA)
     ax.set_ylabel(r"mean $|e_{i,\omega}|^2$ [1]")
-    how = "pooled over modes of all systems" if d["kind"] == "pooled" else r"per-system mean $\pm$ SEM"
-    ax.set_title(f"T = {T}, frame t ({style.pl(n_systems, 'system')}),\n{how}, {len(bins) - 1} bins", fontsize=9)
-    ax.legend(fontsize=8, loc="best")
+    ax.set_title(f"$T = {T}$")
+    ax.legend(loc="best")
     return rows
 
 
@@ -218,22 +218,22 @@ def _extreme_panels(fig, axs, letters, ok, bins, t_rep, cfg, out_dir, name, kind
             style.panel_csv(out_dir, name, f"{lt}_extreme", [], cols)
             continue
         T = t_rep[q]
-        rows = panel_extreme(ax, fn(ok, bins, T), n_ext, len(ok))
+        rows = panel_extreme(ax, fn(ok, bins, T), n_ext)
         style.panel_csv(out_dir, name, f"{lt}_extreme_T{T}", rows, cols)
         drawn.append(ax)
     return drawn
 
 
+@style.styled
 def build(summary, cfg, shear_paths, out_dir, cache):
     name = "fig2"
     ok = select.ok_systems(summary)
     t_rep = select.fig2_T(select.t_report(summary, cfg))
-    fig = plt.figure(figsize=(18, 11))
-    outer = fig.add_gridspec(2, 1, left=0.045, right=0.965, bottom=0.06, top=0.9, hspace=0.28,
-                             height_ratios=[1, 1.45])
-    top = outer[0].subgridspec(1, 4, wspace=0.38)
-    bottom = outer[1].subgridspec(1, 3, wspace=0.22)
-    fig.suptitle("Figure 2: controllability weights, spectrum and extreme-controllability particles")
+    fig = style.figure(WIDTH, HEIGHT)
+    outer = fig.add_gridspec(3, 1, height_ratios=[1, 1, 1.05])
+    top = outer[0].subgridspec(1, 2)
+    middle = outer[1].subgridspec(1, 2)
+    bottom = outer[2].subgridspec(1, 3)
     ax = fig.add_subplot(top[0])
     style.letter(ax, "a")
     style.panel_csv(out_dir, name, "a_alpha", panel_alpha(ax, alpha_data(ok)), ["T", "omega", "omega2", "alpha"])
@@ -245,16 +245,15 @@ def build(summary, cfg, shear_paths, out_dir, cache):
         style.panel_csv(out_dir, name, "b_dos", [], DOS_COLUMNS)
     else:
         style.panel_csv(out_dir, name, "b_dos", panel_dos(ax, dos_data(ok, bins)), DOS_COLUMNS)
-    cax = fig.add_subplot(top[2])
-    dax = fig.add_subplot(top[3])
+    cax = fig.add_subplot(middle[0])
+    dax = fig.add_subplot(middle[1])
     style.share_ylim(_extreme_panels(fig, [cax, dax], "cd", ok, bins, t_rep, cfg, out_dir, name, "pooled"))
     best, _ = select.best_worst(summary)
-    specs = [("participation", "participation", "critical-mode participation", r"$|e_{i,C}|^2$ [1]", False,
-              style.CMAP_SEQ, None)]
-    specs += [(f"c_T{T}", f"c_T{T}", f"$c_i(T={T})$", f"$c_i(T={T})$ " + style.UNIT_C, True, style.CMAP_C, T)
-              for T in t_rep]
-    for k, (part, qty, what, label, log, cmap, T) in enumerate(specs):
-        ax = fig.add_subplot(bottom[k])
+    specs = [("participation", "participation", r"$|e_{i,C}|^2$ [1]", False, style.CMAP_SEQ, None)]
+    specs += [(f"c_T{T}", f"c_T{T}", f"$c_i(T={T})$ " + style.UNIT_C, True, style.CMAP_C, T) for T in t_rep]
+    snaps = np.empty((1, len(specs)), dtype=object)
+    for k, (part, qty, label, log, cmap, T) in enumerate(specs):
+        ax = snaps[0, k] = fig.add_subplot(bottom[k])
         lt = "efg"[k]
         if best is None:
             snapshot.snapshot(ax, lt, out_dir, name, f"snapshot_{part}", style.NO_EVENT, qty, label=label)
@@ -262,21 +261,18 @@ def build(summary, cfg, shear_paths, out_dir, cache):
         vals = best.data["participation"] if T is None else c_snapshot_values(best, T)
         data = snapshot.snapshot_data(best, vals, shear_paths, qty, cache)
         snapshot.snapshot(ax, lt, out_dir, name, f"snapshot_{part}", data, qty, label=label, log=log, cmap=cmap,
-                          title=f"seed {best.seed}, frame t = {best.event_frame}: {what}\n"
-                                "outlined: top critical-mode particles",
                           highlight=best.data["rearrangers"][0])
+    style.outer_labels(snaps)
     style.save(fig, out_dir, name)
 
 
+@style.styled
 def build_s12(summary, cfg, shear_paths, out_dir, cache):
     """Figure S12: figure 2 (c, d) as per-system bin means, mean +- SEM over systems."""
     name = "figS12"
     ok = select.ok_systems(summary)
     t_rep = select.fig2_T(select.t_report(summary, cfg))
-    fig, axs = plt.subplots(1, 2, figsize=(11, 4.8))
-    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.12, top=0.8, wspace=0.2)
-    fig.suptitle("Figure S12: figure 2 (c, d) averaged per system first: per-system bin means, then mean "
-                 r"$\pm$ SEM over the systems with modes in the bin")
+    fig, axs = style.subplots(1, 2, style.DOUBLE_COLUMN_IN, S12_HEIGHT)
     bins = omega_bins(ok) if ok else None
     style.share_ylim(_extreme_panels(fig, axs, "ab", ok, bins, t_rep, cfg, out_dir, name, "per_system"))
     style.save(fig, out_dir, name)

@@ -3,12 +3,11 @@
 Four panels: (a) T = 50 and (b) T = 10 for the top critical-mode particle, (c) T = 50 and (d) T = 10
 for the top D2min particle; each with <r_c(T)> (one hue per horizon), <r_v> and chance 0.5.
 Figures S4..S7 are the same for the rearrangers 2..5; a rearranger the analysis lacks gives a text
-panel (the figure is still written, with empty CSVs).
+panel (the figure is still written, with empty CSVs). Double column, 2 x 2; each panel carries a
+short label (definition, horizon), what the figure shows and for how many systems is its caption's.
 """
 
 from __future__ import annotations
-
-import matplotlib.pyplot as plt
 
 from jampy.io.analysis_nc import DEFINITIONS
 from jampy.pipeline.ensemble import RANKS_COLUMNS
@@ -16,6 +15,7 @@ from jampy.report.figs import ranks, select, style
 
 #: figure name -> rearranger
 NAMES = {"fig3": 1, "figS4": 2, "figS5": 3, "figS6": 4, "figS7": 5}
+WIDTH, HEIGHT = style.DOUBLE_COLUMN_IN, 4.6
 
 
 def panel_slugs(t2):
@@ -30,20 +30,16 @@ def panel_slugs(t2):
 
 
 def build_for(name, rearranger):
+    @style.styled
     def build(summary, cfg, shear_paths, out_dir, cache):
         t_rep = select.t_report(summary, cfg)
         t2 = select.fig2_T(t_rep)
         panels = panel_slugs(t2)
-        which = "" if rearranger == 1 else f" (figure 3 for the {style.ordinal(rearranger)} rearranger)"
-        head = (f"Figure {name.removeprefix('fig')}{which}: rank of the rearranging particle by $c_i(T)$ and by "
-                r"vibrality (mean $\pm$ SEM)")
         why = ranks.missing_rearranger(summary, rearranger) if rearranger > 1 else ""
         if why:
-            style.text_figure(out_dir, name, head, why, [(f"{lt}_{slug}", RANKS_COLUMNS) for lt, slug, _, _ in panels])
+            style.text_figure(out_dir, name, why, [(f"{lt}_{slug}", RANKS_COLUMNS) for lt, slug, _, _ in panels])
             return
-        fig, axs = plt.subplots(2, 2, figsize=(11, 8.6))
-        fig.subplots_adjust(left=0.075, right=0.985, bottom=0.07, top=0.9, wspace=0.16, hspace=0.3)
-        fig.suptitle(head)
+        fig, axs = style.subplots(2, 2, WIDTH, HEIGHT)
         for ax, (lt, slug, T, dname) in zip(axs.flat, panels):
             style.letter(ax, lt)
             if T is None:
@@ -53,6 +49,7 @@ def build_for(name, rearranger):
             data = ranks.curves(summary, dname, rearranger, [f"c_T{T}", "vibrality"], t_rep)
             rows = ranks.panel_rank(ax, data, f"{style.DEF_LABEL[dname]}, $T = {T}$")
             style.panel_csv(out_dir, name, f"{lt}_{slug}", rows, RANKS_COLUMNS)
+        style.outer_labels(axs)
         style.save(fig, out_dir, name)
 
     build.__name__ = f"build_{name}"

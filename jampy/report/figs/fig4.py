@@ -5,12 +5,12 @@
 (analysis.t_opt_ties) for each definition, with the search range 1..T_max drawn (dashed lines,
 both inside the y range). A dgamma where <T_opt> equals 1 or T_max, or where at least
 :data:`LIMIT_SHARE` of the systems' T_opt sit at one of them, is flagged (the search range cuts the
-estimate there). Figures S8..S11 are the same for the rearrangers 2..5.
+estimate there). Figures S8..S11 are the same for the rearrangers 2..5. Double column, 2 x 2; the
+panels are labelled by definition only, the tie rule and the ensemble are the caption's.
 """
 
 from __future__ import annotations
 
-import matplotlib.pyplot as plt
 import numpy as np
 
 from jampy.io.analysis_nc import DEFINITIONS, TIE_RULES
@@ -23,6 +23,7 @@ NAMES = {"fig4": 1, "figS8": 2, "figS9": 3, "figS10": 4, "figS11": 5}
 LIMIT_SHARE = 0.5
 LIMIT_COLUMNS = ["definition", "rearranger", "dgamma", "mean", "n_systems", "n_values", "n_at_1", "n_at_T_max",
                  "share_at_1", "share_at_T_max", "limit"]
+WIDTH, HEIGHT = style.DOUBLE_COLUMN_IN, 4.6
 
 
 # --- data -------------------------------------------------------------------
@@ -89,7 +90,7 @@ def topt_data(summary, definition, rearranger, t_max):
     flags = limit_flags(rows, per_system_topt(summary.get("systems", []), definition, rearranger), t_max)
     rule = rows[0]["tie_rule"] if rows else ""
     return {"rows": rows, "x": x, "mean": m, "sem": e, "flags": flags, "t_max": t_max, "rule": rule,
-            "label": rf"$\langle T_{{\mathrm{{opt}}}}\rangle$ ({style.n_label(rows)})", "color": style.COLOR_DEF[definition]}
+            "label": r"$\langle T_{\mathrm{opt}}\rangle$", "color": style.COLOR_DEF[definition]}
 
 
 # --- panels -----------------------------------------------------------------
@@ -100,7 +101,7 @@ def panel_topt(ax, d, title):
     tm = d["t_max"]
     if not d["rows"]:
         style.no_data(ax)
-        ax.set_title(title, fontsize=9)
+        ax.set_title(title)
         return [], []
     style.band(ax, d["x"], d["mean"], d["sem"], d["label"], d["color"])
     for y in (1, tm):
@@ -109,15 +110,14 @@ def panel_topt(ax, d, title):
     if d["flags"]:
         fx = [float(f["dgamma"]) for f in d["flags"]]
         fy = [float(f["mean"]) for f in d["flags"]]
-        ax.plot(fx, fy, "X", ms=8, mfc="none", mec=style.COLOR_FLAG, mew=1.4, ls="none", zorder=5,
-                label=f"at a limit ({len(fx)}): mean at 1 or $T_{{\\max}}$, or $\\geq$ {100 * LIMIT_SHARE:.0f} % "
-                      "of systems there")
+        ax.plot(fx, fy, "X", ms=6, mfc="none", mec=style.COLOR_FLAG, mew=1.1, ls="none", zorder=5,
+                label=f"at a limit ({len(fx)})")
     ax.set_ylim(-0.04 * tm, 1.08 * tm)
     style.sci_x(ax)
     ax.set_xlabel(style.LABEL_DGAMMA)
     ax.set_ylabel(r"$\langle T_{\mathrm{opt}}\rangle$ " + style.UNIT_TIME)
-    ax.set_title(title + (f" (ties: {d['rule']})" if d["rule"] else ""), fontsize=9)
-    ax.legend(fontsize=7, loc="best")
+    ax.set_title(title)
+    ax.legend(loc="best")
     return d["rows"], d["flags"]
 
 
@@ -131,23 +131,19 @@ def panel_slugs():
 
 
 def build_for(name, rearranger):
+    @style.styled
     def build(summary, cfg, shear_paths, out_dir, cache):
         t_rep = select.t_report(summary, cfg)
         tm = select.t_max(summary, cfg)
         rank, topt = panel_slugs()
-        which = "" if rearranger == 1 else f" (figure 4 for the {style.ordinal(rearranger)} rearranger)"
-        head = (f"Figure {name.removeprefix('fig')}{which}: rank at $T_{{\\mathrm{{opt}}}}$, vibrality rank and "
-                r"$\langle T_{\mathrm{opt}}\rangle$ (mean $\pm$ SEM)")
         why = ranks.missing_rearranger(summary, rearranger) if rearranger > 1 else ""
         if why:
             csvs = [(f"{lt}_{dname}", RANKS_COLUMNS) for lt, dname in rank]
             for lt, slug, _ in topt:
                 csvs += [(f"{lt}_{slug}", TOPT_COLUMNS), (f"{lt}_{slug}_limits", LIMIT_COLUMNS)]
-            style.text_figure(out_dir, name, head, why, csvs)
+            style.text_figure(out_dir, name, why, csvs)
             return
-        fig, axs = plt.subplots(2, 2, figsize=(11, 8.6))
-        fig.subplots_adjust(left=0.075, right=0.985, bottom=0.07, top=0.9, wspace=0.18, hspace=0.3)
-        fig.suptitle(head)
+        fig, axs = style.subplots(2, 2, WIDTH, HEIGHT)
         for ax, (lt, dname) in zip(axs[0], rank):
             style.letter(ax, lt)
             data = ranks.curves(summary, dname, rearranger, ["c_Topt", "vibrality"], t_rep)
@@ -155,10 +151,10 @@ def build_for(name, rearranger):
             style.panel_csv(out_dir, name, f"{lt}_{dname}", rows, RANKS_COLUMNS)
         for ax, (lt, slug, dname) in zip(axs[1], topt):
             style.letter(ax, lt)
-            rows, flags = panel_topt(ax, topt_data(summary, dname, rearranger, tm),
-                                     f"optimal horizon, {style.DEF_LABEL[dname]}")
+            rows, flags = panel_topt(ax, topt_data(summary, dname, rearranger, tm), style.DEF_LABEL[dname])
             style.panel_csv(out_dir, name, f"{lt}_{slug}", rows, TOPT_COLUMNS)
             style.panel_csv(out_dir, name, f"{lt}_{slug}_limits", flags, LIMIT_COLUMNS)
+        style.outer_labels(axs)
         style.save(fig, out_dir, name)
 
     build.__name__ = f"build_{name}"

@@ -1,8 +1,11 @@
-"""Figure S1: every system's stress-strain curve with its events; the initial shear-stress distribution."""
+"""Figure S1: every system's stress-strain curve with its events; the initial shear-stress distribution.
+
+Double column, two panels; the number of systems, the offset and the count of negative initial
+stresses are the caption's (:func:`caption_facts`) and the CSVs'.
+"""
 
 from __future__ import annotations
 
-import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.ticker import MaxNLocator
 
@@ -11,6 +14,7 @@ from jampy.report.figs import style
 NAME = "figS1"
 CURVE_COLUMNS = ["seed", "status", "offset", "frame", "strain", "shear_stress", "event"]
 HIST_COLUMNS = ["bin_lo", "bin_hi", "count_analysed", "count_skipped"]
+WIDTH, HEIGHT = style.DOUBLE_COLUMN_IN, 3.0
 
 
 def curves_data(systems, thr):
@@ -38,8 +42,8 @@ def panel_curves(ax, d, thr):
         if c["selected"] >= 0:
             t = c["selected"]
             ax.plot(g[t], sx[t] + off, "*", ms=9, color=col, mec="k", mew=0.5)
-        ax.annotate(f"{c['seed']}", (g[-1], sx[-1] + off), fontsize=6, xytext=(2, 0), textcoords="offset points",
-                    va="center")
+        ax.annotate(f"{c['seed']}", (g[-1], sx[-1] + off), xytext=(2, 0), textcoords="offset points",
+                    va="center", fontsize=style.MIN_FONT_PT)
         marks = {int(t): "event" for t in c["events"]}
         if c["selected"] >= 0:
             marks[c["selected"]] = "selected"
@@ -47,9 +51,7 @@ def panel_curves(ax, d, thr):
                   "shear_stress": float(sx[f]), "event": marks.get(f, "")} for f in range(len(g))]
     ax.plot([], [], "o", color="k", mfc="none", ms=3, label=f"PE drop > {thr:.2g} at $\\sigma_{{xy}}\\geq 0$")
     ax.plot([], [], "*", color="k", ms=8, label="selected event")
-    ax.legend(fontsize=7, loc="upper left")
-    ax.set_title(f"stress-strain curves of {len(d['systems'])} systems (offset {4 * d['scale']:.2g} each)",
-                 fontsize=9)
+    ax.legend(loc="upper left")
     style.sci_x(ax)
     return rows
 
@@ -68,19 +70,26 @@ def panel_initial_stress(ax, d):
     ax.stairs(c_ok + c_sk, bins, fill=True, color="0.75", label=f"skipped ({int(c_sk.sum())})")
     ax.stairs(c_ok, bins, fill=True, color="C0", label=f"analysed ({int(c_ok.sum())})")
     ax.axvline(0, color="k", lw=0.8, ls="--")
-    ax.legend(fontsize=8)
-    ax.set_title(f"initial shear stress ({d['n_negative']} of {d['n']} negative)", fontsize=9)
+    ax.legend()
     return [{"bin_lo": bins[k], "bin_hi": bins[k + 1], "count_analysed": int(c_ok[k]),
              "count_skipped": int(c_sk[k])} for k in range(len(c_ok))]
 
 
+def caption_facts(summary, cfg):
+    """What the caption says about the data: systems, the offset between curves, negative initial stresses."""
+    systems = summary.get("systems", [])
+    if not systems:
+        return {"n": 0, "offset": np.nan, "n_negative": 0}
+    d = curves_data(systems, cfg.get("analysis", {}).get("event_threshold", 1.1e-5))
+    return {"n": len(systems), "offset": 4 * d["scale"], "n_negative": initial_stress_data(systems)["n_negative"]}
+
+
+@style.styled
 def build(summary, cfg, shear_paths, out_dir, cache):
     name = NAME
     systems = summary.get("systems", [])
     thr = cfg.get("analysis", {}).get("event_threshold", 1.1e-5)
-    fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 5), gridspec_kw={"width_ratios": [1.6, 1]})
-    fig.subplots_adjust(left=0.08, right=0.97, bottom=0.12, top=0.86, wspace=0.3)
-    fig.suptitle("Figure S1: stress-strain curves with their events, and the initial shear stress")
+    fig, (ax, bx) = style.subplots(1, 2, WIDTH, HEIGHT, width_ratios=[1.6, 1])
     style.letter(ax, "a")
     style.letter(bx, "b")
     if not systems:

@@ -3,14 +3,14 @@
 (a) Distribution over the analysed systems at their selected event; (b) the same (as a fraction)
 against every non-negligible event of every system, when the analysis stores the per-event
 ``event_spearman`` series (aligned with ``event_frames``; NaN where not computed). Without it the
-panel says "all-events Spearman not in this analysis".
+panel says "all-events Spearman not in this analysis". Double column, two panels; the counts and
+means behind them are the caption's (:func:`caption_facts`) and the CSVs'.
 """
 
 from __future__ import annotations
 
 import warnings
 
-import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.ticker import MaxNLocator
 
@@ -23,6 +23,7 @@ HIST_COLUMNS = ["bin_lo", "bin_hi", "count"]
 EVENT_COLUMNS = ["seed", "frame", "strain", "spearman", "selected"]
 COMPARE_COLUMNS = ["bin_lo", "bin_hi", "count_selected", "fraction_selected", "count_all", "fraction_all"]
 COMPARE_BINS = np.linspace(-1.0, 1.0, 21)
+WIDTH, HEIGHT = style.DOUBLE_COLUMN_IN, 2.8
 
 
 # --- data -------------------------------------------------------------------
@@ -67,7 +68,7 @@ def panel_selected(ax, rows):
         warnings.simplefilter("ignore", RuntimeWarning)
         m, _, n = mean_sem(rho)
     ax.axvline(float(m), color="k", ls="--", lw=0.8, label=f"mean {float(m):.3f} (n = {int(n)})")
-    ax.legend(fontsize=8, loc="upper left")
+    ax.legend(loc="upper left")
     ax.yaxis.set_major_locator(MaxNLocator(integer=True))
     return [{"bin_lo": bins[k], "bin_hi": bins[k + 1], "count": int(cnt[k])} for k in range(len(cnt))]
 
@@ -80,7 +81,6 @@ def panel_compare(ax, sel_rows, ev_rows):
     a = np.array([r["spearman"] for r in sel_rows], dtype=float)
     a = a[np.isfinite(a)]
     b = np.array([r["spearman"] for r in ev_rows], dtype=float)
-    n_sys = len({r["seed"] for r in ev_rows if np.isfinite(r["spearman"])})
     b = b[np.isfinite(b)]
     if not len(b):
         style.no_data(ax, "all-events Spearman: no finite value")
@@ -89,12 +89,12 @@ def panel_compare(ax, sel_rows, ev_rows):
     ca, cb = np.histogram(a, bins)[0], np.histogram(b, bins)[0]
     fa = ca / max(1, len(a))
     fb = cb / len(b)
-    ax.stairs(fb, bins, fill=True, color="0.7", label=f"all events ({len(b)} in {style.pl(n_sys, 'system')})")
+    ax.stairs(fb, bins, fill=True, color="0.7", label=f"all events ({len(b)})")
     ax.stairs(fa, bins, color="C2", lw=1.8, label=f"selected events ({len(a)})")
     ax.axvline(float(np.mean(b)), color="0.3", ls=":", lw=1.0, label=f"mean of all {np.mean(b):.3f}")
     if len(a):
         ax.axvline(float(np.mean(a)), color="C2", ls="--", lw=1.0, label=f"mean of selected {np.mean(a):.3f}")
-    ax.legend(fontsize=7, loc="upper left")
+    ax.legend(loc="upper left")
     ax.set_ylabel("fraction of events [1]")
     return [{"bin_lo": bins[k], "bin_hi": bins[k + 1], "count_selected": int(ca[k]), "fraction_selected": fa[k],
              "count_all": int(cb[k]), "fraction_all": fb[k]} for k in range(len(ca))]
@@ -103,24 +103,29 @@ def panel_compare(ax, sel_rows, ev_rows):
 # --- figure -----------------------------------------------------------------
 
 
+def caption_facts(summary):
+    """The counts behind panel (b): events with a finite all-events Spearman and the systems they are in
+    (None when the analysis has no per-event series)."""
+    ev = all_event_rows(summary)
+    if ev is None:
+        return None
+    fin = [r for r in ev if np.isfinite(r["spearman"])]
+    return {"n_events": len(fin), "n_systems": len({r["seed"] for r in fin})}
+
+
+@style.styled
 def build(summary, cfg, shear_paths, out_dir, cache):
     name = NAME
-    fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4.6))
-    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.13, top=0.84, wspace=0.22)
-    frac = cfg.get("analysis", {}).get("spearman_top_fraction", 0.05)
-    fig.suptitle(f"Figure S3: Spearman correlation of $|e_{{i,C}}|^2$ and $D^2_{{\\min}}$ "
-                 f"(top {100 * frac:g} % by $D^2_{{\\min}}$)")
+    fig, (ax, bx) = style.subplots(1, 2, WIDTH, HEIGHT)
     style.letter(ax, "a")
     style.letter(bx, "b")
     sel = selected_rows(summary)
     style.panel_csv(out_dir, name, "a_spearman", sel, ["seed", "spearman"])
     style.panel_csv(out_dir, name, "a_histogram", panel_selected(ax, sel), HIST_COLUMNS)
-    ax.set_title("selected events, one per analysed system", fontsize=9)
     ax.set_ylabel("number of systems [1]")
     ev = all_event_rows(summary)
     style.panel_csv(out_dir, name, "b_event_spearman", ev or [], EVENT_COLUMNS)
     style.panel_csv(out_dir, name, "b_histogram", panel_compare(bx, sel, ev), COMPARE_COLUMNS)
-    bx.set_title("selected events against all non-negligible events", fontsize=9)
     for a in (ax, bx):
         a.set_xlabel(r"Spearman $\rho$ [1]")
         a.set_xlim(-1.05, 1.05)

@@ -1,4 +1,8 @@
-"""Rank curves <r>(dgamma) of figures 3, 4 and S4-S11: data from ranks.csv rows, one panel drawer."""
+"""Rank curves <r>(dgamma) of figures 3, 4 and S4-S11: data from ranks.csv rows, one panel drawer.
+
+The legend names the curves only; how many systems stand behind them (ranks.csv's n_systems) is the
+caption's (:func:`n_systems_text`).
+"""
 
 from __future__ import annotations
 
@@ -39,7 +43,7 @@ def curves(summary, definition, rearranger, metrics, t_rep):
         if not rows:
             continue
         x, m, e = select.curve(rows)
-        out.append({"metric": metric, "label": f"{rank_label(metric)} ({style.n_label(rows)})", "rows": rows,
+        out.append({"metric": metric, "label": rank_label(metric), "rows": rows,
                     "x": x, "mean": m, "sem": e, "style": metric_style(metric, t_rep)})
     return out
 
@@ -57,13 +61,21 @@ def panel_rank(ax, data, title, legend=True):
     else:
         ax.axhline(0.5, color="0.5", lw=0.8, ls=":", label="chance (0.5)", zorder=1)
         if legend:
-            ax.legend(fontsize=7, loc="best")
+            ax.legend(loc="best")
     ax.set_ylim(-0.02, 1.02)  # every rank panel: the same y range
     style.sci_x(ax)
     ax.set_xlabel(style.LABEL_DGAMMA)
     ax.set_ylabel(style.LABEL_RANK)
-    ax.set_title(title, fontsize=9)
+    ax.set_title(title)
     return drawn
+
+
+def n_systems_text(summary, rearranger, metrics=None):
+    """'n = 3' (or 'n = 2..3') systems behind the rank curves of a rearranger ('' without curves)."""
+    rows = select.table_rows(summary, "ranks", rearranger=rearranger)
+    if metrics is not None:
+        rows = [r for r in rows if r["metric"] in metrics]
+    return style.n_label(rows)
 
 
 def missing_rearranger(summary, rearranger):

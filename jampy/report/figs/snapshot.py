@@ -99,7 +99,7 @@ def panel_snapshot(ax, data, *, label, title="", cmap=style.CMAP_SEQ, log=False,
     if not isinstance(data, dict):
         style.no_data(ax, data)
         if title:
-            ax.set_title(title, fontsize=9)
+            ax.set_title(title)
         return []
     pos, box, diam, values = data["positions"], data["box"], data["diameters"], data["values"]
     idx, xy = periodic_copies(pos, diam, box)
@@ -137,7 +137,7 @@ def panel_snapshot(ax, data, *, label, title="", cmap=style.CMAP_SEQ, log=False,
     ax.set_xlabel(r"$x$ [$d$]")
     ax.set_ylabel(r"$y$ [$d$]")
     if title:
-        ax.set_title(title, fontsize=9)
+        ax.set_title(title)
     style.colorbar(ax, coll, label, log=log)
     wrapped = box.wrap(pos)
     rat = data["rattler"]

@@ -1,16 +1,90 @@
-"""Shared style of the figures: units, labels, colours, panel letters, saving, per-panel CSVs, bands."""
+"""Shared style of the figures: sizes, fonts, units, labels, colours, panel letters, saving, CSVs, bands.
+
+Every figure is drawn at its printed size: :data:`SINGLE_COLUMN_IN` or :data:`DOUBLE_COLUMN_IN`
+wide (never more than :data:`MAX_WIDTH_IN`), in the one style :data:`RC` (no text below
+:data:`MIN_FONT_PT`), applied by every builder through :func:`styled` (or :func:`rc`) and
+created by :func:`figure` / :func:`subplots` (constrained layout, so nothing overlaps or is
+clipped). Figures carry no titles: what a figure shows, for how many systems and which frame is
+said by its caption (report.md, rules/captions); axes carry at most a short label that tells
+panels apart ("T = 50"). Panel letters: :func:`letter`, the same everywhere.
+"""
 
 from __future__ import annotations
+
+import functools
+import textwrap
+from contextlib import contextmanager
 
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib import colors as mcolors
 from matplotlib import ticker
+from matplotlib.transforms import ScaledTranslation
 
 from jampy.pipeline.ensemble import write_csv
 
 NO_EVENT = "no system with a selected event"
-DPI = 150
+DPI = 300
+#: printed widths [in]: one journal column, two columns (a full page), and the most any figure may take
+SINGLE_COLUMN_IN = 3.4
+DOUBLE_COLUMN_IN = 7.0
+MAX_WIDTH_IN = 7.5
+#: the smallest font of any text in a figure at its printed size [pt] (tick labels, legends)
+MIN_FONT_PT = 7.0
+#: axis labels, short axes labels, in-axes text
+FONT_PT = 8.0
+#: panel letters (bold lowercase)
+LETTER_PT = 9.0
+#: where a panel letter sits: this far left of and above the axes' top-left corner [in]
+LETTER_OFFSET_IN = (0.06, 0.04)
+#: the most labelled ticks of a log colour bar (at its printed height they would touch)
+MAX_COLORBAR_TICKS = 5
+#: the one matplotlib style of every figure
+RC = {
+    "font.size": FONT_PT, "axes.labelsize": FONT_PT, "axes.titlesize": FONT_PT, "figure.titlesize": FONT_PT,
+    "xtick.labelsize": MIN_FONT_PT, "ytick.labelsize": MIN_FONT_PT, "legend.fontsize": MIN_FONT_PT,
+    "legend.title_fontsize": MIN_FONT_PT, "figure.labelsize": FONT_PT,
+    "axes.linewidth": 0.6, "xtick.major.width": 0.6, "ytick.major.width": 0.6, "xtick.minor.width": 0.4,
+    "ytick.minor.width": 0.4, "xtick.major.size": 2.5, "ytick.major.size": 2.5, "xtick.minor.size": 1.5,
+    "ytick.minor.size": 1.5, "lines.linewidth": 1.0, "lines.markersize": 3.0, "axes.titlepad": 3.0,
+    "axes.labelpad": 2.0, "legend.frameon": False, "legend.handlelength": 1.6, "legend.borderaxespad": 0.3,
+    "legend.labelspacing": 0.3, "legend.handletextpad": 0.4, "legend.columnspacing": 1.0,
+    "axes.formatter.use_mathtext": True, "figure.dpi": 100, "savefig.dpi": DPI, "pdf.compression": 6,
+    "figure.constrained_layout.h_pad": 0.03, "figure.constrained_layout.w_pad": 0.03,
+    "figure.constrained_layout.hspace": 0.03, "figure.constrained_layout.wspace": 0.03,
+}
+
+
+@contextmanager
+def rc():
+    """The figures' matplotlib style (:data:`RC`) for the ``with`` block."""
+    with plt.rc_context(RC):
+        yield
+
+
+def styled(fn):
+    """Decorator: run a figure builder in the figures' style (:func:`rc`)."""
+
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        with rc():
+            return fn(*args, **kwargs)
+
+    return wrapper
+
+
+def figure(width, height):
+    """A new figure ``width`` x ``height`` inches (``width`` at most :data:`MAX_WIDTH_IN`), constrained layout."""
+    if not 0 < width <= MAX_WIDTH_IN:
+        raise ValueError(f"a figure {width} in wide: the journal widths are {SINGLE_COLUMN_IN} and "
+                         f"{DOUBLE_COLUMN_IN} in, at most {MAX_WIDTH_IN} in")
+    return plt.figure(figsize=(width, height), layout="constrained")
+
+
+def subplots(nrows, ncols, width, height, **kw):
+    """:func:`figure` with an ``nrows`` x ``ncols`` grid of axes (``kw`` as for ``Figure.subplots``)."""
+    fig = figure(width, height)
+    return fig, fig.subplots(nrows, ncols, **kw)
 DEF_LABEL = {"critical_mode": "top critical-mode particle", "d2min": r"top $D^2_{\min}$ particle"}
 UNIT_STRESS = r"[$\varepsilon/d^2$]"
 UNIT_ENERGY = r"[$\varepsilon$]"
@@ -43,32 +117,41 @@ def ordinal(r):
     return {1: "1st", 2: "2nd", 3: "3rd"}.get(int(r), f"{int(r)}th")
 
 
+def wrapped(ax, msg):
+    """``msg`` with its lines wrapped to the width of ``ax`` (at :data:`FONT_PT`)."""
+    width_in = ax.get_position().width * ax.figure.get_figwidth()
+    n = max(16, int(width_in * 72 / (0.6 * FONT_PT)))  # characters that fit the panel
+    return "\n".join(textwrap.fill(line, n) for line in str(msg).splitlines())
+
+
 def no_data(ax, msg=NO_EVENT):
-    """A text panel in place of a plot."""
-    ax.text(0.5, 0.5, msg, ha="center", va="center", transform=ax.transAxes, fontsize=10, color="0.3", wrap=True)
+    """A text panel in place of a plot (the message wrapped to the panel's width)."""
+    ax.text(0.5, 0.5, wrapped(ax, msg), ha="center", va="center", transform=ax.transAxes, color="0.3")
     ax.set_xticks([])
     ax.set_yticks([])
 
 
 def letter(ax, text):
-    """The panel letter, bold, above the top-left corner."""
-    ax.text(-0.02, 1.02, f"({text})", transform=ax.transAxes, ha="right", va="bottom", fontweight="bold")
+    """The panel letter: bold lowercase, :data:`LETTER_PT`, :data:`LETTER_OFFSET_IN` off the top-left corner."""
+    dx, dy = LETTER_OFFSET_IN
+    tr = ax.transAxes + ScaledTranslation(-dx, dy, ax.figure.dpi_scale_trans)
+    ax.text(0.0, 1.0, text.lower(), transform=tr, ha="right", va="bottom", fontsize=LETTER_PT, fontweight="bold")
 
 
 def save(fig, out_dir, name):
+    """``NAME.png`` (:data:`DPI`) and ``NAME.pdf`` at the figure's own size, then close it."""
     fig.savefig(out_dir / f"{name}.png", dpi=DPI)
     fig.savefig(out_dir / f"{name}.pdf")
     plt.close(fig)
 
 
-def text_figure(out_dir, name, head, why, empty_csvs):
+def text_figure(out_dir, name, why, empty_csvs, width=SINGLE_COLUMN_IN):
     """A figure that can only say why it has no data (one text panel), with its panels' CSVs written empty.
 
-    ``empty_csvs``: ``[(panel, columns), ...]`` as for :func:`panel_csv`.
+    ``empty_csvs``: ``[(panel, columns), ...]`` as for :func:`panel_csv`. What the figure would
+    show is its caption's.
     """
-    fig, ax = plt.subplots(figsize=(11, 3.2))
-    fig.subplots_adjust(left=0.05, right=0.95, bottom=0.08, top=0.82)
-    fig.suptitle(head, fontsize=9)
+    fig, ax = subplots(1, 1, width, 1.4)
     letter(ax, "a")
     no_data(ax, why)
     for panel, columns in empty_csvs:
@@ -132,15 +215,28 @@ def log_ticks(vmin, vmax, n=5):
 
 
 def colorbar(ax, mappable, label, log=False):
-    """A colour bar next to ``ax``; log scales get at least three labelled ticks."""
-    cb = ax.figure.colorbar(mappable, ax=ax, shrink=0.85, label=label)
+    """A colour bar right of ``ax``, as tall as the drawn axes (equal-aspect ones too); log scales get at least
+    three labelled ticks."""
+    cb = ax.figure.colorbar(mappable, cax=ax.inset_axes([1.04, 0.0, 0.06, 1.0]), label=label)
     norm = mappable.norm
     if log and isinstance(norm, mcolors.LogNorm) and norm.vmin is not None:
         t = log_ticks(norm.vmin, norm.vmax)
+        if len(t) > MAX_COLORBAR_TICKS:  # 1, 2, 5 x decades over a wide range: every other one
+            t = t[::2]
         cb.set_ticks(t)
         cb.set_ticklabels([f"{v:.2g}" for v in t])
         cb.ax.yaxis.set_minor_locator(ticker.NullLocator())
     return cb
+
+
+def outer_labels(axs):
+    """In a grid of panels of the same axes (2-D array), x labels on the bottom row and y labels on the first
+    column only (tick labels stay on every panel)."""
+    axs = np.asarray(axs)
+    for ax in axs[:-1].flat:
+        ax.set_xlabel("")
+    for ax in axs[:, 1:].flat:
+        ax.set_ylabel("")
 
 
 def share_ylim(axes):
