@@ -31,6 +31,14 @@ if CFG["records"]["enabled"]:
 else:
     RECORDED = []
 TO_COMPUTE = [s for s in SEEDS if s not in RECORDED]
+# records.enabled: a jammed packing kept in records.dir (seed<K>.packing.tar.gz) stands in for the compression
+# of a seed whose jammed.data is not here (rule unpack); the others' packings are written after their jam
+if CFG["records"]["enabled"]:
+    PACKED = [s for s in TO_COMPUTE if jrecord.packing_path(CFG, s).exists()]
+    UNPACK = [s for s in PACKED if not os.path.exists(f"{RES}/seed{s}/jammed.data")]
+    TO_PACK = [s for s in TO_COMPUTE if s not in PACKED]
+else:
+    UNPACK, TO_PACK = [], []
 # the league table needs every system's shear.nc, which a record does not keep: a records run leaves it out
 LEAGUE = CFG["analysis"]["league"]["enabled"] and not CFG["records"]["enabled"]
 if CFG["analysis"]["league"]["enabled"] and CFG["records"]["enabled"]:
@@ -58,6 +66,8 @@ rule all:
         SYSTEM_FILES,
         # records.enabled: each sheared system's simulation record, written before its analysis
         [f"{CFG['records']['dir']}/seed{s}.simulation.nc" for s in TO_COMPUTE] if CFG["records"]["enabled"] else [],
+        # ... and its jammed packing, written right after the compression
+        [str(jrecord.packing_path(CFG, s)) for s in TO_PACK],
         f"{RES}/report/report.md",
         [f"{RES}/league/league.md"] if LEAGUE else [],
         expand(f"{RES}/seed{{seed}}/league.nc", seed=TO_COMPUTE) if LEAGUE else [],

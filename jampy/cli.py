@@ -300,6 +300,26 @@ def cmd_record(args):
                     benchmarks={k: v.split(",") for k, v in bench.items()}, log=job_logger(log, "record"))
 
 
+def cmd_pack(args):
+    from jampy import __version__
+    from jampy.io import packing
+
+    cfg = _load_cfg(args)
+    run_dir = Path(args.run_dir)
+    _out(args, *[run_dir / m for m in packing.members(args.seed)])
+    packing.write(args.out, run_dir, args.seed, {"config_hash": jconfig.simulation_hash(cfg), "run_name":
+                                                 cfg["run_name"], "jampy_version": __version__})
+    print(f"jampy pack: wrote {args.out} (seed {args.seed})")
+
+
+def cmd_unpack(args):
+    from jampy.io import packing
+
+    cfg = _load_cfg(args)
+    written = packing.extract(args.archive, args.run_dir, seed=args.seed, simulation_hash=jconfig.simulation_hash(cfg))
+    print(f"jampy unpack: {args.archive} -> " + ", ".join(str(w) for w in written))
+
+
 def cmd_records(args):
     from jampy.pipeline.record import format_records, record_files, summarise_records
 
@@ -508,6 +528,22 @@ def add_analysis_subcommands(sub):
     q.add_argument("--out", required=True, help="record written (netCDF4)")
     q.add_argument("--log", help="progress log, appended (default: stderr)")
     q.set_defaults(func=cmd_record)
+
+    q = sub.add_parser("pack", help="a jammed packing kept for later (records.dir/seed<K>.packing.tar.gz): "
+                       "jammed.data, compress.tsv and their benchmarks, to go on without the compression")
+    cfg_args(q)
+    q.add_argument("--seed", type=int, required=True, help="the system's seed")
+    q.add_argument("--run-dir", required=True, help="the run's folder (results/<run_name>)")
+    q.add_argument("--out", required=True, help="archive written (.tar.gz)")
+    q.set_defaults(func=cmd_pack)
+
+    q = sub.add_parser("unpack", help="restore a packing archive into the run's folder (checked: seed, "
+                       "simulation configuration, SHA-256 of every file; never over an existing file)")
+    cfg_args(q)
+    q.add_argument("--seed", type=int, required=True, help="the system's seed")
+    q.add_argument("--archive", required=True, help="records.dir/seed<K>.packing.tar.gz")
+    q.add_argument("--run-dir", required=True, help="the run's folder (results/<run_name>)")
+    q.set_defaults(func=cmd_unpack)
 
     q = sub.add_parser("records", help="event and packing statistics of a folder of records (REPRODUCTION.md)")
     q.add_argument("dir", nargs="?", default="reproduction", help="folder of seed<K>.nc records (default reproduction)")

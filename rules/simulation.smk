@@ -83,6 +83,63 @@ rule jam:
         "--lammps-log {log.lammps} --log {log.main} --ranks {threads}"
 
 
+if TO_PACK:
+
+    rule pack:
+        """The jammed packing of a system kept for later (records.dir/seed<K>.packing.tar.gz, meant to be
+        committed): another machine goes on from it without the compression (rule unpack)."""
+        input:
+            data=rules.jam.output.data,
+            record=rules.jam.output.record,
+        output:
+            f"{CFG['records']['dir']}/seed{{seed}}.packing.tar.gz",
+        wildcard_constraints:
+            # only seeds without a kept packing: an existing one is an input, never remade
+            seed="|".join(str(s) for s in TO_PACK),
+        params:
+            cfg=cfg_json(SIM_KEYS),
+        log:
+            f"{RES}/logs/pack/seed{{seed}}.log",
+        benchmark:
+            f"{RES}/benchmarks/pack/seed{{seed}}.tsv"
+        priority: 40
+        threads: 1
+        conda:
+            CONDA_ENV
+        shell:
+            "jampy pack --config-json {params.cfg} --seed {wildcards.seed} --run-dir {RES} --out {output} "
+            "> {log} 2>&1"
+
+
+if UNPACK:
+
+    rule unpack:
+        """A kept jammed packing (records.dir/seed<K>.packing.tar.gz) instead of the compression: jammed.data,
+        compress.tsv and the compression's benchmarks, checked against this run's configuration."""
+        input:
+            archive=f"{CFG['records']['dir']}/seed{{seed}}.packing.tar.gz",
+        output:
+            data=f"{RES}/seed{{seed}}/jammed.data",
+            record=f"{RES}/seed{{seed}}/compress.tsv",
+        wildcard_constraints:
+            seed="|".join(str(s) for s in UNPACK),
+        params:
+            cfg=cfg_json(SIM_KEYS),
+        log:
+            f"{RES}/logs/unpack/seed{{seed}}.log",
+        benchmark:
+            f"{RES}/benchmarks/unpack/seed{{seed}}.tsv"
+        priority: 30
+        threads: 1
+        conda:
+            CONDA_ENV
+        shell:
+            "jampy unpack --config-json {params.cfg} --seed {wildcards.seed} --archive {input.archive} "
+            "--run-dir {RES} > {log} 2>&1"
+
+    ruleorder: unpack > jam
+
+
 rule shear:
     """AQS simple shear to gamma_final with FIRE after each step (shear.lmp); dump -> shear.nc."""
     input:

@@ -119,6 +119,8 @@ def test_tiny_ensemble_through_slurm_matches_the_local_run(tiny_run, tmp_path):
         out = (tmp_path / "snakemake.log").read_text()
         assert rc == 0, out[-4000:]
         jobs = cluster.jobs()
+    # the cluster left nothing behind: its folder (conf, state, spool, logs, munge key and socket) is gone
+    assert not cluster.dir.exists()
 
     res = work / "results/tiny"
     # the cancelled job is in the controller's list, and its rule ran again

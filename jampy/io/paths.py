@@ -86,6 +86,10 @@ def atomic(out):
     fd, tmp = tempfile.mkstemp(dir=out.parent, prefix=f".{out.stem}.", suffix=f".part{out.suffix}")
     os.close(fd)
     tmp = Path(tmp)
+    # mkstemp makes the file private (0600); the result gets the mode of any new file (0666 less the umask)
+    umask = os.umask(0)
+    os.umask(umask)
+    tmp.chmod(0o666 & ~umask)
     try:
         yield tmp
         os.replace(tmp, out)

@@ -33,6 +33,11 @@ def record_path(cfg: dict, seed: int, stage: str = "analysis") -> Path:
                                           f"seed{int(seed)}.simulation.nc")
 
 
+def packing_path(cfg: dict, seed: int) -> Path:
+    """Where the jammed packing of ``seed`` is kept (:mod:`jampy.io.packing`): ``<records.dir>/seed<K>.packing.tar.gz``."""
+    return Path(cfg["records"]["dir"]) / f"seed{int(seed)}.packing.tar.gz"
+
+
 def record_files(folder) -> list[Path]:
     """The records of a folder, one per seed: the analysed one where it exists, else the simulation one."""
     import re

@@ -1,0 +1,106 @@
+"""Kept jammed packings (jampy.io.packing; rules pack and unpack): a later machine goes on without
+the compression, and its shear is the one the compressed packing gives.
+
+Oracle: the tiny run itself. The shear of a packing restored from its archive must equal, byte
+for byte, the shear the tiny run did right after its own compression.
+"""
+
+from __future__ import annotations
+
+import copy
+import filecmp
+import io
+import json
+import subprocess
+import tarfile
+
+import pytest
+import yaml
+
+from jampy import config as jconfig
+from jampy.io import packing
+
+
+def _cfg(tiny_run, records_dir):
+    cfg = copy.deepcopy(tiny_run)
+    cfg["records"] = {**cfg["records"], "enabled": True, "dir": str(records_dir)}
+    return cfg
+
+
+def _pack(cfg, seed, out):
+    from _tiny import TINY
+
+    return packing.write(out, TINY, seed, {"config_hash": jconfig.simulation_hash(cfg)})
+
+
+def test_archive_is_reproducible_and_checked(tiny_run, tmp_path):
+    from _tiny import TINY
+
+    cfg = _cfg(tiny_run, tmp_path)
+    a, b = _pack(cfg, 1, tmp_path / "a.tar.gz"), _pack(cfg, 1, tmp_path / "b.tar.gz")
+    assert a.read_bytes() == b.read_bytes()  # no timestamps, owners or order in the bytes
+    ident, data = packing.read(a)
+    assert ident["seed"] == 1 and set(data) == set(packing.members(1))
+    assert data["seed1/jammed.data"] == (TINY / "seed1/jammed.data").read_bytes()
+
+    # restored files equal the originals; an existing jammed.data is not overwritten
+    run = tmp_path / "run"
+    written = packing.extract(a, run, seed=1, simulation_hash=jconfig.simulation_hash(cfg))
+    assert len(written) == 4
+    for name in packing.members(1):
+        assert filecmp.cmp(run / name, TINY / name, shallow=False), name
+    with pytest.raises(packing.PackingError, match="exists; it is not overwritten"):
+        packing.extract(a, run, seed=1, simulation_hash=jconfig.simulation_hash(cfg))
+
+    # another seed's or another configuration's packing is refused, naming the archive
+    with pytest.raises(packing.PackingError, match="packing of seed 1, not 2"):
+        packing.extract(a, tmp_path / "r2", seed=2, simulation_hash=jconfig.simulation_hash(cfg))
+    with pytest.raises(packing.PackingError, match="simulation configuration"):
+        packing.extract(a, tmp_path / "r3", seed=1, simulation_hash="0" * 16)
+
+    # a damaged member is found by its SHA-256
+    with tarfile.open(a) as tar:
+        members = {m.name: tar.extractfile(m).read() for m in tar.getmembers()}
+    members["seed1/jammed.data"] = members["seed1/jammed.data"].replace(b"Atoms", b"Atomz", 1)
+    bad = tmp_path / "bad.tar.gz"
+    with tarfile.open(bad, "w:gz") as tar:
+        for name, blob in members.items():
+            info = tarfile.TarInfo(name)
+            info.size = len(blob)
+            tar.addfile(info, io.BytesIO(blob))
+    with pytest.raises(packing.PackingError, match="damaged"):
+        packing.read(bad)
+    assert json.loads(members["identity.json"])["sha256"]["seed1/jammed.data"]
+
+
+def test_workflow_shears_a_kept_packing_without_compressing(tiny_run, tmp_path):
+    """A records run whose records.dir holds seed 1's packing: the DAG unpacks it instead of running
+    prepare and jam, and the shear equals the tiny run's byte for byte; seed 2, without a packing, is
+    compressed and then packed."""
+    from _tiny import ROOT, TINY, snakemake
+
+    rec_dir = tmp_path / "records"
+    cfg = _cfg(tiny_run, rec_dir)
+    _pack(cfg, 1, rec_dir / "seed1.packing.tar.gz")
+    over = tmp_path / "records.yaml"
+    over.write_text(yaml.safe_dump({"records": {"enabled": True, "dir": str(rec_dir)},
+                                    "analysis": {"league": {"enabled": False}}}))
+    work = tmp_path / "work"
+    base = ["--cores", "2", "--nolock", "--notemp", "--configfile", ROOT / "tests/config/tiny.yaml", over]
+    dry = subprocess.run(snakemake("-n", *base, workdir=work), cwd=ROOT, capture_output=True, text=True)
+    assert dry.returncode == 0, dry.stdout[-3000:] + dry.stderr[-3000:]
+    jobs = [line.split()[1].rstrip(":") for line in dry.stdout.splitlines() if line.startswith("rule ")]
+    assert "unpack" in jobs and jobs.count("jam") == len(jconfig.seeds(cfg)) - 1, dry.stdout[-3000:]
+    assert jobs.count("pack") == len(jconfig.seeds(cfg)) - 1
+
+    targets = [f"results/tiny/seed{s}/shear.nc" for s in (1, 2)] + [str(rec_dir / "seed2.packing.tar.gz")]
+    r = subprocess.run(snakemake(*targets, *base, workdir=work), cwd=ROOT, capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    new = work / "results/tiny"
+    assert not (new / "seed1/initial.data").exists()  # seed 1 was never prepared nor compressed
+    for s in (1, 2):
+        for name in ("jammed.data", "compress.tsv", "shear.dump", "shear.tsv"):
+            assert filecmp.cmp(new / f"seed{s}" / name, TINY / f"seed{s}" / name, shallow=False), (s, name)
+    # seed 2's packing, written by the workflow, holds its compression
+    _, data = packing.read(rec_dir / "seed2.packing.tar.gz")
+    assert data["seed2/jammed.data"] == (TINY / "seed2/jammed.data").read_bytes()
