@@ -10,6 +10,8 @@ holds no TeX.
 
 from __future__ import annotations
 
+import contextlib
+
 import csv
 import re
 from pathlib import Path
@@ -225,9 +227,25 @@ def synthetic(tmp_path_factory):
     out.mkdir()
     summary = synthetic_summary(out, systems)
     (out / "fig1_z_stale.csv").write_text("x\n1\n")  # an earlier layout's panel: make_all removes it
-    names = figures.make_all(summary, CFG, shear, out, strict=True)
+    with capture_saves() as built:  # kept for the layout tests (built_figures), which need not render them again
+        names = figures.make_all(summary, CFG, shear, out, strict=True)
+    SYNTHETIC_FIGURES[:] = built
     report.write_report(summary, CFG, names, out)
     return out, names, summary
+
+
+#: the Figure objects the synthetic ensemble's report saved (filled by the ``synthetic`` fixture)
+SYNTHETIC_FIGURES: list = []
+
+
+@contextlib.contextmanager
+def capture_saves():
+    """Collect (name, Figure) of every figure ``style.save`` writes inside the block."""
+    built = []
+    save = style.save
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(style, "save", lambda fig, out_dir, name: (built.append((name, fig)), save(fig, out_dir, name)))
+        yield built
 
 
 def test_synthetic_files(synthetic):
@@ -461,7 +479,10 @@ def test_one_system_one_snapshot_row_and_missing_rearrangers(tmp_path):
     summary = synthetic_summary(out, systems)
     for stale in ("fig1_h_snapshot_worst_participation.csv", "fig1_i_snapshot_worst_d2min.csv"):
         (out / stale).write_text("seed\n")
-    names = figures.make_all(summary, CFG, shear, out, strict=True)
+    with capture_saves() as built:
+        names = figures.make_all(summary, CFG, shear, out, strict=True)
+    check_page_layout(built)  # the text panels of the missing rearrangers too
+    check_fonts(built)
     check_outputs(out, names)
     best, worst = figures.best_worst(summary)
     assert best is worst and best.seed == 8
@@ -488,7 +509,10 @@ def test_no_event_and_no_system(tmp_path):
         out = tmp_path / label
         out.mkdir()
         summary = synthetic_summary(out, systems)
-        names = figures.make_all(summary, CFG, {}, out, strict=True)
+        with capture_saves() as built:
+            names = figures.make_all(summary, CFG, {}, out, strict=True)
+        check_page_layout(built)  # the "no data" panels too
+        check_fonts(built)
         check_outputs(out, names)
         report.write_report(summary, CFG, names, out)
         text = (out / "report.md").read_text()
@@ -564,26 +588,23 @@ def synthetic_league_result(rng, n_grid=6):
 
 @pytest.fixture(scope="module")
 def built_figures(synthetic, tmp_path_factory, request):
-    """Every figure builder's Figure objects (style.save captured): the synthetic ensemble, one system with two
-    rearrangers (text figures), no system at all, the every-event and league figures, a placeholder."""
+    """Every figure builder's Figure objects (style.save captured): the synthetic ensemble, the every-event and
+    league figures (with and without data), a placeholder."""
     from jampy.report.figs import every_event, league as league_figure
 
-    built = []
+    out, _, summary = synthetic
+    built = list(SYNTHETIC_FIGURES)  # the synthetic ensemble's figures, as its report saved them
+    assert built
     mp = pytest.MonkeyPatch()
     request.addfinalizer(mp.undo)
     save = style.save
     mp.setattr(style, "save", lambda fig, out_dir, name: (built.append((name, fig)), save(fig, out_dir, name)))
-    out, _, summary = synthetic
     base = tmp_path_factory.mktemp("layout")
-    shear = {s: out.parent / f"shear{s}.nc" for s in (1, 2)}
-    figures.make_all(summary, CFG, shear, base / "synthetic", strict=True)
+    (base / "synthetic").mkdir()
     rng = np.random.default_rng(5)
-    one = [synthetic_system(8, 30, 40, True, rng, n_r=2), synthetic_system(9, 30, 40, False, rng, n_r=2)]
-    (base / "one").mkdir()
-    figures.make_all(synthetic_summary(base / "one", one), CFG, {}, base / "one", strict=True)
+    # (the one-system and no-system reports check their own figures' layout: the tests below)
     (base / "empty").mkdir()
     empty = synthetic_summary(base / "empty", [])
-    figures.make_all(empty, CFG, {}, base / "empty", strict=True)
     every = dict(summary, ranks_all_events=[{**r, "n_events": 2} for r in summary["ranks"]  # the metrics it has
                                             if r["metric"] != "c_Topt_heldout"],
                  stats={**summary["stats"], "events_analysed": 9})
@@ -598,8 +619,12 @@ def built_figures(synthetic, tmp_path_factory, request):
 
 def test_every_figure_at_a_journal_width_without_suptitle(built_figures):
     """3.4 in (one column) or 7 in (two columns), never wider than 7.5 in; no figure title."""
-    assert len(built_figures) >= 3 * len(figures.FIGURES)
-    for name, fig in built_figures:
+    assert len(built_figures) >= len(figures.FIGURES) + 4
+    check_page_layout(built_figures)
+
+
+def check_page_layout(built):
+    for name, fig in built:
         w, _ = fig.get_size_inches()
         assert w <= style.MAX_WIDTH_IN + WIDTH_TOLERANCE_IN, (name, w)
         assert journal_width(w), (name, w)
@@ -612,11 +637,15 @@ def test_every_figure_at_a_journal_width_without_suptitle(built_figures):
 
 def test_every_text_at_least_the_minimum_font_and_one_kind_of_panel_letter(built_figures):
     """Tick labels, legends, annotations, colour-bar labels, panel letters, text panels: >= style.MIN_FONT_PT."""
+    assert style.MIN_FONT_PT >= 7
+    check_fonts(built_figures)
+
+
+def check_fonts(built):
     import matplotlib.text
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-    assert style.MIN_FONT_PT >= 7
-    for name, fig in built_figures:
+    for name, fig in built:
         FigureCanvasAgg(fig).draw()  # tick labels and offsets get their text when drawn
         texts = [t for t in fig.findobj(matplotlib.text.Text) if t.get_visible() and t.get_text().strip()]
         assert texts, name
