@@ -67,7 +67,7 @@ rule all:
         # records.enabled: each sheared system's simulation record, written before its analysis
         [f"{CFG['records']['dir']}/seed{s}.simulation.nc" for s in TO_COMPUTE] if CFG["records"]["enabled"] else [],
         # ... and its jammed packing, written right after the compression
-        [str(jrecord.packing_path(CFG, s)) for s in TO_PACK],
+        expand(PACKING_FILE, seed=TO_PACK),
         f"{RES}/report/report.md",
         [f"{RES}/league/league.md"] if LEAGUE else [],
         expand(f"{RES}/seed{{seed}}/league.nc", seed=TO_COMPUTE) if LEAGUE else [],

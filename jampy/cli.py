@@ -529,20 +529,21 @@ def add_analysis_subcommands(sub):
     q.add_argument("--log", help="progress log, appended (default: stderr)")
     q.set_defaults(func=cmd_record)
 
+    def packing_args(q):
+        cfg_args(q)
+        q.add_argument("--seed", type=int, required=True, help="the system's seed")
+        q.add_argument("--run-dir", required=True, help="the run's folder (results/<run_name>)")
+
     q = sub.add_parser("pack", help="a jammed packing kept for later (records.dir/seed<K>.packing.tar.gz): "
                        "jammed.data, compress.tsv and their benchmarks, to go on without the compression")
-    cfg_args(q)
-    q.add_argument("--seed", type=int, required=True, help="the system's seed")
-    q.add_argument("--run-dir", required=True, help="the run's folder (results/<run_name>)")
+    packing_args(q)
     q.add_argument("--out", required=True, help="archive written (.tar.gz)")
     q.set_defaults(func=cmd_pack)
 
     q = sub.add_parser("unpack", help="restore a packing archive into the run's folder (checked: seed, "
                        "simulation configuration, SHA-256 of every file; never over an existing file)")
-    cfg_args(q)
-    q.add_argument("--seed", type=int, required=True, help="the system's seed")
+    packing_args(q)
     q.add_argument("--archive", required=True, help="records.dir/seed<K>.packing.tar.gz")
-    q.add_argument("--run-dir", required=True, help="the run's folder (results/<run_name>)")
     q.set_defaults(func=cmd_unpack)
 
     q = sub.add_parser("records", help="event and packing statistics of a folder of records (REPRODUCTION.md)")

@@ -83,6 +83,10 @@ rule jam:
         "--lammps-log {log.lammps} --log {log.main} --ranks {threads}"
 
 
+# a system's kept jammed packing (jampy.io.packing; jampy.pipeline.record.packing_path)
+PACKING_FILE = f"{CFG['records']['dir']}/seed{{seed}}.packing.tar.gz"
+
+
 if TO_PACK:
 
     rule pack:
@@ -92,7 +96,7 @@ if TO_PACK:
             data=rules.jam.output.data,
             record=rules.jam.output.record,
         output:
-            f"{CFG['records']['dir']}/seed{{seed}}.packing.tar.gz",
+            PACKING_FILE,
         wildcard_constraints:
             # only seeds without a kept packing: an existing one is an input, never remade
             seed="|".join(str(s) for s in TO_PACK),
@@ -117,7 +121,7 @@ if UNPACK:
         """A kept jammed packing (records.dir/seed<K>.packing.tar.gz) instead of the compression: jammed.data,
         compress.tsv and the compression's benchmarks, checked against this run's configuration."""
         input:
-            archive=f"{CFG['records']['dir']}/seed{{seed}}.packing.tar.gz",
+            archive=PACKING_FILE,
         output:
             data=f"{RES}/seed{{seed}}/jammed.data",
             record=f"{RES}/seed{{seed}}/compress.tsv",

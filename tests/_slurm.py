@@ -37,8 +37,7 @@ MIN_JOB_AGE_S = 3600
 
 def missing_programs() -> list[str]:
     """The programs of :data:`PROGRAMS` that are not on ``PATH`` (or in /usr/sbin)."""
-    path = os.environ.get("PATH", "") + os.pathsep + "/usr/sbin"
-    return [p for p in PROGRAMS if shutil.which(p, path=path) is None]
+    return [p for p in PROGRAMS if _which(p) is None]
 
 
 def install_hint() -> str:
@@ -46,7 +45,8 @@ def install_hint() -> str:
     return f"apt-get install {pkgs}"
 
 
-def _which(prog: str) -> str:
+def _which(prog: str) -> str | None:
+    """``prog`` on PATH, or in /usr/sbin (where Debian puts the daemons)."""
     return shutil.which(prog, path=os.environ.get("PATH", "") + os.pathsep + "/usr/sbin")
 
 

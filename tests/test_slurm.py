@@ -23,7 +23,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from _slurm import LocalSlurm, install_hint, missing_programs
+from _slurm import PARTITION, LocalSlurm, install_hint, missing_programs
 from _tiny import ROOT, snakemake
 
 #: the test is opt-in: set this variable to 1
@@ -52,7 +52,7 @@ def site_profile(folder: Path) -> Path:
     """profiles/slurm with the site keys of the test cluster: its partition, no account, squeue for status
     (no accounting database), short waits (one machine, no shared file system latency)."""
     prof = yaml.safe_load((ROOT / "profiles/slurm/config.yaml").read_text())
-    prof["default-resources"]["slurm_partition"] = "test"
+    prof["default-resources"]["slurm_partition"] = PARTITION
     prof["default-resources"].pop("slurm_account", None)
     prof.update({
         "slurm-no-account": True,
