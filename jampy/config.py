@@ -8,6 +8,7 @@ Errors name the key (dotted path) and say what is wrong.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import hashlib
 import json
 import math
@@ -227,6 +228,75 @@ def validate(cfg: dict, ensemble: bool = False) -> dict:
     if msgs:
         raise ConfigError("invalid configuration:\n  " + "\n  ".join(msgs))
     return cfg
+
+
+_PY_TYPES = {"integer": int, "number": float, "boolean": bool, "string": str, "array": tuple}
+
+
+def _leaf_type(sub: dict):
+    t = sub.get("type")
+    types = [t] if isinstance(t, str) else list(t or [])
+    py = [_PY_TYPES[x] for x in types if x in _PY_TYPES] or [str]  # an enum without a type: its values are strings
+    return py[0] | None if "null" in types or "default" not in sub else py[0]
+
+
+def _settings_class(name: str, sch: dict) -> type:
+    """A frozen dataclass with one field per property of the object schema ``sch`` (nested objects nested)."""
+    fields = []
+    for key, sub in sch.get("properties", {}).items():
+        if sub.get("type") == "object" and "properties" in sub:
+            fields.append((key, _settings_class(f"{name}_{key}", sub)))
+        else:
+            fields.append((key, _leaf_type(sub)))
+    cls = dataclasses.make_dataclass(name.title().replace("_", "") + "Settings", fields, frozen=True,
+                                     namespace={"__doc__": sch.get("description") or f"Settings of '{name}'.",
+                                                "as_dict": lambda self: _settings_dict(self)})
+    cls.__module__ = __name__
+    return cls
+
+
+def _settings_dict(obj):
+    if dataclasses.is_dataclass(obj):
+        return {f.name: _settings_dict(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+    return list(obj) if isinstance(obj, tuple) else obj
+
+
+@cache
+def settings_class() -> type:
+    """The class of :func:`settings`, generated once from the schema: a section per object, a field per key."""
+    return _settings_class("config", schema())
+
+
+def _build(cls, sch: dict, values: dict):
+    kw = {}
+    for key, sub in sch.get("properties", {}).items():
+        field_cls = {f.name: f.type for f in dataclasses.fields(cls)}[key]
+        if sub.get("type") == "object" and "properties" in sub:
+            sec = dict(values.get(key) or {})
+            _fill_defaults(sec, sub)
+            kw[key] = _build(field_cls, sub, sec)
+        else:
+            v = values.get(key, sub.get("default"))
+            kw[key] = tuple(v) if isinstance(v, list) else v
+    return cls(**kw)
+
+
+def settings(cfg: dict):
+    """The validated configuration as frozen dataclasses: ``settings(cfg).analysis.T_max``.
+
+    The schema is the one source of every default: :func:`validate` fills them into ``cfg``, and a
+    section or key a job's configuration leaves out (a per-system job has no ``system.n_systems``)
+    takes its schema default here (``None`` where the schema has none). Lists become tuples.
+    ``settings(cfg).as_dict()`` gives the nested dict back (lists again).
+
+    Parameters
+    ----------
+    cfg : dict
+        A configuration returned by :func:`validate` (or :func:`load`).
+    """
+    if dataclasses.is_dataclass(cfg):
+        return cfg
+    return _build(settings_class(), schema(), cfg)
 
 
 def read_yaml(path) -> dict:

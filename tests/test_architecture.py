@@ -22,7 +22,7 @@ from _fingerprint import compare, fingerprint
 from _tiny import ROOT, TINY
 
 PKG = ROOT / "jampy"
-LAYER = {"config": 0, "log": 0, "geometry": 0, "physics": 1, "io": 2, "simulate": 2, "pipeline": 3, "report": 4, "cli": 5}
+LAYER = {"config": 0, "vocabulary": 0, "log": 0, "geometry": 0, "physics": 1, "io": 2, "simulate": 2, "pipeline": 3, "report": 4, "cli": 5}
 
 
 def _module_name(path: Path) -> str:
@@ -192,3 +192,65 @@ def test_snakemake_lint_is_clean(tmp_path):
     r = subprocess.run(snakemake("--lint", workdir=tmp_path), cwd=ROOT, capture_output=True, text=True)
     out = r.stdout + r.stderr
     assert r.returncode == 0 and "Lints for" not in out, out[-3000:]
+
+
+def _schema_keys() -> set[str]:
+    from jampy import config
+
+    keys = set()
+
+    def walk(sch):
+        for name, sub in sch.get("properties", {}).items():
+            keys.add(name)
+            walk(sub)
+
+    walk(config.schema())
+    return keys
+
+
+def _is_literal(node) -> bool:
+    try:
+        ast.literal_eval(node)
+    except ValueError:
+        return False
+    return True
+
+
+def schema_defaults_repeated(tree, keys) -> list[tuple[int, str]]:
+    """``(line, call)`` of every ``<x>.get("<schema key>", <literal>)`` in ``tree``: a default restated."""
+    out = []
+    for node in ast.walk(tree):
+        if (isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute) and node.func.attr == "get"
+                and len(node.args) == 2 and isinstance(node.args[0], ast.Constant) and node.args[0].value in keys
+                and _is_literal(node.args[1])):
+            out.append((node.lineno, ast.unparse(node)))
+    return out
+
+
+def test_defaults_only_in_the_schema():
+    """No ``.get(<schema key>, <literal>)`` outside jampy/config.py: a validated configuration has every key
+    (its settings object, :func:`jampy.config.settings`, too), so a literal there is a second default."""
+    keys = _schema_keys()
+    planted = ast.parse('a = cfg["analysis"].get("T_max", 100)\nb = cfg.get("analysis", {})\nc = d.get("seed")')
+    assert [line for line, _ in schema_defaults_repeated(planted, keys)] == [1, 2]  # the check can fail
+    bad = [f"{p.relative_to(ROOT)}:{line}: {call}" for p in sorted(PKG.rglob("*.py")) if p.name != "config.py"
+           for line, call in schema_defaults_repeated(ast.parse(p.read_text()), keys)]
+    assert not bad, "defaults repeated outside the schema:\n" + "\n".join(bad)
+
+
+#: the longest function (``def`` line to last line, docstring included) that still reads in one screen
+MAX_FUNCTION_LINES = 80
+
+
+def long_functions(tree, limit: int) -> list[tuple[int, str, int]]:
+    """``(line, name, length)`` of every function in ``tree`` longer than ``limit`` lines."""
+    return [(n.lineno, n.name, n.end_lineno - n.lineno + 1) for n in ast.walk(tree)
+            if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef)) and n.end_lineno - n.lineno + 1 > limit]
+
+
+def test_functions_read_in_one_screen():
+    planted = ast.parse("def f():\n" + "    x = 1\n" * MAX_FUNCTION_LINES)
+    assert [name for _, name, _ in long_functions(planted, MAX_FUNCTION_LINES)] == ["f"]  # the check can fail
+    bad = [f"{p.relative_to(ROOT)}:{line}: {name} has {n} lines" for p in sorted(PKG.rglob("*.py"))
+           for line, name, n in long_functions(ast.parse(p.read_text()), MAX_FUNCTION_LINES)]
+    assert not bad, f"functions over {MAX_FUNCTION_LINES} lines:\n" + "\n".join(bad)

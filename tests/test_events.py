@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from jampy import vocabulary
 from jampy.pipeline import events
 
 
@@ -72,7 +73,7 @@ def test_optimal_horizon_median_even_count_and_brute_force():
     rng = np.random.default_rng(3)
     T = np.arange(1, 101, dtype=float)
     ranks = rng.integers(0, 4, size=(50, 100)) / 3.0  # coarse ranks: many ties
-    for rule in events.TIE_RULES:
+    for rule in vocabulary.TIE_RULES:
         t_opt, r_opt, tied = events.optimal_horizon(ranks, T, ties=rule)
         for row, t, r, f in zip(ranks, t_opt, r_opt, tied):
             arg = T[row == row.max()]

@@ -26,7 +26,8 @@ from jampy.report import figures
 
 from jampy.report import markdown as report
 from jampy.report.figs import style
-from jampy.io.analysis_nc import DEFINITIONS
+from jampy import vocabulary
+from jampy.vocabulary import DEFINITIONS
 from jampy.geometry.box import Box
 from jampy.pipeline.ensemble import SystemResult
 
@@ -109,7 +110,7 @@ def synthetic_system(seed, n, n_frames, ok, rng, event_frame=None, negative_star
     }
     from jampy.pipeline import events as jev
 
-    opt = [jev.optimal_horizon(rank_c, T, ties=rule) for rule in jev.TIE_RULES]
+    opt = [jev.optimal_horizon(rank_c, T, ties=rule) for rule in vocabulary.TIE_RULES]
     r.data.update(t_opt_rules=np.stack([o[0] for o in opt]), t_opt_tied=opt[0][2], t_opt=opt[0][0],
                   rank_c_opt=opt[0][1], mode_overlap=rng.uniform(0, 1, 4), critical_overlap=0.5,
                   max_overlap_mode=0, d2min_top_rattler=0, n_unstable_excluded=0,
@@ -569,7 +570,7 @@ def journal_width(width_in):
 
 def synthetic_league_result(rng, n_grid=6):
     """What jampy.pipeline.league.league_table returns, for the predictors of a two-horizon analysis."""
-    from jampy.io.analysis_nc import METRICS
+    from jampy.vocabulary import METRICS
     from jampy.pipeline.league import PREDICTORS
 
     names = ["c_T10", "c_T50", "c_Tbest_heldout", "c_Tbest_insample", "c_Topt", *PREDICTORS]

@@ -8,7 +8,8 @@ import pytest
 
 from jampy.geometry.box import Box
 from jampy.io import analysis_nc
-from jampy.io.analysis_nc import METRICS
+from jampy import vocabulary
+from jampy.vocabulary import METRICS
 from jampy.physics import hessian, modes, predictors
 from jampy.physics.structure import CUT_WIDTHS, radial_structure_functions, species_of
 from jampy.pipeline import league, scores
@@ -359,7 +360,7 @@ def test_tiny_league(tiny_run):
         n_ok += 1
         ev = f["event"]
         # c_i(T) scores stored by the analysis agree with its own rank_c (two code paths)
-        for dd, name in enumerate(analysis_nc.DEFINITIONS):
+        for dd, name in enumerate(vocabulary.DEFINITIONS):
             sc = ev["scores_c"][METRICS.index(f"rank_top1_{name}")]
             np.testing.assert_allclose(sc, ev["rank_c"][dd, 0], rtol=1e-6, equal_nan=True)  # rank_c is f4
         tr = ShearTrajectory(p.parent / "shear.nc")

@@ -14,14 +14,8 @@ from pathlib import Path
 import netCDF4
 import numpy as np
 
-#: tie rules of T_opt, the order of the tie_rule dimension (jampy.pipeline.events.TIE_RULES)
-TIE_RULES = ("first", "last", "mean", "median")
+from jampy.vocabulary import DEFINITIONS, METRICS, TIE_RULES
 
-#: the two definitions of the rearranging particles (dimension ``definition``)
-DEFINITIONS = ("critical_mode", "d2min")
-
-#: the league-table scores (dimension ``metric``; jampy.pipeline.scores)
-METRICS = (*(f"rank_{k}_{d}" for d in DEFINITIONS for k in ("top1", "topk")), "auc", "precision")
 
 #: name -> (netCDF type, dimensions, units, description); present in every file
 SERIES = {

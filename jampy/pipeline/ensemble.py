@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from jampy.io import analysis_nc
-from jampy.io.analysis_nc import DEFINITIONS
+from jampy.vocabulary import DEFINITIONS, TIE_RULES
 
 
 @dataclass
@@ -178,7 +178,7 @@ def rank_curves(systems, T_report=None):
                     rows.append({"definition": dname, "rearranger": r + 1, "metric": name, "dgamma": dg,
                                  "mean": m[d, r, g], "sem": e[d, r, g], "n_systems": int(n[d, r, g])})
     rule_of = good[0].data.get("t_opt_ties", "first")
-    for q, rule in enumerate(analysis_nc.TIE_RULES):
+    for q, rule in enumerate(TIE_RULES):
         grid, st = stack_by_dgamma(good, "t_opt", lambda s, q=q: s.data["t_opt_rules"][q][:, :n_r])
         m, e, n = mean_sem(st, axis=0)
         for d, dname in enumerate(DEFINITIONS):

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from jampy.io.analysis_nc import TIE_RULES  # how T_opt breaks ties (analysis.t_opt_ties); re-exported
+from jampy.vocabulary import TIE_RULES
 
 #: PE drop above which a rearrangement is non-negligible (method.md section 4), eps.
 EVENT_THRESHOLD = 1.1e-5

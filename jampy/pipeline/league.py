@@ -35,7 +35,7 @@ import numpy as np
 
 from jampy.geometry.neighbors import contacts, min_width
 from jampy.io import analysis_nc
-from jampy.io.analysis_nc import METRICS
+from jampy.vocabulary import DEFINITIONS, METRICS
 from jampy.io.record import file_identity
 from jampy.io.shear_nc import ShearTrajectory
 from jampy.log import as_logger, eta_text
@@ -303,7 +303,7 @@ def _c_scores(good, T_report):
     for s in good:
         arr = np.full((len(METRICS), len(s.data["snapshot_frame"])), np.nan)
         r = s.data["rank_c_opt"]  # (def, rearranger, snapshot)
-        for d, dname in enumerate(analysis_nc.DEFINITIONS):
+        for d, dname in enumerate(DEFINITIONS):
             arr[METRICS.index(f"rank_top1_{dname}")] = r[d, 0]
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", RuntimeWarning)

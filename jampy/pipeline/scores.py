@@ -28,7 +28,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.stats
 
-from jampy.io.analysis_nc import DEFINITIONS, METRICS
+from jampy.vocabulary import DEFINITIONS, METRICS
 from jampy.physics.controllability import normalised_rank
 
 __all__ = ["METRICS", "positives_from_d2min", "score", "top_by_d2min"]

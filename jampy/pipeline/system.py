@@ -19,7 +19,7 @@ import scipy.stats
 from jampy import config as jconfig
 from jampy.io import analysis_nc
 from jampy.log import Progress, as_logger, eta_text
-from jampy.io.analysis_nc import DEFINITIONS  # noqa: F401  (re-exported: the definition names)
+from jampy.vocabulary import METRICS, TIE_RULES
 from jampy.io.shear_nc import ShearTrajectory
 from jampy.physics import controllability as ctl
 from jampy.physics import modes
@@ -259,7 +259,7 @@ def _event_analysis(frames, diam, t_ev, window, strain, T, T_rep, a, progress, o
     vib = np.full((ns, n), np.nan)
     n_rat = np.zeros(ns, dtype=int)
     n_unst = np.zeros(ns, dtype=int)
-    scores_c = np.full((len(scores.METRICS), ns, len(T)), np.nan)
+    scores_c = np.full((len(METRICS), ns, len(T)), np.nan)
     soft = np.full((ns, n), np.nan)
     window_lowest = {}
     main = {int(f): q for q, f in enumerate(window)}
@@ -290,7 +290,7 @@ def _event_analysis(frames, diam, t_ev, window, strain, T, T_rep, a, progress, o
         if s is None:
             continue
         sc = scores.score(fr.c, rearr, positives, a.league_top_fraction)
-        scores_c[:, s] = np.stack([sc[m] for m in scores.METRICS])
+        scores_c[:, s] = np.stack([sc[m] for m in METRICS])
         soft[s] = fr.soft
         if rc is None:
             rc = ctl.normalised_rank(fr.c, axis=0)  # (n, T), NaN for rattlers
@@ -310,10 +310,10 @@ def _event_analysis(frames, diam, t_ev, window, strain, T, T_rep, a, progress, o
         rank_c[:, :, bad] = np.nan
         rank_v[:, :, bad] = np.nan
         scores_c[:, bad] = np.nan
-    by_rule = [ev.optimal_horizon(rank_c, T, ties=rule) for rule in ev.TIE_RULES]  # r_opt, tied: rule-free
+    by_rule = [ev.optimal_horizon(rank_c, T, ties=rule) for rule in TIE_RULES]  # r_opt, tied: rule-free
     t_opt_rules = np.stack([o[0] for o in by_rule])
     _, r_opt, tied = by_rule[0]
-    t_opt = t_opt_rules[ev.TIE_RULES.index(a.t_opt_ties)]
+    t_opt = t_opt_rules[TIE_RULES.index(a.t_opt_ties)]
     every = _every_event_arrays(evs, t_ev, strain, T, k_r, a, dgamma_step)
     return {
         **every,

@@ -19,7 +19,7 @@ import numpy as np
 
 from jampy.report import figures as jfig
 from jampy.report.figs import fig1, fig2, figS1, figS2, figS3, ranks, style
-from jampy.io.analysis_nc import DEFINITIONS
+from jampy.vocabulary import DEFINITIONS
 from jampy.config import config_hash, simulation_hash
 
 PACKAGES = ("jampy", "lammps", "numpy", "scipy", "matplotlib", "netCDF4")

@@ -21,7 +21,7 @@ matplotlib.use("Agg")
 import numpy as np
 from matplotlib.lines import Line2D
 
-from jampy.io.analysis_nc import DEFINITIONS
+from jampy.vocabulary import DEFINITIONS
 from jampy.pipeline.ensemble import ALL_EVENTS_COLUMNS, write_csv
 from jampy.report.figs import style
 from jampy.report.figs.ranks import rank_label

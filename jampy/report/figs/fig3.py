@@ -9,7 +9,7 @@ short label (definition, horizon), what the figure shows and for how many system
 
 from __future__ import annotations
 
-from jampy.io.analysis_nc import DEFINITIONS
+from jampy.vocabulary import DEFINITIONS
 from jampy.pipeline.ensemble import RANKS_COLUMNS
 from jampy.report.figs import ranks, select, style
 

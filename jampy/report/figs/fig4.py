@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from jampy.io.analysis_nc import DEFINITIONS, TIE_RULES
+from jampy.vocabulary import DEFINITIONS, TIE_RULES
 from jampy.pipeline.ensemble import RANKS_COLUMNS, TOPT_COLUMNS
 from jampy.report.figs import ranks, select, style
 
