@@ -154,22 +154,15 @@ print("inputs", runner.inputs_dir())
 
 
 @pytest.mark.slow
-def test_tiny_outputs_unchanged_by_the_redesign(tiny_run):
-    """The tiny ensemble's outputs equal the recorded ones.
+def test_tiny_outputs_match_the_recorded_fingerprint(tiny_run):
+    """The tiny ensemble's outputs equal the recorded ones (tests/fixtures/tiny_fingerprint.json).
 
-    tests/fixtures/tiny_fingerprint.json was first written from the tiny run of the flat layout
-    and compared equal after the reorganisation (issue 11); it was re-recorded once since, when
-    ranks.csv gained the held-out r_c(T_opt) and t_opt.csv every tie rule (issue 12: every other
-    entry, the per-system analysis.nc and shear.nc included, was unchanged), and when shear.nc's
-    dummy cell thickness c went from 1 to max(lx, |b|) for 3D readers (issue 10; cell_lengths and
-    cell_origin only), and when the report's figures were split into one module each and laid out
-    as the paper's (issue 12 item 7: figure CSVs renamed, figure 2's spectra in 100 omega bins;
-    analysis.nc, shear.nc, ranks.csv, t_opt.csv and systems.csv unchanged, the new league and
-    every-event variables added), and when the league table's free area was standardised per
-    species and its precision made tie-aware (league.nc scores only). Re-record it only for
-    an intended change of the numbers (``python tests/_fingerprint.py <run dir>``) and say so. LAMMPS is deterministic for a fixed build and rank count,
-    so the numbers agree to round-off; rtol 1e-9 leaves room for summation-order differences
-    in numpy, while any changed event, rank, packing or frame changes them at O(1).
+    The fingerprint (``tests/_fingerprint.py``) summarises every numeric variable of every shear.nc,
+    analysis.nc and league.nc and every numeric column of the report CSVs. A refactor leaves it
+    unchanged; re-record it (``python tests/_fingerprint.py <run dir>``) only for an intended change
+    of the numbers, and say so in the commit. LAMMPS is deterministic for a fixed build and rank count,
+    so the numbers agree to round-off; rtol 1e-9 leaves room for summation-order differences in numpy,
+    while any changed event, rank, packing or frame changes them at O(1).
     """
     ref = json.loads((ROOT / "tests/fixtures/tiny_fingerprint.json").read_text())
     diffs = compare(ref, fingerprint(TINY), rtol=1e-9, atol=1e-12)
