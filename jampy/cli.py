@@ -65,13 +65,9 @@ def _check_trajectory(nc, cfg=None) -> dict:
 def _check_analysis(analysis, shear_at: dict, nc, cfg=None) -> None:
     """Refuse an analysis.nc that is not of the trajectory ``nc`` (seed, simulation hash) or, with ``cfg``,
     not of its analysis configuration: one line naming both files."""
-    import netCDF4
+    from jampy.io.analysis_nc import read_attrs
 
-    try:
-        with netCDF4.Dataset(analysis) as ds:
-            at = {k: ds.getncattr(k) for k in ds.ncattrs()}
-    except OSError as exc:
-        raise ValueError(f"{analysis}: not a readable netCDF file ({exc}); delete it and rerun the analysis") from None
+    at = read_attrs(analysis)
     for key in ("seed", "config_hash"):
         if key in at and key in shear_at and str(at[key]) != str(shear_at[key]):
             raise jconfig.ConfigError(f"{analysis} ({key} {at[key]}) is not the analysis of {nc} ({key} "
@@ -132,8 +128,9 @@ def cmd_status(args):
 
     run_dir = Path(args.run) if args.run else None
     if run_dir is None:
-        cfg0 = jconfig.read_yaml("config.yaml") if Path("config.yaml").exists() else {}
-        run_dir = Path("results") / str(cfg0.get("run_name", "default"))
+        if not Path("config.yaml").exists():
+            raise jconfig.ConfigError("no ./config.yaml here: give the run folder (results/<run_name>)")
+        run_dir = Path("results") / str(jconfig.load("config.yaml", ensemble=True)["run_name"])
     if not run_dir.is_dir():
         raise jconfig.ConfigError(f"{run_dir}: no such run folder (give results/<run_name>)")
     saved = run_dir / "config.yaml"
@@ -259,6 +256,16 @@ def cmd_analyse_window(args):
         analyse_window_chunk(args.nc, cfg, args.chunk, args.out, log=log, label=Path(args.nc).parent.name)
 
 
+def _snapshot_sources(shear_files, systems) -> dict:
+    """seed -> the file of its snapshot panels: its shear.nc (``seed<K>/shear.nc``), else its record, which holds
+    its own event frame (recognised by the record's ``program`` attribute, :func:`jampy.io.record.is_record`)."""
+    from jampy.io.record import is_record
+
+    shear = {int(Path(p).parent.name.removeprefix("seed")): p for p in (shear_files or [])}
+    shear.update({s.seed: s.path for s in systems if s.seed not in shear and is_record(s.path)})
+    return shear
+
+
 def cmd_report(args):
     from jampy.pipeline import ensemble
 
@@ -273,15 +280,8 @@ def cmd_report(args):
         from jampy.report import figures
         from jampy.report import markdown as report
 
-        shear = {int(Path(p).parent.name.removeprefix("seed")): p for p in (args.shear or [])}
-        # records (jampy record) hold their own event frame for the snapshot panels
-        shear.update({s.seed: s.path for s in summary["systems"] if s.seed not in shear and s.path.suffix == ".nc"
-                      and s.path.name != "analysis.nc"})
-        figs = figures.make_all(summary, cfg, shear, out)
-        from jampy.report.figs import every_event
-
-        every_event.figure(summary, out)
-        lg.info(f"{len(figs) + 1} figures ({summary['stats']['events_analysed']} events in the every-event figure)")
+        figs = figures.make_all(summary, cfg, _snapshot_sources(args.shear, summary["systems"]), out)
+        lg.info(f"{len(figs)} figures ({summary['stats']['events_analysed']} events in the every-event figure)")
         report.write_report(summary, cfg, figs, out)
         lg.info(f"wrote {out / 'report.md'}")
 
@@ -429,9 +429,8 @@ def cmd_export(args):
             print(f"wrote {out}: {len(collected)} frames ({', '.join(str(c['info']['frame']) for c in collected)})")
 
 
-def cmd_frame(args):
-    """One frame end to end, from shear.nc or any LAMMPS dump with a box."""
-    from jampy.pipeline.frame import analyse_frame
+def _frame_state(args):
+    """(positions, box, diameters) of frame ``args.frame`` of ``args.input`` (shear.nc or a LAMMPS text dump)."""
     from jampy.config import ConfigError
 
     path = Path(args.input)
@@ -442,162 +441,219 @@ def cmd_frame(args):
             if not -tr.n_frames <= args.frame < tr.n_frames:
                 raise ConfigError(f"--frame {args.frame}: {path} has {tr.n_frames} frames")
             pos, box = tr.frame(args.frame)
-            diam = tr.diameters
-    else:
-        from jampy.io.dump import read_frames
+            return pos, box, tr.diameters
+    from jampy.io.dump import read_frames
 
-        frs = read_frames(path)
-        if not -len(frs) <= args.frame < len(frs):
-            raise ConfigError(f"--frame {args.frame}: {path} has {len(frs)} frames")
-        fr = frs[args.frame]
-        pos, box = fr.positions, fr.box
-        if not args.diameters:
-            raise ConfigError(f"--diameters: {path} is a dump, which does not hold the particle sizes; give one "
-                              "diameter per LAMMPS type (e.g. --diameters 1.0 1.4)")
-        d = np.asarray(args.diameters, dtype=float)
-        if fr.types.max() > len(d):
-            raise ConfigError(f"--diameters {args.diameters}: dump has types up to {fr.types.max()}")
-        diam = d[fr.types - 1]
+    frs = read_frames(path)
+    if not -len(frs) <= args.frame < len(frs):
+        raise ConfigError(f"--frame {args.frame}: {path} has {len(frs)} frames")
+    fr = frs[args.frame]
+    if not args.diameters:
+        raise ConfigError(f"--diameters: {path} is a dump, which does not hold the particle sizes; give one "
+                          "diameter per LAMMPS type (e.g. --diameters 1.0 1.4)")
+    d = np.asarray(args.diameters, dtype=float)
+    if fr.types.max() > len(d):
+        raise ConfigError(f"--diameters {args.diameters}: dump has types up to {fr.types.max()}")
+    return fr.positions, fr.box, d[fr.types - 1]
+
+
+def cmd_frame(args):
+    """One frame end to end, from shear.nc or any LAMMPS dump with a box (layout: :mod:`jampy.io.frame`)."""
+    from jampy.io import frame as frame_file
+    from jampy.pipeline.frame import analyse_frame
+
+    pos, box, diam = _frame_state(args)
     T = np.arange(1, args.T_max + 1, dtype=float)
     t0 = time.perf_counter()
     fa = analyse_frame(pos, diam, box, T)
     dt = time.perf_counter() - t0
-    out = {"rattlers": fa.rattlers.astype(np.int8), "omega2": fa.omega2, "c": fa.c, "vibrality": fa.vibrality, "T": T,
-               "positions": pos, "diameters": diam, "box": np.array([box.lx, box.ly, box.xy])}
-    if str(args.out).endswith(".nc"):
-        import netCDF4
-
-        with netCDF4.Dataset(args.out, "w") as nc:
-            nc.Conventions = "CF-1.8"
-            nc.title = f"jampy frame analysis of {path} frame {args.frame}"
-            for dim, n in (("atom", len(pos)), ("mode", len(fa.omega2)), ("T", len(T)), ("xy", 2), ("box", 3)):
-                nc.createDimension(dim, n)
-            spec = {"T": (("T",), "tau", "horizon"), "rattlers": (("atom",), "1", "1 for a rattler"),
-                    "omega2": (("mode",), "eps/(m d^2)", "eigenvalues of the dynamical matrix (rattlers removed)"),
-                    "c": (("atom", "T"), "tau*(1+tau^2)", "average controllability c_i(T); NaN for rattlers"),
-                    "vibrality": (("atom",), "m d^2/eps", "vibrality v_i; NaN for rattlers"),
-                    "positions": (("atom", "xy"), "d", "positions"), "diameters": (("atom",), "d", "diameters"),
-                    "box": (("box",), "d", "box lx, ly, xy")}
-            for k, (dims, units, long_name) in spec.items():
-                v = nc.createVariable(k, out[k].dtype if out[k].dtype != bool else "i1", dims)
-                v.units, v.long_name = units, long_name
-                v[:] = out[k]
-    else:
-        np.savez_compressed(args.out, **out)
+    frame_file.write(args.out, {"rattlers": fa.rattlers.astype(np.int8), "omega2": fa.omega2, "c": fa.c,
+                                "vibrality": fa.vibrality, "T": T, "positions": pos, "diameters": diam,
+                                "box": np.array([box.lx, box.ly, box.xy])},
+                     title=f"jampy frame analysis of {Path(args.input)} frame {args.frame}")
     nontriv = np.sort(fa.omega2)[2:4]
-    print(f"{path} frame {args.frame}: N = {len(pos)}, {fa.rattlers.sum()} rattlers, lowest non-trivial omega^2 "
-          f"{nontriv}, {fa.n_unstable} negative modes; {dt:.2f} s; wrote {args.out}")
+    print(f"{Path(args.input)} frame {args.frame}: N = {len(pos)}, {fa.rattlers.sum()} rattlers, lowest non-trivial "
+          f"omega^2 {nontriv}, {fa.n_unstable} negative modes; {dt:.2f} s; wrote {args.out}")
 
 
-def add_analysis_subcommands(sub):
-    cfg_args = _add_cfg
+# --- the parser ---------------------------------------------------------------
 
-    q = sub.add_parser("analyse", help="per-system analysis of shear.nc -> analysis.nc")
-    cfg_args(q)
-    q.add_argument("--nc", required=True, help="shear.nc of one system")
-    q.add_argument("--out", required=True, help="analysis.nc written")
+NC_HELP = "shear.nc of one system"
+LOG_HELP = "progress log, appended (default: stderr)"
+
+
+def _command(sub, name, func, help, *, cfg=False, nc=False, out=None, log=False, force=False, parents=()):
+    """Add subcommand ``name`` running ``func`` with the arguments most commands share.
+
+    Parameters
+    ----------
+    sub : argparse subparsers action
+    name, func, help
+        The command, the ``cmd_*`` function it runs, its one-line help.
+    cfg : bool
+        ``--config FILE`` or ``--config-json JSON`` (one of them required).
+    nc : bool
+        ``--nc``: the shear.nc of one system (required).
+    out : str, optional
+        Help of a required ``--out`` (the file written).
+    log : bool
+        ``--log``: the progress log, appended.
+    force : bool
+        ``--force``: replace an existing output file.
+    parents : sequence of argparse.ArgumentParser
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The command's parser, for its own arguments.
+    """
+    q = sub.add_parser(name, help=help, parents=list(parents))
+    if cfg:
+        _add_cfg(q)
+    if nc:
+        q.add_argument("--nc", required=True, help=NC_HELP)
+    if out:
+        q.add_argument("--out", required=True, help=out)
+    if log:
+        q.add_argument("--log", help=LOG_HELP)
+    if force:
+        q.add_argument("--force", action="store_true", help="replace an existing output file")
+    q.set_defaults(func=func)
+    return q
+
+
+def _add_config_commands(sub):
+    """validate, estimate, status, config-doc, resolve-config: configurations and runs."""
+    q = _command(sub, "validate", cmd_validate, "validate config files merged as Snakemake merges them (errors name "
+                 "the key)")
+    q.add_argument("config", nargs="*", help="YAML files, merged in order over the base (like --configfile); "
+                   "none: ./config.yaml alone")
+    q.add_argument("--base", help="file merged under them (default: ./config.yaml if it exists)")
+    q.add_argument("--no-base", action="store_true", help="validate the files alone")
+    q.add_argument("--resolved", help="also write the configuration with defaults to this file")
+    q = _command(sub, "estimate", cmd_estimate, "expected CPU-hours per stage and disk use of a configuration")
+    q.add_argument("config", nargs="*", help="override files merged over the base (like --configfile)")
+    q.add_argument("--base", help="base file (default: ./config.yaml)")
+    q.add_argument("--cores", type=int, default=2, help="cores for the wall-time estimate (default 2)")
+    q = _command(sub, "status", cmd_status, "how far a run is: stage per system, running jobs with rate and ETA, "
+                 "skipped and failed systems")
+    q.add_argument("run", nargs="?", help="results/<run_name> (default: the run of ./config.yaml)")
+    q.add_argument("--summary", action="store_true", help="only the one-line summary")
+    _command(sub, "config-doc", lambda a: print(jconfig.markdown_table()),
+             "print the configuration keys as a Markdown table")
+    _command(sub, "resolve-config", cmd_resolve_config, "write the validated configuration with every default "
+             "filled in", cfg=True, out="YAML file written", force=True)
+
+
+def _add_simulation_commands(sub):
+    """lammps-command, table, create, compress, shear: the LAMMPS stages."""
+    q = _command(sub, "lammps-command", cmd_lammps_command, "print the lmp command line of one stage (to run it by "
+                 "hand)", cfg=True)
+    q.add_argument("stage", choices=["create", "compress", "shear"], help="which LAMMPS script")
+    q.add_argument("--seed", type=int, default=1, help="system seed (default 1)")
+    q.add_argument("--table", default="hertz.table", help="table file written by 'jampy table'")
+    q.add_argument("--ranks", type=int, default=1, help="MPI ranks")
+    _command(sub, "table", cmd_table, "write the Hertzian pair_style table file", cfg=True,
+             out="table file written (sections HERTZ_11, HERTZ_12, HERTZ_22)", force=True)
+    stage = argparse.ArgumentParser(add_help=False)
+    _add_cfg(stage)
+    stage.add_argument("--seed", type=int, required=True, help="system seed")
+    stage.add_argument("--table", required=True, help="table file written by 'jampy table'")
+    stage.add_argument("--lammps-log", required=True, help="LAMMPS log file")
+    stage.add_argument("--log", help="progress log (default: stderr)")
+    stage.add_argument("--ranks", type=int, default=1, help="MPI ranks")
+    _command(sub, "create", cmd_create, "random initial packing (LAMMPS create.lmp)", out="LAMMPS data file",
+             parents=[stage])
+    q = _command(sub, "compress", cmd_compress, "compress to p_target (LAMMPS compress.lmp)", parents=[stage])
+    q.add_argument("--data-in", required=True, help="random packing (LAMMPS data file from 'jampy create')")
+    q.add_argument("--out", required=True, help="jammed LAMMPS data file")
+    q.add_argument("--record", required=True, help="per-step record (tsv)")
+    q = _command(sub, "shear", cmd_shear, "AQS shear (LAMMPS shear.lmp) and shear.nc", parents=[stage])
+    q.add_argument("--data-in", required=True, help="jammed packing (LAMMPS data file from 'jampy compress')")
+    q.add_argument("--dump", required=True, help="LAMMPS text dump written (every frame, full precision)")
+    q.add_argument("--record", required=True, help="per-frame record written (tsv)")
+    q.add_argument("--nc", required=True, help="netCDF4 (AMBER) trajectory written")
+    q.add_argument("--compress-record", help="compress.tsv of the packing: its unconverged steps go into shear.nc")
+
+
+def _add_analysis_commands(sub):
+    """analyse, analyse-window, report, record: one system's analysis, the ensemble report, records."""
+    q = _command(sub, "analyse", cmd_analyse, "per-system analysis of shear.nc -> analysis.nc", cfg=True, nc=True,
+                 out="analysis.nc written", log=True, force=True)
     q.add_argument("--frames", nargs="*", help="window chunks from `jampy analyse-window` (analysis.frames_per_job)")
-    q.add_argument("--log", help="progress log, appended (default: stderr)")
-    q.set_defaults(func=cmd_analyse)
-
-    q = sub.add_parser("analyse-window", help="diagonalise one chunk of a system's window frames (analysis."
-                       "frames_per_job) -> .npz read by `jampy analyse --frames`")
-    cfg_args(q)
-    q.add_argument("--nc", required=True, help="shear.nc of one system")
+    q = _command(sub, "analyse-window", cmd_analyse_window, "diagonalise one chunk of a system's window frames "
+                 "(analysis.frames_per_job) -> .npz read by `jampy analyse --frames`", cfg=True, nc=True,
+                 out=".npz written", log=True, force=True)
     q.add_argument("--chunk", type=int, required=True, help="chunk index 0 .. n_chunks - 1")
-    q.add_argument("--out", required=True, help=".npz written")
-    q.add_argument("--log", help="progress log, appended (default: stderr)")
-    q.set_defaults(func=cmd_analyse_window)
-
-    q = sub.add_parser("report", help="ensemble statistics, figures and report from analysis.nc files")
-    cfg_args(q)
+    q = _command(sub, "report", cmd_report, "ensemble statistics, figures and report from analysis.nc files",
+                 cfg=True, log=True)
     q.add_argument("--analysis", nargs="+", required=True, help="analysis.nc of every system")
     q.add_argument("--shear", nargs="*", help="shear.nc files (for snapshot figures)")
     q.add_argument("--out-dir", required=True, help="directory of report.md, the figures and the tables")
-    q.add_argument("--log", help="progress log, appended (default: stderr)")
-    q.set_defaults(func=cmd_report)
-
-    q = sub.add_parser("record", help="compact per-system record to commit (records.dir/seed<K>.nc): the "
-                       "analysis without per-snapshot particle arrays, or the simulation stage alone")
-    cfg_args(q)
-    q.add_argument("--nc", required=True, help="shear.nc of one system")
+    q = _command(sub, "record", cmd_record, "compact per-system record to commit (records.dir/seed<K>.nc): the "
+                 "analysis without per-snapshot particle arrays, or the simulation stage alone", cfg=True, nc=True,
+                 out="record written (netCDF4)", log=True, force=True)
     q.add_argument("--analysis", help="its analysis.nc (analysis stage; without it: the simulation stage)")
     q.add_argument("--compress-record", help="its compress.tsv (compression steps and FIRE iterations)")
     q.add_argument("--benchmark", nargs="*", help="STAGE=FILE[,FILE...] Snakemake benchmark files "
                    "(stages prepare, jam, shear, analyse): the record keeps their CPU and wall time")
-    q.add_argument("--out", required=True, help="record written (netCDF4)")
-    q.add_argument("--log", help="progress log, appended (default: stderr)")
-    q.set_defaults(func=cmd_record)
 
-    def packing_args(q):
-        cfg_args(q)
-        q.add_argument("--seed", type=int, required=True, help="the system's seed")
-        q.add_argument("--run-dir", required=True, help="the run's folder (results/<run_name>)")
 
-    q = sub.add_parser("pack", help="a jammed packing kept for later (records.dir/seed<K>.packing.tar.gz): "
-                       "jammed.data, compress.tsv and their benchmarks, to go on without the compression")
-    packing_args(q)
-    q.add_argument("--out", required=True, help="archive written (.tar.gz)")
-    q.set_defaults(func=cmd_pack)
-
-    q = sub.add_parser("unpack", help="restore a packing archive into the run's folder (checked: seed, "
-                       "simulation configuration, SHA-256 of every file; never over an existing file)")
-    packing_args(q)
+def _add_records_commands(sub):
+    """pack, unpack, records, stride-study: kept packings and records."""
+    packing = argparse.ArgumentParser(add_help=False)
+    _add_cfg(packing)
+    packing.add_argument("--seed", type=int, required=True, help="the system's seed")
+    packing.add_argument("--run-dir", required=True, help="the run's folder (results/<run_name>)")
+    _command(sub, "pack", cmd_pack, "a jammed packing kept for later (records.dir/seed<K>.packing.tar.gz): "
+             "jammed.data, compress.tsv and their benchmarks, to go on without the compression",
+             out="archive written (.tar.gz)", parents=[packing])
+    q = _command(sub, "unpack", cmd_unpack, "restore a packing archive into the run's folder (checked: seed, "
+                 "simulation configuration, SHA-256 of every file; never over an existing file)", parents=[packing])
     q.add_argument("--archive", required=True, help="records.dir/seed<K>.packing.tar.gz")
-    q.set_defaults(func=cmd_unpack)
-
-    q = sub.add_parser("records", help="event and packing statistics of a folder of records (REPRODUCTION.md)")
+    q = _command(sub, "records", cmd_records, "event and packing statistics of a folder of records "
+                 "(REPRODUCTION.md)")
     q.add_argument("dir", nargs="?", default="reproduction", help="folder of seed<K>.nc records (default reproduction)")
-    q.set_defaults(func=cmd_records)
-
-    q = sub.add_parser("stride-study", help="what analysis.window_stride k costs: stride-1 analyses subsampled, "
-                       "deviations in units of the SEM over systems (REPRODUCTION.md)")
+    q = _command(sub, "stride-study", cmd_stride_study, "what analysis.window_stride k costs: stride-1 analyses "
+                 "subsampled, deviations in units of the SEM over systems (REPRODUCTION.md)")
     q.add_argument("path", help="a run folder (seed*/analysis.nc) or a records folder, analysed at stride 1")
     q.add_argument("--strides", type=int, nargs="+", default=[2, 5, 10, 20], help="strides to test")
-    q.set_defaults(func=cmd_stride_study)
 
-    q = sub.add_parser("league-system", help="league table, one system: score every predictor on the window "
-                       "snapshots -> league.nc")
-    cfg_args(q)
-    q.add_argument("--nc", required=True, help="shear.nc of one system")
+
+def _add_league_commands(sub):
+    """league-system, league: the league table of predictors."""
+    q = _command(sub, "league-system", cmd_league_system, "league table, one system: score every predictor on the "
+                 "window snapshots -> league.nc", cfg=True, nc=True, out="league.nc written", log=True, force=True)
     q.add_argument("--analysis", required=True, help="its analysis.nc")
-    q.add_argument("--out", required=True, help="league.nc written")
-    q.add_argument("--log", help="progress log, appended (default: stderr)")
-    q.set_defaults(func=cmd_league_system)
-
-    q = sub.add_parser("league", help="league table of rearrangement predictors over the ensemble (trains the "
-                       "softness) -> league.csv, league_curves.csv, league.png, league.md")
-    cfg_args(q)
+    q = _command(sub, "league", cmd_league, "league table of rearrangement predictors over the ensemble (trains "
+                 "the softness) -> league.csv, league_curves.csv, league.png, league.md", cfg=True, log=True)
     q.add_argument("--analysis", nargs="+", required=True, help="analysis.nc of every system")
     q.add_argument("--league", nargs="+", required=True, help="league.nc of every system")
     q.add_argument("--shear", nargs="+", required=True, help="shear.nc of every system (softness evaluation)")
     q.add_argument("--out-dir", required=True, help="directory of the league outputs")
-    q.add_argument("--log", help="progress log, appended (default: stderr)")
-    q.set_defaults(func=cmd_league)
 
-    q = sub.add_parser("export", help="extended-XYZ snapshots (radius, c_i(T), vibrality, participation, D2min) "
-                                      "for OVITO / ASE")
-    q.add_argument("--nc", required=True, help="shear.nc of one system")
+
+def _add_file_commands(sub):
+    """export, frame: snapshots for other programs, one frame analysed."""
+    q = _command(sub, "export", cmd_export, "extended-XYZ snapshots (radius, c_i(T), vibrality, participation, "
+                 "D2min) for OVITO / ASE", nc=True, out="FILE.extxyz: one multi-frame file (ase.io.write); "
+                 "otherwise a directory of frameNNNNN.extxyz", force=True)
     q.add_argument("--analysis", help="its analysis.nc (event frame, critical-mode participation, D2min, window)")
     g = q.add_mutually_exclusive_group()
     g.add_argument("--frame", type=int, nargs="+", help="frames to export (default: the event frame t, else 0)")
     g.add_argument("--snapshots", action="store_true", help="every window snapshot of the analysis")
     q.add_argument("--T", type=int, nargs="+", default=[10, 50], help="horizons of the c_T<T> columns (tau)")
-    q.add_argument("--out", required=True, help="FILE.extxyz: one multi-frame file (ase.io.write); otherwise a "
-                   "directory of frameNNNNN.extxyz")
-    q.set_defaults(func=cmd_export)
-
-    q = sub.add_parser("frame", help="analyse one frame (rattlers, Hessian, modes, vibrality, c_i(T))")
+    q = _command(sub, "frame", cmd_frame, "analyse one frame (rattlers, Hessian, modes, vibrality, c_i(T))",
+                 out="file written: .npz (numpy) or .nc (netCDF4)", force=True)
     q.add_argument("input", help="shear.nc or a LAMMPS text dump")
     q.add_argument("--frame", type=int, default=0, help="frame index (negative counts from the end; default 0)")
     q.add_argument("--diameters", type=float, nargs="+",
                    help="diameter per LAMMPS type, required for a dump (a shear.nc holds its own)")
     q.add_argument("--T-max", type=int, default=100, help="horizons T = 1..T_max for c_i(T) (default 100)")
-    q.add_argument("--out", required=True, help="file written: .npz (numpy) or .nc (netCDF4)")
-    q.set_defaults(func=cmd_frame)
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``jampy`` command line: every subcommand, the user commands listed first in ``--help``."""
     from jampy import __version__
 
     p = argparse.ArgumentParser(prog="jampy", description=__doc__.splitlines()[0],
@@ -605,77 +661,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"jampy {__version__}")
     p.add_argument("--debug", action="store_true", help="show the Python traceback of an error")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
-
-    q = sub.add_parser("validate", help="validate config files merged as Snakemake merges them (errors name the key)")
-    q.add_argument("config", nargs="*", help="YAML files, merged in order over the base (like --configfile); "
-                   "none: ./config.yaml alone")
-    q.add_argument("--base", help="file merged under them (default: ./config.yaml if it exists)")
-    q.add_argument("--no-base", action="store_true", help="validate the files alone")
-    q.add_argument("--resolved", help="also write the configuration with defaults to this file")
-    q.set_defaults(func=cmd_validate)
-
-    q = sub.add_parser("estimate", help="expected CPU-hours per stage and disk use of a configuration")
-    q.add_argument("config", nargs="*", help="override files merged over the base (like --configfile)")
-    q.add_argument("--base", help="base file (default: ./config.yaml)")
-    q.add_argument("--cores", type=int, default=2, help="cores for the wall-time estimate (default 2)")
-    q.set_defaults(func=cmd_estimate)
-
-    q = sub.add_parser("status", help="how far a run is: stage per system, running jobs with rate and ETA, "
-                       "skipped and failed systems")
-    q.add_argument("run", nargs="?", help="results/<run_name> (default: the run of ./config.yaml)")
-    q.add_argument("--summary", action="store_true", help="only the one-line summary")
-    q.set_defaults(func=cmd_status)
-
-    q = sub.add_parser("config-doc", help="print the configuration keys as a Markdown table")
-    q.set_defaults(func=lambda a: print(jconfig.markdown_table()))
-
-    q = sub.add_parser("resolve-config", help="write the validated configuration with every default filled in")
-    _add_cfg(q)
-    q.add_argument("--out", required=True, help="YAML file written")
-    q.set_defaults(func=cmd_resolve_config)
-
-    q = sub.add_parser("lammps-command", help="print the lmp command line of one stage (to run it by hand)")
-    _add_cfg(q)
-    q.add_argument("stage", choices=["create", "compress", "shear"], help="which LAMMPS script")
-    q.add_argument("--seed", type=int, default=1, help="system seed (default 1)")
-    q.add_argument("--table", default="hertz.table", help="table file written by 'jampy table'")
-    q.add_argument("--ranks", type=int, default=1, help="MPI ranks")
-    q.set_defaults(func=cmd_lammps_command)
-
-    q = sub.add_parser("table", help="write the Hertzian pair_style table file")
-    _add_cfg(q)
-    q.add_argument("--out", required=True, help="table file written (sections HERTZ_11, HERTZ_12, HERTZ_22)")
-    q.set_defaults(func=cmd_table)
-
-    common = argparse.ArgumentParser(add_help=False)
-    _add_cfg(common)
-    common.add_argument("--seed", type=int, required=True, help="system seed")
-    common.add_argument("--table", required=True, help="table file written by 'jampy table'")
-    common.add_argument("--lammps-log", required=True, help="LAMMPS log file")
-    common.add_argument("--log", help="progress log (default: stderr)")
-    common.add_argument("--ranks", type=int, default=1, help="MPI ranks")
-
-    q = sub.add_parser("create", parents=[common], help="random initial packing (LAMMPS create.lmp)")
-    q.add_argument("--out", required=True, help="LAMMPS data file")
-    q.set_defaults(func=cmd_create)
-
-    q = sub.add_parser("compress", parents=[common], help="compress to p_target (LAMMPS compress.lmp)")
-    q.add_argument("--data-in", required=True, help="random packing (LAMMPS data file from 'jampy create')")
-    q.add_argument("--out", required=True, help="jammed LAMMPS data file")
-    q.add_argument("--record", required=True, help="per-step record (tsv)")
-    q.set_defaults(func=cmd_compress)
-
-    q = sub.add_parser("shear", parents=[common], help="AQS shear (LAMMPS shear.lmp) and shear.nc")
-    q.add_argument("--data-in", required=True, help="jammed packing (LAMMPS data file from 'jampy compress')")
-    q.add_argument("--dump", required=True, help="LAMMPS text dump written (every frame, full precision)")
-    q.add_argument("--record", required=True, help="per-frame record written (tsv)")
-    q.add_argument("--nc", required=True, help="netCDF4 (AMBER) trajectory written")
-    q.add_argument("--compress-record", help="compress.tsv of the packing: its unconverged steps go into shear.nc")
-    q.set_defaults(func=cmd_shear)
-
-    add_analysis_subcommands(sub)
-    for name in ("resolve-config", "table", "analyse", "analyse-window", "record", "league-system", "export", "frame"):
-        sub.choices[name].add_argument("--force", action="store_true", help="replace an existing output file")
+    for add in (_add_config_commands, _add_simulation_commands, _add_analysis_commands, _add_records_commands,
+                _add_league_commands, _add_file_commands):
+        add(sub)
     _group_help(p, sub)
     return p
 

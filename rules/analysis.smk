@@ -141,9 +141,9 @@ rule report:
         ranks=report(f"{RES}/report/ranks.csv", caption="captions/table.rst", category="Tables"),
         t_opt=report(f"{RES}/report/t_opt.csv", caption="captions/table.rst", category="Tables"),
         systems=report(f"{RES}/report/systems.csv", caption="captions/table.rst", category="Tables"),
-        figures=[report(f"{RES}/report/{fig}.png", caption=f"captions/{fig}.rst", category="Figures")
+        figures=[report(f"{RES}/report/{fig}.png", caption=f"../jampy/report/captions/{fig}.rst", category="Figures")
                  for fig in FIGURES],
-        every_event=report(f"{RES}/report/every_event.png", caption="captions/every_event.rst",
+        every_event=report(f"{RES}/report/every_event.png", caption="../jampy/report/captions/every_event.rst",
                            category="Beyond the paper"),
         ranks_all_events=report(f"{RES}/report/ranks_all_events.csv", caption="captions/table.rst",
                                 category="Tables"),

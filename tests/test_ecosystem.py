@@ -1,10 +1,12 @@
-"""shear.nc and the dumps open in the tools of the field with the right 2D periodic cell (issue 10).
+"""shear.nc and the dumps open in the tools of the field with the right 2D periodic cell.
 
 Reference: jampy's own neighbour search (:func:`jampy.geometry.neighbors.pairs`, itself tested
 against brute force over periodic images); ASE, MDAnalysis and OVITO must count the same
 pairs within a cutoff, which they do only if the cell is read correctly (sheared, periodic in
 the plane, no spurious image along z).
 """
+
+import re
 
 import numpy as np
 import pytest
@@ -150,7 +152,7 @@ def test_snakemake_html_report_embeds_every_figure_and_caption(tiny_run, tmp_pat
     import subprocess
 
     from _tiny import ROOT, WORK, snakemake
-    from jampy.report.figures import FIGURES
+    from jampy.report.figures import FIGURES, caption
 
     html = tmp_path / "report.html"
     r = subprocess.run(snakemake("--configfile", ROOT / "tests/config/tiny.yaml", "--report", html, workdir=WORK),
@@ -160,8 +162,8 @@ def test_snakemake_html_report_embeds_every_figure_and_caption(tiny_run, tmp_pat
     assert text.count("iVBORw0KGgo") >= len(FIGURES)  # the PNG signature, base64: one per embedded figure
     for fig in FIGURES:
         assert f"{fig}.png" in text
-        caption = (ROOT / "rules/captions" / f"{fig}.rst").read_text().split(":")[0]
-        assert caption in text, caption
+        words = re.findall(r"[A-Za-z][A-Za-z ,-]{24,}", caption(fig))[0]  # the caption file report.md reads too
+        assert words in text, (fig, words)
 
 
 def test_analysis_nc_is_self_describing_for_xarray(tiny_run):
@@ -192,5 +194,5 @@ def test_readme_analysis_by_hand_runs_on_the_tiny_results(tiny_run):
     code = re.search(r"```python\n(.*?)```", section, re.S).group(1)
     assert "results/tiny/seed2/shear.nc" in code
     ns = {}
-    exec(compile(code.replace("results/tiny", str(TINY)), "README", "exec"), ns)  # noqa: S102
+    exec(compile(code.replace("results/tiny", str(TINY)), "README", "exec"), ns)
     assert ns["c"].shape[1] == 100 and np.isfinite(ns["r"]).all() and len(ns["d2"]) == len(ns["pos"])

@@ -3,7 +3,7 @@
 Two sources: a synthetic ensemble built here (fast; analysed, skipped and
 missing-shear.nc systems, plus the no-event and no-system edge cases) and the
 tiny workflow's real outputs (results/tiny/report if it exists, else the
-``tiny_run`` fixture of test_simulation.py runs the workflow). The layout tests (issue 20) build every
+``tiny_run`` fixture of test_simulation.py runs the workflow). The layout tests build every
 figure and check its width (journal columns), fonts, panel letters and titles, and that the markdown
 holds no TeX.
 """
@@ -153,7 +153,7 @@ def canon(rows):
 
 
 def check_outputs(out, names):
-    assert names == figures.FIGURES
+    assert names == [f.name for f in figures.REGISTRY]
     for name in names:
         for ext in ("png", "pdf"):
             p = out / f"{name}.{ext}"
@@ -256,15 +256,34 @@ def test_synthetic_files(synthetic):
     assert not (out / "fig1_z_stale.csv").exists()
 
 
-def test_every_figure_has_a_caption_and_a_title():
+def test_every_figure_has_one_caption_file_that_both_reports_read():
+    """Every registry figure has a title and one caption file; with its slots at their defaults (Snakemake's
+    Jinja2 rendering) it is clean reStructuredText, and the rule report points its caption= at that file."""
+    import io
+
+    from docutils.core import publish_parts
+    from jinja2 import Environment
+
     from _tiny import ROOT
 
-    caps = report._captions({"systems": [], "ranks": [], "t_opt": []}, CFG, [50, 10])
-    for name in figures.FIGURES:
-        rst = ROOT / "rules" / "captions" / f"{name}.rst"
-        assert rst.exists() and rst.read_text().strip(), rst
-        assert caps.get(name) and report.FIGURE_TITLES.get(name), name
+    rules = (ROOT / "rules" / "analysis.smk").read_text()
+    assert 'caption=f"../jampy/report/captions/{fig}.rst"' in rules
+    assert 'caption="../jampy/report/captions/every_event.rst"' in rules
+    assert not list((ROOT / "rules" / "captions").glob("fig*.rst"))  # written once, in the package
+    for fig in figures.REGISTRY:
+        assert fig.title and fig.caption_file.exists(), fig.name
+        assert (ROOT / "rules" / "../jampy/report/captions" / f"{fig.name}.rst").resolve() == fig.caption_file
+        raw = fig.caption_file.read_text()
+        rendered = Environment().from_string(raw).render(snakemake=None)
+        assert rendered.strip() == figures.caption(fig.name), fig.name  # our slots = Jinja2's defaults
+        warnings = io.StringIO()
+        publish_parts(rendered, writer="html", settings_overrides={"warning_stream": warnings})
+        assert not warnings.getvalue(), (fig.name, warnings.getvalue())
+    caps = {f.name: figures.caption(f.name, {"systems": [], "ranks": [], "t_opt": [], "stats": {"n_ok": 0}}, CFG)
+            for f in figures.REGISTRY}
+    assert all(caps.values()) and not any("{{" in c for c in caps.values())
     assert figures.FIGURES == ["fig1", "fig2", "fig3", "fig4", *(f"figS{k}" for k in range(1, 13))]
+    assert [f.name for f in figures.REGISTRY] == [*figures.FIGURES, "every_event"]
 
 
 def test_synthetic_rank_csvs_equal_ranks_csv(synthetic):
@@ -548,7 +567,7 @@ def test_tiny_report(tiny_run):
 
 
 # ---------------------------------------------------------------------------
-# journal layout (issue 20): widths, fonts, panel letters, no titles, no TeX in the markdown
+# journal layout: widths, fonts, panel letters, no titles, no TeX in the markdown
 # ---------------------------------------------------------------------------
 
 #: how far a figure (or a PNG's pixels / dpi) may be from a journal width [in]

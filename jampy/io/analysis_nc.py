@@ -238,3 +238,16 @@ def _read(path: Path) -> dict:
         series = {k: get(k) for k in SERIES}
         event = {k: get(k) for k in EVENT} if attrs.get("status") == "ok" else {}
     return {"attrs": attrs, "series": series, "event": event}
+
+
+def read_attrs(path) -> dict:
+    """The global attributes of ``analysis.nc`` (or of a record) alone, without its variables.
+
+    Raises ``ValueError`` naming the file when it is not a readable netCDF file.
+    """
+    path = Path(path)
+    try:
+        with netCDF4.Dataset(path) as nc:
+            return {k: nc.getncattr(k) for k in nc.ncattrs()}
+    except OSError as exc:
+        raise ValueError(f"{path}: not a readable netCDF file ({exc}); delete it and rerun the analysis") from None

@@ -1,8 +1,11 @@
 """Figures and the report of an ensemble (method.md section 7).
 
-:mod:`figures` draws figures 1-4 and S1-S12 from the ensemble summary (PNG, PDF and
-one CSV per panel), one module per figure under :mod:`figs` (with the shared style
-and the snapshot drawing); :mod:`markdown` writes ``report.md`` with the ensemble,
-the provenance, the results and every figure with its caption; :mod:`league_figure`
-draws the predictor league table.
+:mod:`figures` holds the registry of the figures (figures 1-4, S1-S12 and the
+every-event figure: name, heading, builder, caption) and draws them from the
+ensemble summary (PNG, PDF and one CSV per panel), one module per figure under
+:mod:`figs` (with the shared style and the snapshot drawing); each caption is one
+file under ``captions/``, read by report.md and by ``snakemake --report``;
+:mod:`markdown` writes ``report.md`` with the ensemble, the provenance, the
+results and every figure with its caption; :mod:`figs.league` draws the predictor
+league table.
 """

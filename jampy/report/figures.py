@@ -1,7 +1,17 @@
 """Figures 1-4 and S1-S12 of the paper (method.md section 7) from the ensemble summary: the public entry.
 
+:data:`REGISTRY` is the one list of the figures: per figure its name, its
+report.md heading, its builder, the values of its caption and its section of
+report.md. Its caption is one file, ``jampy/report/captions/NAME.rst``, that
+report.md (:func:`caption`, through :mod:`jampy.report.markdown`) and
+``snakemake --report`` (the ``caption=`` of rule report in rules/analysis.smk)
+both read: plain text with slots ``{{ name | default("text") }}``, which
+report.md fills with the run's values and Snakemake's Jinja2 rendering leaves
+at their default text (CONTRIBUTING.md, "Adding a figure").
+
 :func:`make_all` writes, under ``out_dir``, ``NAME.png`` and ``NAME.pdf`` for
-every name in :data:`FIGURES` (always all of them), and one tidy CSV per
+every figure of :data:`REGISTRY` (always all of them; :data:`FIGURES` are the
+paper's, the every-event figure comes after them), and one tidy CSV per
 plotted panel, ``NAME_<panel>.csv`` (``<panel>`` = the panel letter printed in
 the figure plus a short slug), holding exactly the numbers drawn. The rank
 curves (figures 3, 4, S4-S11) are written as the subset of ``ranks.csv`` /
@@ -59,7 +69,7 @@ Choices (documented here and in report.md):
 - Layout (:mod:`jampy.report.figs.style`): every figure at a journal width, 3.4 in (one column:
   figure S2) or 7 in (two columns: the multi-panel figures), in one matplotlib style with no text
   below 7 pt, bold lowercase panel letters in the same place, no figure titles: what a figure shows,
-  for how many systems and at which frame is its caption's (report.md; rules/captions for
+  for how many systems and at which frame is its caption's (report.md; the caption files for
   ``snakemake --report``), axes carry at most a short label telling panels apart.
 - Units: reduced Lennard-Jones-like units of the simulation, small diameter
   ``d``, energy ``eps``, mass ``m``, time ``tau = sqrt(m d^2 / eps)``.
@@ -73,8 +83,11 @@ the error text, the traceback goes to stderr and the failure is listed in
 
 from __future__ import annotations
 
+import re
 import sys
 import traceback
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 import matplotlib
@@ -83,21 +96,84 @@ matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt
 
-from jampy.report.figs import fig1, fig2, fig3, fig4, figS1, figS2, figS3, style
+from jampy.report.figs import every_event, fig1, fig2, fig3, fig4, figS1, figS2, figS3, style
 from jampy.report.figs.select import best_worst, fig2_T, t_report
 
 NO_EVENT = style.NO_EVENT
 ERRORS_FILE = "figure_errors.txt"
+#: the caption files, NAME.rst: report.md and ``snakemake --report`` read the same text
+CAPTIONS = Path(__file__).parent / "captions"
+#: a slot of a caption file, ``{{ name | default("text") }}`` (Jinja2 syntax, which Snakemake renders)
+SLOT = re.compile(r'\{\{\s*(\w+)\s*\|\s*default\("([^"]*)"\)\s*\}\}')
 
-BUILDERS = {"fig1": fig1.build, "fig2": fig2.build, "fig3": fig3.BUILDERS["fig3"], "fig4": fig4.BUILDERS["fig4"],
-            "figS1": figS1.build, "figS2": figS2.build, "figS3": figS3.build,
-            **{n: b for n, b in fig3.BUILDERS.items() if n != "fig3"},
-            **{n: b for n, b in fig4.BUILDERS.items() if n != "fig4"},
-            "figS12": fig2.build_s12}
-FIGURES = ["fig1", "fig2", "fig3", "fig4", *(f"figS{k}" for k in range(1, 13))]
-assert set(FIGURES) == set(BUILDERS), sorted(set(FIGURES) ^ set(BUILDERS))
 
-__all__ = ["ERRORS_FILE", "FIGURES", "NO_EVENT", "best_worst", "fig2_T", "make_all", "t_report"]
+@dataclass(frozen=True)
+class Figure:
+    """One figure of the report.
+
+    Attributes
+    ----------
+    name : str
+        File stem: ``NAME.png``, ``NAME.pdf``, ``NAME_<panel>.csv``, the caption ``captions/NAME.rst``.
+    title : str
+        Its heading in report.md.
+    build : callable
+        ``build(summary, cfg, shear_paths, out_dir, cache)`` draws it and writes its panel CSVs.
+    caption_values : callable
+        ``caption_values(summary, cfg)`` -> the values of its caption's slots (name -> text) in report.md.
+    section : str
+        ``"paper"`` (report.md's "Figures", the rule report's ``figures``) or ``"beyond"`` ("Beyond the paper").
+    """
+
+    name: str
+    title: str
+    build: Callable
+    caption_values: Callable
+    section: str = "paper"
+
+    @property
+    def caption_file(self) -> Path:
+        return CAPTIONS / f"{self.name}.rst"
+
+
+REGISTRY = (
+    Figure("fig1", "Figure 1: one system through its event", fig1.build, fig1.caption_values),
+    Figure("fig2", "Figure 2: controllability and modes", fig2.build, fig2.caption_values),
+    Figure("fig3", "Figure 3: predictive power at fixed horizons", *fig3.figure("fig3", 1)),
+    Figure("fig4", "Figure 4: optimal horizon", *fig4.figure("fig4", 1)),
+    Figure("figS1", "Figure S1: stress-strain curves and initial shear stress", figS1.build, figS1.caption_values),
+    Figure("figS2", "Figure S2: <D2min> versus dPE", figS2.build, figS2.caption_values),
+    Figure("figS3", "Figure S3: Spearman correlation, selected and all events", figS3.build, figS3.caption_values),
+    *(Figure(f"figS{2 + r}", f"Figure S{2 + r}: figure 3 for rearranger {r}", *fig3.figure(f"figS{2 + r}", r))
+      for r in range(2, 6)),
+    *(Figure(f"figS{6 + r}", f"Figure S{6 + r}: figure 4 for rearranger {r}", *fig4.figure(f"figS{6 + r}", r))
+      for r in range(2, 6)),
+    Figure("figS12", "Figure S12: figure 2 (c, d) as per-system mean ± SEM", fig2.build_s12, fig2.caption_values_s12),
+    Figure("every_event", "Every event", every_event.build, every_event.caption_values, section="beyond"),
+)
+BY_NAME = {f.name: f for f in REGISTRY}
+#: the paper's figures, in report order (the rule report's ``figures`` outputs)
+FIGURES = [f.name for f in REGISTRY if f.section == "paper"]
+
+__all__ = ["BY_NAME", "ERRORS_FILE", "FIGURES", "NO_EVENT", "REGISTRY", "Figure", "best_worst", "caption", "fig2_T",
+           "make_all", "render_caption", "t_report"]
+
+
+def render_caption(text: str, values: dict | None = None) -> str:
+    """Fill the slots ``{{ name | default("text") }}`` of a caption with ``values[name]``, else their default text.
+
+    The defaults are what ``snakemake --report`` shows (its Jinja2 rendering of the same file).
+    """
+    values = values or {}
+    return SLOT.sub(lambda m: str(values[m[1]]) if m[1] in values else m[2], text)
+
+
+def caption(name: str, summary=None, cfg=None) -> str:
+    """Figure ``name``'s caption: its caption file with the slots filled for ``summary`` and ``cfg`` (validated),
+    or with their defaults (what the Snakemake report says) when ``summary`` is None."""
+    fig = BY_NAME[name]
+    values = fig.caption_values(summary, cfg) if summary is not None else None
+    return render_caption(fig.caption_file.read_text().strip(), values)
 
 
 @style.styled
@@ -108,7 +184,7 @@ def _placeholder(out_dir, name, msg):
 
 
 def make_all(summary, cfg, shear_paths, out_dir, strict: bool = False) -> list[str]:
-    """Draw every figure of :data:`FIGURES` into ``out_dir`` (PNG, PDF, per-panel CSVs).
+    """Draw every figure of :data:`REGISTRY` into ``out_dir`` (PNG, PDF, per-panel CSVs).
 
     Parameters
     ----------
@@ -125,7 +201,7 @@ def make_all(summary, cfg, shear_paths, out_dir, strict: bool = False) -> list[s
     Returns
     -------
     list of str
-        The figure names written (always all of :data:`FIGURES`).
+        The figure names written (always all of :data:`REGISTRY`, in its order).
     """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -133,11 +209,12 @@ def make_all(summary, cfg, shear_paths, out_dir, strict: bool = False) -> list[s
     errors = []
     cache = {}
     with style.rc():  # every builder applies it too (style.styled)
-        for name in FIGURES:
+        for fig in REGISTRY:
+            name = fig.name
             for old in out_dir.glob(f"{name}_*.csv"):  # panels of an earlier layout must not linger
                 old.unlink()
             try:
-                BUILDERS[name](summary, cfg, shear_paths, out_dir, cache)
+                fig.build(summary, cfg, shear_paths, out_dir, cache)
             except Exception as exc:  # a bug: keep the other figures and the report
                 plt.close("all")
                 if strict:
@@ -150,4 +227,4 @@ def make_all(summary, cfg, shear_paths, out_dir, strict: bool = False) -> list[s
         err.write_text("\n".join(errors) + "\n")
     elif err.exists():
         err.unlink()
-    return list(FIGURES)
+    return [f.name for f in REGISTRY]

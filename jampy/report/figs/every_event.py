@@ -1,4 +1,4 @@
-"""Every event against the selected one (``every_event.png``/``.pdf``, issue 13).
+"""Every event against the selected one (``every_event.png``/``.pdf``).
 
 Two panels, one per rearranger definition (top critical-mode particle, top D2min
 particle): <r_c(T)> at the reported horizons, <r_c(T_opt)> and <r_v> versus dgamma,
@@ -21,11 +21,30 @@ matplotlib.use("Agg")
 import numpy as np
 from matplotlib.lines import Line2D
 
+from jampy.config import settings
 from jampy.vocabulary import DEFINITIONS
 from jampy.pipeline.ensemble import ALL_EVENTS_COLUMNS, write_csv
 from jampy.report.figs import style
 from jampy.report.figs.ranks import rank_label
 WIDTH, HEIGHT = style.DOUBLE_COLUMN_IN, 3.0
+
+
+def caption_values(summary, cfg):
+    """The slots of the every-event caption (captions/every_event.rst): the events analysed and how chosen."""
+    a = settings(cfg).analysis
+    if a.every_event:
+        how = ("every non-negligible event with sigma_xy(t) >= 0 (analysis.every_event: true), each with its own "
+               "window" + (", stopped after the previous event" if a.window_stops_at_previous_event else ""))
+    else:
+        how = "the selected event only (analysis.every_event: false; set it true to analyse every event)"
+    n_ev = summary["stats"].get("events_analysed", 0)
+    return {"counts": f"Events analysed: {n_ev} in {summary['stats']['n_ok']} systems ({how}).",
+            "table": "[ranks_all_events.csv](ranks_all_events.csv)"}
+
+
+def build(summary, cfg, shear_paths, out_dir, cache):
+    """The figure as every builder of the registry (jampy.report.figures) draws: :func:`figure`."""
+    figure(summary, out_dir)
 
 
 @style.styled

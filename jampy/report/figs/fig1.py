@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from jampy.config import settings
 from jampy.report.figs import select, snapshot, style
 
 NAME = "fig1"
@@ -152,6 +153,39 @@ def caption_facts(summary):
         rows = [("best", None), ("worst", None)]
     zoom = zoom_frames(series_data(shown)) if shown is not None else np.zeros(0, dtype=int)
     return {"series": shown, "zoom": zoom, "rows": rows, "same": same}
+
+
+def shown_text(summary):
+    """The data-dependent sentences of figure 1's caption: the systems shown, the frames of the zoom and snapshots."""
+    f = caption_facts(summary)
+    shown, zoom = f["series"], f["zoom"]
+    if shown is None:
+        return f"No systems, so every panel says so (\"no systems\", \"{style.NO_EVENT}\")."
+    best = f["rows"][0][1]
+    if best is None:
+        why = f" (not analysed: {shown.reason})" if shown.reason else ""
+        return (f"No system has a selected event, so the event-dependent panels say \"{style.NO_EVENT}\". "
+                f"Panels (a)-(e) show the series of seed {shown.seed}{why} instead.")
+    t = shown.event_frame
+    highest = "" if f["same"] else ", the highest of the analysed systems"
+    out = (f"Shown in (a)-(e): seed {shown.seed} (Spearman rho = {style.num(shown.data['spearman'], 3)}{highest}), "
+           f"its selected event at frames t = {t}, t+1 (gamma_t = {style.num(shown.strain[t])}); the zoom (e) covers "
+           f"frames {zoom[0]}..{zoom[-1]} (sigma_xy: circles, PE: squares). ")
+    if f["same"]:
+        n_ok = len(select.ok_systems(summary))
+        why = "only one system was analysed" if n_ok == 1 else "no analysed system has a finite Spearman correlation"
+        return out + (f"Snapshots (f, g): seed {best.seed} at frame t = {best.event_frame}; {why}, so the best and "
+                      "worst Spearman systems are the same and only one row of snapshots (f, g) is drawn.")
+    worst = f["rows"][1][1]
+    return out + (f"Snapshots (f, g): seed {best.seed} (best Spearman) at frame t = {best.event_frame}; (h, i): "
+                  f"seed {worst.seed} (the lowest, rho = {style.num(worst.data['spearman'], 3)}) at frame t = "
+                  f"{worst.event_frame}.")
+
+
+def caption_values(summary, cfg):
+    """The slots of figure 1's caption (captions/fig1.rst)."""
+    a = settings(cfg).analysis
+    return {"n_lowest": a.n_lowest, "n_rearrangers": a.n_rearrangers, "shown": shown_text(summary)}
 
 
 @style.styled

@@ -19,6 +19,7 @@ from matplotlib import colors as mcolors
 
 from jampy.physics.controllability import alpha
 from jampy.pipeline.ensemble import mean_sem
+from jampy.config import settings
 from jampy.report.figs import select, snapshot, style
 
 N_BINS = 100
@@ -207,7 +208,7 @@ def panel_extreme(ax, d, n_extreme):
 
 
 def _extreme_panels(fig, axs, letters, ok, bins, t_rep, cfg, out_dir, name, kind):
-    n_ext = cfg.get("analysis", {}).get("n_extreme", 10)
+    n_ext = settings(cfg).analysis.n_extreme
     cols = POOLED_COLUMNS if kind == "pooled" else PER_SYSTEM_COLUMNS
     fn = extreme_pooled if kind == "pooled" else extreme_per_system
     drawn = []
@@ -222,6 +223,31 @@ def _extreme_panels(fig, axs, letters, ok, bins, t_rep, cfg, out_dir, name, kind
         style.panel_csv(out_dir, name, f"{lt}_extreme_T{T}", rows, cols)
         drawn.append(ax)
     return drawn
+
+
+def counts_text(summary):
+    """Figure 2's counts: systems and modes in the density of states, negative omega^2 left out, the snapshot."""
+    ok = select.ok_systems(summary)
+    bins = omega_bins(ok) if ok else None
+    if bins is None:
+        return f"No analysed spectrum: panels (b)-(g) say \"{style.NO_EVENT}\"."
+    d = dos_data(ok, bins)
+    neg = f"; {d['n_negative']} modes with omega^2 < 0 left out" if d["n_negative"] else ""
+    best, _ = select.best_worst(summary)
+    return (f"Panels (b)-(d): {d['n_modes']} non-trivial modes of {style.pl(d['n_systems'], 'analysed system')} at "
+            f"their frame t{neg}. Snapshots (e-g): seed {best.seed} at frame t = {best.event_frame}.")
+
+
+def caption_values(summary, cfg):
+    """The slots of figure 2's caption (captions/fig2.rst)."""
+    return {"n_extreme": settings(cfg).analysis.n_extreme, "horizons": select.horizons_text(summary, cfg),
+            "counts": counts_text(summary)}
+
+
+def caption_values_s12(summary, cfg):
+    """The slots of figure S12's caption (captions/figS12.rst)."""
+    return {"n_extreme": settings(cfg).analysis.n_extreme, "horizons": select.horizons_text(summary, cfg),
+            "counts": f"; {style.pl(len(select.ok_systems(summary)), 'analysed system')}"}
 
 
 @style.styled

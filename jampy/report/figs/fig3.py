@@ -13,9 +13,6 @@ from jampy.vocabulary import DEFINITIONS
 from jampy.pipeline.ensemble import RANKS_COLUMNS
 from jampy.report.figs import ranks, select, style
 
-#: figure name -> rearranger
-NAMES = {"fig3": 1, "figS4": 2, "figS5": 3, "figS6": 4, "figS7": 5}
-WIDTH, HEIGHT = style.DOUBLE_COLUMN_IN, 4.6
 
 
 def panel_slugs(t2):
@@ -29,32 +26,29 @@ def panel_slugs(t2):
     return out
 
 
-def build_for(name, rearranger):
-    @style.styled
-    def build(summary, cfg, shear_paths, out_dir, cache):
-        t_rep = select.t_report(summary, cfg)
-        t2 = select.fig2_T(t_rep)
-        panels = panel_slugs(t2)
-        why = ranks.missing_rearranger(summary, rearranger) if rearranger > 1 else ""
-        if why:
-            style.text_figure(out_dir, name, why, [(f"{lt}_{slug}", RANKS_COLUMNS) for lt, slug, _, _ in panels])
-            return
-        fig, axs = style.subplots(2, 2, WIDTH, HEIGHT)
-        for ax, (lt, slug, T, dname) in zip(axs.flat, panels):
-            style.letter(ax, lt)
-            if T is None:
-                style.no_data(ax, "no second reported horizon")
-                style.panel_csv(out_dir, name, f"{lt}_{slug}", [], RANKS_COLUMNS)
-                continue
-            data = ranks.curves(summary, dname, rearranger, [f"c_T{T}", "vibrality"], t_rep)
-            rows = ranks.panel_rank(ax, data, f"{style.DEF_LABEL[dname]}, $T = {T}$")
-            style.panel_csv(out_dir, name, f"{lt}_{slug}", rows, RANKS_COLUMNS)
-        style.outer_labels(axs)
-        style.save(fig, out_dir, name)
-
-    build.__name__ = f"build_{name}"
-    build.__doc__ = f"Figure {name}: figure 3 for rearranger {rearranger}."
-    return build
+def _empty_csvs(summary, cfg):
+    t2 = select.fig2_T(select.t_report(summary, cfg))
+    return [(f"{lt}_{slug}", RANKS_COLUMNS) for lt, slug, _, _ in panel_slugs(t2)]
 
 
-BUILDERS = {name: build_for(name, r) for name, r in NAMES.items()}
+def _draw(axs, summary, cfg, out_dir, name, rearranger):
+    t_rep = select.t_report(summary, cfg)
+    for ax, (lt, slug, T, dname) in zip(axs.flat, panel_slugs(select.fig2_T(t_rep))):
+        style.letter(ax, lt)
+        if T is None:
+            style.no_data(ax, "no second reported horizon")
+            style.panel_csv(out_dir, name, f"{lt}_{slug}", [], RANKS_COLUMNS)
+            continue
+        data = ranks.curves(summary, dname, rearranger, [f"c_T{T}", "vibrality"], t_rep)
+        rows = ranks.panel_rank(ax, data, f"{style.DEF_LABEL[dname]}, $T = {T}$")
+        style.panel_csv(out_dir, name, f"{lt}_{slug}", rows, RANKS_COLUMNS)
+
+
+def figure(name, rearranger):
+    """(build, caption values) of figure ``name``: figure 3 for ``rearranger`` (registry: jampy.report.figures)."""
+
+    def caption_values(summary, cfg):
+        return {"horizons": select.horizons_text(summary, cfg),
+                "systems": ranks.systems_text(summary, cfg, rearranger)}
+
+    return ranks.rank_figure(name, rearranger, _draw, _empty_csvs, "figure 3"), caption_values

@@ -13,17 +13,15 @@ from __future__ import annotations
 
 import numpy as np
 
+from jampy.config import settings
 from jampy.vocabulary import DEFINITIONS, TIE_RULES
 from jampy.pipeline.ensemble import RANKS_COLUMNS, TOPT_COLUMNS
 from jampy.report.figs import ranks, select, style
 
-#: figure name -> rearranger
-NAMES = {"fig4": 1, "figS8": 2, "figS9": 3, "figS10": 4, "figS11": 5}
 #: a share of per-system T_opt at 1 or at T_max from which a dgamma is flagged
 LIMIT_SHARE = 0.5
 LIMIT_COLUMNS = ["definition", "rearranger", "dgamma", "mean", "n_systems", "n_values", "n_at_1", "n_at_T_max",
                  "share_at_1", "share_at_T_max", "limit"]
-WIDTH, HEIGHT = style.DOUBLE_COLUMN_IN, 4.6
 
 
 # --- data -------------------------------------------------------------------
@@ -40,7 +38,7 @@ def per_system_topt(systems, definition, rearranger):
     for s in systems:
         if not s.ok:
             continue
-        rule = s.data.get("t_opt_ties", "first")
+        rule = s.data["t_opt_ties"]
         if "t_opt_rules" in s.data and rule in TIE_RULES:
             t = np.asarray(s.data["t_opt_rules"][TIE_RULES.index(rule)], dtype=float)
         elif "t_opt" in s.data:
@@ -130,36 +128,35 @@ def panel_slugs():
     return rank, topt
 
 
-def build_for(name, rearranger):
-    @style.styled
-    def build(summary, cfg, shear_paths, out_dir, cache):
-        t_rep = select.t_report(summary, cfg)
-        tm = select.t_max(summary, cfg)
-        rank, topt = panel_slugs()
-        why = ranks.missing_rearranger(summary, rearranger) if rearranger > 1 else ""
-        if why:
-            csvs = [(f"{lt}_{dname}", RANKS_COLUMNS) for lt, dname in rank]
-            for lt, slug, _ in topt:
-                csvs += [(f"{lt}_{slug}", TOPT_COLUMNS), (f"{lt}_{slug}_limits", LIMIT_COLUMNS)]
-            style.text_figure(out_dir, name, why, csvs)
-            return
-        fig, axs = style.subplots(2, 2, WIDTH, HEIGHT)
-        for ax, (lt, dname) in zip(axs[0], rank):
-            style.letter(ax, lt)
-            data = ranks.curves(summary, dname, rearranger, ["c_Topt", "vibrality"], t_rep)
-            rows = ranks.panel_rank(ax, data, style.DEF_LABEL[dname])
-            style.panel_csv(out_dir, name, f"{lt}_{dname}", rows, RANKS_COLUMNS)
-        for ax, (lt, slug, dname) in zip(axs[1], topt):
-            style.letter(ax, lt)
-            rows, flags = panel_topt(ax, topt_data(summary, dname, rearranger, tm), style.DEF_LABEL[dname])
-            style.panel_csv(out_dir, name, f"{lt}_{slug}", rows, TOPT_COLUMNS)
-            style.panel_csv(out_dir, name, f"{lt}_{slug}_limits", flags, LIMIT_COLUMNS)
-        style.outer_labels(axs)
-        style.save(fig, out_dir, name)
-
-    build.__name__ = f"build_{name}"
-    build.__doc__ = f"Figure {name}: figure 4 for rearranger {rearranger}."
-    return build
+def _empty_csvs(summary, cfg):
+    rank, topt = panel_slugs()
+    csvs = [(f"{lt}_{dname}", RANKS_COLUMNS) for lt, dname in rank]
+    for lt, slug, _ in topt:
+        csvs += [(f"{lt}_{slug}", TOPT_COLUMNS), (f"{lt}_{slug}_limits", LIMIT_COLUMNS)]
+    return csvs
 
 
-BUILDERS = {name: build_for(name, r) for name, r in NAMES.items()}
+def _draw(axs, summary, cfg, out_dir, name, rearranger):
+    t_rep = select.t_report(summary, cfg)
+    tm = select.t_max(summary, cfg)
+    rank, topt = panel_slugs()
+    for ax, (lt, dname) in zip(axs[0], rank):
+        style.letter(ax, lt)
+        data = ranks.curves(summary, dname, rearranger, ["c_Topt", "vibrality"], t_rep)
+        rows = ranks.panel_rank(ax, data, style.DEF_LABEL[dname])
+        style.panel_csv(out_dir, name, f"{lt}_{dname}", rows, RANKS_COLUMNS)
+    for ax, (lt, slug, dname) in zip(axs[1], topt):
+        style.letter(ax, lt)
+        rows, flags = panel_topt(ax, topt_data(summary, dname, rearranger, tm), style.DEF_LABEL[dname])
+        style.panel_csv(out_dir, name, f"{lt}_{slug}", rows, TOPT_COLUMNS)
+        style.panel_csv(out_dir, name, f"{lt}_{slug}_limits", flags, LIMIT_COLUMNS)
+
+
+def figure(name, rearranger):
+    """(build, caption values) of figure ``name``: figure 4 for ``rearranger`` (registry: jampy.report.figures)."""
+
+    def caption_values(summary, cfg):
+        a = settings(cfg).analysis
+        return {"T_max": a.T_max, "t_opt_ties": a.t_opt_ties, "systems": ranks.systems_text(summary, cfg, rearranger)}
+
+    return ranks.rank_figure(name, rearranger, _draw, _empty_csvs, "figure 4"), caption_values

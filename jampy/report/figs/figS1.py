@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.ticker import MaxNLocator
 
+from jampy.config import settings
 from jampy.report.figs import style
 
 NAME = "figS1"
@@ -80,15 +81,22 @@ def caption_facts(summary, cfg):
     systems = summary.get("systems", [])
     if not systems:
         return {"n": 0, "offset": np.nan, "n_negative": 0}
-    d = curves_data(systems, cfg.get("analysis", {}).get("event_threshold", 1.1e-5))
+    d = curves_data(systems, settings(cfg).analysis.event_threshold)
     return {"n": len(systems), "offset": 4 * d["scale"], "n_negative": initial_stress_data(systems)["n_negative"]}
+
+
+def caption_values(summary, cfg):
+    """The slots of figure S1's caption (captions/figS1.rst): systems, offset between curves, negative starts."""
+    f = caption_facts(summary, cfg)
+    return {"counts": f" {style.pl(f['n'], 'system')}, curves offset by {style.num(f['offset'], 2)} eps/d^2; "
+                      f"{f['n_negative']} of {f['n']} start with sigma_xy < 0." if f["n"] else " No systems."}
 
 
 @style.styled
 def build(summary, cfg, shear_paths, out_dir, cache):
     name = NAME
     systems = summary.get("systems", [])
-    thr = cfg.get("analysis", {}).get("event_threshold", 1.1e-5)
+    thr = settings(cfg).analysis.event_threshold
     fig, (ax, bx) = style.subplots(1, 2, WIDTH, HEIGHT, width_ratios=[1.6, 1])
     style.letter(ax, "a")
     style.letter(bx, "b")

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from jampy.config import settings
 from jampy.report.figs import style
 
 NAME = "figS2"
@@ -53,11 +54,19 @@ def panel_d2min_vs_dpe(ax, rows, thr):
     return rows
 
 
+def caption_values(summary, cfg):
+    """The slots of figure S2's caption (captions/figS2.rst): the threshold, frame pairs and systems."""
+    thr = settings(cfg).analysis.event_threshold
+    systems = summary.get("systems", [])
+    return {"event_threshold": style.num(thr, 3),
+            "counts": f"{n_pairs(pairs_data(systems, float(thr)))} frame pairs of {style.pl(len(systems), 'system')}."}
+
+
 @style.styled
 def build(summary, cfg, shear_paths, out_dir, cache):
     name = NAME
     systems = summary.get("systems", [])
-    thr = float(cfg.get("analysis", {}).get("event_threshold", 1.1e-5))
+    thr = float(settings(cfg).analysis.event_threshold)
     fig, ax = style.subplots(1, 1, WIDTH, HEIGHT)
     style.letter(ax, "a")
     rows = pairs_data(systems, thr)

@@ -15,6 +15,7 @@ import numpy as np
 from matplotlib.ticker import MaxNLocator
 
 from jampy.pipeline.ensemble import mean_sem
+from jampy.config import settings
 from jampy.report.figs import select, style
 
 NAME = "figS3"
@@ -111,6 +112,15 @@ def caption_facts(summary):
         return None
     fin = [r for r in ev if np.isfinite(r["spearman"])]
     return {"n_events": len(fin), "n_systems": len({r["seed"] for r in fin})}
+
+
+def caption_values(summary, cfg):
+    """The slots of figure S3's caption (captions/figS3.rst): the top fraction, the counts of panel (b)."""
+    f = caption_facts(summary)
+    counts = (f" Panel (b): {f['n_events']} events with a finite Spearman correlation in "
+              f"{style.pl(f['n_systems'], 'system')}, against the selected events of "
+              f"{len(select.ok_systems(summary))}." if f else "")
+    return {"top_percent": f"{100 * settings(cfg).analysis.spearman_top_fraction:g}", "counts": counts}
 
 
 @style.styled

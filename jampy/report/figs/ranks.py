@@ -8,7 +8,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from jampy.config import settings
 from jampy.report.figs import select, style
+
+#: the height of the 2 x 2 rank figures (double column)
+HEIGHT = 4.6
 
 #: how each metric is drawn: the vibrality last, dashed with open squares on top, so r_c never hides it
 VIB_STYLE = {"color": style.COLOR_VIB, "ls": "--", "marker": "s", "ms": 5.0, "mfc": "none", "alpha": 0.12,
@@ -91,3 +95,53 @@ def missing_rearranger(summary, rearranger):
 
 def is_finite_rows(rows):
     return bool(rows) and bool(np.isfinite([float(r["mean"]) for r in rows]).any())
+
+
+def systems_text(summary, cfg, rearranger):
+    """The caption's sentence on the systems behind rearranger r's curves (" Systems per point: n = 3."), or why
+    its figure is a text panel (the analysis has fewer rearrangers); "" without curves."""
+    n_r = settings(cfg).analysis.n_rearrangers
+    if rearranger > n_r:
+        return (f" The analysis has {n_r} rearrangers per definition (analysis.n_rearrangers), so this figure is a "
+                "text panel saying so.")
+    n = n_systems_text(summary, rearranger)
+    return f" Systems per point: {n}." if n else ""
+
+
+def rank_figure(name, rearranger, draw, empty_csvs, what):
+    """The builder of a 2 x 2 rank figure (figures 3, 4 and their later rearrangers S4-S11).
+
+    Parameters
+    ----------
+    name : str
+        The figure's name (its files ``name.png``, ``name_<panel>.csv``).
+    rearranger : int
+        Which rearranger of each definition it shows (1 = the top one).
+    draw : callable
+        ``draw(axs, summary, cfg, out_dir, name, rearranger)`` draws the four panels and writes their CSVs.
+    empty_csvs : callable
+        ``empty_csvs(summary, cfg)`` -> ``[(panel, columns), ...]``: the CSVs of the text figure written when
+        the analysis lacks the rearranger.
+    what : str
+        What the figure is, for the builder's docstring ("figure 3").
+
+    Returns
+    -------
+    callable
+        ``build(summary, cfg, shear_paths, out_dir, cache)``, as every figure builder.
+    """
+
+    @style.styled
+    def build(summary, cfg, shear_paths, out_dir, cache):
+        why = missing_rearranger(summary, rearranger) if rearranger > 1 else ""
+        if why:
+            style.text_figure(out_dir, name, why, empty_csvs(summary, cfg))
+            return
+        fig, axs = style.subplots(2, 2, style.DOUBLE_COLUMN_IN, HEIGHT)
+        draw(axs, summary, cfg, out_dir, name, rearranger)
+        style.outer_labels(axs)
+        style.save(fig, out_dir, name)
+
+    build.__name__ = f"build_{name}"
+    build.__doc__ = f"Figure {name}: {what} for rearranger {rearranger}."
+    return build

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from jampy.config import settings
+
 
 def ok_systems(summary):
     """The analysed systems (status ok) of the summary, in its order."""
@@ -16,7 +18,7 @@ def t_report(summary, cfg):
     if ok:
         tr = [int(t) for t in ok[0].data["T_report"]]
     else:
-        tr = [int(t) for t in cfg.get("analysis", {}).get("T_report", [10, 50])]
+        tr = [int(t) for t in settings(cfg).analysis.T_report]
     return sorted(tr, reverse=True)
 
 
@@ -27,12 +29,17 @@ def fig2_T(t_rep):
     return list(t_rep[:2])
 
 
+def horizons_text(summary, cfg):
+    """The horizons of figures 2 and 3 as a caption says them: "T = 50 and T = 10"."""
+    return " and ".join(f"T = {T}" for T in fig2_T(t_report(summary, cfg)))
+
+
 def t_max(summary, cfg):
     """The largest horizon of the T_opt search (the analysis files' T, else analysis.T_max)."""
     ok = ok_systems(summary)
     if ok and "T" in ok[0].data and len(ok[0].data["T"]):
         return int(round(float(np.max(ok[0].data["T"]))))
-    return int(cfg.get("analysis", {}).get("T_max", 100))
+    return int(settings(cfg).analysis.T_max)
 
 
 def best_worst(summary):

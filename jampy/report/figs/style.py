@@ -5,8 +5,8 @@ wide (never more than :data:`MAX_WIDTH_IN`), in the one style :data:`RC` (no tex
 :data:`MIN_FONT_PT`), applied by every builder through :func:`styled` (or :func:`rc`) and
 created by :func:`figure` / :func:`subplots` (constrained layout, so nothing overlaps or is
 clipped). Figures carry no titles: what a figure shows, for how many systems and which frame is
-said by its caption (report.md, rules/captions); axes carry at most a short label that tells
-panels apart ("T = 50"). Panel letters: :func:`letter`, the same everywhere.
+said by its caption (jampy/report/captions, read by report.md and the Snakemake report); axes
+carry at most a short label that tells panels apart ("T = 50"). Panel letters: :func:`letter`, the same everywhere.
 """
 
 from __future__ import annotations
@@ -110,7 +110,16 @@ COLOR_FLAG = "#d62728"
 
 
 def pl(n, word):
+    """``"3 systems"``, ``"1 system"``: a count with its noun."""
     return f"{n} {word}" + ("" if n == 1 else "s")
+
+
+def num(x, digits=4):
+    """A number for a caption or report.md: ``digits`` significant digits, "n/a" when not finite."""
+    x = float(x)
+    if not np.isfinite(x):
+        return "n/a"
+    return f"{x:.{digits}g}"
 
 
 def ordinal(r):
