@@ -152,7 +152,7 @@ def test_snakemake_html_report_embeds_every_figure_and_caption(tiny_run, tmp_pat
     import subprocess
 
     from _tiny import ROOT, WORK, snakemake
-    from jampy.report.figures import FIGURES, caption
+    from jampy.report.figures import FIGURES, REGISTRY, caption
 
     html = tmp_path / "report.html"
     r = subprocess.run(snakemake("--configfile", ROOT / "tests/config/tiny.yaml", "--report", html, workdir=WORK),
@@ -162,8 +162,9 @@ def test_snakemake_html_report_embeds_every_figure_and_caption(tiny_run, tmp_pat
     assert text.count("iVBORw0KGgo") >= len(FIGURES)  # the PNG signature, base64: one per embedded figure
     for fig in FIGURES:
         assert f"{fig}.png" in text
-        words = re.findall(r"[A-Za-z][A-Za-z ,-]{24,}", caption(fig))[0]  # the caption file report.md reads too
-        assert words in text, (fig, words)
+    for fig in REGISTRY:  # each caption file, the one report.md reads too, its slots at their defaults
+        words = max(re.findall(r"[A-Za-z0-9][A-Za-z0-9 ,-]{24,}", caption(fig.name)), key=len)
+        assert words in text, (fig.name, words)
 
 
 def test_analysis_nc_is_self_describing_for_xarray(tiny_run):
