@@ -1,5 +1,5 @@
 """Trust: bad input stops before any job with a message naming the key or file; no config change
-silently recomputes or overwrites results (issue 9)."""
+silently recomputes or overwrites results."""
 
 from __future__ import annotations
 
@@ -78,7 +78,7 @@ KEYS = [k for k, _ in leaf_keys()]
 
 @pytest.mark.parametrize("key", KEYS)
 def test_every_key_is_refused_or_reruns_nothing(key, tmp_path):
-    """The rule of issue 9: a config change leaves computed results untouched (no job's params
+    """A config change leaves computed results untouched (no job's params
     change, so Snakemake reruns nothing) or is refused before any job, naming the key."""
     base = tiny_config()
     base["system"]["n_systems"] = 3
