@@ -16,12 +16,10 @@ of any floating-point eigensolver as round-off of either sign,
 eigenvalues: they are returned as computed, and :func:`classify_modes` tells
 round-off from instability.
 
-Performance: the dense solve is ``O(M^3)`` and dominates a frame (about
-30 s for M = 5000 on one core of the development machine). When several
-processes share a machine (e.g. parallel Snakemake jobs), limit the BLAS
-threads per process (``OPENBLAS_NUM_THREADS=1``): with two OpenBLAS threads
-on an oversubscribed 2-core machine :func:`scipy.linalg.eigh` was measured
-10-50 times slower than with one.
+Performance: the dense solve is ``O(M^3)`` and dominates a frame. When
+several processes share a machine (e.g. parallel Snakemake jobs), limit the
+BLAS threads per process (``OPENBLAS_NUM_THREADS=1``); timings in
+BENCHMARKS.md, "Analysis benchmarks".
 
 References
 ----------
@@ -58,15 +56,11 @@ __all__ = [
     "translation_vectors",
 ]
 
-#: LAPACK driver of :func:`scipy.linalg.eigh` for the full spectrum, chosen by
-#: measurement (benchmarks/bench_analysis.py, N = 2500 Hertzian packing,
-#: M = 5000, one OpenBLAS thread): 'evd' (divide and conquer) 21.3 s,
-#: 'evr' (MRRR) 21.1 s, 'ev' (implicit QL/QR) 188 s. 'evd' and 'evr' are equally
-#: fast within the run-to-run noise (+-5 %; 'evd' was 7-10 % faster in two other
-#: runs), but 'evd' returns markedly more orthogonal eigenvectors:
-#: max|V^T V - I| = 1.1e-14 against 5.8e-12 for 'evr' (residuals 4.6e-16 vs
-#: 9.2e-16 ||D||). Its cost is a larger workspace (~2 M^2 doubles, 400 MB at
-#: M = 5000).
+#: LAPACK driver of :func:`scipy.linalg.eigh` for the full spectrum: 'evd'
+#: (divide and conquer), as fast as 'evr' (MRRR) and with markedly more
+#: orthogonal eigenvectors, at the cost of a larger workspace (~2 M^2 doubles).
+#: Measured with benchmarks/bench_analysis.py (BENCHMARKS.md, "scipy.linalg.eigh
+#: drivers").
 DEFAULT_DRIVER = "evd"
 
 #: Default relative tolerance of :func:`classify_modes`: an eigenvalue with
@@ -146,20 +140,9 @@ def spectral_scale(D) -> float:
     return float(np.max(np.abs(D).sum(axis=1), initial=0.0))
 
 
-def normal_modes(
-    D,
-    method: str = "dense",
-    k: int | None = None,
-    sigma: float | None = None,
-    *,
-    driver: str | None = None,
-    subset_by_index=None,
-    tol: float = 0.0,
-    v0=None,
-    maxiter: int | None = None,
-    check_symmetric: bool = True,
-    exact_translations: bool = True,
-):
+def normal_modes(D, method: str = "dense", k: int | None = None, sigma: float | None = None, *,
+                 driver: str | None = None, subset_by_index=None, tol: float = 0.0, v0=None,
+                 maxiter: int | None = None, check_symmetric: bool = True, exact_translations: bool = True):
     """Eigenvalues ``omega^2`` and eigenvectors of a dynamical matrix.
 
     Parameters
@@ -169,54 +152,35 @@ def normal_modes(
         order ``x0, y0, x1, y1, ...`` (units ``eps / sigma^2``; with unit masses
         its eigenvalues are the squared angular frequencies ``omega^2``).
     method : {"dense", "subset", "sparse"}, optional
-        ``"dense"`` (default): the full spectrum with :func:`scipy.linalg.eigh`
-        on the dense matrix (``O(M^3)``, the reference).
-        ``"subset"``: :func:`scipy.linalg.eigh` with ``subset_by_index``, the
-        ``k`` lowest modes unless ``subset_by_index`` is given (dense
-        tridiagonalisation, then only the requested eigenpairs).
-        ``"sparse"``: the ``k`` lowest modes by shift-invert Lanczos,
-        :func:`scipy.sparse.linalg.eigsh` with ``sigma`` (sparse LU of
-        ``D - sigma I``).
+        ``"dense"`` (default): the full spectrum, :func:`scipy.linalg.eigh`
+        (``O(M^3)``, the reference). ``"subset"``: :func:`scipy.linalg.eigh`
+        with ``subset_by_index``, default the ``k`` lowest modes. ``"sparse"``:
+        the ``k`` lowest modes by shift-invert Lanczos,
+        :func:`scipy.sparse.linalg.eigsh` (sparse LU of ``D - sigma I``).
     k : int, optional
         Number of lowest modes for ``"subset"`` and ``"sparse"``.
     sigma : float, optional
-        Shift of ``"sparse"``. Default ``-1e-6 * spectral_scale(D)``: slightly
-        below 0, so that ``D - sigma I`` is positive definite for a stable
-        packing (zero modes included) and the modes nearest to ``sigma`` are the
-        lowest ones. Eigenvalues below ``sigma`` are still found when they are
-        among the ``k`` nearest to it; for a strongly unstable matrix pass a
-        ``sigma`` below its most negative eigenvalue.
+        Shift of ``"sparse"``. Default ``-1e-6 * spectral_scale(D)``: ``D - sigma I``
+        is positive definite for a stable packing (zero modes included) and the
+        modes nearest ``sigma`` are the lowest. Eigenvalues below ``sigma`` are
+        found when among the ``k`` nearest to it; for a strongly unstable
+        matrix pass a ``sigma`` below its lowest eigenvalue.
     driver : str, optional
-        LAPACK driver of :func:`scipy.linalg.eigh`. Default
-        :data:`DEFAULT_DRIVER` (``"evd"``) for ``"dense"`` and ``"evr"`` for
-        ``"subset"`` (``"evd"`` cannot compute subsets).
+        LAPACK driver of :func:`scipy.linalg.eigh`: default :data:`DEFAULT_DRIVER`
+        for ``"dense"``, ``"evr"`` for ``"subset"`` (``"evd"`` cannot do subsets).
     subset_by_index : (int, int), optional
         Inclusive index range ``[lo, hi]`` of the eigenpairs for ``"subset"``.
-    tol : float, optional
-        Relative accuracy requested from ARPACK (``"sparse"``); 0 means machine
-        precision.
-    v0 : (M,) array_like, optional
-        ARPACK starting vector; default a fixed pseudo-random vector, so that
-        results are reproducible.
-    maxiter : int, optional
-        ARPACK iteration limit.
+    tol, v0, maxiter : optional
+        ARPACK's (``"sparse"``) relative accuracy (0: machine precision),
+        starting vector (default a fixed pseudo-random vector: reproducible)
+        and iteration limit.
     check_symmetric : bool, optional
         Raise ``ValueError`` if ``D`` is not symmetric to 1e-12 relative.
     exact_translations : bool, optional
-        Use that the uniform translations ``t_x, t_y`` are exact null vectors
-        of a periodic ``D`` (checked: ``||D t|| <= 1e-12 spectral_scale(D)``;
-        skipped otherwise, e.g. with walls): the two computed modes of largest
-        translation content are replaced by ``t_x, t_y`` with eigenvalues
-        ``t^T D t`` (round-off, not clipped), and every other eigenvector
-        with a translation component above 1e-14 is projected off the
-        translations and renormalised. This removes the
-        solver's ``eps ||D|| / omega_c^2`` mixing of a soft mode with the
-        translations (``~1e-7`` for ``omega_c^2 = 1e-8``), which is the
-        dominant eigenvector error just before an instability; the remaining
-        error is ``eps ||D||`` over the gap to the next *physical* mode. If
-        the translations are spread over more than two computed modes (other
-        zero modes, e.g. rattlers left in ``D``), those modes are left as
-        computed.
+        When the uniform translations ``t_x, t_y`` are null vectors of ``D``
+        (``||D t|| <= 1e-12 spectral_scale(D)``: a periodic box), put them in
+        exactly, with eigenvalues ``t^T D t``, and project them off the other
+        modes (details in ``_finish``).
 
     Returns
     -------
@@ -226,80 +190,96 @@ def normal_modes(
         (see :func:`classify_modes`).
     evecs : (M, m) ndarray
         Orthonormal eigenvectors as columns, ``evecs[:, j]`` belongs to
-        ``omega2[j]``. The sign, and the basis inside a degenerate eigenspace,
-        are arbitrary; per-particle sums such as controllability and vibrality
-        do not depend on them.
+        ``omega2[j]``. Sign and basis inside a degenerate eigenspace are
+        arbitrary; per-particle sums (controllability, vibrality) do not
+        depend on them.
 
     Notes
     -----
-    Accuracy (backward-stable solvers, [2]_): absolute eigenvalue errors of
-    order ``eps ||D||``, so a soft mode with ``omega^2 ~ 1e-8 ||D||`` has a
-    relative eigenvalue error of order 1e-8; the eigenvector angle errors are
-    ``eps ||D|| / gap`` (see ``exact_translations`` for the gap to the
-    translations). For ``"sparse"`` the eigenvalues are recomputed as
-    Rayleigh quotients ``e^T D e`` of the converged vectors.
+    Backward-stable solvers [2]_ make absolute eigenvalue errors of order
+    ``eps ||D||`` and eigenvector angle errors ``eps ||D|| / gap``. For
+    ``"sparse"`` the eigenvalues are the Rayleigh quotients ``e^T D e``.
 
     References
     ----------
-    .. [1] Teich, Kim, Bassett, method.md section 4 (the paper used eigsh and
+    .. [1] Teich, Kim, Bassett, method.md section 4 (the paper used eigsh, and
        a full decomposition when precision required it).
     .. [2] Anderson et al., *LAPACK Users' Guide*, section 4.7.
     """
     D = _as_operator(D)
-    M = D.shape[0]
     if check_symmetric:
         _check_symmetric(D)
-
     if method == "dense":
-        if k is not None or subset_by_index is not None:
-            raise ValueError("method='dense' computes the full spectrum; use method='subset' for part of it")
-        A = _dense_fortran(D)
-        w, v = scipy.linalg.eigh(
-            A, driver=driver or DEFAULT_DRIVER, overwrite_a=True, check_finite=False
-        )
-        return _finish(D, w, v, exact_translations)
+        D, w, v = _dense_spectrum(D, k, subset_by_index, driver)
+    elif method == "subset":
+        D, w, v = _subset_spectrum(D, k, subset_by_index, driver)
+    elif method == "sparse":
+        D, w, v = _sparse_spectrum(D, k, sigma, tol, v0, maxiter)
+    else:
+        raise ValueError(f"unknown method {method!r}; expected 'dense', 'subset' or 'sparse'")
+    return _finish(D, w, v, exact_translations)
 
-    if method == "subset":
-        if subset_by_index is None:
-            if k is None:
-                raise ValueError("method='subset' needs k or subset_by_index")
-            subset_by_index = (0, int(k) - 1)
-        lo, hi = (int(i) for i in subset_by_index)
-        if not 0 <= lo <= hi < M:
-            raise ValueError(f"subset_by_index {subset_by_index} outside [0, {M - 1}]")
-        A = _dense_fortran(D)
-        w, v = scipy.linalg.eigh(
-            A,
-            driver=driver or "evr",
-            subset_by_index=(lo, hi),
-            overwrite_a=True,
-            check_finite=False,
-        )
-        return _finish(D, w, v, exact_translations)
 
-    if method == "sparse":
+def _dense_spectrum(D, k, subset_by_index, driver):
+    """Every eigenpair of ``D`` by :func:`scipy.linalg.eigh` (``method="dense"`` of :func:`normal_modes`)."""
+    if k is not None or subset_by_index is not None:
+        raise ValueError("method='dense' computes the full spectrum; use method='subset' for part of it")
+    w, v = scipy.linalg.eigh(_dense_fortran(D), driver=driver or DEFAULT_DRIVER, overwrite_a=True,
+                             check_finite=False)
+    return D, w, v
+
+
+def _subset_spectrum(D, k, subset_by_index, driver):
+    """Eigenpairs ``lo..hi`` (default the ``k`` lowest) by :func:`scipy.linalg.eigh` (``method="subset"``)."""
+    M = D.shape[0]
+    if subset_by_index is None:
         if k is None:
-            raise ValueError("method='sparse' needs k")
-        k = int(k)
-        if not 0 < k < M - 1:
-            raise ValueError(f"method='sparse' needs 0 < k < M - 1 = {M - 1}, got k={k}; use 'dense'")
-        Ds = scipy.sparse.csc_matrix(D)
-        if sigma is None:
-            sigma = -1e-6 * spectral_scale(Ds)
-        if v0 is None:
-            v0 = np.random.default_rng(20240601).standard_normal(M)
-        w, v = scipy.sparse.linalg.eigsh(
-            Ds, k=k, sigma=sigma, which="LM", v0=v0, tol=tol, maxiter=maxiter
-        )
-        # Rayleigh quotients of the (orthonormal) Ritz vectors, then sort.
-        w = np.einsum("ij,ij->j", v, Ds @ v)
-        return _finish(Ds, w, v, exact_translations)
+            raise ValueError("method='subset' needs k or subset_by_index")
+        subset_by_index = (0, int(k) - 1)
+    lo, hi = (int(i) for i in subset_by_index)
+    if not 0 <= lo <= hi < M:
+        raise ValueError(f"subset_by_index {subset_by_index} outside [0, {M - 1}]")
+    w, v = scipy.linalg.eigh(_dense_fortran(D), driver=driver or "evr", subset_by_index=(lo, hi),
+                             overwrite_a=True, check_finite=False)
+    return D, w, v
 
-    raise ValueError(f"unknown method {method!r}; expected 'dense', 'subset' or 'sparse'")
+
+def _sparse_spectrum(D, k, sigma, tol, v0, maxiter):
+    """The ``k`` modes nearest ``sigma`` by shift-invert :func:`scipy.sparse.linalg.eigsh` (``method="sparse"``).
+
+    Returns the CSC matrix used, the Rayleigh quotients ``e^T D e`` of the
+    (orthonormal) Ritz vectors, and the vectors.
+    """
+    M = D.shape[0]
+    if k is None:
+        raise ValueError("method='sparse' needs k")
+    k = int(k)
+    if not 0 < k < M - 1:
+        raise ValueError(f"method='sparse' needs 0 < k < M - 1 = {M - 1}, got k={k}; use 'dense'")
+    Ds = scipy.sparse.csc_matrix(D)
+    if sigma is None:
+        sigma = -1e-6 * spectral_scale(Ds)
+    if v0 is None:
+        v0 = np.random.default_rng(20240601).standard_normal(M)
+    w, v = scipy.sparse.linalg.eigsh(Ds, k=k, sigma=sigma, which="LM", v0=v0, tol=tol, maxiter=maxiter)
+    w = np.einsum("ij,ij->j", v, Ds @ v)
+    return Ds, w, v
 
 
 def _finish(D, w, v, exact_translations, dim=2):
-    """Optional exact-translation cleanup (see normal_modes), then ascending order."""
+    """Exact translations (``exact_translations`` of :func:`normal_modes`), then ascending order.
+
+    When ``D t = 0`` to ``1e-12 spectral_scale(D)``, the two computed modes of
+    largest translation content are replaced by ``t_x, t_y`` with eigenvalues
+    ``t^T D t`` (round-off, not clipped), and every other eigenvector with a
+    translation component above 1e-14 is projected off the translations and
+    renormalised. This removes the solver's ``eps ||D|| / omega_c^2`` mixing of
+    a soft mode with the translations (``~1e-7`` for ``omega_c^2 = 1e-8``), the
+    dominant eigenvector error just before an instability; what remains is
+    ``eps ||D||`` over the gap to the next *physical* mode. If the translations
+    are spread over more than two computed modes (other zero modes, e.g.
+    rattlers left in ``D``), those modes are left as computed.
+    """
     w = np.array(w, dtype=np.float64, copy=True)
     M = D.shape[0]
     if exact_translations and M % dim == 0 and v.shape[1] > 0:
@@ -504,52 +484,76 @@ def classify_modes(
     tol = float(rel_tol) * float(scale)
     zero = np.abs(omega2) <= tol
     unstable = omega2 < -tol
-    trivial = np.zeros(m, dtype=bool)
-    weight = None
     if n_trivial > m:
         raise ValueError(f"n_trivial={n_trivial} exceeds the number of modes {m}")
-    if n_trivial > 0:
-        if evecs is not None:
-            evecs = np.asarray(evecs, dtype=np.float64)
-            if evecs.ndim != 2 or evecs.shape[1] != m:
-                raise ValueError(f"evecs must have shape (M, {m}), got {evecs.shape}")
-            n = evecs.shape[0] // dim
-            weight = np.zeros(m)
-            for a in range(dim):
-                weight += np.square(evecs[a::dim].sum(axis=0)) / n
-            idx = np.argsort(-weight, kind="stable")[:n_trivial]
-            if warn and weight[idx].sum() < n_trivial - 1e-6:
-                warnings.warn(
-                    f"the translations are spread over more than {n_trivial} modes "
-                    f"(captured weight {weight[idx].sum():.6f} of {n_trivial}): "
-                    "other (near-)zero modes are mixed with them (rattlers left in D?) "
-                    "or the spectrum does not contain them",
-                    TranslationModeWarning,
-                    stacklevel=2,
-                )
-        else:
-            idx = np.argsort(np.abs(omega2), kind="stable")[:n_trivial]
-        trivial[idx] = True
-        if warn and not np.all(zero[idx]):
-            warnings.warn(
-                f"trivial modes with |omega^2| up to {np.max(np.abs(omega2[idx])):.3e} "
-                f"> tol = {tol:.3e}: translations are not zero modes of D",
-                TranslationModeWarning,
-                stacklevel=2,
-            )
+    trivial, weight = _trivial_modes(omega2, evecs, n_trivial, zero, tol, dim, warn)
     # the translations are zero modes by construction: never report them unstable
     unstable &= ~trivial
     if warn and unstable.any():
-        warnings.warn(
-            f"{np.count_nonzero(unstable)} negative eigenvalue(s) beyond round-off "
-            f"(lowest omega^2 = {omega2[unstable].min():.6e}, tol = {tol:.3e}): "
-            "the configuration is past an instability",
-            UnstableModeWarning,
-            stacklevel=2,
-        )
+        _warn_unstable(omega2, unstable, tol)
     return ModeClassification(
         trivial=trivial, zero=zero, unstable=unstable, tol=tol, translation_weight=weight
     )
+
+
+def _warn_unstable(omega2, unstable, tol):
+    """:class:`UnstableModeWarning` for the caller of :func:`classify_modes`."""
+    warnings.warn(
+        f"{np.count_nonzero(unstable)} negative eigenvalue(s) beyond round-off "
+        f"(lowest omega^2 = {omega2[unstable].min():.6e}, tol = {tol:.3e}): "
+        "the configuration is past an instability",
+        UnstableModeWarning,
+        stacklevel=3,
+    )
+
+
+def _translation_weight(evecs, m: int, dim: int) -> np.ndarray:
+    """``w_k = sum_a (t_a . e_k)^2`` of every mode, ``t_a`` the unit translations (dimensionless)."""
+    evecs = np.asarray(evecs, dtype=np.float64)
+    if evecs.ndim != 2 or evecs.shape[1] != m:
+        raise ValueError(f"evecs must have shape (M, {m}), got {evecs.shape}")
+    n = evecs.shape[0] // dim
+    weight = np.zeros(m)
+    for a in range(dim):
+        weight += np.square(evecs[a::dim].sum(axis=0)) / n
+    return weight
+
+
+def _trivial_modes(omega2, evecs, n_trivial, zero, tol, dim, warn):
+    """Mask of the ``n_trivial`` translation modes and their weights (:func:`classify_modes`, Notes).
+
+    With ``evecs``: the modes of largest :func:`_translation_weight`; without:
+    those of smallest ``|omega^2|``. Warns (for the caller of
+    :func:`classify_modes`) when they hold less than ``n_trivial - 1e-6`` of the
+    translations or are not zero within ``tol``.
+    """
+    trivial = np.zeros(omega2.size, dtype=bool)
+    weight = None
+    if n_trivial <= 0:
+        return trivial, weight
+    if evecs is not None:
+        weight = _translation_weight(evecs, omega2.size, dim)
+        idx = np.argsort(-weight, kind="stable")[:n_trivial]
+        if warn and weight[idx].sum() < n_trivial - 1e-6:
+            warnings.warn(
+                f"the translations are spread over more than {n_trivial} modes "
+                f"(captured weight {weight[idx].sum():.6f} of {n_trivial}): "
+                "other (near-)zero modes are mixed with them (rattlers left in D?) "
+                "or the spectrum does not contain them",
+                TranslationModeWarning,
+                stacklevel=3,
+            )
+    else:
+        idx = np.argsort(np.abs(omega2), kind="stable")[:n_trivial]
+    trivial[idx] = True
+    if warn and not np.all(zero[idx]):
+        warnings.warn(
+            f"trivial modes with |omega^2| up to {np.max(np.abs(omega2[idx])):.3e} "
+            f"> tol = {tol:.3e}: translations are not zero modes of D",
+            TranslationModeWarning,
+            stacklevel=3,
+        )
+    return trivial, weight
 
 
 def lowest_nontrivial(omega2, evecs, n_trivial: int = 2, **classify_kwargs):
