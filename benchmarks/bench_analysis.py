@@ -49,9 +49,7 @@ sys.path.insert(0, ROOT)
 from jampy.geometry.box import Box  # noqa: E402
 from jampy.physics.controllability import (  # noqa: E402
     average_controllability,
-    average_controllability_sumrule,
     normalised_rank,
-    pinv_diagonal,
     vibrality,
 )
 from jampy.physics.hessian import dynamical_matrix, energy, forces, virial_stress  # noqa: E402
@@ -62,6 +60,7 @@ from jampy.physics.modes import (  # noqa: E402
     spectral_scale,
     translation_vectors,
 )
+from jampy.physics.sum_rules import average_controllability_sumrule, pinv_diagonal  # noqa: E402
 from jampy.physics.minimise import lbfgs  # noqa: E402
 from jampy.physics.rattlers import find_rattlers  # noqa: E402
 

@@ -25,17 +25,19 @@ from jampy.physics.controllability import (
     ALPHA_X_SWITCH,
     alpha,
     average_controllability,
-    average_controllability_sumrule,
     normalised_rank,
-    pinv_diagonal,
-    subset_controllability,
     vibrality,
-    vibrality_sumrule,
 )
 from jampy.physics.modes import UnstableModeWarning, classify_modes, normal_modes
+from jampy.physics.sum_rules import (
+    average_controllability_sumrule,
+    pinv_diagonal,
+    subset_controllability,
+    vibrality_sumrule,
+)
 
 # Relative tolerance of alpha against mpmath. The requirement is 1e-12; the
-# error analysis in jampy.physics.controllability.alpha bounds the error by ~200 u
+# error analysis of jampy.physics.controllability.alpha (docs/method.md section 10.1) bounds the error by ~200 u
 # (2.2e-14) for omega^2 >= 0, and by ~ y u for omega^2 < 0 (y = 2 T sqrt(-omega^2),
 # <= 40 in these grids), so 1e-12 holds with a margin of ~50x while still
 # catching the naive formula, which is off by > 1e-6 on this grid.

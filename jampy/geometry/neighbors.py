@@ -104,6 +104,25 @@ def _unsheared(positions: np.ndarray, box: Box) -> np.ndarray:
     return u
 
 
+def _search_radius(box: Box, cutoff: CutoffLike, rmax: float | None) -> float:
+    """The search radius of :func:`pairs` (length units), checked to be positive and below half the smallest cell width."""
+    if callable(cutoff):
+        if rmax is None:
+            raise ValueError("a callable cutoff needs rmax, an upper bound of its values")
+        rsearch = float(rmax)
+    else:
+        rsearch = float(cutoff)
+    if not rsearch > 0:
+        raise ValueError(f"cutoff must be positive, got {rsearch}")
+    w = min_width(box)
+    if not rsearch < 0.5 * w:
+        raise ValueError(
+            f"cutoff {rsearch} must be below half the smallest cell width ({0.5 * w}); "
+            "the minimum image is not unique otherwise"
+        )
+    return rsearch
+
+
 def pairs(
     positions: np.ndarray,
     box: Box,
@@ -148,20 +167,7 @@ def pairs(
     x = np.asarray(positions, dtype=float)
     if x.ndim != 2 or x.shape[1] != 2:
         raise ValueError(f"positions must have shape (N, 2), got {x.shape}")
-    if callable(cutoff):
-        if rmax is None:
-            raise ValueError("a callable cutoff needs rmax, an upper bound of its values")
-        rsearch = float(rmax)
-    else:
-        rsearch = float(cutoff)
-    if not rsearch > 0:
-        raise ValueError(f"cutoff must be positive, got {rsearch}")
-    w = min_width(box)
-    if not rsearch < 0.5 * w:
-        raise ValueError(
-            f"cutoff {rsearch} must be below half the smallest cell width ({0.5 * w}); "
-            "the minimum image is not unique otherwise"
-        )
+    rsearch = _search_radius(box, cutoff, rmax)
     n = len(x)
     empty = (np.empty(0, np.intp), np.empty(0, np.intp), np.empty((0, 2)))
     if n < 2:

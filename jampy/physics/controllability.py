@@ -49,16 +49,12 @@ import math
 import warnings
 
 import numpy as np
-import scipy.linalg
-import scipy.sparse
-import scipy.sparse.linalg
 import scipy.stats
 
 from jampy.physics.modes import (
     DEFAULT_REL_TOL,
     classify_modes,
     participation,
-    translation_vectors,
 )
 
 __all__ = [
@@ -66,12 +62,8 @@ __all__ = [
     "ALPHA_X_SWITCH",
     "alpha",
     "average_controllability",
-    "average_controllability_sumrule",
     "normalised_rank",
-    "pinv_diagonal",
-    "subset_controllability",
     "vibrality",
-    "vibrality_sumrule",
 ]
 
 # ---------------------------------------------------------------------------
@@ -167,62 +159,14 @@ def alpha(omega2, T):
 
     Notes
     -----
-    *Derivation.* Splitting ``T(omega^2+1)/(2 omega^2) = T/2 + T/(2 omega^2)``
-    and ``(omega^2-1) sin(x)/(4 omega^3) = sin(x)/(4 omega) - sin(x)/(4 omega^3)``
-    and using ``T = x/(2 omega)``:
-    ``sin(x)/(4 omega) = (T/2) sin(x)/x`` and
-    ``T/(2 omega^2) - sin(x)/(4 omega^3) = (x - sin x)/(4 omega^3)
-    = 2 T^3 (x - sin x)/x^3``. The two cancelling terms of order
-    ``T/omega^2`` are thus combined exactly into ``S(x) = (x - sin x)/x^3``.
-    ``C = sin(x)/x`` and ``S`` are entire functions of ``z = x^2 = 4 omega^2
-    T^2``: ``C = sum_k (-z)^k/(2k+1)!`` and ``S = sum_k (-z)^k/(2k+3)!``, which
-    continue to ``z < 0`` as ``sinh(y)/y`` and ``(sinh y - y)/y^3``
-    (``y^2 = -z``).
-
-    *No cancellation anywhere.* For ``z >= 0``: ``1 + C >= 1 - 0.2172 > 0.78``
-    and ``S > 0``; for ``z < 0``: ``C >= 1`` and ``S >= 1/6``. So ``alpha`` is
-    a sum of two positive terms and its relative error is at most the larger
-    relative error of ``1 + C`` and ``S`` plus two roundings.
-
-    *Switch point* :data:`ALPHA_X_SWITCH` ``= 2`` (``|z| < 4``: Taylor series
-    with :data:`ALPHA_SERIES_TERMS` ``= 12`` terms by Horner's rule; beyond:
-    closed form). Error bounds, ``u = 2^-53 = 1.1e-16`` [5]_:
-
-    - Series, ``|z| < 4``: truncation below ``1e-17`` relative (first omitted
-      terms ``4^12/25!``, ``4^12/27!``). Horner's rounding error is at most
-      ``gamma_22 * sum_k |c_k||z|^k / |S(z)|`` with ``gamma_22 ~ 22 u``; the
-      ratio of the absolute series to ``S`` is at most
-      ``((sinh 2 - 2)/8)/((2 - sin 2)/8) = 1.49`` and for ``C`` is ``<= 5.8``
-      relative to ``1 + C``; so ``<= 33 u`` and ``<= 130 u`` worst case
-      (observed: a few ``u``).
-    - Closed form, ``x >= 2``: ``sin`` has error ``<= u |sin x|`` (correctly
-      rounded to within an ulp in glibc), the subtraction ``x - sin x`` adds
-      relative ``u (1 + |sin x|/(x - sin x)) <= u (1 + 0.91/1.09) = 1.84 u``
-      at ``x = 2`` and less beyond; the cube and division add ``3 u``. The
-      sinc part ``sin(x)/x`` has absolute error ``<= 2 u |C|``, i.e. relative
-      ``<= 2 u |C|/(1 + C) <= 1.2 u``. For ``z <= -4``, ``sinh y - y`` with
-      ``sinh 2 = 3.63`` gives ``u (1 + 3.63/1.63) = 3.2 u``.
-    - Input rounding: ``z`` and ``x`` carry a relative error of ``<= 3 u``;
-      ``alpha`` is well conditioned in ``omega^2`` (``|d ln alpha / d ln z|
-      <= 1`` for ``z >= 0``), so this adds ``<= 3 u``.
-
-    The total is below ``200 u = 2.2e-14`` for every ``omega^2 >= 0``,
-    comfortably under the ``1e-12`` requirement (tests/test_controllability.py
-    checks ``1e-12`` against mpmath at 50 digits on a grid and around the
-    switch; the largest error observed in a sweep of ``z`` over
-    ``[1e-6, 1e4]`` and T in {1, 3, 37, 100} is ``3 u = 6.7e-16``). For
-    ``omega^2 < 0`` the function itself grows like ``exp(y)``, so its
-    condition number in ``omega^2`` is ``~ y/2``: the input rounding of ``y``
-    then dominates, ``~ y u`` (observed ``2.9e-15`` at ``y ~ 17``; below
-    ``1e-13`` up to the overflow at ``y ~ 710``). Round-off negatives
-    (``|y| << 1``) are as accurate as positive ``omega^2``. A switch at ``|x| = 1`` would give the same
-    order of accuracy; at ``|x| < 0.1`` the closed form ``S`` would lose
-    ``~ -log10(x^2/6)`` digits, which is what the naive formula does at every
-    ``omega T << 1``.
-
-    The paper replaced ``alpha`` by ``T + T^3/3`` for ``|omega^2| < 1e-7``;
-    that is off by a relative ``~ 4 omega^2 T^2 / 20`` (2e-5 for
-    ``omega^2 = 1e-8, T = 100``); this function is exact to round-off.
+    ``alpha`` is the sum of two positive terms, evaluated through the entire
+    functions ``C = sin(x)/x`` and ``S = (x - sin x)/x^3`` of ``z = x^2``: a
+    Taylor series of :data:`ALPHA_SERIES_TERMS` terms by Horner's rule for
+    ``|x| <`` :data:`ALPHA_X_SWITCH`, the closed form beyond. Relative error
+    below ``200 u = 2.2e-14`` (``u = 2^-53``) for every ``omega^2 >= 0`` and
+    ``~ y u`` for ``omega^2 < 0`` (``y = 2 T sqrt(-omega^2)``, the condition
+    number); the derivation and the error bounds are in docs/method.md
+    section 10.1, measured errors in BENCHMARKS.md ("Accuracy of alpha").
 
     References
     ----------
@@ -297,7 +241,7 @@ def average_controllability(
     evecs : (2 n, m) array_like
         Orthonormal eigenvectors as columns, dof order ``x0, y0, x1, ...``.
         For the exact ``c_i`` pass the full spectrum (``m = 2 n``); for a
-        partial spectrum see :func:`average_controllability_sumrule`.
+        partial spectrum see :func:`jampy.physics.sum_rules.average_controllability_sumrule`.
     T : float or array_like
         Horizon(s) (``sqrt(m sigma^2 / eps)``), e.g. ``np.arange(1, 101)``.
     direction : {None, "x", "y"}, optional
@@ -351,97 +295,6 @@ def average_controllability(
     return c.reshape((P.shape[0],) + T.shape)
 
 
-def _subset_matrix(subsets, n):
-    """Sparse membership matrix (n_subsets, n) and whether a single subset was given."""
-    if scipy.sparse.issparse(subsets):
-        S = scipy.sparse.csr_matrix(subsets, dtype=np.float64, copy=True)
-        if S.shape[1] != n:
-            raise ValueError(f"subset matrix must have {n} columns, got {S.shape}")
-        S.data[:] = 1.0
-        return S, False
-    if isinstance(subsets, np.ndarray) and subsets.dtype == bool:
-        if subsets.ndim == 1:
-            if subsets.size != n:
-                raise ValueError(f"boolean mask must have length {n}, got {subsets.size}")
-            return scipy.sparse.csr_matrix(subsets[None, :].astype(np.float64)), True
-        if subsets.ndim == 2:
-            if subsets.shape[1] != n:
-                raise ValueError(f"boolean masks must have shape (n_subsets, {n}), got {subsets.shape}")
-            return scipy.sparse.csr_matrix(subsets.astype(np.float64)), False
-        raise ValueError("boolean subsets must be 1-d or 2-d")
-    arr = np.asarray(subsets, dtype=object) if not isinstance(subsets, np.ndarray) else subsets
-    # a single flat index array (integers) -> one subset
-    if isinstance(subsets, np.ndarray) and np.issubdtype(subsets.dtype, np.integer) and subsets.ndim == 1:
-        groups, single = [subsets], True
-    elif arr.ndim == 1 and len(arr) and all(np.ndim(g) == 0 for g in subsets):
-        groups, single = [np.asarray(subsets, dtype=np.intp)], True
-    else:
-        groups, single = list(subsets), False
-    rows, cols = [], []
-    for r, g in enumerate(groups):
-        g = np.asarray(g, dtype=np.intp).ravel()
-        if g.size and (g.min() < -n or g.max() >= n):
-            raise IndexError(f"subset {r} has indices outside [0, {n})")
-        g = np.unique(np.where(g < 0, g + n, g))  # a set: duplicates count once
-        rows.append(np.full(g.size, r))
-        cols.append(g)
-    rows = np.concatenate(rows) if rows else np.zeros(0, np.intp)
-    cols = np.concatenate(cols) if cols else np.zeros(0, np.intp)
-    S = scipy.sparse.csr_matrix((np.ones(rows.size), (rows, cols)), shape=(len(groups), n))
-    return S, single
-
-
-def subset_controllability(
-    omega2,
-    evecs,
-    T,
-    subsets,
-    *,
-    direction: str | None = None,
-    n_trivial: int = 2,
-    rel_tol: float = DEFAULT_REL_TOL,
-    scale: float | None = None,
-    warn: bool = True,
-):
-    r"""Average controllability of particle subsets receiving input together.
-
-    .. math:: c_S(T) = \sum_k \alpha(\omega_k, T) \sum_{i \in S} |e_{i,k}|^2
-
-    (method.md section 8): ``B`` holds the velocity-input columns of every
-    particle of ``S``.
-
-    Parameters
-    ----------
-    omega2, evecs, T, direction, n_trivial, rel_tol, scale, warn
-        As in :func:`average_controllability`.
-    subsets : bool mask (n,), bool array (n_subsets, n), index array, list of index arrays, or sparse (n_subsets, n)
-        The subset(s). Index arrays are treated as sets (duplicates count once;
-        negative indices count from the end).
-
-    Returns
-    -------
-    ndarray
-        ``np.shape(T)`` for a single subset (mask or one index array), else
-        ``(n_subsets,) + np.shape(T)``.
-
-    Notes
-    -----
-    The trace is additive over the columns of ``B``, so ``c_S = sum_{i in S}
-    c_i`` exactly: subset averages carry no information beyond the single-
-    particle values (unlike, e.g., the smallest eigenvalue of ``W_C``). It is
-    computed as ``(S @ P) @ alpha`` with the sparse membership matrix ``S``.
-    """
-    omega2, evecs = _as_spectrum(omega2, evecs)
-    w2 = _exact_translations(omega2, evecs, n_trivial, rel_tol, scale, warn)
-    T = np.asarray(T, dtype=np.float64)
-    P = participation(evecs, direction=direction)
-    S, single = _subset_matrix(subsets, P.shape[0])
-    PS = np.asarray(S @ P)
-    c = PS @ alpha(w2[:, None], T.reshape(1, -1))
-    c = c.reshape((PS.shape[0],) + T.shape)
-    return c[0] if single else c
-
-
 def vibrality(
     omega2,
     evecs,
@@ -477,7 +330,7 @@ def vibrality(
     v : (n,) ndarray
         Units ``m sigma^2 / eps`` (inverse stiffness). Equals the trace of
         particle ``i``'s diagonal 2x2 block of the pseudo-inverse ``D^+`` when
-        the translations are the only zero modes (see :func:`vibrality_sumrule`,
+        the translations are the only zero modes (see :func:`jampy.physics.sum_rules.vibrality_sumrule`,
         which computes it without eigenvectors). Genuinely negative modes
         contribute ``|e_i|^2/omega^2 < 0`` as they are. With a partial spectrum
         this is the partial sum over the given modes.
@@ -495,206 +348,6 @@ def vibrality(
     inv = np.zeros(omega2.size)
     inv[nt] = 1.0 / omega2[nt]  # trivial modes get weight 0 (no copy of evecs[:, nt])
     return participation(evecs, direction=direction) @ inv
-
-
-# ---------------------------------------------------------------------------
-# sum rules: pseudo-inverse diagonal without eigenvectors
-# ---------------------------------------------------------------------------
-
-
-def pinv_diagonal(D, *, method: str = "dense", pin: int = 0, dim: int = 2, block: int = 512):
-    r"""Diagonal of the Moore-Penrose pseudo-inverse ``D^+`` of a periodic ``D``.
-
-    Parameters
-    ----------
-    D : (dim n, dim n) array_like or sparse
-        Dynamical matrix whose null space is exactly the ``dim`` uniform
-        translations (rattlers removed, periodic box).
-    method : {"dense", "sparse"}, optional
-        ``"dense"``: Cholesky factorisation of the pinned matrix and the
-        inverse of its triangular factor (``~ 2 M^3 / 3`` flops, a fraction
-        of a dense eigensolve). ``"sparse"``: sparse LU
-        (:func:`scipy.sparse.linalg.splu`) and solves with blocks of unit
-        vectors.
-    pin : int, optional
-        Particle whose ``dim`` dofs are held fixed to remove the null space.
-    dim : int, optional
-        Spatial dimension (2).
-    block : int, optional
-        Number of right-hand sides per sparse solve.
-
-    Returns
-    -------
-    (dim n,) ndarray
-        ``[D^+]_{aa}`` per dof (``m sigma^2 / eps``); sum pairs for the
-        per-particle vibrality.
-
-    Notes
-    -----
-    Let ``G`` be ``D_r^{-1}`` (``D`` with the pinned rows and columns removed)
-    padded with zeros. ``G`` is a reflexive generalised inverse
-    (``D G D = D``, ``G D G = G``), and ``D G`` is the identity on the range
-    of ``D``, so ``D^+ = Q G Q`` with the projector ``Q = I - t t^T`` off the
-    translations ``t`` (all four Penrose conditions hold). Hence
-
-    ``[D^+]_aa = G_aa - 2 sum_b t_ab (G t_b)_a + sum_bc t_ab t_ac (t_b^T G t_c)``.
-
-    Raises ``numpy.linalg.LinAlgError`` (dense) if the pinned matrix is not
-    positive definite, i.e. when ``D`` has zero modes beyond the translations
-    or negative eigenvalues.
-    """
-    if scipy.sparse.issparse(D):
-        Ds = scipy.sparse.csc_matrix(D, dtype=np.float64)
-    else:
-        Ds = None
-        Dd = np.asarray(D, dtype=np.float64)
-    M = D.shape[0]
-    n = M // dim
-    keep = np.ones(M, dtype=bool)
-    keep[dim * pin : dim * pin + dim] = False
-    idx = np.flatnonzero(keep)
-    t = translation_vectors(n, dim)
-    tr = t[idx]
-    g = np.zeros(M)
-    Gt = np.zeros((M, dim))
-    if method == "dense":
-        A = (Ds[idx][:, idx].toarray() if Ds is not None else Dd[np.ix_(idx, idx)])
-        A = np.asfortranarray(A)
-        c, info = scipy.linalg.lapack.dpotrf(A, lower=1, overwrite_a=1, clean=1)
-        if info != 0:
-            raise np.linalg.LinAlgError(
-                f"pinned dynamical matrix is not positive definite (dpotrf info={info}): "
-                "zero modes beyond the translations, or an instability"
-            )
-        Linv, info = scipy.linalg.lapack.dtrtri(c, lower=1, overwrite_c=1)
-        if info != 0:
-            raise np.linalg.LinAlgError(f"dtrtri failed (info={info})")
-        # G = L^-T L^-1  ->  G_aa = sum_j (L^-1)_{ja}^2 (column norms)
-        g[idx] = np.einsum("ij,ij->j", Linv, Linv)
-        Gt[idx] = Linv.T @ (Linv @ tr)
-    elif method == "sparse":
-        if Ds is None:
-            Ds = scipy.sparse.csc_matrix(Dd)
-        A = Ds[idx][:, idx].tocsc()
-        lu = scipy.sparse.linalg.splu(A, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                                      options={"SymmetricMode": True})
-        Mr = idx.size
-        diag = np.empty(Mr)
-        for j0 in range(0, Mr, block):
-            j1 = min(Mr, j0 + block)
-            E = np.zeros((Mr, j1 - j0))
-            E[np.arange(j0, j1), np.arange(j1 - j0)] = 1.0
-            X = lu.solve(E)
-            diag[j0:j1] = X[np.arange(j0, j1), np.arange(j1 - j0)]
-        g[idx] = diag
-        Gt[idx] = lu.solve(np.ascontiguousarray(tr))
-    else:
-        raise ValueError(f"unknown method {method!r}; expected 'dense' or 'sparse'")
-    tGt = t.T @ Gt  # (dim, dim)
-    return g - 2.0 * np.einsum("ab,ab->a", t, Gt) + np.einsum("ab,bc,ac->a", t, tGt, t)
-
-
-def _per_particle(values_per_dof, direction, dim=2):
-    values_per_dof = np.asarray(values_per_dof, dtype=np.float64)
-    if direction is None:
-        return values_per_dof.reshape(-1, dim).sum(axis=1)
-    axes = {"x": 0, "y": 1}
-    if direction not in axes:
-        raise ValueError(f"direction must be None, 'x' or 'y', got {direction!r}")
-    return values_per_dof[axes[direction]::dim]
-
-
-def vibrality_sumrule(D, *, direction: str | None = None, method: str = "dense", **kwargs):
-    r"""Vibrality without eigenvectors: ``v_i = Tr [D^+]_{ii}`` (2x2 block).
-
-    Parameters
-    ----------
-    D : (2 n, 2 n) array_like or sparse
-        Dynamical matrix with the translations as its only zero modes.
-    direction : {None, "x", "y"}, optional
-        Per-direction vibrality.
-    method : {"dense", "sparse"}, optional
-        See :func:`pinv_diagonal`.
-    **kwargs
-        Passed to :func:`pinv_diagonal`.
-
-    Returns
-    -------
-    (n,) ndarray
-        Equal to :func:`vibrality` of the full spectrum
-        (``sum_j |e_ij|^2/omega_j^2 = [D^+]_ii`` by the spectral theorem).
-    """
-    return _per_particle(pinv_diagonal(D, method=method, **kwargs), direction)
-
-
-def average_controllability_sumrule(
-    omega2_low,
-    evecs_low,
-    T,
-    pinv_diag,
-    *,
-    n_trivial: int = 2,
-    direction: str | None = None,
-    rel_tol: float = DEFAULT_REL_TOL,
-    scale: float | None = None,
-    warn: bool = True,
-):
-    r"""Approximate ``c_i(T)`` from the lowest modes and two exact sum rules.
-
-    Split ``alpha = T/2 + T/(2 omega^2) + osc`` with the oscillating part
-    ``osc = (omega^2 - 1) sin(2 omega T)/(4 omega^3)``. Over the complete
-    spectrum, per dof ``a``, ``sum_k e_ak^2 = 1`` and ``sum_{k nontrivial}
-    e_ak^2/omega_k^2 = [D^+]_aa`` (:func:`pinv_diagonal`). So, with the set
-    ``K`` of computed modes (which must contain the translations) treated
-    exactly and ``alpha ~ T/2 + T/(2 omega^2)`` for the modes not computed,
-
-    .. math::
-
-        c_i(T) \approx \frac{T}{2}\Big[s_i - \sum_{k\in K} p_{ik}\Big]
-            + \frac{T}{2}\Big[v_i - \sum_{k \in K'} \frac{p_{ik}}{\omega_k^2}\Big]
-            + \sum_{k\in K} p_{ik}\,\alpha(\omega_k, T),
-
-    with ``s_i = 2`` (1 for one direction), ``v_i`` the pseudo-inverse trace
-    and ``K'`` the non-trivial modes of ``K``. The only error is the dropped
-    ``-sum_{k not in K} p_ik osc_k``; ``|osc| <= |omega^2 - 1|/(4 omega^3)``
-    and its phases ``2 omega_k T`` decorrelate for large ``T``, so the
-    approximation is good for large ``T`` and poor for ``T ~ 1``
-    (measured in benchmarks/bench_analysis.py).
-
-    Parameters
-    ----------
-    omega2_low : (k,) array_like
-        The ``k`` lowest eigenvalues (e.g. ``normal_modes(D, "sparse", k=...)``).
-    evecs_low : (2 n, k) array_like
-        Their eigenvectors.
-    T : float or array_like
-        Horizon(s).
-    pinv_diag : (2 n,) array_like
-        ``[D^+]_aa`` per dof from :func:`pinv_diagonal`.
-    n_trivial, direction, rel_tol, scale, warn
-        As in :func:`vibrality` and :func:`average_controllability`.
-
-    Returns
-    -------
-    ndarray, shape ``(n,) + np.shape(T)``
-        Exact when ``K`` is the full spectrum.
-    """
-    omega2, evecs = _as_spectrum(omega2_low, evecs_low)
-    T = np.asarray(T, dtype=np.float64)
-    Tr = T.reshape(1, -1)
-    cls = classify_modes(omega2, evecs, n_trivial=n_trivial, rel_tol=rel_tol, scale=scale, warn=warn)
-    nt = cls.nontrivial
-    P = participation(evecs, direction=direction)
-    s0 = 2.0 if direction is None else 1.0
-    v = _per_particle(pinv_diag, direction)
-    rest_count = s0 - P.sum(axis=1)
-    inv = np.zeros(omega2.size)
-    inv[nt] = 1.0 / omega2[nt]
-    rest_inv = v - P @ inv
-    w2 = omega2.copy()
-    w2[cls.trivial & cls.zero] = 0.0  # exact translations, as in average_controllability
-    c = 0.5 * Tr * (rest_count + rest_inv)[:, None] + P @ alpha(w2[:, None], Tr)
-    return c.reshape((P.shape[0],) + T.shape)
 
 
 # ---------------------------------------------------------------------------

@@ -74,6 +74,46 @@ def _consistent_vectors(ref_positions, positions, ref_box, box, i, j, dr_known, 
     return ref_box.to_cartesian(ds0 - m)
 
 
+def _pair_vectors(x0, x1, ref_box, box, cutoff, neighbor_frame):
+    """Neighbour pairs ``i < j`` selected in ``neighbor_frame`` and their vectors ``d0`` (reference), ``d1`` (current)."""
+    if neighbor_frame == "reference":
+        i, j, d0 = pairs(x0, ref_box, cutoff)
+        d1 = _consistent_vectors(x0, x1, ref_box, box, i, j, d0, "reference")
+    elif neighbor_frame == "current":
+        i, j, d1 = pairs(x1, box, cutoff)
+        d0 = _consistent_vectors(x0, x1, ref_box, box, i, j, d1, "current")
+    else:
+        raise ValueError(f"neighbor_frame must be 'reference' or 'current', got {neighbor_frame!r}")
+    return i, j, d0, d1
+
+
+def _best_fit_deformation(i, j, d0, d1, n):
+    """Neighbour counts, the mask of determined fits and ``J = X Y^-1`` per particle (NaN where ``Y`` is singular).
+
+    ``X = sum_j d1_j d0_j^T`` and ``Y = sum_j d0_j d0_j^T`` over the neighbours
+    of each particle (both ends of every pair), with closed-form 2x2 inverses.
+    """
+    def acc(w):
+        return np.bincount(i, w, minlength=n) + np.bincount(j, w, minlength=n)
+
+    counts = np.bincount(i, minlength=n) + np.bincount(j, minlength=n)
+    X00, X01 = acc(d1[:, 0] * d0[:, 0]), acc(d1[:, 0] * d0[:, 1])
+    X10, X11 = acc(d1[:, 1] * d0[:, 0]), acc(d1[:, 1] * d0[:, 1])
+    Y00, Y01, Y11 = acc(d0[:, 0] ** 2), acc(d0[:, 0] * d0[:, 1]), acc(d0[:, 1] ** 2)
+    det = Y00 * Y11 - Y01 * Y01
+    tr = Y00 + Y11
+    ok = det > SINGULAR_RTOL * 0.25 * tr * tr
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv = np.where(ok, 1.0 / det, np.nan)
+    # J = X Y^-1, Y^-1 = [[Y11, -Y01], [-Y01, Y00]] / det
+    J = np.empty((n, 2, 2))
+    J[:, 0, 0] = (X00 * Y11 - X01 * Y01) * inv
+    J[:, 0, 1] = (X01 * Y00 - X00 * Y01) * inv
+    J[:, 1, 0] = (X10 * Y11 - X11 * Y01) * inv
+    J[:, 1, 1] = (X11 * Y00 - X10 * Y01) * inv
+    return counts, ok, J
+
+
 def d2min(
     ref_positions,
     positions,
@@ -120,7 +160,8 @@ def d2min(
 
     Notes
     -----
-    Fully vectorised over pairs (each found once by
+    The formula and the periodic images: module docstring (Falk and Langer
+    1998). Fully vectorised over pairs (each found once by
     :func:`jampy.geometry.neighbors.pairs`; both ends accumulate via ``bincount``)
     with closed-form batched 2x2 inverses.
     """
@@ -129,33 +170,8 @@ def d2min(
     if x0.shape != x1.shape or x0.ndim != 2 or x0.shape[1] != 2:
         raise ValueError(f"position arrays must both be (N, 2), got {x0.shape}, {x1.shape}")
     n = len(x0)
-    if neighbor_frame == "reference":
-        i, j, d0 = pairs(x0, ref_box, cutoff)
-        d1 = _consistent_vectors(x0, x1, ref_box, box, i, j, d0, "reference")
-    elif neighbor_frame == "current":
-        i, j, d1 = pairs(x1, box, cutoff)
-        d0 = _consistent_vectors(x0, x1, ref_box, box, i, j, d1, "current")
-    else:
-        raise ValueError(f"neighbor_frame must be 'reference' or 'current', got {neighbor_frame!r}")
-
-    def acc(w):
-        return np.bincount(i, w, minlength=n) + np.bincount(j, w, minlength=n)
-
-    counts = np.bincount(i, minlength=n) + np.bincount(j, minlength=n)
-    X00, X01 = acc(d1[:, 0] * d0[:, 0]), acc(d1[:, 0] * d0[:, 1])
-    X10, X11 = acc(d1[:, 1] * d0[:, 0]), acc(d1[:, 1] * d0[:, 1])
-    Y00, Y01, Y11 = acc(d0[:, 0] ** 2), acc(d0[:, 0] * d0[:, 1]), acc(d0[:, 1] ** 2)
-    det = Y00 * Y11 - Y01 * Y01
-    tr = Y00 + Y11
-    ok = det > SINGULAR_RTOL * 0.25 * tr * tr
-    with np.errstate(divide="ignore", invalid="ignore"):
-        inv = np.where(ok, 1.0 / det, np.nan)
-    # J = X Y^-1, Y^-1 = [[Y11, -Y01], [-Y01, Y00]] / det
-    J = np.empty((n, 2, 2))
-    J[:, 0, 0] = (X00 * Y11 - X01 * Y01) * inv
-    J[:, 0, 1] = (X01 * Y00 - X00 * Y01) * inv
-    J[:, 1, 0] = (X10 * Y11 - X11 * Y01) * inv
-    J[:, 1, 1] = (X11 * Y00 - X10 * Y01) * inv
+    i, j, d0, d1 = _pair_vectors(x0, x1, ref_box, box, cutoff, neighbor_frame)
+    counts, ok, J = _best_fit_deformation(i, j, d0, d1, n)
 
     def residual2(Jp):
         e = d1 - np.einsum("pab,pb->pa", Jp, d0)
