@@ -3,9 +3,6 @@
 from jampy.report.figures import FIGURES
 
 
-N_CHUNKS = jconfig.n_window_chunks(CFG)
-
-
 rule analyse_window:
     """One chunk of a system's window frames diagonalised (analysis.frames_per_job > 0) -> .npz."""
     input:
@@ -15,18 +12,17 @@ rule analyse_window:
     params:
         cfg=cfg_json(),
     log:
-        f"{RES}/logs/analyse_window/seed{{seed}}_chunk{{chunk}}.log",
+        log_path("analyse_window", "seed", "chunk"),
     benchmark:
-        f"{RES}/benchmarks/analyse_window/seed{{seed}}_chunk{{chunk}}.tsv"
+        benchmark_path("analyse_window", "seed", "chunk")
     # the analysis' priority: a sheared system's chunks run before the next compression starts
     priority: 20
     threads: 1
     conda:
         CONDA_ENV
     shell:
-        "OMP_NUM_THREADS={threads} OPENBLAS_NUM_THREADS={threads} "
-        "jampy analyse-window --config-json {params.cfg} --nc {input.nc} --chunk {wildcards.chunk} "
-        "--out {output} --log {log}"
+        with_blas_threads("jampy analyse-window --config-json {params.cfg} --nc {input.nc} --chunk {wildcards.chunk} "
+                          "--out {output} --log {log}")
 
 
 rule analyse_system:
@@ -39,9 +35,9 @@ rule analyse_system:
     params:
         cfg=cfg_json(),
     log:
-        f"{RES}/logs/analyse_system/seed{{seed}}.log",
+        log_path("analyse_system", "seed"),
     benchmark:
-        f"{RES}/benchmarks/analyse_system/seed{{seed}}.tsv"
+        benchmark_path("analyse_system", "seed")
     priority: 20
     # `--resources analysis_jobs=1` keeps one core on the analysis and the others on simulations
     resources:
@@ -50,9 +46,8 @@ rule analyse_system:
     conda:
         CONDA_ENV
     shell:
-        "OMP_NUM_THREADS={threads} OPENBLAS_NUM_THREADS={threads} "
-        "jampy analyse --config-json {params.cfg} --nc {input.nc} --out {output} --log {log}"
-        + (" --frames {input.chunks}" if N_CHUNKS else "")
+        with_blas_threads("jampy analyse --config-json {params.cfg} --nc {input.nc} --out {output} --log {log}"
+                          + (" --frames {input.chunks}" if N_CHUNKS else ""))
 
 
 if CFG["records"]["enabled"]:
@@ -80,16 +75,11 @@ if CFG["records"]["enabled"] and TO_COMPUTE:
             seed="|".join(str(s) for s in TO_COMPUTE),
         params:
             cfg=cfg_json(),
-            benchmarks=lambda w: " ".join(
-                [f"{stage}={RES}/benchmarks/{rule}/seed{w.seed}.tsv"
-                 for stage, rule in (("prepare", "prepare"), ("jam", "jam"), ("shear", "shear"))]
-                + ["analyse=" + ",".join([f"{RES}/benchmarks/analyse_system/seed{w.seed}.tsv"]
-                                         + [f"{RES}/benchmarks/analyse_window/seed{w.seed}_chunk{c}.tsv"
-                                            for c in range(N_CHUNKS)])]),
+            benchmarks=lambda w: record_benchmarks(w.seed, analysed=True),
         log:
-            f"{RES}/logs/record/seed{{seed}}.log",
+            log_path("record", "seed"),
         benchmark:
-            f"{RES}/benchmarks/record/seed{{seed}}.tsv"
+            benchmark_path("record", "seed")
         priority: 40
         threads: 1
         conda:
@@ -113,12 +103,11 @@ if CFG["records"]["enabled"] and TO_COMPUTE:
             seed="|".join(str(s) for s in TO_COMPUTE),
         params:
             cfg=cfg_json(),
-            benchmarks=lambda w: " ".join(f"{stage}={RES}/benchmarks/{stage}/seed{w.seed}.tsv"
-                                          for stage in ("prepare", "jam", "shear")),
+            benchmarks=lambda w: record_benchmarks(w.seed, analysed=False),
         log:
-            f"{RES}/logs/record_simulation/seed{{seed}}.log",
+            log_path("record_simulation", "seed"),
         benchmark:
-            f"{RES}/benchmarks/record_simulation/seed{{seed}}.tsv"
+            benchmark_path("record_simulation", "seed")
         priority: 40
         threads: 1
         conda:
@@ -151,9 +140,9 @@ rule report:
         cfg=cfg_json(),
         out_dir=lambda wildcards, output: os.path.dirname(output.report),
     log:
-        f"{RES}/logs/report.log",
+        log_path("report"),
     benchmark:
-        f"{RES}/benchmarks/report.tsv"
+        benchmark_path("report")
     threads: 1
     conda:
         CONDA_ENV
@@ -172,16 +161,15 @@ rule league_system:
     params:
         cfg=cfg_json(),
     log:
-        f"{RES}/logs/league_system/seed{{seed}}.log",
+        log_path("league_system", "seed"),
     benchmark:
-        f"{RES}/benchmarks/league_system/seed{{seed}}.tsv"
+        benchmark_path("league_system", "seed")
     threads: 1
     conda:
         CONDA_ENV
     shell:
-        "OMP_NUM_THREADS={threads} OPENBLAS_NUM_THREADS={threads} "
-        "jampy league-system --config-json {params.cfg} --nc {input.nc} --analysis {input.analysis} "
-        "--out {output} --log {log}"
+        with_blas_threads("jampy league-system --config-json {params.cfg} --nc {input.nc} --analysis {input.analysis} "
+                          "--out {output} --log {log}")
 
 
 rule league:
@@ -201,13 +189,12 @@ rule league:
         cfg=cfg_json(),
         out_dir=lambda wildcards, output: os.path.dirname(output.table),
     log:
-        f"{RES}/logs/league.log",
+        log_path("league"),
     benchmark:
-        f"{RES}/benchmarks/league.tsv"
+        benchmark_path("league")
     threads: 1
     conda:
         CONDA_ENV
     shell:
-        "OMP_NUM_THREADS={threads} OPENBLAS_NUM_THREADS={threads} "
-        "jampy league --config-json {params.cfg} --analysis {input.analysis} --league {input.league} "
-        "--shear {input.shear} --out-dir {params.out_dir} --log {log}"
+        with_blas_threads("jampy league --config-json {params.cfg} --analysis {input.analysis} --league {input.league} "
+                          "--shear {input.shear} --out-dir {params.out_dir} --log {log}")

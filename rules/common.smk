@@ -1,4 +1,5 @@
-# Shared helpers of the rules (no rules here): the configuration passed to the jampy CLI.
+# Shared helpers of the rules (no rules here): the configuration passed to the jampy CLI, the paths of
+# a job's log and benchmark files, and the thread limits of numerical jobs.
 import json
 import shlex
 
@@ -6,6 +7,33 @@ import shlex
 SIM_KEYS = ("run_name", *jconfig.SIMULATION_SECTIONS)
 RANKS = CFG["lammps"]["mpi_ranks"]
 CONDA_ENV = "../envs/jampy.yaml"
+# shell prefix of a numerical (numpy/scipy) job: as many BLAS/OpenMP threads as the rule's threads
+BLAS_THREADS = "OMP_NUM_THREADS={threads} OPENBLAS_NUM_THREADS={threads} "
+# analysis.frames_per_job > 0: the window frames of a system are diagonalised in this many jobs (rule analyse_window)
+N_CHUNKS = jconfig.n_window_chunks(CFG)
+
+
+def with_blas_threads(cmd):
+    """The shell command ``cmd`` of a numerical job, prefixed with :data:`BLAS_THREADS`."""
+    return f"{BLAS_THREADS}{cmd}"
+
+
+def _job_stem(rule, wildcards):
+    """``<rule>`` for a one-job rule, ``<rule>/seed{seed}_chunk{chunk}`` (the wildcards named) otherwise."""
+    return f"{rule}/" + "_".join(f"{w}{{{w}}}" for w in wildcards) if wildcards else rule
+
+
+def log_path(rule, *wildcards):
+    """A job's log: ``{RES}/logs/<rule>.log``, or ``{RES}/logs/<rule>/seed{seed}.log`` with wildcards ("seed")."""
+    return f"{RES}/logs/{_job_stem(rule, wildcards)}.log"
+
+
+def benchmark_path(rule, *wildcards):
+    """A job's benchmark file: ``{RES}/benchmarks/<rule>.tsv``, or ``.../<rule>/seed{seed}.tsv`` with wildcards.
+
+    ``benchmark_path(rule, "seed").format(seed=s)`` names one system's file (rule record reads them).
+    """
+    return f"{RES}/benchmarks/{_job_stem(rule, wildcards)}.tsv"
 
 
 def cfg_json(keys=None):
@@ -24,3 +52,14 @@ def run_summary():
     from jampy.pipeline import status
 
     print(status.summary_line(RES, status.run_status(RES, SEEDS)) + f" (details: jampy status {RES})")
+
+
+def record_benchmarks(seed, analysed):
+    """``jampy record --benchmark``: ``prepare=<tsv> jam=<tsv> shear=<tsv>`` of one system, and with ``analysed``
+    ``analyse=<analyse_system tsv>,<analyse_window chunk tsvs>``."""
+    files = [f"{rule}={benchmark_path(rule, 'seed').format(seed=seed)}" for rule in ("prepare", "jam", "shear")]
+    if analysed:
+        files.append("analyse=" + ",".join(
+            [benchmark_path("analyse_system", "seed").format(seed=seed)]
+            + [benchmark_path("analyse_window", "seed", "chunk").format(seed=seed, chunk=c) for c in range(N_CHUNKS)]))
+    return " ".join(files)

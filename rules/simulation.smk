@@ -8,9 +8,9 @@ rule run_config:
     params:
         cfg=shlex.quote(json.dumps(CFG, sort_keys=True)),
     log:
-        f"{RES}/logs/run_config.log",
+        log_path("run_config"),
     benchmark:
-        f"{RES}/benchmarks/run_config.tsv"
+        benchmark_path("run_config")
     threads: 1
     conda:
         CONDA_ENV
@@ -25,9 +25,9 @@ rule table:
     params:
         cfg=cfg_json(SIM_KEYS),
     log:
-        f"{RES}/logs/table.log",
+        log_path("table"),
     benchmark:
-        f"{RES}/benchmarks/table.tsv"
+        benchmark_path("table")
     threads: 1
     conda:
         CONDA_ENV
@@ -45,10 +45,10 @@ rule prepare:
         cfg=cfg_json(SIM_KEYS),
     log:
         # log: files survive a failed job (outputs do not): LAMMPS' own log is kept for the error message
-        main=f"{RES}/logs/prepare/seed{{seed}}.log",
+        main=log_path("prepare", "seed"),
         lammps=f"{RES}/seed{{seed}}/create.lammps.log",
     benchmark:
-        f"{RES}/benchmarks/prepare/seed{{seed}}.tsv"
+        benchmark_path("prepare", "seed")
     threads: 1
     conda:
         CONDA_ENV
@@ -69,10 +69,10 @@ rule jam:
         cfg=cfg_json(SIM_KEYS),
     log:
         # log: files survive a failed job (outputs do not): LAMMPS' own log is kept for the error message
-        main=f"{RES}/logs/jam/seed{{seed}}.log",
+        main=log_path("jam", "seed"),
         lammps=f"{RES}/seed{{seed}}/compress.lammps.log",
     benchmark:
-        f"{RES}/benchmarks/jam/seed{{seed}}.tsv"
+        benchmark_path("jam", "seed")
     priority: 10
     threads: RANKS
     conda:
@@ -103,9 +103,9 @@ if TO_PACK:
         params:
             cfg=cfg_json(SIM_KEYS),
         log:
-            f"{RES}/logs/pack/seed{{seed}}.log",
+            log_path("pack", "seed"),
         benchmark:
-            f"{RES}/benchmarks/pack/seed{{seed}}.tsv"
+            benchmark_path("pack", "seed")
         priority: 40
         threads: 1
         conda:
@@ -130,9 +130,9 @@ if UNPACK:
         params:
             cfg=cfg_json(SIM_KEYS),
         log:
-            f"{RES}/logs/unpack/seed{{seed}}.log",
+            log_path("unpack", "seed"),
         benchmark:
-            f"{RES}/benchmarks/unpack/seed{{seed}}.tsv"
+            benchmark_path("unpack", "seed")
         priority: 30
         threads: 1
         conda:
@@ -159,10 +159,10 @@ rule shear:
         cfg=cfg_json(SIM_KEYS),
     log:
         # log: files survive a failed job (outputs do not): LAMMPS' own log is kept for the error message
-        main=f"{RES}/logs/shear/seed{{seed}}.log",
+        main=log_path("shear", "seed"),
         lammps=f"{RES}/seed{{seed}}/shear.lammps.log",
     benchmark:
-        f"{RES}/benchmarks/shear/seed{{seed}}.tsv"
+        benchmark_path("shear", "seed")
     # finish a system before starting the next (depth first): a campaign's records then come one by one
     priority: 30
     threads: RANKS
