@@ -1,6 +1,6 @@
 """Shared helpers of the simulation benchmarks (benchmarks/bench_*.py).
 
-Runs jampy.simulation.create/compress/shear in a scratch directory for a
+Runs jampy.simulate.runner.create/compress/shear in a scratch directory for a
 modified copy of config.yaml, reads back the LAMMPS records and data files,
 and computes packing observables (phi, pressure, non-rattler contact number).
 """

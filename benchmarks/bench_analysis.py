@@ -5,19 +5,19 @@ Usage::
     python benchmarks/bench_analysis.py [--n 2500] [--quick] [--repeats 3] [--seed 1]
 
 For one jammed configuration (N = 2500 by default, ~5000 dof) it times one
-frame end to end -- :func:`jampy.rattlers.find_rattlers`,
-:func:`jampy.hessian.dynamical_matrix`, the full spectrum
-(:func:`jampy.modes.normal_modes`, dense), :func:`jampy.controllability.vibrality`
-and :func:`jampy.controllability.average_controllability` for T = 1..100 -- and
+frame end to end -- :func:`jampy.physics.rattlers.find_rattlers`,
+:func:`jampy.physics.hessian.dynamical_matrix`, the full spectrum
+(:func:`jampy.physics.modes.normal_modes`, dense), :func:`jampy.physics.controllability.vibrality`
+and :func:`jampy.physics.controllability.average_controllability` for T = 1..100 -- and
 compares the total with a bare :func:`scipy.linalg.eigh` of the same matrix,
 measured in the same run (medians over repeats). The target is that everything
 besides the eigensolver costs < 10 % of it. It also times the LAPACK drivers
 ('evd', 'evr', 'ev') and every partial-spectrum / approximate option, with
 its error against the full reference: max |error| of c_i (absolute and
 relative) and of the normalised rank, over all particles and T = 1..100.
+Results: BENCHMARKS.md, "Analysis benchmarks".
 
-The configuration: until the simulation pipeline's output is used here, a
-jammed packing is generated inside the benchmark (bidisperse 1.0/1.4 Hertzian
+The configuration: a jammed packing is generated inside the benchmark (bidisperse 1.0/1.4 Hertzian
 disks, random start at phi = 0.92, L-BFGS-B then sparse Newton polish,
 isotropic rescaling until |p/0.02 - 1| < 2 %; about a minute for N = 2500),
 cached as ``$TMPDIR/jampy_bench_packing_N{n}_seed{seed}.npz``.

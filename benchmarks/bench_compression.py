@@ -1,4 +1,4 @@
-"""Item 3: compression protocol cost vs packing statistics.
+"""Compression protocol cost vs packing statistics (BENCHMARKS.md, section 3).
 
 Protocols (all from the same create() start at phi = 0.6 per seed, FIRE dt = 0.05 = jampy default):
   A  dphi = 1e-4 all the way (paper)

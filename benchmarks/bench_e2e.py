@@ -1,4 +1,4 @@
-"""Item 4: end-to-end cost per system at N = 2500 (default dt = 0.05 vs paper dt = 0.005), extrapolated.
+"""End-to-end cost per system at N = 2500 (default dt = 0.05 vs paper dt = 0.005), extrapolated.
 
 Measured at N = 2500 (seed 1), for both FIRE time steps, CPU seconds of the lmp process:
   R1  create at phi = 0.80 (unjammed), then 3 compression steps of dphi = 1e-4

@@ -1,4 +1,4 @@
-"""Item 5: the same FIRE relaxation in JAX (CPU, float64, 1 thread) against the LAMMPS path.
+"""The same FIRE relaxation in JAX (CPU, float64, 1 thread) against the LAMMPS path.
 
 Packing: the jammed N = 1024 packing of bench_potential.py (seed 1), perturbed by Gaussian displacements
 of sd 1e-3 (rng seed 0). Potential: Hertzian U = (1 - r/s)^2.5 (jax_md.energy.soft_sphere_neighbor_list with

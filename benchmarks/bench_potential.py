@@ -1,4 +1,4 @@
-"""Item 1: pair_style table resolution / spacing / interpolation vs the analytic Hertzian force.
+"""pair_style table resolution / spacing / interpolation vs the analytic Hertzian force.
 
 Packing: jammed N = 1024 (seed 1; create + compress, FIRE dt = 0.05, dphi = 1e-3, p_target 0.02;
 cached in benchmarks/out/packings). For each table variant (N_table in 2000, 20000, 100000, 400000;

@@ -1,4 +1,4 @@
-"""Rearrangement statistics per FIRE setting (issue 14): do our packings rearrange as the paper's?
+"""Rearrangement statistics per FIRE setting: do our packings rearrange as the paper's?
 
 For every (N, seed) one random initial state (``create``, phi = 0.6) is shared by all
 settings; each setting compresses it (dphi = 1e-4 to p = 0.02, the paper's protocol)
@@ -44,7 +44,7 @@ from jampy.physics.d2min import d2min  # noqa: E402
 
 OUT = SCRATCH / "rearr"
 EVENT = 1.1e-5  # PE drop of a non-negligible rearrangement (method.md 4)
-D2MIN_SPIKE = 1e-6  # <D2min>(t, t+1) above which a step is a rearrangement (issue 14)
+D2MIN_SPIKE = 1e-6  # <D2min>(t, t+1) above which a step is a rearrangement
 
 # FIRE of HOOMD-blue v2 (FIREEnergyMinimizer, Bitzek et al. 2006), as close as LAMMPS' min_style fire gets:
 # velocity Verlet, no half step back, no initial delay, N_min = 5, f_inc 1.1, f_dec 0.5, alpha_start 0.1,
@@ -61,14 +61,14 @@ SETTINGS = {
     "both005": ({"fire": {"timestep": 0.005}}, {"fire": {"timestep": 0.005}}),
     "hoomd_comp005": ({"fire": {**HOOMD, "timestep": 0.005}}, {"fire": HOOMD}),
     "hoomd_both005": ({"fire": {**HOOMD, "timestep": 0.005}}, {"fire": {**HOOMD, "timestep": 0.005}}),
-    # not the paper's protocol (issue 8 item 1): 10x larger area-fraction steps while p < 1e-6
+    # not the paper's protocol (compression.dphi_unjammed): 10x larger area-fraction steps while p < 1e-6
     "dphi10": ({"compression": {"dphi_unjammed": 1e-3, "p_unjammed": 1e-6}}, {}),
-    # issue 8 item 1: the paper's steps, each started from the extrapolated path of minima
+    # compression.extrapolate: the paper's steps, each started from the extrapolated path of minima
     "extrap": ({"compression": {"extrapolate": True}}, {}),
     "extrap_dphi10": ({"compression": {"extrapolate": True, "dphi_unjammed": 1e-3, "p_unjammed": 1e-6}}, {}),
-    # issue 8 item 2: the default packing sheared with a 4x larger maximum FIRE step
+    # fire.timestep of the shear: the default packing sheared with a 4x larger maximum FIRE step
     "shear02": ({}, {"fire": {"timestep": 0.2}}),
-    # issue 8 item 2: the default packing sheared from the extrapolated path of minima
+    # shear.extrapolate: the default packing sheared from the extrapolated path of minima
     "shear_extrap": ({}, {"shear": {"extrapolate": True}}),
 }
 #: reference settings each setting is tested against (same seeds); default: the paper's time step

@@ -1,4 +1,4 @@
-"""Cost of the per-frame lowest eigenfrequencies against the window's dense work (issue 8 item 4).
+"""Cost of the per-frame lowest eigenfrequencies against the window's dense work.
 
 Per system the analysis diagonalises the window frames densely (rattlers, dynamical matrix,
 full spectrum, vibrality, c_i(T) for T = 1..100: ``analyse_frame``) and finds the lowest
