@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import subprocess
 import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from jampy import config as jconfig
@@ -64,7 +66,7 @@ def _rate(line: str, elapsed: float, variables: dict) -> str:
     m = re.search(r"compression step (\d+) phi \S+ p (\S+)", line)
     if m:
         k = int(m.group(1)) - int(variables.get("k0", 0))
-        p, pt = float(m.group(2)), float(variables.get("p_target", 1.0))
+        p, pt = float(m.group(2)), float(variables["p_target"])
         return f" [{k / elapsed:.3g} steps/s; p/p_target {p / pt:.3g}]" if elapsed > 0 else ""
     return ""
 
@@ -125,6 +127,62 @@ def compress_log(path) -> Path | None:
                                      f"(zcat {gz.name} | less) ..."] + lines[-LOG_TAIL:])
     path.write_text("\n".join(lines) + "\n")
     return gz
+
+
+@dataclass(frozen=True)
+class CheckpointedStage:
+    """A LAMMPS stage that checkpoints every step (compress.lmp, shear.lmp; :mod:`jampy.simulate.checkpoint`).
+
+    Attributes
+    ----------
+    script : str
+        The LAMMPS script.
+    unit : str
+        What one checkpointed step is called in the log ("step", "frame").
+    outputs : tuple of str
+        The variables that name output paths (left out of the job's identity).
+    in_checkpoint : dict
+        Variable -> file name: outputs that LAMMPS writes inside the checkpoint directory,
+        moved to their final path when the stage is finished.
+    fresh : dict
+        Further variables of a run from the start (overwritten by ``resume``).
+    resume : callable
+        ``resume(checkpoint, m, variables) -> bool``: cut the checkpoint's files back to step
+        ``m``, set the stage's own resume variables, and say whether LAMMPS still has to run.
+    """
+
+    script: str
+    unit: str
+    outputs: tuple
+    in_checkpoint: dict
+    resume: Callable[[Checkpoint, int, dict], bool]
+    fresh: dict = field(default_factory=dict)
+
+
+def run_checkpointed(stage: CheckpointedStage, v: dict, directory, final: dict, lammps_log, log, ranks: int,
+                     label: str) -> float:
+    """Run a checkpointed stage: resume from a matching checkpoint, run, move the outputs, finish.
+
+    ``v`` are the stage's ``-var`` variables (completed here with ``restart``, ``resume``, ``k0``
+    and the checkpoint paths of ``stage.in_checkpoint``), ``directory`` the checkpoint
+    (``<output>.partial``) and ``final`` the final path of each ``in_checkpoint`` variable.
+    A resumed run continues at step ``m + 1`` of the checkpoint's last step ``m`` from its exact
+    state, bit-identical to an uninterrupted run. Returns LAMMPS' wall seconds (0 when the
+    checkpoint had finished).
+    """
+    ck = Checkpoint(directory, {**v, "ranks": ranks}, inputs=("data_in", "table_file"), outputs=stage.outputs)
+    m = ck.last_step()
+    v.update({k: str(ck.path(name)) for k, name in stage.in_checkpoint.items()})
+    v.update(restart=str(ck.restart), resume=0, k0=0, **stage.fresh)
+    run = True
+    if m is not None:
+        run = stage.resume(ck, m, v)
+        v.update(resume=1, k0=m + 1)
+        ck.write_set_commands(m)
+        as_logger(log, label).info("resuming from the checkpoint of %s %d in %s", stage.unit, m, ck.dir)
+    wall = run_lammps(stage.script, v, lammps_log, log, ranks=ranks, label=label) if run else 0.0
+    ck.finish({name: final[k] for k, name in stage.in_checkpoint.items()})
+    return wall
 
 
 def _table_vars(cfg: dict, table_file) -> dict:
@@ -229,25 +287,24 @@ def compress(cfg: dict, seed: int, table_file, data_in, data_out, record, lammps
     """Compress to p_target (jammed data file ``data_out`` + per-step ``record``).
 
     Resumes from the checkpoint ``<data_out>.partial/`` of a killed run of the same job
-    (:mod:`jampy.simulate.checkpoint`), bit-identical to an uninterrupted run.
+    (:func:`run_checkpointed`), bit-identical to an uninterrupted run.
     """
     data_out, record = Path(data_out), Path(record)
     v = compress_variables(cfg, seed, table_file, data_in, data_out, "record.tsv")
-    ck = Checkpoint(data_out.with_suffix(".partial"), {**v, "ranks": ranks}, inputs=("data_in", "table_file"),
-                    outputs=("data_out", "record"))
-    m = ck.last_step()
-    v["record"] = str(ck.path("record.tsv"))
-    v.update(restart=str(ck.restart), resume=0, k0=0, finish=0)
-    label = f"{system_name(seed)} compress"
-    if m is not None:
+    p_target = cfg["compression"]["p_target"]
+
+    def resume(ck: Checkpoint, m: int, variables: dict) -> bool:
         last = ck.truncate_record("record.tsv", m)[-1].split()
-        done = float(last[2]) > cfg["compression"]["p_target"] and last[-1] == "1"
-        v.update(resume=1, k0=m + 1, finish=int(done), p_last=float(last[2]))
-        ck.write_set_commands(m)
-        as_logger(log, label).info("resuming from the checkpoint of step %d in %s", m, ck.dir)
-    wall = run_lammps("compress.lmp", v, lammps_log, log, ranks=ranks, label=label)
-    ck.finish({"record.tsv": record})
-    report_overshoot(record, cfg["compression"]["p_target"], as_logger(log, label))
+        done = float(last[2]) > p_target and last[-1] == "1"
+        variables.update(finish=int(done), p_last=float(last[2]))
+        return True  # compress.lmp writes data_out, also when the checkpoint already reached p_target
+
+    label = f"{system_name(seed)} compress"
+    wall = run_checkpointed(
+        CheckpointedStage("compress.lmp", "step", outputs=("data_out", "record"), in_checkpoint={"record": "record.tsv"},
+                          fresh={"finish": 0}, resume=resume),
+        v, data_out.with_suffix(".partial"), {"record": record}, lammps_log, log, ranks, label)
+    report_overshoot(record, p_target, as_logger(log, label))
     return wall
 
 
@@ -288,28 +345,22 @@ def shear(cfg: dict, seed: int, table_file, data_in, dump, record, lammps_log, l
     """AQS shear to gamma_final (dump + per-frame record).
 
     Resumes from the checkpoint ``<dump>.partial/`` of a killed run of the same job
-    (:mod:`jampy.simulate.checkpoint`), bit-identical to an uninterrupted run.
+    (:func:`run_checkpointed`), bit-identical to an uninterrupted run.
     """
     dump, record = Path(dump), Path(record)
     v = shear_variables(cfg, seed, table_file, data_in, dump, record)
-    ck = Checkpoint(dump.with_suffix(".partial"), {**v, "ranks": ranks}, inputs=("data_in", "table_file"),
-                    outputs=("dump", "record"))
-    m = ck.last_step()
-    v.update(dump=str(ck.path("shear.dump")), record=str(ck.path("record.tsv")), restart=str(ck.restart),
-             resume=0, k0=0)
-    label = f"{system_name(seed)} shear"
-    wall = 0.0
     last = n_frames(cfg) - 1
-    if m is not None:
+
+    def resume(ck: Checkpoint, m: int, variables: dict) -> bool:
         ck.truncate_record("record.tsv", m)
         ck.truncate_dump("shear.dump", m + 1)
-        v.update(resume=1, k0=m + 1)
-        ck.write_set_commands(m)
-        as_logger(log, label).info("resuming from the checkpoint of frame %d in %s", m, ck.dir)
-    if m is None or m < last:
-        wall = run_lammps("shear.lmp", v, lammps_log, log, ranks=ranks, label=label)
-    ck.finish({"shear.dump": dump, "record.tsv": record})
-    return wall
+        return m < last  # a checkpoint of the last frame only needs its files moved
+
+    return run_checkpointed(
+        CheckpointedStage("shear.lmp", "frame", outputs=("dump", "record"),
+                          in_checkpoint={"dump": "shear.dump", "record": "record.tsv"}, resume=resume),
+        v, dump.with_suffix(".partial"), {"dump": dump, "record": record}, lammps_log, log, ranks,
+        f"{system_name(seed)} shear")
 
 
 def n_frames(cfg: dict) -> int:
