@@ -112,7 +112,7 @@ def subset_controllability(
     Parameters
     ----------
     omega2, evecs, T, direction, n_trivial, rel_tol, scale, warn
-        As in :func:`average_controllability`.
+        As in :func:`~jampy.physics.controllability.average_controllability`.
     subsets : bool mask (n,), bool array (n_subsets, n), index array, list of index arrays, or sparse (n_subsets, n)
         The subset(s). Index arrays are treated as sets (duplicates count once;
         negative indices count from the end).
@@ -267,7 +267,7 @@ def vibrality_sumrule(D, *, direction: str | None = None, method: str = "dense",
     Returns
     -------
     (n,) ndarray
-        Equal to :func:`vibrality` of the full spectrum
+        Equal to :func:`~jampy.physics.controllability.vibrality` of the full spectrum
         (``sum_j |e_ij|^2/omega_j^2 = [D^+]_ii`` by the spectral theorem).
     """
     return _per_particle(pinv_diagonal(D, method=method, **kwargs), direction)
@@ -318,7 +318,7 @@ def average_controllability_sumrule(
     pinv_diag : (2 n,) array_like
         ``[D^+]_aa`` per dof from :func:`pinv_diagonal`.
     n_trivial, direction, rel_tol, scale, warn
-        As in :func:`vibrality` and :func:`average_controllability`.
+        As in :func:`~jampy.physics.controllability.vibrality` and :func:`~jampy.physics.controllability.average_controllability`.
 
     Returns
     -------
