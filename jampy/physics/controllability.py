@@ -164,8 +164,8 @@ def alpha(omega2, T):
     Taylor series of :data:`ALPHA_SERIES_TERMS` terms by Horner's rule for
     ``|x| <`` :data:`ALPHA_X_SWITCH`, the closed form beyond. Relative error
     below ``200 u = 2.2e-14`` (``u = 2^-53``) for every ``omega^2 >= 0`` and
-    ``~ y u`` for ``omega^2 < 0`` (``y = 2 T sqrt(-omega^2)``, the condition
-    number); the derivation and the error bounds are in docs/method.md
+    ``~ y u`` for ``omega^2 < 0``, set by the condition number
+    (``y = 2 T sqrt(-omega^2)``); the derivation and the error bounds are in docs/method.md
     section 10.1, measured errors in BENCHMARKS.md ("Accuracy of alpha").
 
     References
