@@ -1,4 +1,4 @@
-# The paper at its own scale (issue 22): N = 2500 systems with the paper's protocol, analysed one
+# The paper at its own scale: N = 2500 systems with the paper's protocol, analysed one
 # by one; each finished system leaves a compact committed record in reproduction/seed<K>.nc
 # (REPRODUCTION.md). Merged over config.yaml:
 #   snakemake --cores 2 --configfile config/reproduction.yaml
