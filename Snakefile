@@ -17,7 +17,10 @@ configfile: os.path.join(workflow.basedir, "config.yaml")
 CFG = jconfig.validate(config, ensemble=True)
 RUN = CFG["run_name"]
 RES = f"results/{RUN}"
-jconfig.check_run_directory(CFG)
+# no configuration change recomputes or overwrites what the run holds (jampy.io.run_guard)
+from jampy.io.run_guard import check_run_directory
+
+check_run_directory(CFG)
 # the run's folder must be writable before any job starts (one line, not a failed job later)
 from jampy.io.paths import check_output
 

@@ -405,7 +405,8 @@ def omitted_at_default() -> dict:
     return out
 
 
-def _without_defaulted(cfg: dict) -> dict:
+def without_defaulted(cfg: dict) -> dict:
+    """``cfg`` without the :func:`omitted_at_default` keys that are at their default."""
     out = copy.deepcopy(cfg)
     for key, default in omitted_at_default().items():
         *head, last = key.split(".")
@@ -421,7 +422,7 @@ def job_config(cfg: dict, sections=None) -> dict:
     """What a job is given (and what Snakemake compares to decide a rerun): ``sections`` of ``cfg``
     (default :data:`JOB_SECTIONS`) without the :data:`NON_RESULT_KEYS` and without the
     :func:`omitted_at_default` keys at their default (the jobs fill those in again)."""
-    cfg = _without_defaulted(cfg)
+    cfg = without_defaulted(cfg)
     part = {k: cfg[k] for k in (sections or JOB_SECTIONS) if k in cfg}
     out = {}
     for sec, val in part.items():
@@ -472,7 +473,7 @@ def identity_diffs(old: dict, new: dict) -> list[str]:
     return out
 
 
-def _leaf_diffs(old: dict, new: dict, sections) -> list[str]:
+def leaf_diffs(old: dict, new: dict, sections) -> list[str]:
     """``"dotted.key: old -> new"`` for every differing leaf of ``sections`` (nested sections recursed)."""
     diffs = []
 
@@ -488,71 +489,6 @@ def _leaf_diffs(old: dict, new: dict, sections) -> list[str]:
     for sec in sections:
         walk(old.get(sec), new.get(sec), sec, top=True)
     return diffs
-
-
-def check_run_directory(cfg: dict, results_root="results") -> Path:
-    """Refuse a configuration change that would recompute or overwrite results of an existing run.
-
-    ``results/<run_name>/config.yaml`` records the configuration the run was computed with.
-    Every key either leaves computed results untouched or is refused here, naming it:
-
-    - the :data:`NON_RESULT_KEYS` (ensemble size and first seed, MPI ranks) may change: they are not
-      in the jobs' params, so no computed job reruns;
-    - a simulation key (:data:`SIMULATION_SECTIONS`) is refused: give the run a new run_name;
-    - an analysis key is refused while analysis results exist (``seed*/analysis.nc`` or
-      ``report/``); delete those to re-analyse the same simulations (they are kept).
-
-    Raises
-    ------
-    ConfigError
-        Naming every differing key, the saved file and what to do.
-    """
-    run_dir = Path(results_root) / cfg["run_name"]
-    saved = run_dir / "config.yaml"
-    if not saved.exists():
-        _check_run_files(cfg, run_dir)
-    if saved.exists():
-        old = _without_defaulted(yaml.safe_load(saved.read_text()) or {})
-        diffs = _leaf_diffs(old, _without_defaulted(cfg), SIMULATION_SECTIONS)
-        if diffs:
-            raise ConfigError(
-                f"{saved} was computed with a different simulation configuration ("
-                + "; ".join(diffs)
-                + f"). Give the new configuration its own run_name, or delete {run_dir} to recompute."
-            )
-        adiffs = _leaf_diffs(old, _without_defaulted(cfg), ("analysis",))
-        analysed = sorted(run_dir.glob("seed*/analysis.nc")) + ([run_dir / "report"] if (run_dir / "report").exists() else [])
-        if adiffs and analysed:
-            raise ConfigError(
-                f"{saved} was analysed with a different analysis configuration ("
-                + "; ".join(adiffs)
-                + f"). The simulations can be kept: delete {run_dir}/seed*/analysis.nc and {run_dir}/report "
-                "to re-analyse them with the new keys, or give the new configuration its own run_name."
-            )
-    return run_dir
-
-
-def _check_run_files(cfg: dict, run_dir: Path) -> None:
-    """The run guard without ``results/<run>/config.yaml``: every shear.nc and analysis.nc records the
-    configuration it was made with (``config_hash``, ``analysis_hash``); refuse a configuration that
-    would recompute them."""
-    import netCDF4
-
-    sim, ana = simulation_hash(cfg), analysis_hash(cfg)
-    for name, key, want, what in (("shear.nc", "config_hash", sim, "simulation"),
-                                  ("analysis.nc", "config_hash", sim, "simulation"),
-                                  ("analysis.nc", "analysis_hash", ana, "analysis")):
-        for path in sorted(run_dir.glob(f"seed*/{name}")):
-            try:
-                with netCDF4.Dataset(path) as nc:
-                    have = str(getattr(nc, key)) if key in nc.ncattrs() else None
-            except OSError:
-                continue  # an unreadable file is remade by its rule
-            if have is not None and have != want:
-                raise ConfigError(
-                    f"{path} was computed with {what} configuration {have}, this configuration's is {want} "
-                    f"({run_dir / 'config.yaml'} is missing, so the keys that differ cannot be named). Give the "
-                    f"new configuration its own run_name, or delete {run_dir} to recompute.")
 
 
 def write_resolved(cfg: dict, path) -> None:

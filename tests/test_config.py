@@ -9,6 +9,7 @@ import pytest
 import yaml
 
 from jampy import config as jconfig
+from jampy.io import run_guard
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -99,11 +100,11 @@ def test_snakemake_fails_before_any_job(tmp_path, cfg):
 def test_changed_simulation_config_refuses_existing_run(tmp_path, cfg):
     full = jconfig.validate(cfg)
     jconfig.write_resolved(full, tmp_path / full["run_name"] / "config.yaml")
-    jconfig.check_run_directory(full, results_root=tmp_path)  # same config: fine
+    run_guard.check_run_directory(full, results_root=tmp_path)  # same config: fine
     changed = copy.deepcopy(full)
     changed["shear"]["dgamma"] = 2e-5
     with pytest.raises(jconfig.ConfigError, match=r"shear\.dgamma"):
-        jconfig.check_run_directory(changed, results_root=tmp_path)
+        run_guard.check_run_directory(changed, results_root=tmp_path)
 
 
 def test_lammps_seeds_independent():

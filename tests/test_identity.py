@@ -14,10 +14,11 @@ import netCDF4
 import numpy as np
 import pytest
 import yaml
-
 from _tiny import ROOT, TINY, snakemake
+
 from jampy import cli
 from jampy import config as jconfig
+from jampy.io import run_guard
 from jampy.io.paths import OutputError, atomic, check_output
 from jampy.pipeline import ensemble
 from jampy.simulate.runner import P_OVERSHOOT_FACTOR, report_overshoot
@@ -280,15 +281,15 @@ def test_run_guard_reads_the_files_when_config_yaml_is_gone(run_copy, tmp_path):
     root = tmp_path / "results"
     shutil.copytree(d, root / "tiny")
     (root / "tiny/config.yaml").unlink()
-    jconfig.check_run_directory(cfg, results_root=root)  # the same configuration: fine
+    run_guard.check_run_directory(cfg, results_root=root)  # the same configuration: fine
     sim = {**cfg, "shear": {**cfg["shear"], "f_tol": 2e-8}}
     with pytest.raises(jconfig.ConfigError, match=r"shear.nc was computed with simulation configuration"):
-        jconfig.check_run_directory(sim, results_root=root)
+        run_guard.check_run_directory(sim, results_root=root)
     ana = {**cfg, "analysis": {**cfg["analysis"], "n_rearrangers": 3}}
     with pytest.raises(jconfig.ConfigError, match=r"analysis.nc was computed with analysis configuration"):
-        jconfig.check_run_directory(ana, results_root=root)
+        run_guard.check_run_directory(ana, results_root=root)
     split = {**cfg, "analysis": {**cfg["analysis"], "frames_per_job": 5}}
-    jconfig.check_run_directory(split, results_root=root)  # how the work is split changes no result
+    run_guard.check_run_directory(split, results_root=root)  # how the work is split changes no result
 
 
 def test_deleted_intermediate_is_remade(run_copy, tmp_path):

@@ -10,9 +10,10 @@ import sys
 import numpy as np
 import pytest
 import yaml
-
 from _tiny import ROOT, snakemake, tiny_config
+
 from jampy import config as jconfig
+from jampy.io import run_guard
 
 SIM = ("run_name", *jconfig.SIMULATION_SECTIONS)
 
@@ -96,7 +97,7 @@ def test_every_key_is_refused_or_reruns_nothing(key, tmp_path):
         assert not (tmp_path / "results" / new["run_name"]).exists()
         return
     try:
-        jconfig.check_run_directory(new, results_root=tmp_path / "results")
+        run_guard.check_run_directory(new, results_root=tmp_path / "results")
     except jconfig.ConfigError as exc:
         assert key in str(exc), f"refused without naming {key}: {exc}"
         return
@@ -111,10 +112,10 @@ def test_analysis_change_allowed_once_analysis_results_are_deleted(tmp_path):
     run = _computed_run(tmp_path, base)
     new = jconfig.validate(_set(base, "analysis.window", 0.001))
     with pytest.raises(jconfig.ConfigError, match=r"analysis\.window"):
-        jconfig.check_run_directory(new, results_root=tmp_path / "results")
+        run_guard.check_run_directory(new, results_root=tmp_path / "results")
     (run / "seed1" / "analysis.nc").unlink()
     (run / "report").rmdir()
-    jconfig.check_run_directory(new, results_root=tmp_path / "results")  # the simulations are kept
+    run_guard.check_run_directory(new, results_root=tmp_path / "results")  # the simulations are kept
 
 
 # ---------------------------------------------------------------------------------------------
@@ -508,7 +509,7 @@ def test_upgrading_jampy_reruns_nothing(tmp_path):
     (run / "config.yaml").write_text(yaml.safe_dump(old))
     (run / "seed1").mkdir()
     (run / "seed1" / "analysis.nc").write_text("computed")
-    jconfig.check_run_directory(base, results_root=tmp_path / "results")
+    run_guard.check_run_directory(base, results_root=tmp_path / "results")
     for sections in (SIM, jconfig.JOB_SECTIONS):
         assert jconfig.job_config(base, sections) == jconfig.job_config(old, sections)
     # a job given those params validates back to the full configuration
@@ -518,4 +519,4 @@ def test_upgrading_jampy_reruns_nothing(tmp_path):
     new = copy.deepcopy(base)
     new["compression"]["dphi_unjammed"] = 10 * new["compression"]["dphi"]
     with pytest.raises(jconfig.ConfigError, match=r"compression\.dphi_unjammed"):
-        jconfig.check_run_directory(jconfig.validate(new), results_root=tmp_path / "results")
+        run_guard.check_run_directory(jconfig.validate(new), results_root=tmp_path / "results")
