@@ -14,6 +14,7 @@ from pathlib import Path
 import netCDF4
 import numpy as np
 
+from jampy.physics import predictors
 from jampy.vocabulary import DEFINITIONS, METRICS, TIE_RULES
 
 
@@ -33,6 +34,9 @@ SERIES = {
                        "Spearman rho of critical-mode participation and D2min at each such event (top "
                        "spearman_top_fraction by D2min; NaN where a frame did not converge)"),
 }
+
+#: the spectral predictors of :data:`jampy.physics.predictors.REGISTRY` on every window snapshot
+_PREDICTOR_VARIABLES = {p.variable: ("f8", ("dgamma", "atom"), p.units, p.long_name) for p in predictors.spectral()}
 
 #: present when ``status == "ok"``
 EVENT = {
@@ -56,7 +60,7 @@ EVENT = {
     "rank_c_opt": ("f8", ("definition", "rearranger", "dgamma"), "1", "normalised rank at T_opt"),
     "c_report": ("f8", ("dgamma", "T_report", "atom"), "tau*(1+tau^2)",
                  "c_i(T) at the reported horizons; NaN for rattlers"),
-    "vibrality": ("f8", ("dgamma", "atom"), "m d^2/eps", "vibrality v_i; NaN for rattlers"),
+    "vibrality": _PREDICTOR_VARIABLES["vibrality"],
     "n_rattlers": ("i4", ("dgamma",), "1", "rattlers in the snapshot"),
     "n_unstable": ("i4", ("dgamma",), "1", "negative eigenvalues (reported)"),
     "t_opt_tied": ("f8", ("definition", "rearranger", "dgamma"), "1",
@@ -69,8 +73,7 @@ EVENT = {
     "scores_c": ("f8", ("metric", "dgamma", "T"), "1",
                  "league-table scores of c_i(T) at every T (metric order: attribute metrics; "
                  "jampy.pipeline.scores)"),
-    "soft_spot": ("f8", ("dgamma", "atom"), "1",
-                  "participation in the analysis.league.soft_spot_modes lowest non-trivial modes; NaN for rattlers"),
+    **{k: v for k, v in _PREDICTOR_VARIABLES.items() if k != "vibrality"},  # after scores_c
     "all_event_frame": ("i8", ("all_event",), "1",
                         "frame t of each analysed event: every non-negligible one with sigma_xy(t) >= 0 "
                         "(analysis.every_event) or the selected one"),
@@ -121,6 +124,12 @@ ATTRIBUTES = {
 }
 _EVENT_ATTRS = ("omega_c", "omega2_c", "spearman", "t_opt_ties", "critical_overlap", "max_overlap_mode",
                 "d2min_top_rattler", "n_unstable_excluded", "strain_to_previous_event")
+#: attributes that files of earlier versions lack, with the value that stands for them (:func:`attribute`)
+ATTRIBUTE_DEFAULTS = {"seed": -1, "n_events_qualifying": 0, "first_event_strain": float("nan"),
+                      "n_unconverged_frames": 0, "compression_unconverged_steps": 0, "omega_c": float("nan"),
+                      "omega2_c": float("nan"), "spearman": float("nan"), "critical_overlap": float("nan"),
+                      "strain_to_previous_event": float("nan"), "max_overlap_mode": -1, "d2min_top_rattler": -1,
+                      "n_unstable_excluded": -1, "t_opt_ties": "first"}
 _PROVENANCE = ("seed", "config_hash", "config", "jampy_version", "lammps_version", "analysis_config", "analysis_hash",
                "source_shear")
 
@@ -205,6 +214,22 @@ def write(path, *, summary: dict, series: dict, event: dict | None = None, prove
                 v[:] = np.asarray(data[name])
     tmp.replace(path)
     return path
+
+
+def attribute(attrs: dict, name: str):
+    """Global attribute ``name`` of ``attrs`` (``read(path)["attrs"]``), or its :data:`ATTRIBUTE_DEFAULTS` value
+    where the file has none."""
+    return attrs[name] if name in attrs else ATTRIBUTE_DEFAULTS[name]
+
+
+def read_attrs(path) -> dict:
+    """The global attributes of ``analysis.nc`` alone (no variable is read); ``ValueError`` if it cannot be read."""
+    try:
+        with netCDF4.Dataset(path) as nc:
+            return {k: nc.getncattr(k) for k in nc.ncattrs()}
+    except OSError as exc:
+        raise ValueError(f"{path}: cannot be read ({' '.join(str(exc).split())}); it may be truncated: delete it "
+                         "and rerun the analysis (rule analyse_system)") from None
 
 
 def read(path) -> dict:

@@ -1,12 +1,32 @@
-"""Output paths that are safe: never an input, never silently over an existing file, checked writable
-before any work starts, and written under a temporary name that is renamed at the end."""
+"""Paths of a run: the seed a ``seed<K>`` name stands for (:func:`seed_of`), and output paths that are
+safe: never an input, never silently over an existing file, checked writable before any work starts,
+and written under a temporary name that is renamed at the end."""
 
 from __future__ import annotations
 
 import contextlib
 import os
+import re
 import tempfile
 from pathlib import Path
+
+
+def seed_of(name: str, suffix: str = "") -> int | None:
+    """The seed K of a name ``seed<K><suffix>``: a system folder (``seed3``) or a file (``seed3.nc`` with
+    ``suffix=".nc"``); None for any other name.
+
+    Examples
+    --------
+    >>> seed_of("seed12"), seed_of("seed12.simulation.nc", ".simulation.nc"), seed_of("seedling")
+    (12, 12, None)
+    """
+    m = re.fullmatch(r"seed([0-9]+)" + re.escape(suffix), str(name))
+    return int(m.group(1)) if m else None
+
+
+def seed_of_folder(path) -> int | None:
+    """The seed of the system folder ``.../seed<K>/`` holding the file ``path`` (None if it is not one)."""
+    return seed_of(Path(path).parent.name)
 
 
 class OutputError(ValueError):

@@ -31,10 +31,12 @@ from pathlib import Path
 import netCDF4
 import numpy as np
 
+from jampy.physics import predictors
+
 PROGRAM = "jampy record"
 
 #: per-snapshot per-particle arrays (leading dimension dgamma): only the event snapshot is kept
-THINNED = ("c_report", "vibrality", "soft_spot")
+THINNED = ("c_report", *(p.variable for p in predictors.spectral()))
 
 #: stored as float32: the thinned arrays (every other variable keeps its analysis.nc type, so that the
 #: report built from records equals the one built from analysis.nc)

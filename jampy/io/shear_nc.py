@@ -189,6 +189,16 @@ class TrajectoryError(ValueError):
     the frame and the atom."""
 
 
+#: global attributes a shear.nc may lack, with the value that stands for them
+ATTRIBUTE_DEFAULTS = {"seed": -1, "config_hash": "", "compression_unconverged_steps": 0}
+
+
+def attribute(attrs: dict, name: str):
+    """Global attribute ``name`` of ``attrs`` (:meth:`ShearTrajectory.attrs`), or its :data:`ATTRIBUTE_DEFAULTS`
+    value where the file has none."""
+    return attrs[name] if name in attrs else ATTRIBUTE_DEFAULTS[name]
+
+
 class ShearTrajectory:
     """Read access to ``shear.nc``: frames as (positions (n,2), Box)."""
 
@@ -224,7 +234,16 @@ class ShearTrajectory:
         return list(self._nc.variables)
 
     def series(self, name) -> np.ndarray:
+        """The per-frame variable ``name`` as an array."""
         return np.asarray(self._nc[name][:])
+
+    def converged(self) -> np.ndarray:
+        """Per frame, True if it met both FIRE criteria; a file without the ``converged`` variable has
+        every frame converged (the format's default)."""
+        if "converged" in self._nc.variables:
+            return self.series("converged").astype(bool)
+        return np.ones(self.n_frames, bool)
+
 
     def _read(self, what, k):
         try:

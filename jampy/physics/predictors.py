@@ -1,9 +1,16 @@
-"""Per-particle structural and mechanical predictors of rearrangement (one frame each).
+"""Per-particle structural and mechanical predictors of rearrangement, and their registry.
 
 The league table of predictors (:mod:`jampy.pipeline.league`) compares these
-with average controllability ``c_i(T)`` and vibrality on the same frames.
+with average controllability ``c_i(T)`` on the same frames.
 Every function takes one frame (positions, diameters, box; the spectrum where it
 needs one) and returns one value per particle, in the atom order of the input.
+
+:data:`REGISTRY` lists every predictor of the league table, in the table's order, with its
+orientation, units and what it needs (:class:`Predictor`); the league table
+(:mod:`jampy.pipeline.league`), the window loop of the per-system analysis
+(:mod:`jampy.pipeline.system`, for the spectral ones), the window chunks and ``analysis.nc``
+(:mod:`jampy.io`) all loop over it. Adding a predictor is one function and one entry
+(CONTRIBUTING.md, "Adding a predictor").
 
 Units: the simulation's (length = small diameter ``d``, energy ``eps``). The contact-based ones
 take ``pairs=``, the output of :func:`jampy.geometry.neighbors.contacts`, to share one pair search.
@@ -21,6 +28,10 @@ the per-atom virial split of LAMMPS ``compute stress/atom`` followed here.
 
 from __future__ import annotations
 
+import functools
+from dataclasses import dataclass
+from collections.abc import Callable
+
 import numpy as np
 from scipy.spatial import Voronoi
 
@@ -30,8 +41,8 @@ from jampy.physics import modes, potential
 from jampy.physics.hessian import pair_forces
 from jampy.physics.rattlers import contact_numbers
 
-__all__ = ["contact_number", "free_area", "local_energy", "local_stress", "soft_spot_participation",
-           "voronoi_areas"]
+__all__ = ["REGISTRY", "Frame", "Predictor", "by_name", "contact_number", "free_area", "local_energy",
+           "local_stress", "local_predictors", "per_system", "soft_spot_participation", "spectral", "voronoi_areas"]
 
 
 def local_energy(positions, diameters, box: Box, eps: float = 1.0, pairs=None) -> np.ndarray:
@@ -194,3 +205,154 @@ def soft_spot_participation(omega2, evecs, kept, n: int, k: int) -> np.ndarray:
     out = np.full(n, np.nan)
     out[np.asarray(kept)] = modes.participation(np.asarray(evecs)[:, idx]).sum(axis=1)
     return out
+
+
+# --------------------------------------------------------------------------- the registry
+
+
+class Frame:
+    """One frame as the spectrum-free predictors see it: positions (length), diameters (length), box.
+
+    The contact search (:attr:`pairs`) and the per-particle virial (:attr:`stress`) are done once
+    and shared by every predictor that uses them.
+    """
+
+    def __init__(self, positions, diameters, box: Box):
+        self.positions, self.diameters, self.box = positions, diameters, box
+
+    @functools.cached_property
+    def pairs(self):
+        """:func:`jampy.geometry.neighbors.contacts` of the frame."""
+        return contacts(self.positions, self.diameters, self.box)
+
+    @functools.cached_property
+    def stress(self) -> dict:
+        """:func:`local_stress` of the frame."""
+        return local_stress(self.positions, self.diameters, self.box, pairs=self.pairs)
+
+
+@dataclass(frozen=True)
+class Predictor:
+    """One per-particle predictor of rearrangement (an entry of :data:`REGISTRY`).
+
+    Attributes
+    ----------
+    name : str
+        Its name in ``league.nc``, ``league.csv`` and ``league_curves.csv``.
+    orientation : int
+        +1 if larger values predict rearrangement, -1 if smaller ones do; set a priori, never
+        from the outcome (the league scores ``orientation * value``).
+    description : str
+        One line for the report's list of predictors (what it is, a reference).
+    units : str
+        Units of the raw value (``d``: small diameter, ``eps``: energy, ``m``: mass; ``1``: none).
+    kind : str
+        ``"local"``: computed from positions alone, ``compute(frame: Frame) -> (N,)``, per window
+        snapshot by the rule ``league_system``; ``"spectral"``: needs the frame's spectrum,
+        ``compute(spectrum, league) -> (N,)`` with ``spectrum`` the
+        :class:`jampy.pipeline.frame.FrameAnalysis` of the frame and ``league`` the
+        ``analysis.league`` settings, computed in the window loop of the per-system analysis and
+        stored in ``analysis.nc`` (variable :attr:`variable`, dimensions dgamma, atom) and in the
+        window chunks (key :attr:`chunk_key`); ``"learned"``: trained across systems by
+        :func:`jampy.pipeline.league.league_table` (``compute`` None).
+    compute : callable or None
+        The per-particle values, raw (not oriented), NaN where undefined; rattlers are left out
+        of the scores whatever their value.
+    variable : str
+        Spectral: the ``analysis.nc`` variable; default the name.
+    long_name : str
+        Spectral: the ``long_name`` of that variable; default the description.
+    chunk_key : str
+        Spectral: the key prefix in the window chunk files; default the variable.
+    """
+
+    name: str
+    orientation: int
+    description: str
+    units: str
+    kind: str
+    compute: Callable | None = None
+    variable: str = ""
+    long_name: str = ""
+    chunk_key: str = ""
+
+    def __post_init__(self):
+        assert self.orientation in (-1, 1) and self.kind in ("local", "spectral", "learned"), self
+        if self.kind == "spectral":
+            object.__setattr__(self, "variable", self.variable or self.name)
+            object.__setattr__(self, "long_name", self.long_name or self.description)
+            object.__setattr__(self, "chunk_key", self.chunk_key or self.variable)
+
+
+def _vibrality(spectrum, league) -> np.ndarray:
+    """The vibrality of :func:`jampy.pipeline.frame.analyse_frame` (computed with c_i(T))."""
+    return spectrum.vibrality
+
+
+def _soft_spots(spectrum, league) -> np.ndarray:
+    """:func:`soft_spot_participation` in the ``analysis.league.soft_spot_modes`` lowest modes."""
+    return soft_spot_participation(spectrum.omega2, spectrum.evecs, spectrum.kept, len(spectrum.rattlers),
+                                   league.soft_spot_modes)
+
+
+def _local_energy(frame: Frame) -> np.ndarray:
+    return local_energy(frame.positions, frame.diameters, frame.box, pairs=frame.pairs)
+
+
+def _pressure(frame: Frame) -> np.ndarray:
+    return frame.stress["pressure"]
+
+
+def _shear_stress(frame: Frame) -> np.ndarray:
+    return frame.stress["shear_stress"]
+
+
+def _contact_number(frame: Frame) -> np.ndarray:
+    return contact_number(frame.positions, frame.diameters, frame.box, pairs=frame.pairs)
+
+
+def _free_area(frame: Frame) -> np.ndarray:
+    return free_area(frame.positions, frame.diameters, frame.box, per_species=True)
+
+
+#: every predictor of the league table, in its order (league.nc's predictor dimension: the
+#: local and spectral ones, in this order; league.csv: c_i(T) first, then all of these)
+REGISTRY = (
+    Predictor("vibrality", +1, "vibrality v_i = sum_k |e_i,k|^2 / omega_k^2 (Tong & Xu 2014)", "m d^2/eps",
+              "spectral", _vibrality, long_name="vibrality v_i; NaN for rattlers"),
+    Predictor("soft_spots", +1, "participation in the analysis.league.soft_spot_modes lowest modes (Manning & Liu "
+              "2011)", "1", "spectral", _soft_spots, variable="soft_spot", chunk_key="soft",
+              long_name="participation in the analysis.league.soft_spot_modes lowest non-trivial modes; NaN for "
+                        "rattlers"),
+    Predictor("local_energy", +1, "per-particle Hertzian energy (half of each contact's energy)", "eps", "local",
+              _local_energy),
+    Predictor("pressure", -1, "per-particle virial pressure, low = weakly held", "eps", "local", _pressure),
+    Predictor("shear_stress", +1, "per-particle virial shear stress sigma_xy (the loading direction)", "eps",
+              "local", _shear_stress),
+    Predictor("contact_number", -1, "number of contacts, few = under-constrained", "1", "local", _contact_number),
+    Predictor("free_area", +1, "Voronoi cell area minus the disk area, standardised within each species (a plain "
+              "Voronoi cell favours small disks)", "1", "local", _free_area),
+    Predictor("softness", +1, "learned softness: logistic regression on radial structure functions (Cubuk et al. "
+              "2015), trained on the other half of the systems", "1", "learned"),
+)
+
+
+def by_name(name: str) -> Predictor:
+    """The :data:`REGISTRY` entry called ``name``."""
+    return {p.name: p for p in REGISTRY}[name]
+
+
+def spectral() -> tuple:
+    """The spectral predictors of :data:`REGISTRY`, in order."""
+    return tuple(p for p in REGISTRY if p.kind == "spectral")
+
+
+def per_system() -> tuple:
+    """The predictors scored per system (``league.nc``'s predictor dimension): spectral and local, in order."""
+    return tuple(p for p in REGISTRY if p.kind != "learned")
+
+
+def local_predictors(positions, diameters, box: Box) -> dict:
+    """name -> raw values of every local predictor of :data:`REGISTRY` on one frame (one contact search)."""
+    frame = Frame(positions, diameters, box)
+    return {p.name: p.compute(frame) for p in REGISTRY if p.kind == "local"}

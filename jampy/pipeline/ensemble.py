@@ -16,7 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from jampy.io import analysis_nc
+from jampy.io import analysis_nc, shear_nc
+from jampy.io.paths import seed_of_folder
 from jampy.vocabulary import DEFINITIONS, TIE_RULES
 
 
@@ -56,16 +57,17 @@ def load_system(path) -> SystemResult:
     path = Path(path)
     f = analysis_nc.read(path)
     at, se = f["attrs"], f["series"]
+    attr = analysis_nc.attribute
     r = SystemResult(
         path=path,
-        seed=int(at.get("seed", -1)),
+        seed=int(attr(at, "seed")),
         status=str(at["status"]),
         reason=str(at["reason"]),
         event_frame=int(at["event_frame"]),
-        n_events_qualifying=int(at.get("n_events_qualifying", 0)),
-        first_event_strain=float(at.get("first_event_strain", np.nan)),
-        n_unconverged_frames=int(at.get("n_unconverged_frames", 0)),
-        compression_unconverged_steps=int(at.get("compression_unconverged_steps", 0)),
+        n_events_qualifying=int(attr(at, "n_events_qualifying")),
+        first_event_strain=float(attr(at, "first_event_strain")),
+        n_unconverged_frames=int(attr(at, "n_unconverged_frames")),
+        compression_unconverged_steps=int(attr(at, "compression_unconverged_steps")),
         provenance={k: str(at[k]) for k in ("config_hash", "analysis_hash", "analysis_config") if k in at},
         **{k: se[k] for k in ("strain", "shear_stress", "potential_energy", "dpe", "d2min_mean", "lowest_omega2",
                               "event_frames", "event_dstrain", "event_spearman")},
@@ -73,10 +75,10 @@ def load_system(path) -> SystemResult:
     if r.ok:
         r.data = dict(f["event"])
         for k in ("omega_c", "omega2_c", "spearman", "critical_overlap", "strain_to_previous_event"):
-            r.data[k] = float(at.get(k, np.nan))
+            r.data[k] = float(attr(at, k))
         for k in ("max_overlap_mode", "d2min_top_rattler", "n_unstable_excluded"):
-            r.data[k] = int(at.get(k, -1))
-        r.data["t_opt_ties"] = str(at.get("t_opt_ties", "first"))
+            r.data[k] = int(attr(at, k))
+        r.data["t_opt_ties"] = str(attr(at, "t_opt_ties"))
     return r
 
 
@@ -177,7 +179,7 @@ def rank_curves(systems, T_report=None):
                 for g, dg in enumerate(grid):
                     rows.append({"definition": dname, "rearranger": r + 1, "metric": name, "dgamma": dg,
                                  "mean": m[d, r, g], "sem": e[d, r, g], "n_systems": int(n[d, r, g])})
-    rule_of = good[0].data.get("t_opt_ties", "first")
+    rule_of = good[0].data["t_opt_ties"]
     for q, rule in enumerate(TIE_RULES):
         grid, st = stack_by_dgamma(good, "t_opt", lambda s, q=q: s.data["t_opt_rules"][q][:, :n_r])
         m, e, n = mean_sem(st, axis=0)
@@ -356,17 +358,15 @@ def check_ensemble(systems, cfg: dict | None = None, shear_paths=()) -> None:
     by_seed = {}
     for p in shear_paths:
         p = Path(p)
-        if p.parent.name.startswith("seed") and p.parent.name[4:].isdigit():
-            by_seed[int(p.parent.name[4:])] = p
+        if seed_of_folder(p) is not None:
+            by_seed[seed_of_folder(p)] = p
     for s in systems:
         p = by_seed.get(s.seed)
         if p is None or not p.exists():
             continue
-        from jampy.io.shear_nc import ShearTrajectory
-
-        with ShearTrajectory(p) as tr:
+        with shear_nc.ShearTrajectory(p) as tr:
             at = tr.attrs()
-        if int(at.get("seed", -1)) != s.seed or str(at.get("config_hash")) != s.provenance.get("config_hash",
+        if int(shear_nc.attribute(at, "seed")) != s.seed or str(at.get("config_hash")) != s.provenance.get("config_hash",
                                                                                                  at.get("config_hash")):
             raise MismatchError(f"{p} (seed {at.get('seed')}, configuration {at.get('config_hash')}) is not the "
                                 f"trajectory of {s.path} (seed {s.seed}, {s.provenance.get('config_hash')})")

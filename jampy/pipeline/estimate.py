@@ -17,6 +17,8 @@ import math
 
 import numpy as np
 
+from jampy import config as jconfig
+
 #: measured anchors (CPU seconds on the project machine, one core per job)
 COMPRESS_S_256 = 48.9  # default FIRE, dphi 1e-4 from 0.6 to p = 0.02 (3400 steps), N = 256
 COMPRESS_EXP = 1.29  # from 48.9 s, 116 s, 292 s at N = 256, 512, 1024
@@ -80,7 +82,8 @@ def estimate(cfg: dict) -> dict:
     from jampy.simulate.runner import fire_timestep, n_frames
 
     n = cfg["system"]["n_particles"]
-    n_sys = cfg["system"].get("n_systems", 1)
+    S = jconfig.settings(cfg)
+    n_sys = S.system.n_systems or 1  # a per-system job's configuration (no n_systems) is one system
     c = cfg["compression"]
     phi_end = 0.94  # phi at p = 0.02 (measured 0.939-0.941); scaled with p_target as phi_J + (phi - phi_J)
     phi_j = 0.84
@@ -102,11 +105,11 @@ def estimate(cfg: dict) -> dict:
     shear = (SHEAR_S_256 * (n / 256) ** SHEAR_EXP * frames / 1001 * _dt_factor("shear", fire_timestep(cfg, "shear"), n)
              / (EXTRAPOLATE_FACTOR["shear"] if cfg["shear"]["extrapolate"] else 1.0) + OVERHEAD_S / 4)
     frames_spec = frames / a["spectrum_stride"]
-    windows = EVERY_EVENT_WINDOWS if a.get("every_event") else 1.0
+    windows = EVERY_EVENT_WINDOWS if S.analysis.every_event else 1.0
     analysis = (windows * window * _eigh_seconds(n) + (frames + frames_spec) / 2 * PER_FRAME_S_256 * n / 256
                 + OVERHEAD_S / 4)
     per = {"compression": comp, "shear": shear, "analysis": analysis}
-    if a.get("league", {}).get("enabled", False):
+    if S.analysis.league.enabled:
         per["league"] = window * LEAGUE_SNAPSHOT_S_512 * n / 512 + OVERHEAD_S / 4
     files = disk_per_system(cfg, n, frames, steps, window)
     disk = n_sys * sum(files.values())
@@ -160,7 +163,7 @@ def format_estimate(cfg: dict, est: dict, cores: int = 2) -> str:
              f"total                         {est['all_cpu_h']:8.3f} CPU-h "
              f"(~{_wall(est['all_cpu_h'] / cores)} wall on {cores} cores; analysis assumes every system "
              "has an event" + (f"; analysis.every_event: {EVERY_EVENT_WINDOWS} windows per system, as measured "
-                               "at N = 512" if cfg.get("analysis", {}).get("every_event") else "") + ")",
+                               "at N = 512" if jconfig.settings(cfg).analysis.every_event else "") + ")",
              f"disk: {est['disk_bytes'] / 1e9:.3f} GB, {sum(est['disk_per_system'].values()) / 1e6:.2f} MB per system ("
              + ", ".join(f"{k} {v / 1e6:.2f}" for k, v in est["disk_per_system"].items()) + " MB)"]
     return "\n".join(lines)

@@ -3,11 +3,10 @@
 Two stages, each a Snakemake rule:
 
 1. :func:`evaluate_system` (rule ``league_system``, per system): on every window snapshot of
-   the selected event it computes the per-particle predictors that need no spectrum
-   (:mod:`jampy.physics.predictors`: local energy, pressure, shear stress, contact number,
-   free area) and scores them, with vibrality and soft spots read from ``analysis.nc``,
+   the selected event it computes the local predictors of :data:`jampy.physics.predictors.REGISTRY`
+   (those that need no spectrum) and scores them, with the spectral ones read from ``analysis.nc``,
    by :func:`jampy.pipeline.scores.score`; it also stores the radial structure functions of
-   the event frame (the softness training data). Writes ``league.nc``.
+   the event frame (the softness training data). Writes ``league.nc`` (:mod:`jampy.io.league_nc`).
 2. :func:`league_table` (rule ``league``, the ensemble): trains the learned softness
    (Cubuk et al. 2015) on one half of the systems and evaluates it on the other (the halves
    are the seed parities, as for the held-out T_opt, and then swapped, so every system has an
@@ -17,7 +16,7 @@ Two stages, each a Snakemake rule:
    the table.
 
 Every predictor is scored on the same particles: the non-rattlers of each snapshot (those
-with a vibrality). Each is oriented a priori (:data:`PREDICTORS`), never by the outcome, so an
+with a vibrality). Each is oriented a priori (:data:`jampy.physics.predictors.REGISTRY`), never by the outcome, so an
 AUC below 0.5 means the stated orientation predicts worse than chance. Window snapshots with a
 negative eigenvalue are left out for every predictor when ``analysis.exclude_unstable`` is set,
 as for the rank curves. Means are over systems (one selected event each) with the SEM over
@@ -30,35 +29,26 @@ import time
 import warnings
 from pathlib import Path
 
-import netCDF4
 import numpy as np
 
-from jampy.geometry.neighbors import contacts, min_width
-from jampy.io import analysis_nc
-from jampy.vocabulary import DEFINITIONS, METRICS
+from jampy.geometry.neighbors import min_width
+from jampy.io import analysis_nc, league_nc
+from jampy.io.paths import seed_of_folder
 from jampy.io.record import file_identity
 from jampy.io.shear_nc import ShearTrajectory
 from jampy.log import as_logger, eta_text
 from jampy.physics import predictors as pr
 from jampy.physics.structure import CUT_WIDTHS, radial_structure_functions, species_of
 from jampy.pipeline import scores
-from jampy.pipeline.ensemble import MismatchError, check_ensemble, best_index, load_system, mean_sem, stack_by_dgamma, value_at, write_csv
+from jampy.pipeline.ensemble import (MismatchError, best_index, check_ensemble, load_system, mean_sem, stack_by_dgamma,
+                                     value_at, write_csv)
+from jampy.vocabulary import DEFINITIONS, METRICS
 
-#: name -> (orientation: +1 higher = predicted to rearrange, -1 lower, description)
-PREDICTORS = {
-    "vibrality": (+1, "vibrality v_i = sum_k |e_i,k|^2 / omega_k^2 (Tong & Xu 2014)"),
-    "soft_spots": (+1, "participation in the analysis.league.soft_spot_modes lowest modes (Manning & Liu 2011)"),
-    "local_energy": (+1, "per-particle Hertzian energy (half of each contact's energy)"),
-    "pressure": (-1, "per-particle virial pressure, low = weakly held"),
-    "shear_stress": (+1, "per-particle virial shear stress sigma_xy (the loading direction)"),
-    "contact_number": (-1, "number of contacts, few = under-constrained"),
-    "free_area": (+1, "Voronoi cell area minus the disk area, standardised within each species (a plain "
-                      "Voronoi cell favours small disks)"),
-    "softness": (+1, "learned softness: logistic regression on radial structure functions (Cubuk et al. 2015), "
-                     "trained on the other half of the systems"),
-}
-#: predictors computed per system by :func:`evaluate_system` (the order of league.nc's predictor dimension)
-LOCAL = ("vibrality", "soft_spots", "local_energy", "pressure", "shear_stress", "contact_number", "free_area")
+#: name -> (orientation: +1 higher = predicted to rearrange, -1 lower, description), of every predictor of
+#: :data:`jampy.physics.predictors.REGISTRY` in its order
+PREDICTORS = {p.name: (p.orientation, p.description) for p in pr.REGISTRY}
+#: predictors scored per system by :func:`evaluate_system` (the order of league.nc's predictor dimension)
+LOCAL = tuple(p.name for p in pr.per_system())
 CURVE_COLUMNS = ["predictor", "metric", "dgamma", "mean", "sem", "n_systems"]
 TABLE_COLUMNS = ["predictor", "metric", "window_mean", "window_sem", "event_mean", "event_sem", "n_systems",
                  "chance"]
@@ -75,16 +65,16 @@ def mu_grid(lg: dict, box=None) -> np.ndarray:
 
 
 def local_values(positions, diameters, box) -> dict:
-    """The spectrum-free predictors of one frame (raw, not oriented)."""
-    pairs = contacts(positions, diameters, box)  # one pair search for the three contact predictors
-    st = pr.local_stress(positions, diameters, box, pairs=pairs)
-    return {
-        "local_energy": pr.local_energy(positions, diameters, box, pairs=pairs),
-        "pressure": st["pressure"],
-        "shear_stress": st["shear_stress"],
-        "contact_number": pr.contact_number(positions, diameters, box, pairs=pairs),
-        "free_area": pr.free_area(positions, diameters, box, per_species=True),
-    }
+    """The local (spectrum-free) predictors of one frame, raw, not oriented
+    (:func:`jampy.physics.predictors.local_predictors`)."""
+    return pr.local_predictors(positions, diameters, box)
+
+
+def _raw_values(ev: dict, s: int, pos, diam, box) -> dict:
+    """name -> raw values of every per-system predictor on window snapshot ``s``: the spectral ones from
+    ``analysis.nc`` (``ev``: its event variables), the local ones computed on the frame."""
+    spectral = {p.name: ev[p.variable][s] for p in pr.spectral()}
+    return {**spectral, **local_values(pos, diam, box)}
 
 
 def evaluate_system(shear_path, analysis_path, cfg: dict, out_path, log=None, label: str = "") -> dict:
@@ -95,11 +85,11 @@ def evaluate_system(shear_path, analysis_path, cfg: dict, out_path, log=None, la
     progress = as_logger(log, label or Path(analysis_path).parent.name).info
     f = analysis_nc.read(analysis_path)
     at = f["attrs"]
-    out = {"status": str(at["status"]), "reason": str(at["reason"]), "seed": int(at.get("seed", -1)),
+    out = {"status": str(at["status"]), "reason": str(at["reason"]), "seed": int(analysis_nc.attribute(at, "seed")),
            **{k: str(at[k]) for k in ("config_hash", "analysis_hash") if k in at},
            "source_analysis": file_identity(analysis_path), "source_shear": file_identity(shear_path)}
     if out["status"] != "ok":
-        _write_system(out_path, out, None)
+        league_nc.write(out_path, out, None)
         progress(f"wrote {out_path} (no selected event: nothing to score)")
         return out
     ev = f["event"]
@@ -122,9 +112,9 @@ def evaluate_system(shear_path, analysis_path, cfg: dict, out_path, log=None, la
             continue
         pos, box = frames[k]
         valid = np.isfinite(ev["vibrality"][s])
-        vals = {"vibrality": ev["vibrality"][s], "soft_spots": ev["soft_spot"][s], **local_values(pos, diam, box)}
+        vals = _raw_values(ev, s, pos, diam, box)
         for p, name in enumerate(LOCAL):
-            v = PREDICTORS[name][0] * np.asarray(vals[name], dtype=float)
+            v = pr.by_name(name).orientation * np.asarray(vals[name], dtype=float)
             v = np.where(valid, v, np.nan)
             r = scores.score(v, rearr, positive, lg["top_fraction"])
             sc[p, :, s] = [r[m] for m in METRICS]
@@ -136,75 +126,18 @@ def evaluate_system(shear_path, analysis_path, cfg: dict, out_path, log=None, la
     mu = mu_grid(lg, box_t)
     feats = radial_structure_functions(pos_t, diam, box_t, mu, lg["softness_width"])
     out.update(cost_s=time.perf_counter() - t_start)
-    _write_system(out_path, out, {
+    league_nc.write(out_path, out, {
         "scores": sc, "snapshot_frame": ev["snapshot_frame"], "snapshot_dgamma": ev["snapshot_dgamma"],
         "features_event": feats, "mu": mu, "species": species_of(diam), "positive": positive.astype(np.int8),
-        "rattler_event": ev["rattler_event"], "d2min_event": ev["d2min_event"], "n_atoms": n})
+        "rattler_event": ev["rattler_event"], "d2min_event": ev["d2min_event"], "n_atoms": n}, LOCAL)
     progress(f"wrote {out_path}: {len(LOCAL)} predictors x {len(frames_needed)} snapshots in "
              f"{out['cost_s']:.1f} s")
     return out
 
 
-def _write_system(path, attrs, data):
-    path = Path(path)
-    tmp = path.with_suffix(".nc.part")
-    with netCDF4.Dataset(tmp, "w", format="NETCDF4") as nc:
-        nc.Conventions = "CF-1.8"
-        nc.title = f"jampy league-table scores (seed {attrs.get('seed', '?')})"
-        for k, v in attrs.items():
-            setattr(nc, k, v)
-        if data is not None:
-            nc.predictors = " ".join(LOCAL)
-            nc.metrics = " ".join(METRICS)
-            nc.createDimension("predictor", len(LOCAL))
-            nc.createDimension("metric", len(METRICS))
-            nc.createDimension("dgamma", len(data["snapshot_frame"]))
-            nc.createDimension("atom", data["n_atoms"])
-            nc.createDimension("mu", len(data["mu"]))
-            nc.createDimension("feature", data["features_event"].shape[1])
-            for name, labels in (("predictor", LOCAL), ("metric", METRICS)):
-                v = nc.createVariable(name, str, (name,))
-                for i, lab in enumerate(labels):
-                    v[i] = lab
-            spec = {
-                "dgamma": ("f8", ("dgamma",), "1", "gamma_r - gamma_p", data["snapshot_dgamma"]),
-                "snapshot_frame": ("i8", ("dgamma",), "1", "frame of the window snapshot", data["snapshot_frame"]),
-                "scores": ("f8", ("predictor", "metric", "dgamma"), "1", "jampy.pipeline.scores metrics",
-                           data["scores"]),
-                "mu": ("f8", ("mu",), "d", "radii of the structure functions", data["mu"]),
-                "features_event": ("f4", ("atom", "feature"), "1",
-                                   "radial structure functions G_X(i; mu) at the event frame t, species-major",
-                                   data["features_event"]),
-                "species": ("i1", ("atom",), "1", "0 small, 1 large", data["species"]),
-                "positive": ("i1", ("atom",), "1", "rearranging set of the ROC metrics", data["positive"]),
-                "rattler_event": ("i1", ("atom",), "1", "rattler at frame t", data["rattler_event"]),
-                "d2min_event": ("f8", ("atom",), "d^2", "D2min over the event", data["d2min_event"]),
-            }
-            for name, (dt, dims, units, desc, val) in spec.items():
-                v = nc.createVariable(name, dt, dims, zlib=True, complevel=1)
-                v.units, v.long_name = units, desc
-                v[:] = np.asarray(val)
-    tmp.replace(path)
-
-
 def read_system(path) -> dict:
-    """``league.nc`` as a dict (attrs and arrays)."""
-    try:
-        return _read_system(path)
-    except (OSError, RuntimeError, KeyError, IndexError) as exc:
-        raise ValueError(f"{path}: cannot be read ({' '.join(str(exc).split())}); it may be truncated: delete it "
-                         "and rerun the rule league_system") from None
-
-
-def _read_system(path) -> dict:
-    with netCDF4.Dataset(path) as nc:
-        out = {k: getattr(nc, k) for k in nc.ncattrs()}
-        for k in nc.variables:
-            if k in ("predictor", "metric"):
-                continue
-            v = nc[k]
-            out[k] = np.ma.filled(v[:], np.nan) if v.dtype.kind == "f" else np.asarray(v[:])
-    return out
+    """``league.nc`` as a dict (attrs and arrays): :func:`jampy.io.league_nc.read`."""
+    return league_nc.read(path)
 
 
 # --------------------------------------------------------------------------- softness
@@ -337,7 +270,7 @@ def league_table(analysis_paths, league_paths, shear_paths, cfg: dict, out_dir, 
                                     f"and {s.provenance[key]}): delete it and rerun the rule league_system")
         lr["_path"] = str(path)
         leagues[seed] = lr
-    shear = {int(Path(p).parent.name.removeprefix("seed")): p for p in shear_paths}
+    shear = {seed_of_folder(p): p for p in shear_paths}
     good = [s for s in systems if s.ok and s.seed in leagues and "scores_c" in s.data]
     per = {}
     note = ""
@@ -366,7 +299,7 @@ def league_table(analysis_paths, league_paths, shear_paths, cfg: dict, out_dir, 
         per["softness"] = soft
     curves, table = [], []
     order = [k for k in per if k.startswith("c_T") and k[3:].isdigit()] + \
-        ["c_Tbest_heldout", "c_Tbest_insample", "c_Topt", *PREDICTORS]
+        ["c_Tbest_heldout", "c_Tbest_insample", "c_Topt", *(p.name for p in pr.REGISTRY)]
     chance = {m: (0.5 if m != "precision" else lg["top_fraction"]) for m in METRICS}
     for name in [k for k in order if k in per]:
         grid, st = stack_by_dgamma(good, name, lambda s, name=name: per[name][s.seed])  # (sys, M, g)

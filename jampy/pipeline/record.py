@@ -8,7 +8,6 @@ ensemble of records of either stage (REPRODUCTION.md).
 
 from __future__ import annotations
 
-import csv
 import json
 import math
 from pathlib import Path
@@ -16,8 +15,9 @@ from pathlib import Path
 import numpy as np
 
 from jampy import config as jconfig
-from jampy.geometry.box import Box
+from jampy.io import benchmark
 from jampy.io import record as rec_io
+from jampy.io.paths import seed_of
 from jampy.io.shear_nc import ShearTrajectory, read_record
 from jampy.physics.rattlers import find_rattlers
 from jampy.pipeline.system import AnalysisSettings, plan_events
@@ -40,13 +40,13 @@ def packing_path(cfg: dict, seed: int) -> Path:
 
 def record_files(folder) -> list[Path]:
     """The records of a folder, one per seed: the analysed one where it exists, else the simulation one."""
-    import re
-
     best = {}
-    for p in Path(folder).glob("seed*.nc"):
-        m = re.fullmatch(r"seed(\d+)(\.simulation)?\.nc", p.name)
-        if m and (int(m.group(1)) not in best or not m.group(2)):
-            best[int(m.group(1))] = p
+    for p in sorted(Path(folder).glob("seed*.nc")):
+        analysed, simulated = seed_of(p.name, ".nc"), seed_of(p.name, ".simulation.nc")
+        if analysed is not None:
+            best[analysed] = p
+        elif simulated is not None:
+            best.setdefault(simulated, p)
     return [best[k] for k in sorted(best)]
 
 
@@ -103,12 +103,11 @@ def benchmark_cost(benchmarks: dict) -> dict:
         for p in paths:
             if p is None or not Path(p).exists():
                 continue
-            with Path(p).open() as fh:
-                rows = list(csv.DictReader(fh, delimiter="\t"))
-            if rows:
+            row = benchmark.last_row(p)
+            if row:
                 found = True
-                cpu += float(rows[-1]["cpu_time"])
-                wall += float(rows[-1]["s"])
+                cpu += benchmark.cpu_seconds(row)
+                wall += benchmark.wall_seconds(row)
         if found:
             out[f"cpu_s_{stage}"], out[f"wall_s_{stage}"] = cpu, wall
     return out
@@ -298,7 +297,7 @@ def format_records(summary: dict) -> str:
 
     n = st["n_systems"]
     (s, (lo, hi)), (q, (qlo, qhi)) = st["selectable"], st["non_negligible"]
-    out = [f"| quantity | value |", "| --- | --- |",
+    out = ["| quantity | value |", "| --- | --- |",
            f"| systems | {n} ({st['n_analysed']} analysed) |",
            f"| with a selectable event (PE drop at sigma_xy >= 0) | {s}/{n} = {s / n:.2f}, 95 % CI [{lo:.2f}, {hi:.2f}] |",
            f"| with a non-negligible one (drop > event_threshold) | {q}/{n} = {q / n:.2f}, 95 % CI [{qlo:.2f}, {qhi:.2f}] |",

@@ -7,6 +7,8 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from jampy.io import analysis_nc, benchmark
+
 #: a job log written to within this many seconds counts as running (the jobs log at least every ~minute)
 RUNNING_S = 300.0
 
@@ -40,13 +42,11 @@ def _last_line(path: Path) -> str:
 
 
 def _analysis_attrs(path: Path) -> dict:
-    import netCDF4
-
     try:
-        with netCDF4.Dataset(path) as nc:
-            return {k: nc.getncattr(k) for k in ("status", "reason") if k in nc.ncattrs()}
-    except OSError:
+        at = analysis_nc.read_attrs(path)
+    except ValueError:
         return {"status": "unreadable", "reason": f"{path} cannot be read: delete it to recompute"}
+    return {k: at[k] for k in ("status", "reason") if k in at}
 
 
 def compression_progress(partial: Path, expected_steps: float) -> str:
@@ -104,14 +104,11 @@ def run_status(run_dir, seeds, expected_steps: float | None = None) -> list[Syst
 
 def benchmark_wall(run_dir) -> float:
     """Sum of the wall seconds of every job of the run (Snakemake benchmark files)."""
-    import csv
-
     total = 0.0
     for p in Path(run_dir).glob("benchmarks/**/*.tsv"):
         try:
-            with p.open() as fh:
-                rows = list(csv.DictReader(fh, delimiter="\t"))
-            total += float(rows[-1]["s"]) if rows else 0.0
+            row = benchmark.last_row(p)
+            total += benchmark.wall_seconds(row) if row else 0.0
         except (OSError, KeyError, ValueError):
             continue
     return total

@@ -3,11 +3,16 @@
 :func:`analyse_system` runs the whole
 per-system chain on ``shear.nc`` and writes ``analysis.nc`` (layout in
 docs/outputs.md), from which every figure is re-plotted without
-re-diagonalising.
+re-diagonalising. Its results are an :class:`EventAnalysis`: the selected event
+(:class:`EventResult`), its window snapshots (:class:`WindowResult`) and every analysed
+event (:class:`EveryEventResult`), whose ``as_dict()`` are the ``analysis.nc`` variables.
+:func:`analyse_window_chunk` decomposes a share of the window frames in a job of its own
+(:mod:`jampy.io.window_chunk`).
 """
 
 from __future__ import annotations
 
+import functools
 import json
 import time
 from dataclasses import dataclass, fields
@@ -17,10 +22,12 @@ import numpy as np
 import scipy.stats
 
 from jampy import config as jconfig
-from jampy.io import analysis_nc
+from jampy.io import analysis_nc, shear_nc, window_chunk
+from jampy.io.record import file_identity
+from jampy.io.shear_nc import ShearTrajectory
+from jampy.io.window_chunk import StoredFrame
 from jampy.log import Progress, as_logger, eta_text
 from jampy.vocabulary import METRICS, TIE_RULES
-from jampy.io.shear_nc import ShearTrajectory
 from jampy.physics import controllability as ctl
 from jampy.physics import modes
 from jampy.physics import predictors
@@ -61,14 +68,17 @@ class AnalysisSettings:
     window_stops_at_previous_event: bool
     league_top_fraction: float
     league_soft_spot_modes: int
+    #: the ``analysis.league`` section (:func:`jampy.config.settings`): the spectral predictors' parameters
+    league: object
 
     @classmethod
     def from_config(cls, analysis: dict) -> AnalysisSettings:
         """From the validated ``cfg["analysis"]`` (defaults filled in by :func:`jampy.config.validate`)."""
         lg = analysis["league"]
-        names = [f.name for f in fields(cls) if not f.name.startswith("league_")]
+        names = [f.name for f in fields(cls) if not f.name.startswith("league")]
         return cls(**{k: (tuple(analysis[k]) if k == "T_report" else analysis[k]) for k in names},
-                   league_top_fraction=lg["top_fraction"], league_soft_spot_modes=lg["soft_spot_modes"])
+                   league_top_fraction=lg["top_fraction"], league_soft_spot_modes=lg["soft_spot_modes"],
+                   league=jconfig.settings({"analysis": analysis}).analysis.league)
 
 
 def analyse_system(nc_path, cfg: dict, out_path, log=None, label: str = "", frame_files=()) -> dict:
@@ -88,97 +98,107 @@ def analyse_system(nc_path, cfg: dict, out_path, log=None, label: str = "", fram
     a = AnalysisSettings.from_config(cfg["analysis"])
     progress = as_logger(log, label or Path(nc_path).parent.name).info
     T = np.arange(1, a.T_max + 1, dtype=float)
-    T_rep = np.asarray(a.T_report, dtype=int)
-    tr = ShearTrajectory(nc_path)
-    try:
+    with ShearTrajectory(nc_path) as tr:
         diam = tr.diameters
-        n = len(diam)
-        nf = tr.n_frames
         strain, sigma, pe, converged = _series(tr)
-        frames = [tr.frame(k) for k in range(nf)]
+        frames = [tr.frame(k) for k in range(tr.n_frames)]
         attrs = tr.attrs()
-    finally:
-        tr.close()
+    n, nf = len(diam), len(frames)
     progress(f"{nf} frames of N = {n}")
-
-    # <D2min>(t, t+1) over all frames
-    d2m_mean = np.full(nf - 1, np.nan)
-    for t in range(nf - 1):
-        d = d2min(frames[t][0], frames[t + 1][0], frames[t][1], frames[t + 1][1], cutoff=a.d2min_cutoff)
-        d2m_mean[t] = np.nanmean(d)
+    d2m_mean = _d2min_series(frames, a)
     progress("<D2min>(t, t+1) done")
-
     plan = plan_events(strain, sigma, pe, converged, a)
-    dpe = plan["dpe"]
-    t_ev, window, sig_events, qual_events = plan["t_ev"], plan["window"], plan["sig_events"], plan["qual_events"]
-    summary = {"seed": int(attrs.get("seed", -1)), "status": plan["status"], "reason": plan["reason"],
-               "event_frame": -1 if t_ev is None else int(t_ev),
-               "n_unconverged_frames": int((~converged).sum()),
-               "compression_unconverged_steps": int(attrs.get("compression_unconverged_steps", 0)),
-               "n_events_qualifying": len(qual_events),
-               "first_event_strain": float(strain[qual_events[0]]) if len(qual_events) else float("nan")}
+    summary = _summary(plan, attrs, strain, converged)
     if summary["n_unconverged_frames"]:
         progress(f"{summary['n_unconverged_frames']} shear frames did not meet the FIRE criteria "
                  "(excluded from events and window)")
-    result = {}
+    stored = _read_chunks(frame_files, chunk_provenance(attrs, cfg), progress)
+    result = None
+    if summary["status"] == "ok":
+        result = _event_analysis(frames, diam, plan["t_ev"], plan["window"], T, a, progress, plan["others"], stored,
+                                 float(cfg["shear"]["dgamma"]))
+        progress(f"{len(plan['others'])} events analysed "
+                 f"({'every non-negligible event' if a.every_event else 'the selected one'})")
+        summary.update(result.attrs(), t_opt_ties=a.t_opt_ties,
+                       strain_to_previous_event=ev.strain_to_previous_event(plan["t_ev"], plan["sig_events"], strain))
+    low = _lowest_spectra(frames, diam, plan["t_ev"], a, result.window.lowest if result else {}, progress)
+    sig = plan["sig_events"]
+    ev_rho = _event_spearmans(frames, diam, sig, converged, a, result.every.spearman if result else {})
+    progress(f"Spearman correlation at {len(sig)} non-negligible events")
+    series = {"strain": strain, "shear_stress": sigma, "potential_energy": pe, "dpe": plan["dpe"],
+              "d2min_mean": d2m_mean, "lowest_omega2": low, "event_frames": sig, "event_dpe": plan["dpe"][sig],
+              "event_dstrain": ev.strain_since_previous(sig, strain), "event_spearman": ev_rho}
+    ident = {**attrs, "analysis_config": json.dumps(jconfig.analysis_identity(cfg), sort_keys=True),
+             "analysis_hash": jconfig.analysis_hash(cfg), "source_shear": file_identity(nc_path)}
+    analysis_nc.write(out_path, summary={**summary, "n_atoms": n}, series=series,
+                      event=result.as_dict() if result else None, provenance=ident)
+    progress(f"wrote {out_path} (status {summary['status']}{': ' + summary['reason'] if summary['reason'] else ''})")
+    return summary
+
+
+def _d2min_series(frames, a) -> np.ndarray:
+    """<D2min>(t, t+1) over particles for every pair of consecutive frames (d^2)."""
+    out = np.full(len(frames) - 1, np.nan)
+    for t in range(len(frames) - 1):
+        d = d2min(frames[t][0], frames[t + 1][0], frames[t][1], frames[t + 1][1], cutoff=a.d2min_cutoff)
+        out[t] = np.nanmean(d)
+    return out
+
+
+def _summary(plan: dict, attrs: dict, strain, converged) -> dict:
+    """The global attributes of ``analysis.nc`` that every system has, from the event plan."""
+    t_ev, q = plan["t_ev"], plan["qual_events"]
+    return {"seed": int(shear_nc.attribute(attrs, "seed")), "status": plan["status"], "reason": plan["reason"],
+            "event_frame": -1 if t_ev is None else int(t_ev),
+            "n_unconverged_frames": int((~converged).sum()),
+            "compression_unconverged_steps": int(shear_nc.attribute(attrs, "compression_unconverged_steps")),
+            "n_events_qualifying": len(q),
+            "first_event_strain": float(strain[q[0]]) if len(q) else float("nan")}
+
+
+def _read_chunks(frame_files, expect: str, progress) -> dict:
+    """frame -> :class:`StoredFrame` of every window chunk (``jampy analyse-window`` jobs)."""
     stored = {}
-    expect = chunk_provenance(attrs, cfg)
-    for path in frame_files:  # window frames decomposed by `jampy analyse-window` jobs
+    for path in frame_files:
         stored.update(read_window_chunk(path, expect=expect))
     if frame_files:
         progress(f"{len(stored)} window frames read from {len(frame_files)} analyse-window chunks")
-    if summary["status"] == "ok":
-        others = plan["others"]
-        result = _event_analysis(frames, diam, t_ev, window, strain, T, T_rep, a, progress, others=others,
-                                 dgamma_step=float(cfg["shear"]["dgamma"]),
-                                 stored=stored)
-        progress(f"{len(others)} events analysed ({'every non-negligible event' if a.every_event else 'the selected one'})")
-        summary["omega_c"] = result["omega_c"]
-        summary["omega2_c"] = result["omega2_c"]
-        summary["spearman"] = result["spearman"]
-        for k in ("critical_overlap", "max_overlap_mode", "d2min_top_rattler", "n_unstable_excluded"):
-            summary[k] = result[k]
-        summary["strain_to_previous_event"] = ev.strain_to_previous_event(t_ev, sig_events, strain)
-        summary["t_opt_ties"] = a.t_opt_ties
-    # the lowest eigenfrequencies of every spectrum_stride-th frame; the window frames already have their
-    # full spectrum from the event analysis (no frame is diagonalised twice)
-    spectrum_frames = set(range(0, nf, a.spectrum_stride))
-    if t_ev is not None:
-        spectrum_frames |= {t_ev, t_ev + 1}
-    low = np.full((nf, a.n_lowest), np.nan)
-    for f, lw in result.get("window_lowest", {}).items():
-        low[f] = lw
-    spectrum_frames = sorted(spectrum_frames - set(result.get("window_lowest", {})))
-    t0 = time.perf_counter()
-    for j, k in enumerate(spectrum_frames):
-        low[k] = lowest_omega2(frames[k][0], diam, frames[k][1], a.n_lowest, a.spectrum_method,
-                               a.min_contacts)
-        if (j + 1) % max(1, len(spectrum_frames) // 10) == 0:
-            progress(f"lowest eigenfrequencies {j + 1}/{len(spectrum_frames)} frames "
-                     f"({time.perf_counter() - t0:.1f} s; {eta_text(j + 1, len(spectrum_frames), time.perf_counter() - t0)})")
-    # Spearman correlation (critical mode at t vs D2min over (t, t+1)) at every non-negligible event
-    ev_rho = np.full(len(sig_events), np.nan)
-    for q, t in enumerate(sig_events):
-        if int(t) in result.get("event_rho", {}):  # an analysed event: from its full decomposition
-            ev_rho[q] = result["event_rho"][int(t)]
-        elif converged[t] and converged[t + 1]:
-            ev_rho[q] = event_spearman(frames[t], frames[t + 1], diam, a)
-    progress(f"Spearman correlation at {len(sig_events)} non-negligible events")
-    series = {"strain": strain, "shear_stress": sigma, "potential_energy": pe, "dpe": dpe, "d2min_mean": d2m_mean,
-              "lowest_omega2": low, "event_frames": sig_events, "event_dpe": dpe[sig_events],
-              "event_dstrain": ev.strain_since_previous(sig_events, strain),
-              "event_spearman": ev_rho}
-    event = None
-    if summary["status"] == "ok":
-        event = {**result, "T": T, "T_report": T_rep, "rattler_event": result["rattlers_event"].astype(np.int8),
-                 "rank_c": result["rank_c"]}
-    from jampy.io.record import file_identity
+    return stored
 
-    ident = {**attrs, "analysis_config": json.dumps(jconfig.analysis_identity(cfg), sort_keys=True),
-             "analysis_hash": jconfig.analysis_hash(cfg), "source_shear": file_identity(nc_path)}
-    analysis_nc.write(out_path, summary={**summary, "n_atoms": n}, series=series, event=event, provenance=ident)
-    progress(f"wrote {out_path} (status {summary['status']}{': ' + summary['reason'] if summary['reason'] else ''})")
-    return summary
+
+def _lowest_spectra(frames, diam, t_ev, a, known: dict, progress) -> np.ndarray:
+    """(frame, n_lowest) lowest eigenvalues of every ``spectrum_stride``-th frame and of t, t + 1 (NaN elsewhere).
+
+    ``known``: frame -> those of the window frames, which have their full spectrum from the event
+    analysis (no frame is diagonalised twice).
+    """
+    nf = len(frames)
+    wanted = set(range(0, nf, a.spectrum_stride)) | (set() if t_ev is None else {t_ev, t_ev + 1})
+    low = np.full((nf, a.n_lowest), np.nan)
+    for f, lw in known.items():
+        low[f] = lw
+    todo = sorted(wanted - set(known))
+    t0 = time.perf_counter()
+    for j, k in enumerate(todo):
+        low[k] = lowest_omega2(frames[k][0], diam, frames[k][1], a.n_lowest, a.spectrum_method, a.min_contacts)
+        if (j + 1) % max(1, len(todo) // 10) == 0:
+            el = time.perf_counter() - t0
+            progress(f"lowest eigenfrequencies {j + 1}/{len(todo)} frames ({el:.1f} s; "
+                     f"{eta_text(j + 1, len(todo), el)})")
+    return low
+
+
+def _event_spearmans(frames, diam, sig_events, converged, a, known: dict) -> np.ndarray:
+    """Spearman rho (critical mode at t vs D2min over (t, t+1)) at every non-negligible event: ``known``
+    (frame -> rho of the analysed events, from their full decomposition), else :func:`event_spearman`;
+    NaN where t or t + 1 did not converge."""
+    out = np.full(len(sig_events), np.nan)
+    for q, t in enumerate(sig_events):
+        if int(t) in known:
+            out[q] = known[int(t)]
+        elif converged[t] and converged[t + 1]:
+            out[q] = event_spearman(frames[t], frames[t + 1], diam, a)
+    return out
 
 
 def critical_mode_overlaps(fa, pos_t, pos_t1, box_t, box_t1, k: int) -> np.ndarray:
@@ -210,146 +230,350 @@ def snapshot_dgamma(t: int, window, dgamma_step: float) -> np.ndarray:
     return (t - np.asarray(window, dtype=np.int64)) * dgamma_step
 
 
-def _event_analysis(frames, diam, t_ev, window, strain, T, T_rep, a, progress, others=(), stored=None,
-                    dgamma_step=None):
-    n = len(diam)
-    k_r = a.n_rearrangers
-    pos_t, box_t = frames[t_ev]
-    pos_t1, box_t1 = frames[t_ev + 1]
-    fa = analyse_frame(pos_t, diam, box_t, T, a.min_contacts)
-    w2c, part, d2_ev, rearr = _rearrangers(fa, frames[t_ev], frames[t_ev + 1], k_r, a)
-    rat = fa.rattlers
+@dataclass
+class EventResult:
+    """The selected event (t, t+1), from the full decomposition of frame t (arrays over all N particles).
+
+    Attributes
+    ----------
+    omega2_c : float
+        Eigenvalue of the critical mode, the lowest non-trivial one (eps/(m d^2)).
+    participation : (N,) ndarray
+        ``|e_i,C|^2`` of the critical mode (dimensionless; 0 for rattlers).
+    rattlers : (N,) bool ndarray
+        Rattlers of frame t.
+    d2min : (N,) ndarray
+        D2min over (t, t+1) (d^2).
+    rearrangers : (definition, n_rearrangers) int ndarray
+        Top particles by each definition of :data:`jampy.vocabulary.DEFINITIONS`, top first.
+    spearman : float
+        :func:`spearman_top` of the participation and D2min.
+    omega2 : (modes,) ndarray
+        Full spectrum of frame t (eps/(m d^2)).
+    extreme_participation : (T_report, 2, modes) ndarray
+        Mean ``|e_omega|^2`` over the ``n_extreme`` highest (group 0) and lowest (group 1) c_i(T).
+    mode_overlap : (overlap_modes,) ndarray
+        :func:`critical_mode_overlaps` (dimensionless).
+    d2min_top_rattler : bool
+        The top particle by D2min is a rattler (the rearrangers by D2min exclude it).
+    positives : (N,) bool ndarray
+        Rearranging set of the league's ROC metrics (:func:`jampy.pipeline.scores.positives_from_d2min`).
+    """
+
+    omega2_c: float
+    participation: np.ndarray
+    rattlers: np.ndarray
+    d2min: np.ndarray
+    rearrangers: np.ndarray
+    spearman: float
+    omega2: np.ndarray
+    extreme_participation: np.ndarray
+    mode_overlap: np.ndarray
+    d2min_top_rattler: bool
+    positives: np.ndarray
+
+    @property
+    def omega_c(self) -> float:
+        """Critical-mode frequency sqrt(max(omega2_c, 0)) (1/tau)."""
+        return float(np.sqrt(max(self.omega2_c, 0.0)))
+
+    @property
+    def max_overlap_mode(self) -> int:
+        """Which of the lowest non-trivial modes overlaps most with the displacement (-1 if none)."""
+        return int(np.nanargmax(self.mode_overlap)) if np.isfinite(self.mode_overlap).any() else -1
+
+    def attrs(self) -> dict:
+        """The event's global attributes of ``analysis.nc``."""
+        return {"omega_c": self.omega_c, "omega2_c": float(self.omega2_c), "spearman": self.spearman,
+                "critical_overlap": float(self.mode_overlap[0]), "max_overlap_mode": self.max_overlap_mode,
+                "d2min_top_rattler": self.d2min_top_rattler}
+
+    def as_dict(self) -> dict:
+        """The event's variables of ``analysis.nc`` (:data:`jampy.io.analysis_nc.EVENT` names)."""
+        return {"participation": self.participation, "rattler_event": self.rattlers.astype(np.int8),
+                "d2min_event": self.d2min, "rearrangers": self.rearrangers, "omega2_event": self.omega2,
+                "extreme_participation": self.extreme_participation, "mode_overlap": self.mode_overlap,
+                "league_positive": self.positives.astype(np.int8)}
+
+
+@dataclass
+class WindowResult:
+    """The window snapshots of the selected event (``ns`` snapshots, ``k`` rearrangers per definition).
+
+    Attributes
+    ----------
+    snapshot_frame : (ns,) int ndarray
+    snapshot_dgamma : (ns,) ndarray
+        gamma_r - gamma_p (:func:`snapshot_dgamma`; dimensionless).
+    rank_c : (definition, k, ns, T_max) ndarray
+        Normalised rank of each rearranger by c_i(T) among the non-rattlers (dimensionless).
+    rank_v : (definition, k, ns) ndarray
+        Normalised rank by vibrality.
+    t_opt, rank_c_opt, t_opt_tied : (definition, k, ns) ndarray
+        T_opt (tau, tie rule ``analysis.t_opt_ties``), the rank there, the fraction of horizons tied.
+    t_opt_rules : (tie_rule, definition, k, ns) ndarray
+        T_opt under every rule of :data:`jampy.vocabulary.TIE_RULES` (tau).
+    c_report : (ns, T_report, N) ndarray
+        c_i(T) at the reported horizons (tau (1 + tau^2)); NaN for rattlers.
+    predictors : dict
+        ``analysis.nc`` variable -> (ns, N) values of every spectral predictor
+        (:func:`jampy.physics.predictors.spectral`), NaN for rattlers.
+    n_rattlers, n_unstable : (ns,) int ndarray
+        Rattlers and negative eigenvalues of each snapshot.
+    scores_c : (metric, ns, T_max) ndarray
+        League scores of c_i(T) (:mod:`jampy.pipeline.scores`).
+    n_unstable_excluded : int
+        Snapshots left out of the ranks and scores (``analysis.exclude_unstable``).
+    lowest : dict
+        frame -> (n_lowest,) lowest eigenvalues (eps/(m d^2)) of every window frame decomposed.
+    """
+
+    snapshot_frame: np.ndarray
+    snapshot_dgamma: np.ndarray
+    rank_c: np.ndarray
+    rank_v: np.ndarray
+    t_opt: np.ndarray
+    rank_c_opt: np.ndarray
+    t_opt_tied: np.ndarray
+    t_opt_rules: np.ndarray
+    c_report: np.ndarray
+    predictors: dict
+    n_rattlers: np.ndarray
+    n_unstable: np.ndarray
+    scores_c: np.ndarray
+    n_unstable_excluded: int
+    lowest: dict
+
+    def as_dict(self) -> dict:
+        """The window variables of ``analysis.nc`` (:data:`jampy.io.analysis_nc.EVENT` names)."""
+        keys = ("snapshot_frame", "snapshot_dgamma", "rank_c", "rank_v", "t_opt", "rank_c_opt", "c_report",
+                "n_rattlers", "n_unstable", "scores_c", "t_opt_tied", "t_opt_rules")
+        return {**{k: getattr(self, k) for k in keys}, **self.predictors}
+
+
+@dataclass
+class EveryEventResult:
+    """Every analysed event (``analysis.every_event``; else the selected one): the ``all_event_*`` variables.
+
+    Attributes
+    ----------
+    frame : (E,) int ndarray
+        Frame t of each event.
+    selected : (E,) int8 ndarray
+        1 for the selected event.
+    dgamma : (E, W) ndarray
+        gamma_r - gamma_p of each event's window snapshots, NaN-padded to the longest window W.
+    snapshot_frame : (E, W) int ndarray
+        Their frames (-1 padding).
+    rearrangers : (E, definition, k) int ndarray
+    rank_c : (E, definition, k, W, T_max) float32 ndarray
+    rank_v, rank_c_opt, t_opt : (E, definition, k, W) ndarray
+        Ranks by vibrality and at T_opt, and T_opt (tau, tie rule ``analysis.t_opt_ties``).
+    spearman : dict
+        frame t -> :func:`spearman_top` of every analysed event (from its full decomposition).
+    """
+
+    frame: np.ndarray
+    selected: np.ndarray
+    dgamma: np.ndarray
+    snapshot_frame: np.ndarray
+    rearrangers: np.ndarray
+    rank_c: np.ndarray
+    rank_v: np.ndarray
+    rank_c_opt: np.ndarray
+    t_opt: np.ndarray
+    spearman: dict
+
+    def as_dict(self) -> dict:
+        """The ``all_event_*`` variables of ``analysis.nc``."""
+        return {f"all_event_{f.name}": getattr(self, f.name) for f in fields(self) if f.name != "spearman"}
+
+
+@dataclass
+class EventAnalysis:
+    """The analysis of a system with a selected event: the event, its window, every analysed event."""
+
+    T: np.ndarray
+    T_report: np.ndarray
+    event: EventResult
+    window: WindowResult
+    every: EveryEventResult
+
+    def as_dict(self) -> dict:
+        """Every :data:`jampy.io.analysis_nc.EVENT` variable."""
+        return {"T": self.T, "T_report": self.T_report, **self.event.as_dict(), **self.window.as_dict(),
+                **self.every.as_dict()}
+
+    def attrs(self) -> dict:
+        """The event's global attributes of ``analysis.nc`` (besides the tie rule and the previous event)."""
+        return {**self.event.attrs(), "n_unstable_excluded": self.window.n_unstable_excluded}
+
+
+@dataclass
+class _EventWindow:
+    """Ranks of one analysed event's rearrangers on its window frames, filled frame by frame."""
+
+    t: int
+    window: np.ndarray
+    rearrangers: np.ndarray
+    rank_c: np.ndarray
+    rank_v: np.ndarray
+    n_unstable: np.ndarray
+
+    @classmethod
+    def empty(cls, t, window, rearrangers, k_r: int, n_T: int) -> _EventWindow:
+        ns = len(window)
+        return cls(int(t), window, rearrangers, np.full((2, k_r, ns, n_T), np.nan), np.full((2, k_r, ns), np.nan),
+                   np.zeros(ns, dtype=int))
+
+    @functools.cached_property
+    def index(self) -> dict:
+        """frame -> snapshot index."""
+        return {int(f): q for q, f in enumerate(self.window)}
+
+    def record(self, q: int, ranks, n_unstable: int) -> None:
+        """Snapshot ``q``: the ranks (by c_i(T), by vibrality) of the rearrangers and the frame's instability."""
+        rc, rv = ranks
+        for d in range(2):
+            idx = self.rearrangers[d]
+            self.rank_c[d, : len(idx), q] = rc[idx]
+            self.rank_v[d, : len(idx), q] = rv[idx]
+        self.n_unstable[q] = n_unstable
+
+    def exclude_unstable(self) -> int:
+        """NaN the ranks of the snapshots with a negative eigenvalue; returns how many."""
+        bad = self.n_unstable > 0
+        self.rank_c[:, :, bad] = np.nan
+        self.rank_v[:, :, bad] = np.nan
+        return int(bad.sum())
+
+
+def _ranks(fr) -> tuple:
+    """Normalised ranks of every particle by c_i(T) (N, T) and by vibrality (N,), NaN for rattlers."""
+    return ctl.normalised_rank(fr.c, axis=0), ctl.normalised_rank(fr.vibrality)
+
+
+def _event_analysis(frames, diam, t_ev, window, T, a, progress, others, stored, dgamma_step) -> EventAnalysis:
+    """The selected event at ``t_ev``, its window snapshots and every event of ``others`` (:func:`events_to_analyse`).
+
+    ``stored``: frame -> :class:`StoredFrame` already decomposed (window chunks); no frame is
+    decomposed twice.
+    """
+    fa = analyse_frame(frames[t_ev][0], diam, frames[t_ev][1], T, a.min_contacts)
+    event = _selected_event(fa, frames[t_ev], frames[t_ev + 1], a)
+    evs, ready, rho = _other_events(frames, diam, others, t_ev, event.rearrangers, T, a)
+    rho[int(t_ev)] = event.spearman
+    main = _EventWindow.empty(t_ev, window, event.rearrangers, a.n_rearrangers, len(T))
+    acc = _Snapshots.empty(len(window), len(diam), a, T)
+    lowest = _window_loop(frames, diam, T, a, fa, main, acc, evs, event.positives, {**stored, **ready}, progress)
+    win = _window_result(main, acc, a, T, snapshot_dgamma(t_ev, window, dgamma_step), lowest)
+    every = _every_event(evs, t_ev, T, a, dgamma_step, rho)
+    return EventAnalysis(T, np.asarray(a.T_report, dtype=int), event, win, every)
+
+
+def _selected_event(fa, frame_t, frame_t1, a) -> EventResult:
+    """:class:`EventResult` of the decomposition ``fa`` of frame t and the frames t, t + 1."""
+    w2c, part, d2_ev, rearr = _rearrangers(fa, frame_t, frame_t1, a.n_rearrangers, a)
     top_all = ev.top_k(d2_ev, 1)
-    d2min_top_rattler = bool(len(top_all) and rat[top_all[0]])
-    # every event (analysis.every_event): the decomposition at each event frame, kept for its window
-    # (kept as StoredFrame, without eigenvectors: ~N^2 memory per event otherwise)
-    cache = {}
-    event_rho = {int(t_ev): spearman_top(part, d2_ev, fa.rattlers, a.spearman_top_fraction)}
-    stored = dict(stored or {})
-    evs = []
-    for t, w in others:
-        if t == t_ev:
-            rr = rearr
-        else:
-            fa_t = analyse_frame(frames[t][0], diam, frames[t][1], T, a.min_contacts)
-            _, part_t, d2_t, rr = _rearrangers(fa_t, frames[t], frames[t + 1], k_r, a)
-            event_rho[int(t)] = spearman_top(part_t, d2_t, fa_t.rattlers, a.spearman_top_fraction)
-            cache[int(t)] = stored_frame(fa_t, len(diam), a)
-            del fa_t
-        evs.append({"t": int(t), "index": {int(f): q for q, f in enumerate(w)}, "rearr": rr, "window": w,
-                    "rank_c": np.full((2, k_r, len(w), len(T)), np.nan), "rank_v": np.full((2, k_r, len(w)), np.nan),
-                    "n_unstable": np.zeros(len(w), dtype=int)})
-    overlaps = critical_mode_overlaps(fa, pos_t, pos_t1, box_t, box_t1, a.overlap_modes)
-    rho = event_rho[int(t_ev)]
-    # the league table's scores of c_i(T) at every T (jampy.pipeline.scores), on the rearranging set
-    # of the ROC metrics: the top league.top_fraction of non-rattlers by D2min over the event
-    positives = scores.positives_from_d2min(d2_ev, rat, a.league_top_fraction)
-    # participation spectrum of the extreme-controllability particles at frame t
     P = modes.participation(fa.evecs)  # (n_kept, modes)
+    T_rep = np.asarray(a.T_report, dtype=int)
     ext = np.full((len(T_rep), 2, len(fa.omega2)), np.nan)
     for q, tq in enumerate(T_rep):
-        ck = fa.c[fa.kept, tq - 1]
-        order = np.argsort(-ck)
+        order = np.argsort(-fa.c[fa.kept, tq - 1])
         ext[q, 0] = P[order[: a.n_extreme]].mean(axis=0)
         ext[q, 1] = P[order[-a.n_extreme:]].mean(axis=0)
-    ns = len(window)
-    rank_c = np.full((2, k_r, ns, len(T)), np.nan)
-    rank_v = np.full((2, k_r, ns), np.nan)
-    c_rep = np.full((ns, len(T_rep), n), np.nan)
-    vib = np.full((ns, n), np.nan)
-    n_rat = np.zeros(ns, dtype=int)
-    n_unst = np.zeros(ns, dtype=int)
-    scores_c = np.full((len(METRICS), ns, len(T)), np.nan)
-    soft = np.full((ns, n), np.nan)
-    window_lowest = {}
-    main = {int(f): q for q, f in enumerate(window)}
-    todo = sorted(set(main).union(*(e["index"] for e in evs)))
+    overlaps = critical_mode_overlaps(fa, frame_t[0], frame_t1[0], frame_t[1], frame_t1[1], a.overlap_modes)
+    return EventResult(
+        omega2_c=w2c, participation=part, rattlers=fa.rattlers, d2min=d2_ev, rearrangers=rearr,
+        spearman=spearman_top(part, d2_ev, fa.rattlers, a.spearman_top_fraction), omega2=fa.omega2,
+        extreme_participation=ext, mode_overlap=overlaps,
+        d2min_top_rattler=bool(len(top_all) and fa.rattlers[top_all[0]]),
+        # the league's rearranging set: the top league.top_fraction of non-rattlers by D2min over the event
+        positives=scores.positives_from_d2min(d2_ev, fa.rattlers, a.league_top_fraction))
+
+
+def _other_events(frames, diam, others, t_ev, rearr, T, a):
+    """Per analysed event its :class:`_EventWindow`; the :class:`StoredFrame` of the event frames other than
+    ``t_ev`` (kept without eigenvectors: ~N^2 memory per event otherwise) and their Spearman rho."""
+    evs, ready, rho = [], {}, {}
+    for t, w in others:
+        rr = rearr
+        if t != t_ev:
+            fa_t = analyse_frame(frames[t][0], diam, frames[t][1], T, a.min_contacts)
+            _, part_t, d2_t, rr = _rearrangers(fa_t, frames[t], frames[t + 1], a.n_rearrangers, a)
+            rho[int(t)] = spearman_top(part_t, d2_t, fa_t.rattlers, a.spearman_top_fraction)
+            ready[int(t)] = stored_frame(fa_t, len(diam), a)
+            del fa_t
+        evs.append(_EventWindow.empty(t, w, rr, a.n_rearrangers, len(T)))
+    return evs, ready, rho
+
+
+@dataclass
+class _Snapshots:
+    """Per-snapshot arrays of the selected event's window besides the ranks, filled frame by frame."""
+
+    c_report: np.ndarray
+    predictors: dict
+    n_rattlers: np.ndarray
+    scores_c: np.ndarray
+
+    @classmethod
+    def empty(cls, ns: int, n: int, a, T) -> _Snapshots:
+        return cls(np.full((ns, len(a.T_report), n), np.nan),
+                   {p.variable: np.full((ns, n), np.nan) for p in predictors.spectral()},
+                   np.zeros(ns, dtype=int), np.full((len(METRICS), ns, len(T)), np.nan))
+
+    def record(self, s: int, fr, rearr, positives, a) -> None:
+        """Snapshot ``s`` from its :class:`StoredFrame` ``fr``."""
+        sc = scores.score(fr.c, rearr, positives, a.league_top_fraction)
+        self.scores_c[:, s] = np.stack([sc[m] for m in METRICS])
+        for p in predictors.spectral():
+            self.predictors[p.variable][s] = fr.values[p.name]
+        self.c_report[s] = fr.c[:, np.asarray(a.T_report, dtype=int) - 1].T
+        self.n_rattlers[s] = fr.rattlers.sum()
+
+
+def _window_loop(frames, diam, T, a, fa, main, acc, evs, positives, ready, progress) -> dict:
+    """Decompose (or take from ``ready``) every frame of every window once and record it in the selected
+    event's window ``main`` and ``acc`` and in each event's ranks ``evs``; returns frame -> lowest eigenvalues."""
+    n = len(diam)
+    t_ev = main.t
+    todo = sorted(set(main.index).union(*(e.index for e in evs)))
+    lowest = {}
     pr = Progress(len(todo))
     for j, f in enumerate(todo):
-        fr = cache.pop(f, None) or stored.pop(f, None)
+        fr = ready.pop(f, None)
         if fr is None:
             fr = stored_frame(fa if f == t_ev else analyse_frame(frames[f][0], diam, frames[f][1], T, a.min_contacts),
                               n, a)
-        window_lowest[f] = fr.lowest
-        rc = rv = None
-        for e in evs:  # every other event whose window holds this frame: ranks of its rearrangers
-            q = e["index"].get(f)
-            if q is None:
-                continue
-            if rc is None:
-                rc = ctl.normalised_rank(fr.c, axis=0)
-                rv = ctl.normalised_rank(fr.vibrality)
-            for d in range(2):
-                idx = e["rearr"][d]
-                e["rank_c"][d, : len(idx), q] = rc[idx]
-                e["rank_v"][d, : len(idx), q] = rv[idx]
-            e["n_unstable"][q] = fr.n_unstable
+        lowest[f] = fr.lowest
+        ranks = None
+        for e in (e for e in evs if f in e.index):  # every event whose window holds this frame
+            ranks = ranks or _ranks(fr)
+            e.record(e.index[f], ranks, fr.n_unstable)
         if pr.due(j + 1):
             progress(f"window snapshot {pr.text(j + 1)}")
-        s = main.get(f)
-        if s is None:
-            continue
-        sc = scores.score(fr.c, rearr, positives, a.league_top_fraction)
-        scores_c[:, s] = np.stack([sc[m] for m in METRICS])
-        soft[s] = fr.soft
-        if rc is None:
-            rc = ctl.normalised_rank(fr.c, axis=0)  # (n, T), NaN for rattlers
-            rv = ctl.normalised_rank(fr.vibrality)
-        for d in range(2):
-            idx = rearr[d]
-            rank_c[d, : len(idx), s] = rc[idx]
-            rank_v[d, : len(idx), s] = rv[idx]
-        c_rep[s] = fr.c[:, T_rep - 1].T
-        vib[s] = fr.vibrality
-        n_rat[s] = fr.rattlers.sum()
-        n_unst[s] = fr.n_unstable
+        if f in main.index:
+            main.record(main.index[f], ranks or _ranks(fr), fr.n_unstable)
+            acc.record(main.index[f], fr, main.rearrangers, positives, a)
+    return lowest
+
+
+def _window_result(main, acc, a, T, dgamma, lowest) -> WindowResult:
+    """:class:`WindowResult` of the filled windows: unstable snapshots left out (``analysis.exclude_unstable``),
+    T_opt under every tie rule."""
     n_excl = 0
     if a.exclude_unstable:
-        bad = n_unst > 0
-        n_excl = int(bad.sum())
-        rank_c[:, :, bad] = np.nan
-        rank_v[:, :, bad] = np.nan
-        scores_c[:, bad] = np.nan
-    by_rule = [ev.optimal_horizon(rank_c, T, ties=rule) for rule in TIE_RULES]  # r_opt, tied: rule-free
+        n_excl = main.exclude_unstable()
+        acc.scores_c[:, main.n_unstable > 0] = np.nan
+    by_rule = [ev.optimal_horizon(main.rank_c, T, ties=rule) for rule in TIE_RULES]  # r_opt, tied: rule-free
     t_opt_rules = np.stack([o[0] for o in by_rule])
     _, r_opt, tied = by_rule[0]
-    t_opt = t_opt_rules[TIE_RULES.index(a.t_opt_ties)]
-    every = _every_event_arrays(evs, t_ev, strain, T, k_r, a, dgamma_step)
-    return {
-        **every,
-        "t_opt_tied": tied,
-        "t_opt_rules": t_opt_rules,
-        "n_unstable_excluded": n_excl,
-        "d2min_top_rattler": d2min_top_rattler,
-        "mode_overlap": overlaps,
-        "critical_overlap": float(overlaps[0]),
-        "max_overlap_mode": int(np.nanargmax(overlaps)) if np.isfinite(overlaps).any() else -1,
-        "omega_c": float(np.sqrt(max(w2c, 0.0))),
-        "omega2_c": float(w2c),
-        "participation": part,
-        "rattlers_event": fa.rattlers,
-        "d2min_event": d2_ev,
-        "rearrangers": rearr,
-        "spearman": rho,
-        "omega2_event": fa.omega2,
-        "extreme_participation": ext,
-        "snapshot_frame": window,
-        "snapshot_dgamma": (strain[t_ev] - strain[window] if dgamma_step is None
-                            else snapshot_dgamma(t_ev, window, dgamma_step)),
-        "rank_c": rank_c,
-        "rank_v": rank_v,
-        "t_opt": t_opt,
-        "rank_c_opt": r_opt,
-        "c_report": c_rep,
-        "vibrality": vib,
-        "n_rattlers": n_rat,
-        "n_unstable": n_unst,
-        "scores_c": scores_c,
-        "soft_spot": soft,
-        "league_positive": positives.astype(np.int8),
-        "window_lowest": window_lowest,
-        "event_rho": event_rho,
-    }
+    return WindowResult(
+        snapshot_frame=main.window, snapshot_dgamma=dgamma, rank_c=main.rank_c, rank_v=main.rank_v,
+        t_opt=t_opt_rules[TIE_RULES.index(a.t_opt_ties)], rank_c_opt=r_opt, t_opt_tied=tied,
+        t_opt_rules=t_opt_rules, c_report=acc.c_report, predictors=acc.predictors, n_rattlers=acc.n_rattlers,
+        n_unstable=main.n_unstable, scores_c=acc.scores_c, n_unstable_excluded=n_excl, lowest=lowest)
 
 
 def _rearrangers(fa, frame_t, frame_t1, k_r, a):
@@ -369,45 +593,40 @@ def _rearrangers(fa, frame_t, frame_t1, k_r, a):
     return w2c, part, d2, rearr
 
 
-def _every_event_arrays(evs, t_ev, strain, T, k_r, a, dgamma_step=None) -> dict:
-    """The ``all_event_*`` variables of analysis.nc: one row per analysed event, windows NaN-padded."""
-    n_ev = len(evs)
-    width = max([len(e["window"]) for e in evs] or [1])
-    out = {
-        "all_event_frame": np.array([e["t"] for e in evs], dtype=np.int64),
-        "all_event_selected": np.array([int(e["t"] == t_ev) for e in evs], dtype=np.int8),
-        "all_event_dgamma": np.full((n_ev, width), np.nan),
-        "all_event_snapshot_frame": np.full((n_ev, width), -1, dtype=np.int64),
-        "all_event_rank_c": np.full((n_ev, 2, k_r, width, len(T)), np.nan, dtype=np.float32),
-        "all_event_rank_v": np.full((n_ev, 2, k_r, width), np.nan),
-        "all_event_rank_c_opt": np.full((n_ev, 2, k_r, width), np.nan),
-        "all_event_t_opt": np.full((n_ev, 2, k_r, width), np.nan),
-        "all_event_rearrangers": np.zeros((n_ev, 2, k_r), dtype=np.int64),
-    }
+def _every_event(evs, t_ev, T, a, dgamma_step: float, spearman: dict) -> EveryEventResult:
+    """:class:`EveryEventResult` of the filled event windows ``evs`` (windows NaN-padded to the longest)."""
+    n_ev, k_r = len(evs), a.n_rearrangers
+    width = max([len(e.window) for e in evs] or [1])
+    out = EveryEventResult(
+        frame=np.array([e.t for e in evs], dtype=np.int64),
+        selected=np.array([int(e.t == t_ev) for e in evs], dtype=np.int8),
+        dgamma=np.full((n_ev, width), np.nan),
+        snapshot_frame=np.full((n_ev, width), -1, dtype=np.int64),
+        rearrangers=np.zeros((n_ev, 2, k_r), dtype=np.int64),
+        rank_c=np.full((n_ev, 2, k_r, width, len(T)), np.nan, dtype=np.float32),
+        rank_v=np.full((n_ev, 2, k_r, width), np.nan),
+        rank_c_opt=np.full((n_ev, 2, k_r, width), np.nan),
+        t_opt=np.full((n_ev, 2, k_r, width), np.nan),
+        spearman=spearman)
     for i, e in enumerate(evs):
-        w = len(e["window"])
+        w = len(e.window)
         if a.exclude_unstable:
-            bad = e["n_unstable"] > 0
-            e["rank_c"][:, :, bad] = np.nan
-            e["rank_v"][:, :, bad] = np.nan
-        t_opt, r_opt, _ = ev.optimal_horizon(e["rank_c"], T, ties=a.t_opt_ties)
-        out["all_event_dgamma"][i, :w] = (strain[e["t"]] - strain[e["window"]] if dgamma_step is None
-                                          else snapshot_dgamma(e["t"], e["window"], dgamma_step))
-        out["all_event_snapshot_frame"][i, :w] = e["window"]
-        out["all_event_rank_c"][i, :, :, :w] = e["rank_c"]
-        out["all_event_rank_v"][i, :, :, :w] = e["rank_v"]
-        out["all_event_rank_c_opt"][i, :, :, :w] = r_opt
-        out["all_event_t_opt"][i, :, :, :w] = t_opt
-        out["all_event_rearrangers"][i, :, : e["rearr"].shape[1]] = e["rearr"]
+            e.exclude_unstable()
+        t_opt, r_opt, _ = ev.optimal_horizon(e.rank_c, T, ties=a.t_opt_ties)
+        out.dgamma[i, :w] = snapshot_dgamma(e.t, e.window, dgamma_step)
+        out.snapshot_frame[i, :w] = e.window
+        out.rank_c[i, :, :, :w] = e.rank_c
+        out.rank_v[i, :, :, :w] = e.rank_v
+        out.rank_c_opt[i, :, :, :w] = r_opt
+        out.t_opt[i, :, :, :w] = t_opt
+        out.rearrangers[i, :, : e.rearrangers.shape[1]] = e.rearrangers
     return out
 
 
 def _series(tr):
-    """strain, shear stress, potential energy and the converged flags of a trajectory (all converged
-    for files written before the flag existed): what :func:`plan_events` needs."""
-    nf = tr.n_frames
-    converged = tr.series("converged").astype(bool) if "converged" in tr.variables else np.ones(nf, bool)
-    return tr.series("strain"), tr.series("shear_stress"), tr.series("potential_energy"), converged
+    """strain, shear stress, potential energy and the converged flags of a trajectory: what
+    :func:`plan_events` needs."""
+    return tr.series("strain"), tr.series("shear_stress"), tr.series("potential_energy"), tr.converged()
 
 
 def plan_events(strain, sigma, pe, converged, a) -> dict:
@@ -455,9 +674,9 @@ def chunk_frames(plan: dict, frames_per_job: int, chunk: int) -> list:
 def analyse_window_chunk(nc_path, cfg: dict, chunk: int, out_path, log=None, label: str = "") -> int:
     """Decompose one chunk of a system's window frames (rule ``analyse_window``); returns the frame count.
 
-    Writes ``out_path`` (``.npz``): per frame its full spectrum, c_i(T) for every T, vibrality,
-    rattlers, negative-mode count and soft-spot participation, what the system job needs from a
-    window frame. Frames are chosen by :func:`chunk_frames` from the same event plan the system
+    Writes ``out_path`` (:mod:`jampy.io.window_chunk`): per frame its lowest eigenvalues, c_i(T) for
+    every T, rattlers, negative-mode count and every spectral predictor, what the system job needs
+    from a window frame. Frames are chosen by :func:`chunk_frames` from the same event plan the system
     job computes, so the chunks of a system partition its window frames.
     """
     a = AnalysisSettings.from_config(cfg["analysis"])
@@ -468,70 +687,48 @@ def analyse_window_chunk(nc_path, cfg: dict, chunk: int, out_path, log=None, lab
         diam = tr.diameters
         plan = plan_events(*_series(tr), a)
         mine = chunk_frames(plan, cfg["analysis"]["frames_per_job"], chunk) if plan["status"] == "ok" else []
-        data = {"frames": np.asarray(mine, dtype=np.int64),
-                "provenance": np.asarray(chunk_provenance(tr.attrs(), cfg))}
+        provenance = chunk_provenance(tr.attrs(), cfg)
+        done = {}
         pr = Progress(len(mine), parts=5)
         for j, f in enumerate(mine):
             pos, box = tr.frame(f)
-            st = stored_frame(analyse_frame(pos, diam, box, T, a.min_contacts), len(diam), a)
-            for name in STORED_FIELDS:
-                data[f"{name}_{f}"] = np.asarray(getattr(st, name))
+            done[int(f)] = stored_frame(analyse_frame(pos, diam, box, T, a.min_contacts), len(diam), a)
             if pr.due(j + 1):
                 progress(f"window chunk {chunk}: frame {pr.text(j + 1)}")
     finally:
         tr.close()
-    tmp = Path(str(out_path) + ".part.npz")
-    np.savez(tmp, **data)
-    tmp.replace(out_path)
+    window_chunk.write(out_path, done, provenance)
     progress(f"wrote {out_path}: {len(mine)} window frames")
     return len(mine)
 
 
-@dataclass
-class StoredFrame:
-    """What the window loop needs from a decomposed frame (no eigenvectors): the ``n_lowest`` lowest
-    non-translation eigenvalues, c_i(T) for every T, vibrality, rattlers, the negative-mode count and
-    the soft-spot participation. Written to and read from analyse-window chunks."""
-
-    lowest: np.ndarray
-    c: np.ndarray
-    vibrality: np.ndarray
-    rattlers: np.ndarray
-    n_unstable: int
-    soft: np.ndarray
-
-
-STORED_FIELDS = ("lowest", "c", "vibrality", "rattlers", "n_unstable", "soft")
-
-
 def stored_frame(fa, n: int, a) -> StoredFrame:
-    """:class:`StoredFrame` of a :class:`FrameAnalysis` (the translations found by eigenvector content,
-    as :func:`jampy.pipeline.frame.lowest_omega2` does)."""
+    """:class:`StoredFrame` of a :class:`FrameAnalysis`: its lowest eigenvalues (the translations found by
+    eigenvector content, as :func:`jampy.pipeline.frame.lowest_omega2` does) and every spectral predictor of
+    :data:`jampy.physics.predictors.REGISTRY`."""
     low = modes.lowest_nontrivial_values(fa.omega2, fa.evecs, a.n_lowest)
-    soft = predictors.soft_spot_participation(fa.omega2, fa.evecs, fa.kept, n, a.league_soft_spot_modes)
-    return StoredFrame(low, fa.c, fa.vibrality, fa.rattlers, int(fa.n_unstable), soft)
+    values = {p.name: p.compute(fa, a.league) for p in predictors.spectral()}
+    assert all(len(v) == n for v in values.values())
+    return StoredFrame(low, fa.c, fa.rattlers, int(fa.n_unstable), values)
 
 
 def chunk_provenance(shear_attrs: dict, cfg: dict) -> str:
     """What a window chunk was computed from: the system's seed and simulation hash and the analysis
     configuration (without frames_per_job); the system job refuses chunks of another."""
     an = {k: v for k, v in cfg["analysis"].items() if k != "frames_per_job"}
-    return json.dumps({"seed": int(shear_attrs.get("seed", -1)), "config_hash": str(shear_attrs.get("config_hash", "")),
-                       "analysis": an}, sort_keys=True)
+    return json.dumps({"seed": int(shear_nc.attribute(shear_attrs, "seed")),
+                       "config_hash": str(shear_nc.attribute(shear_attrs, "config_hash")), "analysis": an},
+                      sort_keys=True)
 
 
 def read_window_chunk(path, expect: str | None = None) -> dict:
-    """frame -> :class:`StoredFrame` of one chunk file; ``expect``: the :func:`chunk_provenance` it must have."""
-    with np.load(path) as z:
-        if expect is not None and str(z["provenance"]) != expect:
-            raise ValueError(f"{path}: window chunk of another system or analysis configuration "
-                             f"({str(z['provenance'])[:120]}...); delete it to recompute")
-        return {int(f): StoredFrame(*(z[f"{name}_{f}"] if name != "n_unstable" else int(z[f"{name}_{f}"])
-                                      for name in STORED_FIELDS)) for f in z["frames"]}
+    """frame -> :class:`StoredFrame` of one chunk file (:func:`jampy.io.window_chunk.read`); ``expect``: the
+    :func:`chunk_provenance` it must have."""
+    return window_chunk.read(path, expect)
 
 
 def events_to_analyse(t_ev, pe, sigma, strain, converged, a) -> list:
-    """(t, window frames) of every event analysed by the every-event extension (issue 13).
+    """(t, window frames) of every event analysed: every non-negligible one, or the selected one alone.
 
     With ``analysis.every_event`` every non-negligible event (PE drop > event_threshold with
     sigma_xy(t) >= 0, frames t and t+1 converged), else the selected event alone with the
@@ -543,11 +740,8 @@ def events_to_analyse(t_ev, pe, sigma, strain, converged, a) -> list:
     if not a.every_event:
         w = ev.window_frames(t_ev, strain, a.window, a.window_stride)
         return [(int(t_ev), w[converged[w]])]
-    cand = set()
-    if a.every_event:
-        q = ev.significant_events(pe, a.event_threshold, shear_stress=sigma)
-        cand = {int(t) for t in q if converged[t] and converged[t + 1]}
-    cand.add(int(t_ev))
+    q = ev.significant_events(pe, a.event_threshold, shear_stress=sigma)
+    cand = {int(t) for t in q if converged[t] and converged[t + 1]} | {int(t_ev)}
     sig = ev.significant_events(pe, a.event_threshold)
     out = []
     for t in sorted(cand):

@@ -1,0 +1,87 @@
+"""Window chunks (``seed<K>/window/chunk<J>.npz``): decomposed window frames, one layout for writing and reading.
+
+The rule ``analyse_window`` (:func:`jampy.pipeline.system.analyse_window_chunk`) decomposes a
+share of a system's window frames (``analysis.frames_per_job``); the system job reads them back
+instead of diagonalising those frames again. A chunk is an ``.npz`` file with
+
+- ``frames``: (F,) int64, the frames it holds;
+- ``provenance``: a JSON string (:func:`jampy.pipeline.system.chunk_provenance`) that the system
+  job compares with its own, so that a chunk of another system or configuration is refused;
+- per frame ``f``: ``lowest_<f>``, ``c_<f>``, ``rattlers_<f>``, ``n_unstable_<f>`` and, for every
+  spectral predictor of :data:`jampy.physics.predictors.REGISTRY`, ``<chunk_key>_<f>``
+  (:class:`StoredFrame`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from jampy.physics import predictors as pr
+
+
+@dataclass
+class StoredFrame:
+    """What the window loop needs from a decomposed frame (no eigenvectors).
+
+    Attributes
+    ----------
+    lowest : (n_lowest,) ndarray
+        The lowest non-translation eigenvalues omega^2 (eps/(m d^2)).
+    c : (N, T_max) ndarray
+        Average controllability c_i(T) at T = 1..T_max (tau (1 + tau^2)); NaN for rattlers.
+    rattlers : (N,) bool ndarray
+    n_unstable : int
+        Negative eigenvalues of the frame.
+    values : dict
+        Spectral predictor name -> (N,) raw values (:func:`jampy.physics.predictors.spectral`).
+    """
+
+    lowest: np.ndarray
+    c: np.ndarray
+    rattlers: np.ndarray
+    n_unstable: int
+    values: dict
+
+    @property
+    def vibrality(self) -> np.ndarray:
+        """Vibrality v_i (m d^2/eps), NaN for rattlers."""
+        return self.values["vibrality"]
+
+
+#: the per-frame keys besides the spectral predictors, in the order they are written
+_CORE = ("lowest", "c", "rattlers", "n_unstable")
+
+
+def _keys(st: StoredFrame) -> dict:
+    """key prefix -> array of one frame, in the written order (lowest, c, vibrality, rattlers, ...)."""
+    spec = {p.chunk_key: np.asarray(st.values[p.name]) for p in pr.spectral()}
+    out = {"lowest": np.asarray(st.lowest), "c": np.asarray(st.c)}
+    if "vibrality" in spec:
+        out["vibrality"] = spec.pop("vibrality")
+    out.update(rattlers=np.asarray(st.rattlers), n_unstable=np.asarray(st.n_unstable), **spec)
+    return out
+
+
+def write(path, frames: dict, provenance: str) -> Path:
+    """Write a chunk: ``frames`` maps frame -> :class:`StoredFrame`; renamed into place at the end."""
+    data = {"frames": np.asarray(list(frames), dtype=np.int64), "provenance": np.asarray(provenance)}
+    for f, st in frames.items():
+        data.update({f"{k}_{f}": v for k, v in _keys(st).items()})
+    tmp = Path(str(path) + ".part.npz")
+    np.savez(tmp, **data)
+    tmp.replace(path)
+    return Path(path)
+
+
+def read(path, expect: str | None = None) -> dict:
+    """frame -> :class:`StoredFrame` of one chunk; ``expect``: the provenance it must have (else ``ValueError``)."""
+    with np.load(path) as z:
+        if expect is not None and str(z["provenance"]) != expect:
+            raise ValueError(f"{path}: window chunk of another system or analysis configuration "
+                             f"({str(z['provenance'])[:120]}...); delete it to recompute")
+        return {int(f): StoredFrame(z[f"lowest_{f}"], z[f"c_{f}"], z[f"rattlers_{f}"], int(z[f"n_unstable_{f}"]),
+                                    {p.name: z[f"{p.chunk_key}_{f}"] for p in pr.spectral()})
+                for f in z["frames"]}
