@@ -10,7 +10,7 @@ from jampy.pipeline.estimate import estimate
 
 #: the disk model is a sum of per-file formulas with measured constants: the whole folder within 30 %
 DISK_RTOL = 0.30
-#: a system folder at most this multiple of its netCDF files (issue 20: logs and text must not dominate)
+#: a system folder at most this multiple of its netCDF files (logs and text must not dominate)
 FOLDER_OVER_NETCDF = 2.0
 
 

@@ -1,4 +1,4 @@
-"""Every-event analysis (issue 13 item 1): which events and windows, the per-event ranks against an
+"""Every-event analysis: which events and windows, the per-event ranks against an
 independent recomputation, and the ensemble averaging (per system first, SEM over systems)."""
 
 from __future__ import annotations

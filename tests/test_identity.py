@@ -1,7 +1,7 @@
-"""Trust II: every file knows what it is and every command checks what it is given (issue 19).
+"""Every file knows what it is and every command checks what it is given.
 
-Each case used to finish with exit 0 and a wrong or lost result; now it is refused before any
-work, in one line that names the file (or key) and what differs.
+Each case below is refused before any work, in one line that names the file (or key) and what
+differs, instead of finishing with exit 0 and a wrong or lost result.
 """
 
 from __future__ import annotations
@@ -53,7 +53,7 @@ def test_non_finite_numbers_are_refused_naming_the_key(key, value):
 
 
 def test_every_number_key_of_the_schema_rejects_nan():
-    """Checked on every float key, not only the ones an issue listed."""
+    """Checked on every float key of the schema."""
     base = yaml.safe_load((ROOT / "config.yaml").read_text())
     n = 0
 

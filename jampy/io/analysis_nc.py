@@ -124,7 +124,7 @@ ATTRIBUTES = {
 }
 _EVENT_ATTRS = ("omega_c", "omega2_c", "spearman", "t_opt_ties", "critical_overlap", "max_overlap_mode",
                 "d2min_top_rattler", "n_unstable_excluded", "strain_to_previous_event")
-#: attributes that files of earlier versions lack, with the value that stands for them (:func:`attribute`)
+#: attributes an analysis.nc may lack, with the value that stands for them (:func:`attribute`)
 ATTRIBUTE_DEFAULTS = {"seed": -1, "n_events_qualifying": 0, "first_event_strain": float("nan"),
                       "n_unconverged_frames": 0, "compression_unconverged_steps": 0, "omega_c": float("nan"),
                       "omega2_c": float("nan"), "spearman": float("nan"), "critical_overlap": float("nan"),
@@ -235,8 +235,8 @@ def read_attrs(path) -> dict:
 def read(path) -> dict:
     """Read ``analysis.nc``: ``{"attrs": {...}, "series": {...}, "event": {...} or {}}``.
 
-    Float variables come back with masked values as NaN; attributes missing from
-    files of older versions are absent from ``attrs``.
+    Float variables come back with masked values as NaN; an attribute the file lacks is absent
+    from ``attrs`` (:func:`attribute` gives its :data:`ATTRIBUTE_DEFAULTS` value).
     """
     path = Path(path)
     try:

@@ -197,7 +197,7 @@ ALL_EVENTS_COLUMNS = ["definition", "rearranger", "metric", "dgamma", "mean", "s
 
 
 def every_event_curves(systems, T_report=None):
-    """Rows of ranks_all_events.csv: rank curves averaged over every analysed event (issue 13).
+    """Rows of ranks_all_events.csv: rank curves averaged over every analysed event.
 
     Per system, each event's curve is put on the common dgamma grid and the events of the system
     are averaged (NaN-aware); the mean and SEM are then over systems, since the events of one
@@ -245,7 +245,7 @@ def _first_nonnegative_strain(s) -> float:
 
 
 def event_rate(systems) -> dict:
-    """Ensemble event statistics (issue 14): how often the systems rearrange.
+    """Ensemble event statistics: how often the systems rearrange.
 
     Non-negligible events are PE drops above the threshold with sigma_xy(t) >= 0
     at their start. Returns counts, the fraction of systems with none, the mean

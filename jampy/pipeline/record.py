@@ -15,9 +15,9 @@ from pathlib import Path
 import numpy as np
 
 from jampy import config as jconfig
-from jampy.io import benchmark
+from jampy.io import analysis_nc, benchmark, shear_nc
 from jampy.io import record as rec_io
-from jampy.io.paths import seed_of
+from jampy.io.paths import seed_of, seed_of_folder
 from jampy.io.shear_nc import ShearTrajectory, read_record
 from jampy.physics.rattlers import find_rattlers
 from jampy.pipeline.system import AnalysisSettings, plan_events
@@ -117,17 +117,15 @@ def make_record(cfg: dict, shear_path, out_path, *, analysis_path=None, compress
                 benchmarks: dict | None = None, log=None) -> Path:
     """Write the record of one system; the analysis stage if ``analysis_path`` is given.
 
-    Refuses (``RecordError``) inputs that do not belong together: an ``analysis.nc`` of
-    another seed or simulation, a ``shear.nc`` of another configuration than ``cfg``.
+    Refuses (``RecordError``, before any work) inputs that do not belong together
+    (:func:`check_inputs`).
     """
     shear_path = Path(shear_path)
     with ShearTrajectory(shear_path) as tr:
         sa = tr.attrs()
-        seed = int(sa.get("seed", -1))
+        an = check_inputs(cfg, shear_path, sa, analysis_path)
+        seed = int(shear_nc.attribute(sa, "seed"))
         want = jconfig.simulation_hash(cfg)
-        if str(sa.get("config_hash", "")) != want:
-            raise rec_io.RecordError(f"{shear_path}: simulated with configuration hash {sa.get('config_hash')}, "
-                                     f"the configuration given hashes to {want}")
         series = _shear_series(tr)
         props = packing_properties(tr, series, compress_tsv, cfg["analysis"]["min_contacts"])
         n = len(tr.diameters)
@@ -147,13 +145,6 @@ def make_record(cfg: dict, shear_path, out_path, *, analysis_path=None, compress
         attrs["jampy_version"] = __version__
         state = None
         if analysis_path is not None:
-            from jampy.io import analysis_nc
-
-            an = analysis_nc.read(analysis_path)["attrs"]
-            for key, mine in (("seed", seed), ("config_hash", want)):
-                if str(an.get(key)) != str(mine):
-                    raise rec_io.RecordError(f"{analysis_path} has {key} {an.get(key)}, {shear_path} {mine}: "
-                                             "they are not of the same system")
             attrs["source_analysis"] = rec_io.file_identity(analysis_path)
             t = int(an["event_frame"])
             if t >= 0:
@@ -175,6 +166,41 @@ def make_record(cfg: dict, shear_path, out_path, *, analysis_path=None, compress
     if log is not None:
         log.info("wrote %s (stage %s, %.2f MB)", out, attrs["record_stage"], Path(out).stat().st_size / 1e6)
     return out
+
+
+def check_inputs(cfg: dict, shear_path, shear_attrs: dict, analysis_path=None) -> dict | None:
+    """Refuse (``RecordError``, one line naming the files) inputs of a record that do not belong together.
+
+    Refused: a ``shear.nc`` in a folder ``seed<K>`` that holds another seed's trajectory, or simulated
+    with another configuration than ``cfg``; an ``analysis.nc`` of another seed or simulation than
+    the ``shear.nc``, or analysed with another analysis configuration than ``cfg``.
+
+    Returns
+    -------
+    dict or None
+        The attributes of ``analysis.nc`` (None without ``analysis_path``).
+    """
+    seed = shear_nc.attribute(shear_attrs, "seed")
+    folder = seed_of_folder(Path(shear_path).resolve())
+    if folder is not None and "seed" in shear_attrs and int(seed) != folder:
+        raise rec_io.RecordError(f"{shear_path} holds the trajectory of seed {seed}, not of seed{folder}: a copied "
+                                 "file? Delete it and rerun the shear rule")
+    want = jconfig.simulation_hash(cfg)
+    if str(shear_nc.attribute(shear_attrs, "config_hash")) != want:
+        raise rec_io.RecordError(f"{shear_path}: simulated with configuration hash {shear_attrs.get('config_hash')}, "
+                                 f"the configuration given hashes to {want}")
+    if analysis_path is None:
+        return None
+    an = analysis_nc.read(analysis_path)["attrs"]
+    for key, mine in (("seed", int(seed)), ("config_hash", want)):
+        if str(an.get(key)) != str(mine):
+            raise rec_io.RecordError(f"{analysis_path} has {key} {an.get(key)}, {shear_path} {mine}: "
+                                     "they are not of the same system")
+    mine = jconfig.analysis_hash(cfg)
+    if "analysis_hash" in an and str(an["analysis_hash"]) != mine:
+        raise rec_io.RecordError(f"{analysis_path} was analysed with analysis configuration {an['analysis_hash']}, "
+                                 f"the configuration given hashes to {mine}")
+    return an
 
 
 def recorded_seeds(cfg: dict) -> list[int]:

@@ -1,4 +1,4 @@
-"""What ``analysis.window_stride`` costs in accuracy, measured on stride-1 analyses (issue 22 item 3).
+"""What ``analysis.window_stride`` costs in accuracy, measured on stride-1 analyses.
 
 A stride-k analysis diagonalises the window frames t, t - k, t - 2k, ...; every quantity of one
 snapshot (ranks, T_opt) depends on that snapshot only, and the held-out T* is chosen per dgamma, so
