@@ -11,7 +11,6 @@ import shutil
 import subprocess
 
 import netCDF4
-import numpy as np
 import pytest
 import yaml
 
