@@ -246,16 +246,9 @@ def _c_scores(good, T_report):
     return per
 
 
-def league_table(analysis_paths, league_paths, shear_paths, cfg: dict, out_dir, log=None) -> dict:
-    """Ensemble league table: ``league_curves.csv`` (per dgamma) and ``league.csv`` (the table).
-
-    Returns ``{"curves": rows, "table": rows, "n_systems": int, "softness": str, "predictors": [...]}``.
-    """
-    lg = cfg["analysis"]["league"]
-    progress = as_logger(log, "league").info
-    out_dir = Path(out_dir)
-    systems = [load_system(p) for p in analysis_paths]
-    check_ensemble(systems, cfg, shear_paths)
+def _read_leagues(league_paths, systems) -> dict:
+    """seed -> :func:`read_system` of every league file; refuses two files of one seed and a file scored
+    from another analysis than the system's ``analysis.nc`` (``MismatchError``)."""
     leagues = {}
     by_seed = {s.seed: s for s in systems}
     for path in league_paths:
@@ -270,6 +263,42 @@ def league_table(analysis_paths, league_paths, shear_paths, cfg: dict, out_dir, 
                                     f"and {s.provenance[key]}): delete it and rerun the rule league_system")
         lr["_path"] = str(path)
         leagues[seed] = lr
+    return leagues
+
+
+def _softness(good, leagues, shear, lg, progress):
+    """seed -> (metric, snapshot) scores of the learned softness, two-fold by seed parity (trained on the
+    systems of the other parity; NaN where that half is empty), and a one-line note on what was scored."""
+    soft = {}
+    t0 = time.perf_counter()
+    n_mu = _n_mu([leagues[s.seed] for s in good])  # one grid for the ensemble
+    for h in (0, 1):
+        test = [s for s in good if s.seed % 2 == h]
+        train = [leagues[s.seed] for s in good if s.seed % 2 != h]
+        clf = train_softness(train, lg["softness_C"], n_mu) if train and test else None
+        for s in test:
+            if clf is None:
+                soft[s.seed] = np.full((len(METRICS), len(s.data["snapshot_frame"])), np.nan)
+            else:
+                soft[s.seed] = softness_scores(clf, shear[s.seed], s, leagues[s.seed], lg, n_mu)
+    n_scored = sum(np.isfinite(v).any() for v in soft.values())
+    note = (f"softness scored on {n_scored} of {len(good)} systems (trained on the other seed parity)"
+            if n_scored else "softness not scored: it needs analysed systems of both seed parities")
+    progress(f"{note} ({time.perf_counter() - t0:.1f} s)")
+    return soft, note
+
+
+def league_table(analysis_paths, league_paths, shear_paths, cfg: dict, out_dir, log=None) -> dict:
+    """Ensemble league table: ``league_curves.csv`` (per dgamma) and ``league.csv`` (the table).
+
+    Returns ``{"curves": rows, "table": rows, "n_systems": int, "softness": str, "predictors": [...]}``.
+    """
+    lg = cfg["analysis"]["league"]
+    progress = as_logger(log, "league").info
+    out_dir = Path(out_dir)
+    systems = [load_system(p) for p in analysis_paths]
+    check_ensemble(systems, cfg, shear_paths)
+    leagues = _read_leagues(league_paths, systems)
     shear = {seed_of_folder(p): p for p in shear_paths}
     good = [s for s in systems if s.ok and s.seed in leagues and "scores_c" in s.data]
     per = {}
@@ -279,24 +308,7 @@ def league_table(analysis_paths, league_paths, shear_paths, cfg: dict, out_dir, 
         per.update(_c_scores(good, T_rep))
         for p, name in enumerate(LOCAL):
             per[name] = {s.seed: leagues[s.seed]["scores"][p] for s in good}
-        # softness, two-fold by seed parity
-        soft = {}
-        t0 = time.perf_counter()
-        n_mu = _n_mu([leagues[s.seed] for s in good])  # one grid for the ensemble
-        for h in (0, 1):
-            test = [s for s in good if s.seed % 2 == h]
-            train = [leagues[s.seed] for s in good if s.seed % 2 != h]
-            clf = train_softness(train, lg["softness_C"], n_mu) if train and test else None
-            for s in test:
-                if clf is None:
-                    soft[s.seed] = np.full((len(METRICS), len(s.data["snapshot_frame"])), np.nan)
-                else:
-                    soft[s.seed] = softness_scores(clf, shear[s.seed], s, leagues[s.seed], lg, n_mu)
-        n_scored = sum(np.isfinite(v).any() for v in soft.values())
-        note = (f"softness scored on {n_scored} of {len(good)} systems (trained on the other seed parity)"
-                if n_scored else "softness not scored: it needs analysed systems of both seed parities")
-        progress(f"{note} ({time.perf_counter() - t0:.1f} s)")
-        per["softness"] = soft
+        per["softness"], note = _softness(good, leagues, shear, lg, progress)
     curves, table = [], []
     order = [k for k in per if k.startswith("c_T") and k[3:].isdigit()] + \
         ["c_Tbest_heldout", "c_Tbest_insample", "c_Topt", *(p.name for p in pr.REGISTRY)]
