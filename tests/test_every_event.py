@@ -10,7 +10,8 @@ from jampy.io import analysis_nc
 from jampy.physics import controllability as ctl
 from jampy.pipeline import ensemble
 from jampy.pipeline.frame import analyse_frame
-from jampy.pipeline.system import AnalysisSettings, events_to_analyse
+from jampy import config as jconfig
+from jampy.pipeline.system import events_to_analyse
 
 #: rank_c is stored as float32
 F32_RTOL = 1e-6
@@ -21,7 +22,7 @@ def _cfg(**kw):
 
     from _tiny import tiny_config
 
-    a = AnalysisSettings.from_config(tiny_config()["analysis"])
+    a = jconfig.settings(tiny_config()).analysis
     return replace(a, **{"every_event": True, "event_threshold": 1e-3, "window": 0.004, "window_stride": 1,
                          "window_stops_at_previous_event": False, "min_window_snapshots": 2, **kw})
 

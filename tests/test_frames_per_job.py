@@ -10,7 +10,7 @@ import netCDF4
 import numpy as np
 
 from jampy import config as jconfig
-from jampy.pipeline.system import AnalysisSettings, analyse_system, analyse_window_chunk, chunk_frames, plan_events
+from jampy.pipeline.system import analyse_system, analyse_window_chunk, chunk_frames, plan_events
 
 
 def _plan_series():
@@ -30,7 +30,7 @@ def test_chunks_partition_the_window_frames():
         cfg = copy.deepcopy(base)
         cfg["analysis"].update(every_event=every, frames_per_job=7, window=0.0008)
         cfg["shear"].update(dgamma=1e-5, gamma_final=0.003)
-        a = AnalysisSettings.from_config(cfg["analysis"])
+        a = jconfig.settings(cfg).analysis
         plan = plan_events(*_plan_series(), a)
         assert plan["status"] == "ok"
         n_chunks = jconfig.n_window_chunks(cfg)

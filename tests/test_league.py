@@ -331,7 +331,8 @@ def test_mu_grid_fits_the_box():
 def test_tiny_league(tiny_run):
     from jampy.io.shear_nc import ShearTrajectory
     from jampy.pipeline.frame import lowest_omega2
-    from jampy.pipeline.system import AnalysisSettings, event_spearman
+    from jampy import config as jconfig
+    from jampy.pipeline.system import event_spearman
 
     cfg = tiny_run
     root = _tiny_root()
@@ -367,7 +368,7 @@ def test_tiny_league(tiny_run):
         try:
             diam = tr.diameters
             t = int(f["attrs"]["event_frame"])
-            rho = event_spearman(tr.frame(t), tr.frame(t + 1), diam, AnalysisSettings.from_config(a))
+            rho = event_spearman(tr.frame(t), tr.frame(t + 1), diam, jconfig.settings(cfg).analysis)
             k = int(ev["snapshot_frame"][-1 if ev["snapshot_frame"][-1] != t else 0])
             low = lowest_omega2(*tr.frame(k)[:1], diam, tr.frame(k)[1], a["n_lowest"], "dense", a["min_contacts"])
         finally:

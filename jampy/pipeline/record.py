@@ -20,7 +20,7 @@ from jampy.io import record as rec_io
 from jampy.io.paths import seed_of, seed_of_folder
 from jampy.io.shear_nc import ShearTrajectory, read_record
 from jampy.physics.rattlers import find_rattlers
-from jampy.pipeline.system import AnalysisSettings, plan_events
+from jampy.pipeline.system import plan_events
 
 #: AQS steps of the least-squares shear modulus (as benchmarks/bench_compression.py)
 SHEAR_MODULUS_STEPS = 10
@@ -151,7 +151,7 @@ def make_record(cfg: dict, shear_path, out_path, *, analysis_path=None, compress
                 pos, box = tr.frame(t)
                 state = (pos, (box.lx, box.ly, box.xy), tr.diameters)
         else:
-            a = AnalysisSettings.from_config(cfg["analysis"])
+            a = jconfig.settings(cfg).analysis
             plan = plan_events(series["strain"], series["shear_stress"], series["potential_energy"],
                                series["converged"].astype(bool), a)
             q = plan["qual_events"]

@@ -7,7 +7,9 @@ re-diagonalising. Its results are an :class:`EventAnalysis`: the selected event
 (:class:`EventResult`), its window snapshots (:class:`WindowResult`) and every analysed
 event (:class:`EveryEventResult`), whose ``as_dict()`` are the ``analysis.nc`` variables.
 :func:`analyse_window_chunk` decomposes a share of the window frames in a job of its own
-(:mod:`jampy.io.window_chunk`).
+(:mod:`jampy.io.window_chunk`). The functions take the analysis settings as ``a``, the
+``analysis`` section of :func:`jampy.config.settings` (lengths in d, energies in eps, strains
+dimensionless; ``a.league`` the league-table section).
 """
 
 from __future__ import annotations
@@ -37,50 +39,6 @@ from jampy.pipeline import scores
 from jampy.pipeline.frame import analyse_frame, lowest_modes, lowest_omega2
 
 
-@dataclass(frozen=True)
-class AnalysisSettings:
-    """The ``analysis`` section of the configuration as explicit, typed fields (one place that reads it).
-
-    Lengths in d (small diameter), energies in eps, strains dimensionless; every field is the
-    schema key of the same name (jampy/schema/config.schema.yaml), ``league_*`` those of
-    ``analysis.league``.
-    """
-
-    T_max: int
-    T_report: tuple
-    window: float
-    window_stride: int
-    min_window_snapshots: int
-    n_rearrangers: int
-    event_threshold: float
-    require_significant_event: bool
-    d2min_cutoff: float
-    n_lowest: int
-    spectrum_stride: int
-    spectrum_method: str
-    spearman_top_fraction: float
-    n_extreme: int
-    min_contacts: int
-    t_opt_ties: str
-    exclude_unstable: bool
-    overlap_modes: int
-    every_event: bool
-    window_stops_at_previous_event: bool
-    league_top_fraction: float
-    league_soft_spot_modes: int
-    #: the ``analysis.league`` section (:func:`jampy.config.settings`): the spectral predictors' parameters
-    league: object
-
-    @classmethod
-    def from_config(cls, analysis: dict) -> AnalysisSettings:
-        """From the validated ``cfg["analysis"]`` (defaults filled in by :func:`jampy.config.validate`)."""
-        lg = analysis["league"]
-        names = [f.name for f in fields(cls) if not f.name.startswith("league")]
-        return cls(**{k: (tuple(analysis[k]) if k == "T_report" else analysis[k]) for k in names},
-                   league_top_fraction=lg["top_fraction"], league_soft_spot_modes=lg["soft_spot_modes"],
-                   league=jconfig.settings({"analysis": analysis}).analysis.league)
-
-
 def analyse_system(nc_path, cfg: dict, out_path, log=None, label: str = "", frame_files=()) -> dict:
     """Per-system analysis of ``shear.nc``; writes ``analysis.nc``; returns a summary dict.
 
@@ -95,7 +53,7 @@ def analyse_system(nc_path, cfg: dict, out_path, log=None, label: str = "", fram
     ``frame_files``: chunks written by :func:`analyse_window_chunk` (``analysis.frames_per_job``);
     their frames are not diagonalised again, and the result is the same as without them.
     """
-    a = AnalysisSettings.from_config(cfg["analysis"])
+    a = jconfig.settings(cfg).analysis
     progress = as_logger(log, label or Path(nc_path).parent.name).info
     T = np.arange(1, a.T_max + 1, dtype=float)
     with ShearTrajectory(nc_path) as tr:
@@ -489,7 +447,7 @@ def _selected_event(fa, frame_t, frame_t1, a) -> EventResult:
         extreme_participation=ext, mode_overlap=overlaps,
         d2min_top_rattler=bool(len(top_all) and fa.rattlers[top_all[0]]),
         # the league's rearranging set: the top league.top_fraction of non-rattlers by D2min over the event
-        positives=scores.positives_from_d2min(d2_ev, fa.rattlers, a.league_top_fraction))
+        positives=scores.positives_from_d2min(d2_ev, fa.rattlers, a.league.top_fraction))
 
 
 def _other_events(frames, diam, others, t_ev, rearr, T, a):
@@ -525,7 +483,7 @@ class _Snapshots:
 
     def record(self, s: int, fr, rearr, positives, a) -> None:
         """Snapshot ``s`` from its :class:`StoredFrame` ``fr``."""
-        sc = scores.score(fr.c, rearr, positives, a.league_top_fraction)
+        sc = scores.score(fr.c, rearr, positives, a.league.top_fraction)
         self.scores_c[:, s] = np.stack([sc[m] for m in METRICS])
         for p in predictors.spectral():
             self.predictors[p.variable][s] = fr.values[p.name]
@@ -679,7 +637,7 @@ def analyse_window_chunk(nc_path, cfg: dict, chunk: int, out_path, log=None, lab
     from a window frame. Frames are chosen by :func:`chunk_frames` from the same event plan the system
     job computes, so the chunks of a system partition its window frames.
     """
-    a = AnalysisSettings.from_config(cfg["analysis"])
+    a = jconfig.settings(cfg).analysis
     progress = as_logger(log, label or Path(nc_path).parent.name).info
     T = np.arange(1, a.T_max + 1, dtype=float)
     tr = ShearTrajectory(nc_path)
