@@ -237,6 +237,13 @@ class ShearTrajectory:
         """The per-frame variable ``name`` as an array."""
         return np.asarray(self._nc[name][:])
 
+    def series_or_missing(self, name) -> np.ndarray:
+        """The per-frame variable ``name``; for a file without it, what stands for it: every frame
+        converged (``converged``, ones) or NaN (any other)."""
+        if name in self._nc.variables:
+            return self.series(name)
+        return np.ones(self.n_frames) if name == "converged" else np.full(self.n_frames, np.nan)
+
     def converged(self) -> np.ndarray:
         """Per frame, True if it met both FIRE criteria; a file without the ``converged`` variable has
         every frame converged (the format's default)."""

@@ -277,7 +277,9 @@ class Predictor:
     chunk_key: str = ""
 
     def __post_init__(self):
-        assert self.orientation in (-1, 1) and self.kind in ("local", "spectral", "learned"), self
+        if self.orientation not in (-1, 1) or self.kind not in ("local", "spectral", "learned"):
+            raise ValueError(f"predictor {self.name}: orientation must be +1 or -1 and kind local, spectral or "
+                             f"learned, not {self.orientation} and {self.kind!r}")
         if self.kind == "spectral":
             object.__setattr__(self, "variable", self.variable or self.name)
             object.__setattr__(self, "long_name", self.long_name or self.description)
@@ -296,22 +298,27 @@ def _soft_spots(spectrum, league) -> np.ndarray:
 
 
 def _local_energy(frame: Frame) -> np.ndarray:
+    """:func:`local_energy` (eps)."""
     return local_energy(frame.positions, frame.diameters, frame.box, pairs=frame.pairs)
 
 
 def _pressure(frame: Frame) -> np.ndarray:
+    """Per-particle virial pressure of :func:`local_stress` (eps, stress x area)."""
     return frame.stress["pressure"]
 
 
 def _shear_stress(frame: Frame) -> np.ndarray:
+    """Per-particle virial shear stress of :func:`local_stress` (eps, stress x area)."""
     return frame.stress["shear_stress"]
 
 
 def _contact_number(frame: Frame) -> np.ndarray:
+    """:func:`contact_number` (rattlers included)."""
     return contact_number(frame.positions, frame.diameters, frame.box, pairs=frame.pairs)
 
 
 def _free_area(frame: Frame) -> np.ndarray:
+    """:func:`free_area` standardised within each species (dimensionless)."""
     return free_area(frame.positions, frame.diameters, frame.box, per_species=True)
 
 

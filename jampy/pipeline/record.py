@@ -51,11 +51,8 @@ def record_files(folder) -> list[Path]:
 
 
 def _shear_series(tr) -> dict:
-    nf = tr.n_frames
-    out = {}
-    for k in rec_io.SHEAR_SERIES:
-        out[k] = tr.series(k) if k in tr.variables else np.ones(nf) if k == "converged" else np.full(nf, np.nan)
-    return out
+    """The :data:`jampy.io.record.SHEAR_SERIES` of a trajectory (:meth:`ShearTrajectory.series_or_missing`)."""
+    return {k: tr.series_or_missing(k) for k in rec_io.SHEAR_SERIES}
 
 
 def shear_modulus(strain, stress, converged, steps: int = SHEAR_MODULUS_STEPS) -> float:

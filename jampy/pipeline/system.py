@@ -380,6 +380,7 @@ class _EventWindow:
 
     @classmethod
     def empty(cls, t, window, rearrangers, k_r: int, n_T: int) -> _EventWindow:
+        """Event ``t`` with its window frames and rearrangers, every rank NaN (``n_T`` horizons)."""
         ns = len(window)
         return cls(int(t), window, rearrangers, np.full((2, k_r, ns, n_T), np.nan), np.full((2, k_r, ns), np.nan),
                    np.zeros(ns, dtype=int))
@@ -477,6 +478,7 @@ class _Snapshots:
 
     @classmethod
     def empty(cls, ns: int, n: int, a, T) -> _Snapshots:
+        """``ns`` snapshots of ``n`` particles, every value NaN (counts 0)."""
         return cls(np.full((ns, len(a.T_report), n), np.nan),
                    {p.variable: np.full((ns, n), np.nan) for p in predictors.spectral()},
                    np.zeros(ns, dtype=int), np.full((len(METRICS), ns, len(T)), np.nan))
@@ -666,7 +668,9 @@ def stored_frame(fa, n: int, a) -> StoredFrame:
     :data:`jampy.physics.predictors.REGISTRY`."""
     low = modes.lowest_nontrivial_values(fa.omega2, fa.evecs, a.n_lowest)
     values = {p.name: p.compute(fa, a.league) for p in predictors.spectral()}
-    assert all(len(v) == n for v in values.values())
+    for name, v in values.items():
+        if np.shape(v) != (n,):
+            raise ValueError(f"spectral predictor {name} returned shape {np.shape(v)}, not one value per particle ({n})")
     return StoredFrame(low, fa.c, fa.rattlers, int(fa.n_unstable), values)
 
 
