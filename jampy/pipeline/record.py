@@ -8,7 +8,6 @@ ensemble of records of either stage (REPRODUCTION.md).
 
 from __future__ import annotations
 
-import csv
 import json
 import math
 from pathlib import Path
@@ -16,11 +15,12 @@ from pathlib import Path
 import numpy as np
 
 from jampy import config as jconfig
-from jampy.geometry.box import Box
+from jampy.io import analysis_nc, benchmark, shear_nc
 from jampy.io import record as rec_io
+from jampy.io.paths import seed_of, seed_of_folder
 from jampy.io.shear_nc import ShearTrajectory, read_record
 from jampy.physics.rattlers import find_rattlers
-from jampy.pipeline.system import AnalysisSettings, plan_events
+from jampy.pipeline.system import plan_events
 
 #: AQS steps of the least-squares shear modulus (as benchmarks/bench_compression.py)
 SHEAR_MODULUS_STEPS = 10
@@ -40,22 +40,19 @@ def packing_path(cfg: dict, seed: int) -> Path:
 
 def record_files(folder) -> list[Path]:
     """The records of a folder, one per seed: the analysed one where it exists, else the simulation one."""
-    import re
-
     best = {}
-    for p in Path(folder).glob("seed*.nc"):
-        m = re.fullmatch(r"seed(\d+)(\.simulation)?\.nc", p.name)
-        if m and (int(m.group(1)) not in best or not m.group(2)):
-            best[int(m.group(1))] = p
+    for p in sorted(Path(folder).glob("seed*.nc")):
+        analysed, simulated = seed_of(p.name, ".nc"), seed_of(p.name, ".simulation.nc")
+        if analysed is not None:
+            best[analysed] = p
+        elif simulated is not None:
+            best.setdefault(simulated, p)
     return [best[k] for k in sorted(best)]
 
 
 def _shear_series(tr) -> dict:
-    nf = tr.n_frames
-    out = {}
-    for k in rec_io.SHEAR_SERIES:
-        out[k] = tr.series(k) if k in tr.variables else np.ones(nf) if k == "converged" else np.full(nf, np.nan)
-    return out
+    """The :data:`jampy.io.record.SHEAR_SERIES` of a trajectory (:meth:`ShearTrajectory.series_or_missing`)."""
+    return {k: tr.series_or_missing(k) for k in rec_io.SHEAR_SERIES}
 
 
 def shear_modulus(strain, stress, converged, steps: int = SHEAR_MODULUS_STEPS) -> float:
@@ -103,12 +100,11 @@ def benchmark_cost(benchmarks: dict) -> dict:
         for p in paths:
             if p is None or not Path(p).exists():
                 continue
-            with Path(p).open() as fh:
-                rows = list(csv.DictReader(fh, delimiter="\t"))
-            if rows:
+            row = benchmark.last_row(p)
+            if row:
                 found = True
-                cpu += float(rows[-1]["cpu_time"])
-                wall += float(rows[-1]["s"])
+                cpu += benchmark.cpu_seconds(row)
+                wall += benchmark.wall_seconds(row)
         if found:
             out[f"cpu_s_{stage}"], out[f"wall_s_{stage}"] = cpu, wall
     return out
@@ -118,17 +114,15 @@ def make_record(cfg: dict, shear_path, out_path, *, analysis_path=None, compress
                 benchmarks: dict | None = None, log=None) -> Path:
     """Write the record of one system; the analysis stage if ``analysis_path`` is given.
 
-    Refuses (``RecordError``) inputs that do not belong together: an ``analysis.nc`` of
-    another seed or simulation, a ``shear.nc`` of another configuration than ``cfg``.
+    Refuses (``RecordError``, before any work) inputs that do not belong together
+    (:func:`check_inputs`).
     """
     shear_path = Path(shear_path)
     with ShearTrajectory(shear_path) as tr:
         sa = tr.attrs()
-        seed = int(sa.get("seed", -1))
+        an = check_inputs(cfg, shear_path, sa, analysis_path)
+        seed = int(shear_nc.attribute(sa, "seed"))
         want = jconfig.simulation_hash(cfg)
-        if str(sa.get("config_hash", "")) != want:
-            raise rec_io.RecordError(f"{shear_path}: simulated with configuration hash {sa.get('config_hash')}, "
-                                     f"the configuration given hashes to {want}")
         series = _shear_series(tr)
         props = packing_properties(tr, series, compress_tsv, cfg["analysis"]["min_contacts"])
         n = len(tr.diameters)
@@ -148,20 +142,13 @@ def make_record(cfg: dict, shear_path, out_path, *, analysis_path=None, compress
         attrs["jampy_version"] = __version__
         state = None
         if analysis_path is not None:
-            from jampy.io import analysis_nc
-
-            an = analysis_nc.read(analysis_path)["attrs"]
-            for key, mine in (("seed", seed), ("config_hash", want)):
-                if str(an.get(key)) != str(mine):
-                    raise rec_io.RecordError(f"{analysis_path} has {key} {an.get(key)}, {shear_path} {mine}: "
-                                             "they are not of the same system")
             attrs["source_analysis"] = rec_io.file_identity(analysis_path)
             t = int(an["event_frame"])
             if t >= 0:
                 pos, box = tr.frame(t)
                 state = (pos, (box.lx, box.ly, box.xy), tr.diameters)
         else:
-            a = AnalysisSettings.from_config(cfg["analysis"])
+            a = jconfig.settings(cfg).analysis
             plan = plan_events(series["strain"], series["shear_stress"], series["potential_energy"],
                                series["converged"].astype(bool), a)
             q = plan["qual_events"]
@@ -176,6 +163,41 @@ def make_record(cfg: dict, shear_path, out_path, *, analysis_path=None, compress
     if log is not None:
         log.info("wrote %s (stage %s, %.2f MB)", out, attrs["record_stage"], Path(out).stat().st_size / 1e6)
     return out
+
+
+def check_inputs(cfg: dict, shear_path, shear_attrs: dict, analysis_path=None) -> dict | None:
+    """Refuse (``RecordError``, one line naming the files) inputs of a record that do not belong together.
+
+    Refused: a ``shear.nc`` in a folder ``seed<K>`` that holds another seed's trajectory, or simulated
+    with another configuration than ``cfg``; an ``analysis.nc`` of another seed or simulation than
+    the ``shear.nc``, or analysed with another analysis configuration than ``cfg``.
+
+    Returns
+    -------
+    dict or None
+        The attributes of ``analysis.nc`` (None without ``analysis_path``).
+    """
+    seed = shear_nc.attribute(shear_attrs, "seed")
+    folder = seed_of_folder(Path(shear_path).resolve())
+    if folder is not None and "seed" in shear_attrs and int(seed) != folder:
+        raise rec_io.RecordError(f"{shear_path} holds the trajectory of seed {seed}, not of seed{folder}: a copied "
+                                 "file? Delete it and rerun the shear rule")
+    want = jconfig.simulation_hash(cfg)
+    if str(shear_nc.attribute(shear_attrs, "config_hash")) != want:
+        raise rec_io.RecordError(f"{shear_path}: simulated with configuration hash {shear_attrs.get('config_hash')}, "
+                                 f"the configuration given hashes to {want}")
+    if analysis_path is None:
+        return None
+    an = analysis_nc.read(analysis_path)["attrs"]
+    for key, mine in (("seed", int(seed)), ("config_hash", want)):
+        if str(an.get(key)) != str(mine):
+            raise rec_io.RecordError(f"{analysis_path} has {key} {an.get(key)}, {shear_path} {mine}: "
+                                     "they are not of the same system")
+    mine = jconfig.analysis_hash(cfg)
+    if "analysis_hash" in an and str(an["analysis_hash"]) != mine:
+        raise rec_io.RecordError(f"{analysis_path} was analysed with analysis configuration {an['analysis_hash']}, "
+                                 f"the configuration given hashes to {mine}")
+    return an
 
 
 def recorded_seeds(cfg: dict) -> list[int]:
@@ -298,7 +320,7 @@ def format_records(summary: dict) -> str:
 
     n = st["n_systems"]
     (s, (lo, hi)), (q, (qlo, qhi)) = st["selectable"], st["non_negligible"]
-    out = [f"| quantity | value |", "| --- | --- |",
+    out = ["| quantity | value |", "| --- | --- |",
            f"| systems | {n} ({st['n_analysed']} analysed) |",
            f"| with a selectable event (PE drop at sigma_xy >= 0) | {s}/{n} = {s / n:.2f}, 95 % CI [{lo:.2f}, {hi:.2f}] |",
            f"| with a non-negligible one (drop > event_threshold) | {q}/{n} = {q / n:.2f}, 95 % CI [{qlo:.2f}, {qhi:.2f}] |",
