@@ -47,13 +47,14 @@ def _out(args, *inputs, attr="out", option="--out", directory=False, replace=Fal
 def _check_trajectory(nc, cfg=None) -> dict:
     """Refuse, before any work, a shear.nc of another configuration than ``cfg`` or one that sits in the
     folder of another seed (``.../seed<K>/shear.nc`` must hold seed K); returns its attributes."""
+    from jampy.io.paths import seed_of_folder
     from jampy.io.shear_nc import ShearTrajectory
 
     with ShearTrajectory(nc) as tr:
         at = tr.attrs()
-    folder = Path(nc).resolve().parent.name
-    if folder.startswith("seed") and folder[4:].isdigit() and "seed" in at and int(at["seed"]) != int(folder[4:]):
-        raise jconfig.ConfigError(f"{nc} holds the trajectory of seed {at['seed']}, not of {folder}: a copied file? "
+    folder = seed_of_folder(Path(nc).resolve())
+    if folder is not None and "seed" in at and int(at["seed"]) != folder:
+        raise jconfig.ConfigError(f"{nc} holds the trajectory of seed {at['seed']}, not of seed{folder}: a copied file? "
                                   f"Delete it and rerun the shear rule")
     if cfg is not None and "config_hash" in at and str(at["config_hash"]) != jconfig.simulation_hash(cfg):
         raise jconfig.ConfigError(f"{nc} was simulated with configuration {at['config_hash']}, the configuration "
@@ -142,7 +143,9 @@ def cmd_status(args):
 
         expected = estimate(cfg)["compression_steps"]
     if seeds is None:
-        seeds = sorted(int(p.name[4:]) for p in run_dir.glob("seed*") if p.name[4:].isdigit())
+        from jampy.io.paths import seed_of
+
+        seeds = sorted(k for p in run_dir.glob("seed*") if (k := seed_of(p.name)) is not None)
     statuses = status.run_status(run_dir, seeds, expected)
     print(status.summary_line(run_dir, statuses) if args.summary else status.format_status(run_dir, statuses))
 
@@ -259,9 +262,10 @@ def cmd_analyse_window(args):
 def _snapshot_sources(shear_files, systems) -> dict:
     """seed -> the file of its snapshot panels: its shear.nc (``seed<K>/shear.nc``), else its record, which holds
     its own event frame (recognised by the record's ``program`` attribute, :func:`jampy.io.record.is_record`)."""
+    from jampy.io.paths import seed_of_folder
     from jampy.io.record import is_record
 
-    shear = {int(Path(p).parent.name.removeprefix("seed")): p for p in (shear_files or [])}
+    shear = {k: p for p in (shear_files or []) if (k := seed_of_folder(p)) is not None}
     shear.update({s.seed: s.path for s in systems if s.seed not in shear and is_record(s.path)})
     return shear
 
@@ -290,10 +294,7 @@ def cmd_record(args):
     from jampy.pipeline.record import make_record
 
     cfg = _load_cfg(args)
-    _out(args, args.nc, args.analysis, args.compress_record)
-    at = _check_trajectory(args.nc, cfg)
-    if args.analysis:
-        _check_analysis(args.analysis, at, args.nc, cfg)
+    _out(args, args.nc, args.analysis, args.compress_record)  # make_record checks that its inputs belong together
     bench = dict(b.split("=", 1) for b in (args.benchmark or []))
     with _open_log(args.log) as log:
         make_record(cfg, args.nc, args.out, analysis_path=args.analysis, compress_tsv=args.compress_record,

@@ -117,7 +117,7 @@ class LocalSlurm:
         subprocess.run(args, check=True, env=self.env(), capture_output=True, text=True)
         self.procs.append(pid_file)
 
-    def start(self) -> "LocalSlurm":
+    def start(self) -> LocalSlurm:
         self._write_conf()
         m = self.dir / "munge"
         key = m / "munge.key"
@@ -180,7 +180,7 @@ class LocalSlurm:
                 os.kill(pid, 9)
         shutil.rmtree(self.dir, ignore_errors=True)
 
-    def __enter__(self) -> "LocalSlurm":
+    def __enter__(self) -> LocalSlurm:
         try:
             return self.start()
         except BaseException:

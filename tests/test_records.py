@@ -99,7 +99,7 @@ def test_packing_area_fraction_from_the_trajectory(tiny_records):
 def test_record_of_two_systems_is_refused(tiny_run, tmp_path):
     from _tiny import TINY
 
-    with pytest.raises(rec_io.RecordError, match="seed2/analysis.nc.*seed1/shear.nc|not of the same system"):
+    with pytest.raises(rec_io.RecordError, match=r"seed2/analysis\.nc.*seed1/shear\.nc|not of the same system"):
         rec.make_record(tiny_run, TINY / "seed1/shear.nc", tmp_path / "x.nc", analysis_path=TINY / "seed2/analysis.nc")
     assert not (tmp_path / "x.nc").exists() and not list(tmp_path.iterdir())
 
@@ -122,10 +122,10 @@ def test_recorded_seeds_and_foreign_records(tiny_records, tmp_path):
     (tmp_path / "seed2.simulation.nc").write_bytes(paths[2]["simulation"].read_bytes())
     assert rec.recorded_seeds(cfg) == [1, 3]  # a simulation-stage record is not an analysed system
     (tmp_path / "seed2.nc").write_bytes(paths[2]["simulation"].read_bytes())
-    with pytest.raises(rec_io.RecordError, match="rename it to seed2.simulation.nc"):
+    with pytest.raises(rec_io.RecordError, match=r"rename it to seed2\.simulation\.nc"):
         rec.recorded_seeds(cfg)
     (tmp_path / "seed2.nc").write_bytes(paths[1]["analysis"].read_bytes())  # seed 1's record under seed 2's name
-    with pytest.raises(rec_io.RecordError, match="seed2.nc: the record of seed 1"):
+    with pytest.raises(rec_io.RecordError, match=r"seed2\.nc: the record of seed 1"):
         rec.recorded_seeds(cfg)
     (tmp_path / "seed2.nc").unlink()
     changed = {**cfg, "analysis": {**cfg["analysis"], "n_rearrangers": 3}}
