@@ -210,8 +210,8 @@ def cmd_compress(args):
 
 
 def cmd_shear(args):
-    from jampy.simulate import runner as sim
     from jampy.io.shear_nc import write_shear_netcdf
+    from jampy.simulate import runner as sim
 
     cfg = _load_cfg(args)
     ins = (args.table, args.data_in, args.compress_record)

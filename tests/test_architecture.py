@@ -17,7 +17,6 @@ import sys
 from pathlib import Path
 
 import pytest
-
 from _fingerprint import compare, fingerprint
 from _tiny import ROOT, TINY
 

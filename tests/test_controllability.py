@@ -13,7 +13,6 @@ import warnings
 import mpmath
 import numpy as np
 import pytest
-
 from _spring_network import (
     gramian_trace,
     gramian_traces_doubling,
@@ -21,6 +20,7 @@ from _spring_network import (
     rank_one_shift,
     triangular_lattice,
 )
+
 from jampy.physics.controllability import (
     ALPHA_X_SWITCH,
     alpha,

@@ -23,14 +23,13 @@ import itertools
 
 import numpy as np
 import pytest
-
 from _lammps import f as _f
 from _lammps import periodic_2d
 from _lammps import quiet_lammps as _lammps
 
 from jampy.geometry.box import Box
-from jampy.physics.d2min import d2min
 from jampy.geometry.neighbors import pairs
+from jampy.physics.d2min import d2min
 
 # D2min is a mean of squared residuals (length^2). For an affine map the
 # residual vectors are pure round-off: components ~ 1e-16 * |coordinates|

@@ -10,8 +10,8 @@ import re
 
 import numpy as np
 import pytest
-
 from _tiny import TINY
+
 from jampy.geometry.neighbors import pairs
 from jampy.io.shear_nc import ShearTrajectory
 
@@ -152,6 +152,7 @@ def test_snakemake_html_report_embeds_every_figure_and_caption(tiny_run, tmp_pat
     import subprocess
 
     from _tiny import ROOT, WORK, snakemake
+
     from jampy.report.figures import FIGURES, REGISTRY, caption
 
     html = tmp_path / "report.html"

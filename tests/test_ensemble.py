@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from jampy.io import tables
 from jampy.pipeline import ensemble
 
 
@@ -37,7 +38,7 @@ def test_stack_by_dgamma_aligns_short_windows():
 def test_write_csv_roundtrip(tmp_path):
     rows = [{"definition": "d2min", "rearranger": 1, "metric": "c_T10", "dgamma": 1e-5, "mean": 0.5, "sem": np.nan,
              "n_systems": 1}]
-    ensemble.write_csv(tmp_path / "r.csv", rows, ensemble.RANKS_COLUMNS)
+    tables.write_csv(tmp_path / "r.csv", rows, ensemble.RANKS_COLUMNS)
     text = (tmp_path / "r.csv").read_text().splitlines()
     assert text[0] == ",".join(ensemble.RANKS_COLUMNS)
     assert text[1].startswith("d2min,1,c_T10,1e-05,0.5,nan,1")
@@ -101,8 +102,8 @@ def test_critical_mode_overlap_finds_the_moving_mode(packing_n128):
 def test_cost_model_reproduces_its_anchors():
     """jampy estimate: the measured anchors come back (N = 256 default protocol; dt ratio 17x in compression)."""
     import yaml
-
     from _tiny import ROOT
+
     from jampy import config as jconfig
     from jampy.pipeline import estimate as est
 

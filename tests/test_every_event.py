@@ -6,11 +6,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from jampy import config as jconfig
 from jampy.io import analysis_nc
 from jampy.physics import controllability as ctl
 from jampy.pipeline import ensemble
 from jampy.pipeline.frame import analyse_frame
-from jampy import config as jconfig
 from jampy.pipeline.system import events_to_analyse
 
 #: rank_c is stored as float32

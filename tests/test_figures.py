@@ -11,7 +11,6 @@ holds no TeX.
 from __future__ import annotations
 
 import contextlib
-
 import csv
 import re
 from pathlib import Path
@@ -19,19 +18,17 @@ from pathlib import Path
 import netCDF4
 import numpy as np
 import pytest
+from _tiny import TINY  # the tiny_run fixture lives in conftest.py
 
+from jampy import vocabulary
+from jampy.geometry.box import Box
+from jampy.io import tables
 from jampy.pipeline import ensemble
-
+from jampy.pipeline.ensemble import SystemResult
 from jampy.report import figures
-
 from jampy.report import markdown as report
 from jampy.report.figs import style
-from jampy import vocabulary
 from jampy.vocabulary import DEFINITIONS
-from jampy.geometry.box import Box
-from jampy.pipeline.ensemble import SystemResult
-
-from _tiny import TINY  # the tiny_run fixture lives in conftest.py
 
 CFG = {
     "run_name": "synthetic",
@@ -123,9 +120,9 @@ def synthetic_system(seed, n, n_frames, ok, rng, event_frame=None, negative_star
 def synthetic_summary(out_dir, systems):
     """What ensemble.summarise returns, from SystemResults (writes ranks.csv, t_opt.csv, systems.csv)."""
     rows, trows = ensemble.rank_curves(systems)
-    ensemble.write_csv(out_dir / "ranks.csv", rows, ensemble.RANKS_COLUMNS)
-    ensemble.write_csv(out_dir / "t_opt.csv", trows, ensemble.TOPT_COLUMNS)
-    ensemble.write_csv(out_dir / "systems.csv", ensemble.system_rows(systems))
+    tables.write_csv(out_dir / "ranks.csv", rows, ensemble.RANKS_COLUMNS)
+    tables.write_csv(out_dir / "t_opt.csv", trows, ensemble.TOPT_COLUMNS)
+    tables.write_csv(out_dir / "systems.csv", ensemble.system_rows(systems))
     good = [s for s in systems if s.ok]
     between = np.concatenate([s.event_dstrain[np.isfinite(s.event_dstrain)] for s in systems] or [np.zeros(0)])
     none = (np.nan, np.nan, 0)
@@ -261,10 +258,9 @@ def test_every_figure_has_one_caption_file_that_both_reports_read():
     Jinja2 rendering) it is clean reStructuredText, and the rule report points its caption= at that file."""
     import io
 
+    from _tiny import ROOT
     from docutils.core import publish_parts
     from jinja2 import Environment
-
-    from _tiny import ROOT
 
     rules = (ROOT / "rules" / "analysis.smk").read_text()
     assert 'caption=f"../jampy/report/captions/{fig}.rst"' in rules
@@ -589,8 +585,8 @@ def journal_width(width_in):
 
 def synthetic_league_result(rng, n_grid=6):
     """What jampy.pipeline.league.league_table returns, for the predictors of a two-horizon analysis."""
-    from jampy.vocabulary import METRICS
     from jampy.pipeline.league import PREDICTORS
+    from jampy.vocabulary import METRICS
 
     names = ["c_T10", "c_T50", "c_Tbest_heldout", "c_Tbest_insample", "c_Topt", *PREDICTORS]
     curves, table = [], []
@@ -610,7 +606,8 @@ def synthetic_league_result(rng, n_grid=6):
 def built_figures(synthetic, tmp_path_factory, request):
     """Every figure builder's Figure objects (style.save captured): the synthetic ensemble, the every-event and
     league figures (with and without data), a placeholder."""
-    from jampy.report.figs import every_event, league as league_figure
+    from jampy.report.figs import every_event
+    from jampy.report.figs import league as league_figure
 
     out, _, summary = synthetic
     built = list(SYNTHETIC_FIGURES)  # the synthetic ensemble's figures, as its report saved them

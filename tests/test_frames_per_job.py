@@ -93,9 +93,9 @@ def test_slurm_dry_run_splits_the_window(tmp_path):
 
 def test_a_chunk_of_another_system_or_configuration_is_refused(tmp_path):
     import pytest
+    from _tiny import tiny_config
 
     from jampy.pipeline.system import chunk_provenance, read_window_chunk
-    from _tiny import tiny_config
 
     cfg = tiny_config()
     mine = chunk_provenance({"seed": 1, "config_hash": "abc"}, cfg)

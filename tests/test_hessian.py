@@ -5,9 +5,9 @@ import itertools
 import numpy as np
 import pytest
 
-from jampy.physics import hessian
 from jampy.geometry.box import Box
 from jampy.geometry.neighbors import contacts, min_width, pairs
+from jampy.physics import hessian
 from jampy.physics.potential import contact_distance
 from jampy.physics.rattlers import find_rattlers
 

@@ -5,15 +5,15 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from _lammps import periodic_2d, quiet_lammps
 
+from jampy import vocabulary
 from jampy.geometry.box import Box
 from jampy.io import analysis_nc
-from jampy import vocabulary
-from jampy.vocabulary import METRICS
 from jampy.physics import hessian, modes, predictors
 from jampy.physics.structure import CUT_WIDTHS, radial_structure_functions, species_of
 from jampy.pipeline import league, scores
-from _lammps import periodic_2d, quiet_lammps
+from jampy.vocabulary import METRICS
 
 #: sums of O(N) terms of size ~1 in double precision
 SUM_RTOL = 1e-12
@@ -329,9 +329,9 @@ def test_mu_grid_fits_the_box():
 
 
 def test_tiny_league(tiny_run):
+    from jampy import config as jconfig
     from jampy.io.shear_nc import ShearTrajectory
     from jampy.pipeline.frame import lowest_omega2
-    from jampy import config as jconfig
     from jampy.pipeline.system import event_spearman
 
     cfg = tiny_run

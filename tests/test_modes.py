@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 import scipy.linalg
 import scipy.sparse
-
 from _spring_network import random_spring_network, rank_one_shift, triangular_lattice
+
 from jampy.physics.controllability import average_controllability, vibrality
 from jampy.physics.modes import (
     TranslationModeWarning,

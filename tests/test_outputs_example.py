@@ -7,7 +7,6 @@ import re
 
 import numpy as np
 import pytest
-
 from _tiny import ROOT
 
 #: the export writes %.17g and shear.nc holds float64: positions agree to the wrap's round-off
@@ -36,8 +35,9 @@ def test_docs_example_runs(tiny_run, tmp_path, capsys):
 
 
 def test_load_ensemble_shares_one_dgamma_grid(tiny_run):
-    import jampy
     from _tiny import TINY
+
+    import jampy
     from jampy.pipeline.ensemble import load_system
 
     ds = jampy.load_ensemble(TINY)
@@ -56,8 +56,9 @@ def test_load_ensemble_shares_one_dgamma_grid(tiny_run):
 def test_load_ensemble_refuses_duplicates(tiny_run, tmp_path):
     import shutil
 
-    import jampy
     from _tiny import TINY
+
+    import jampy
     from jampy.pipeline.ensemble import MismatchError
 
     (tmp_path / "seed9").mkdir()
@@ -67,9 +68,9 @@ def test_load_ensemble_refuses_duplicates(tiny_run, tmp_path):
 
 
 def test_export_one_multiframe_file_read_by_ase(tiny_run, tmp_path):
+    from _tiny import TINY
     from ase.io import read
 
-    from _tiny import TINY
     from jampy.io import analysis_nc
     from jampy.io.shear_nc import ShearTrajectory
 

@@ -16,7 +16,6 @@ warns if ``ntries`` sweeps were not enough to confirm convergence).
 
 import numpy as np
 import pytest
-
 from _lammps import f as _f
 from _lammps import periodic_2d
 from _lammps import quiet_lammps as _lammps

@@ -11,14 +11,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from _tiny import TINY
 
 from jampy import config as jconfig
-from jampy.physics import potential
-from jampy.simulate import runner as simulation
 from jampy.io.dump import iter_frames
 from jampy.io.shear_nc import ShearTrajectory, read_record
-
-from _tiny import TINY
+from jampy.physics import potential
+from jampy.simulate import runner as simulation
 
 # numpy virial vs LAMMPS: the spline table's bulk force error is ~1e-15 relative and
 # near-contact errors are <= 2e-9 absolute (test_table.py); summed over O(100)

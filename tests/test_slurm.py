@@ -22,7 +22,6 @@ from pathlib import Path
 
 import pytest
 import yaml
-
 from _slurm import PARTITION, LocalSlurm, install_hint, missing_programs
 from _tiny import ROOT, snakemake
 

@@ -10,9 +10,8 @@ from jampy.pipeline import status
 
 
 def test_status_of_the_tiny_run(tiny_run, capsys):
-    from _tiny import TINY
-
     import netCDF4
+    from _tiny import TINY
 
     sts = status.run_status(TINY, [1, 2, 3])
     for st in sts:

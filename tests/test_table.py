@@ -7,9 +7,8 @@ these tests check what the simulations actually use, off the table grid.
 import numpy as np
 import pytest
 
-from jampy.simulate import lammps_env
-
 from jampy.physics import potential
+from jampy.simulate import lammps_env
 from jampy.simulate.table import grid, pair_commands, write_table
 
 

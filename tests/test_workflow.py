@@ -34,7 +34,6 @@ def test_every_rule_has_log_and_benchmark():
 def test_growing_the_ensemble_reruns_only_new_systems(tiny_run, tmp_path):
     """Adding systems to an existing run schedules only their jobs (plus the report)."""
     import yaml
-
     from _tiny import tiny_config
 
     cfg = yaml.safe_load((ROOT / "tests/config/tiny.yaml").read_text())

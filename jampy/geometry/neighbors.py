@@ -37,8 +37,8 @@ M. P. Allen and D. J. Tildesley, *Computer Simulation of Liquids*, 2nd ed.
 
 from __future__ import annotations
 
-from typing import Union
 from collections.abc import Callable
+from typing import Union
 
 import numpy as np
 from scipy.spatial import cKDTree

@@ -17,7 +17,6 @@ import numpy as np
 from jampy.physics import predictors
 from jampy.vocabulary import DEFINITIONS, METRICS, TIE_RULES
 
-
 #: name -> (netCDF type, dimensions, units, description); present in every file
 SERIES = {
     "strain": ("f8", ("frame",), "1", "shear strain gamma of the frame"),

@@ -29,9 +29,9 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-from jampy.physics import potential
 from jampy.geometry.box import Box
 from jampy.geometry.neighbors import contacts
+from jampy.physics import potential
 
 __all__ = ["dynamical_matrix", "energy", "forces", "kept_indices", "virial_stress"]
 

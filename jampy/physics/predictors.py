@@ -29,8 +29,8 @@ the per-atom virial split of LAMMPS ``compute stress/atom`` followed here.
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.spatial import Voronoi

@@ -8,7 +8,6 @@ snapshot, or a snapshot a short window lacks) are left out and counted in
 
 from __future__ import annotations
 
-import csv
 import json
 import warnings
 from dataclasses import dataclass, field
@@ -18,6 +17,7 @@ import numpy as np
 
 from jampy.io import analysis_nc, shear_nc
 from jampy.io.paths import seed_of_folder
+from jampy.io.tables import write_csv
 from jampy.vocabulary import DEFINITIONS, TIE_RULES
 
 
@@ -298,18 +298,6 @@ def system_rows(systems):
             "n_events_analysed": len(s.data.get("all_event_frame", ())) if s.ok else 0,
         })
     return rows
-
-
-def write_csv(path, rows, columns=None):
-    from jampy.io.paths import atomic
-
-    path = Path(path)
-    columns = columns or (list(rows[0]) if rows else [])
-    with atomic(path) as tmp, tmp.open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=columns)
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: (f"{v:.10g}" if isinstance(v, (float, np.floating)) else v) for k, v in r.items()})
 
 
 RANKS_COLUMNS = ["definition", "rearranger", "metric", "dgamma", "mean", "sem", "n_systems"]

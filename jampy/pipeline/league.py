@@ -36,12 +36,20 @@ from jampy.io import analysis_nc, league_nc
 from jampy.io.paths import seed_of_folder
 from jampy.io.record import file_identity
 from jampy.io.shear_nc import ShearTrajectory
+from jampy.io.tables import write_csv
 from jampy.log import as_logger, eta_text
 from jampy.physics import predictors as pr
 from jampy.physics.structure import CUT_WIDTHS, radial_structure_functions, species_of
 from jampy.pipeline import scores
-from jampy.pipeline.ensemble import (MismatchError, best_index, check_ensemble, load_system, mean_sem, stack_by_dgamma,
-                                     value_at, write_csv)
+from jampy.pipeline.ensemble import (
+    MismatchError,
+    best_index,
+    check_ensemble,
+    load_system,
+    mean_sem,
+    stack_by_dgamma,
+    value_at,
+)
 from jampy.vocabulary import DEFINITIONS, METRICS
 
 #: name -> (orientation: +1 higher = predicted to rearrange, -1 lower, description), of every predictor of

@@ -28,8 +28,8 @@ from __future__ import annotations
 import numpy as np
 import scipy.stats
 
-from jampy.vocabulary import DEFINITIONS, METRICS
 from jampy.physics.controllability import normalised_rank
+from jampy.vocabulary import DEFINITIONS, METRICS
 
 __all__ = ["METRICS", "positives_from_d2min", "score", "top_by_d2min"]
 

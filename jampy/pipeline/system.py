@@ -29,14 +29,13 @@ from jampy.io.record import file_identity
 from jampy.io.shear_nc import ShearTrajectory
 from jampy.io.window_chunk import StoredFrame
 from jampy.log import Progress, as_logger, eta_text
-from jampy.vocabulary import METRICS, TIE_RULES
 from jampy.physics import controllability as ctl
-from jampy.physics import modes
-from jampy.physics import predictors
+from jampy.physics import modes, predictors
 from jampy.physics.d2min import d2min
 from jampy.pipeline import events as ev
 from jampy.pipeline import scores
 from jampy.pipeline.frame import analyse_frame, lowest_modes, lowest_omega2
+from jampy.vocabulary import METRICS, TIE_RULES
 
 
 def analyse_system(nc_path, cfg: dict, out_path, log=None, label: str = "", frame_files=()) -> dict:

@@ -22,10 +22,12 @@ import numpy as np
 from matplotlib.lines import Line2D
 
 from jampy.config import settings
-from jampy.vocabulary import DEFINITIONS
-from jampy.pipeline.ensemble import ALL_EVENTS_COLUMNS, write_csv
+from jampy.io.tables import write_csv
+from jampy.pipeline.ensemble import ALL_EVENTS_COLUMNS
 from jampy.report.figs import style
 from jampy.report.figs.ranks import rank_label
+from jampy.vocabulary import DEFINITIONS
+
 WIDTH, HEIGHT = style.DOUBLE_COLUMN_IN, 3.0
 
 

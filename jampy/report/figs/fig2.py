@@ -17,9 +17,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib import colors as mcolors
 
+from jampy.config import settings
 from jampy.physics.controllability import alpha
 from jampy.pipeline.ensemble import mean_sem
-from jampy.config import settings
 from jampy.report.figs import select, snapshot, style
 
 N_BINS = 100

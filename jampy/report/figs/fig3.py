@@ -9,10 +9,9 @@ short label (definition, horizon), what the figure shows and for how many system
 
 from __future__ import annotations
 
-from jampy.vocabulary import DEFINITIONS
 from jampy.pipeline.ensemble import RANKS_COLUMNS
 from jampy.report.figs import ranks, select, style
-
+from jampy.vocabulary import DEFINITIONS
 
 
 def panel_slugs(t2):

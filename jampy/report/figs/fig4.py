@@ -14,9 +14,9 @@ from __future__ import annotations
 import numpy as np
 
 from jampy.config import settings
-from jampy.vocabulary import DEFINITIONS, TIE_RULES
 from jampy.pipeline.ensemble import RANKS_COLUMNS, TOPT_COLUMNS
 from jampy.report.figs import ranks, select, style
+from jampy.vocabulary import DEFINITIONS, TIE_RULES
 
 #: a share of per-system T_opt at 1 or at T_max from which a dgamma is flagged
 LIMIT_SHARE = 0.5

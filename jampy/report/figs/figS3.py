@@ -14,8 +14,8 @@ import warnings
 import numpy as np
 from matplotlib.ticker import MaxNLocator
 
-from jampy.pipeline.ensemble import mean_sem
 from jampy.config import settings
+from jampy.pipeline.ensemble import mean_sem
 from jampy.report.figs import select, style
 
 NAME = "figS3"

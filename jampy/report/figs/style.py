@@ -21,7 +21,7 @@ from matplotlib import colors as mcolors
 from matplotlib import ticker
 from matplotlib.transforms import ScaledTranslation
 
-from jampy.pipeline.ensemble import write_csv
+from jampy.io.tables import write_csv
 
 NO_EVENT = "no system with a selected event"
 DPI = 300
