@@ -120,3 +120,23 @@ def test_readme_documents_every_key():
     readme = (ROOT / "README.md").read_text()
     for row in jconfig.markdown_table().splitlines()[2:]:
         assert row in readme, f"README.md is missing or has a stale row: {row}"
+
+
+def test_settings_are_the_validated_configuration():
+    """settings(cfg): every key of the validated configuration as a frozen attribute, defaults from the schema."""
+    import dataclasses
+
+    cfg = jconfig.load(ROOT / "config.yaml")
+    s = jconfig.settings(cfg)
+    assert s.as_dict() == cfg  # nothing lost or added: lists come back as lists
+    assert s.analysis.T_max == cfg["analysis"]["T_max"] and s.analysis.league.enabled is cfg["analysis"]["league"]["enabled"]
+    assert s.analysis.T_report == tuple(cfg["analysis"]["T_report"])  # hashable, immutable
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        s.analysis.T_max = 3
+    assert jconfig.settings(s) is s
+    # a per-system job's configuration lacks the ensemble keys and may lack whole sections: schema defaults
+    job = jconfig.validate(jconfig.job_config(cfg, ("run_name", *jconfig.SIMULATION_SECTIONS)))
+    sj = jconfig.settings(job)
+    assert sj.system.n_systems is None and sj.system.n_particles == cfg["system"]["n_particles"]
+    schema_default = jconfig.schema()["properties"]["analysis"]["properties"]["window"]["default"]
+    assert sj.analysis.window == schema_default
