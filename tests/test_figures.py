@@ -549,7 +549,7 @@ def test_no_event_and_no_system(tmp_path):
 def test_tiny_report(tiny_run):
     out = TINY / "report"
     cfg = tiny_run
-    names = figures.FIGURES
+    names = [f.name for f in figures.REGISTRY]  # the paper's figures, then the every-event figure
     check_outputs(out, names)
     check_rank_csvs(out, sorted(cfg["analysis"]["T_report"], reverse=True))
     text = (out / "report.md").read_text()
