@@ -278,8 +278,10 @@ def test_every_figure_has_one_caption_file_that_both_reports_read():
     caps = {f.name: figures.caption(f.name, {"systems": [], "ranks": [], "t_opt": [], "stats": {"n_ok": 0}}, CFG)
             for f in figures.REGISTRY}
     assert all(caps.values()) and not any("{{" in c for c in caps.values())
-    assert figures.FIGURES == ["fig1", "fig2", "fig3", "fig4", *(f"figS{k}" for k in range(1, 13))]
-    assert [f.name for f in figures.REGISTRY] == [*figures.FIGURES, "every_event"]
+    paper = [f.name for f in figures.REGISTRY if f.section == "paper"]
+    beyond = [f.name for f in figures.REGISTRY if f.section == "beyond"]
+    assert figures.FIGURES == paper and paper[:16] == ["fig1", "fig2", "fig3", "fig4", *(f"figS{k}" for k in range(1, 13))]
+    assert [f.name for f in figures.REGISTRY] == [*paper, *beyond] and "every_event" in beyond  # the paper's first
 
 
 def test_synthetic_rank_csvs_equal_ranks_csv(synthetic):
