@@ -46,36 +46,23 @@ def _out(args, *inputs, attr="out", option="--out", directory=False, replace=Fal
 
 def _check_trajectory(nc, cfg=None) -> dict:
     """Refuse, before any work, a shear.nc of another configuration than ``cfg`` or one that sits in the
-    folder of another seed (``.../seed<K>/shear.nc`` must hold seed K); returns its attributes."""
-    from jampy.io.paths import seed_of_folder
+    folder of another seed (:func:`jampy.pipeline.inputs.check_trajectory`); returns its attributes."""
     from jampy.io.shear_nc import ShearTrajectory
+    from jampy.pipeline.inputs import check_trajectory
 
     with ShearTrajectory(nc) as tr:
         at = tr.attrs()
-    folder = seed_of_folder(Path(nc).resolve())
-    if folder is not None and "seed" in at and int(at["seed"]) != folder:
-        raise jconfig.ConfigError(f"{nc} holds the trajectory of seed {at['seed']}, not of seed{folder}: a copied file? "
-                                  f"Delete it and rerun the shear rule")
-    if cfg is not None and "config_hash" in at and str(at["config_hash"]) != jconfig.simulation_hash(cfg):
-        raise jconfig.ConfigError(f"{nc} was simulated with configuration {at['config_hash']}, the configuration "
-                                  f"given hashes to {jconfig.simulation_hash(cfg)}: give the run's configuration "
-                                  "(results/<run>/config.yaml)")
+    check_trajectory(nc, at, cfg)
     return at
 
 
 def _check_analysis(analysis, shear_at: dict, nc, cfg=None) -> None:
     """Refuse an analysis.nc that is not of the trajectory ``nc`` (seed, simulation hash) or, with ``cfg``,
-    not of its analysis configuration: one line naming both files."""
+    not of its analysis configuration (:func:`jampy.pipeline.inputs.check_analysis`)."""
     from jampy.io.analysis_nc import read_attrs
+    from jampy.pipeline.inputs import check_analysis
 
-    at = read_attrs(analysis)
-    for key in ("seed", "config_hash"):
-        if key in at and key in shear_at and str(at[key]) != str(shear_at[key]):
-            raise jconfig.ConfigError(f"{analysis} ({key} {at[key]}) is not the analysis of {nc} ({key} "
-                                      f"{shear_at[key]}): give the analysis.nc of the same system")
-    if cfg is not None and "analysis_hash" in at and str(at["analysis_hash"]) != jconfig.analysis_hash(cfg):
-        raise jconfig.ConfigError(f"{analysis} was analysed with analysis configuration {at['analysis_hash']}, the "
-                                  f"configuration given hashes to {jconfig.analysis_hash(cfg)}")
+    check_analysis(analysis, read_attrs(analysis), nc, shear_at, cfg)
 
 
 def _open_log(path):

@@ -17,9 +17,10 @@ import numpy as np
 from jampy import config as jconfig
 from jampy.io import analysis_nc, benchmark, shear_nc
 from jampy.io import record as rec_io
-from jampy.io.paths import seed_of, seed_of_folder
+from jampy.io.paths import seed_of
 from jampy.io.shear_nc import ShearTrajectory, read_record
 from jampy.physics.rattlers import find_rattlers
+from jampy.pipeline import inputs
 from jampy.pipeline.system import plan_events
 
 #: AQS steps of the least-squares shear modulus (as benchmarks/bench_compression.py)
@@ -177,26 +178,11 @@ def check_inputs(cfg: dict, shear_path, shear_attrs: dict, analysis_path=None) -
     dict or None
         The attributes of ``analysis.nc`` (None without ``analysis_path``).
     """
-    seed = shear_nc.attribute(shear_attrs, "seed")
-    folder = seed_of_folder(Path(shear_path).resolve())
-    if folder is not None and "seed" in shear_attrs and int(seed) != folder:
-        raise rec_io.RecordError(f"{shear_path} holds the trajectory of seed {seed}, not of seed{folder}: a copied "
-                                 "file? Delete it and rerun the shear rule")
-    want = jconfig.simulation_hash(cfg)
-    if str(shear_nc.attribute(shear_attrs, "config_hash")) != want:
-        raise rec_io.RecordError(f"{shear_path}: simulated with configuration hash {shear_attrs.get('config_hash')}, "
-                                 f"the configuration given hashes to {want}")
+    inputs.check_trajectory(shear_path, shear_attrs, cfg, strict=True, error=rec_io.RecordError)
     if analysis_path is None:
         return None
     an = analysis_nc.read(analysis_path)["attrs"]
-    for key, mine in (("seed", int(seed)), ("config_hash", want)):
-        if str(an.get(key)) != str(mine):
-            raise rec_io.RecordError(f"{analysis_path} has {key} {an.get(key)}, {shear_path} {mine}: "
-                                     "they are not of the same system")
-    mine = jconfig.analysis_hash(cfg)
-    if "analysis_hash" in an and str(an["analysis_hash"]) != mine:
-        raise rec_io.RecordError(f"{analysis_path} was analysed with analysis configuration {an['analysis_hash']}, "
-                                 f"the configuration given hashes to {mine}")
+    inputs.check_analysis(analysis_path, an, shear_path, shear_attrs, cfg, strict=True, error=rec_io.RecordError)
     return an
 
 
