@@ -268,13 +268,12 @@ def settings_class() -> type:
 
 
 def _build(cls, sch: dict, values: dict):
-    kw = {}
+    kw, types = {}, {f.name: f.type for f in dataclasses.fields(cls)}
     for key, sub in sch.get("properties", {}).items():
-        field_cls = {f.name: f.type for f in dataclasses.fields(cls)}[key]
         if sub.get("type") == "object" and "properties" in sub:
             sec = dict(values.get(key) or {})
             _fill_defaults(sec, sub)
-            kw[key] = _build(field_cls, sub, sec)
+            kw[key] = _build(types[key], sub, sec)
         else:
             v = values.get(key, sub.get("default"))
             kw[key] = tuple(v) if isinstance(v, list) else v

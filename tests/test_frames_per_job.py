@@ -95,19 +95,20 @@ def test_a_chunk_of_another_system_or_configuration_is_refused(tmp_path):
     import pytest
     from _tiny import tiny_config
 
-    from jampy.pipeline.system import chunk_provenance, read_window_chunk
+    from jampy.io import window_chunk
+    from jampy.pipeline.system import chunk_provenance
 
     cfg = tiny_config()
     mine = chunk_provenance({"seed": 1, "config_hash": "abc"}, cfg)
     p = tmp_path / "c.npz"
     np.savez(p, frames=np.zeros(0, np.int64), provenance=np.asarray(mine))
-    assert read_window_chunk(p, expect=mine) == {}
+    assert window_chunk.read(p, expect=mine) == {}
     other_seed = chunk_provenance({"seed": 2, "config_hash": "abc"}, cfg)
     cfg2 = copy.deepcopy(cfg)
     cfg2["analysis"]["min_contacts"] = 4
     for expect in (other_seed, chunk_provenance({"seed": 1, "config_hash": "abc"}, cfg2)):
         with pytest.raises(ValueError, match="another system or analysis configuration"):
-            read_window_chunk(p, expect=expect)
+            window_chunk.read(p, expect=expect)
     # frames_per_job itself is not part of it: splitting differently reuses nothing wrongly
     cfg3 = copy.deepcopy(cfg)
     cfg3["analysis"]["frames_per_job"] = 99

@@ -9,7 +9,7 @@ from _lammps import periodic_2d, quiet_lammps
 
 from jampy import vocabulary
 from jampy.geometry.box import Box
-from jampy.io import analysis_nc
+from jampy.io import analysis_nc, league_nc
 from jampy.physics import hessian, modes, predictors
 from jampy.physics.structure import CUT_WIDTHS, radial_structure_functions, species_of
 from jampy.pipeline import league, scores
@@ -380,7 +380,7 @@ def test_tiny_league(tiny_run):
             assert se["event_spearman"][q] == pytest.approx(rho, abs=1e-9)
         # a window frame's lowest eigenvalues come from its full spectrum, equal to a fresh solve
         np.testing.assert_allclose(se["lowest_omega2"][k], low, rtol=1e-8, atol=1e-12)
-        lr = league.read_system(p.parent / "league.nc")
+        lr = league_nc.read(p.parent / "league.nc")
         assert lr["scores"].shape == (len(league.LOCAL), len(METRICS), len(ev["snapshot_frame"]))
     assert n_ok >= 1
 

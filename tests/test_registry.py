@@ -99,7 +99,7 @@ def test_league_nc_round_trip(tmp_path):
             "positive": np.eye(1, n, 2, dtype="i1")[0], "rattler_event": np.zeros(n, "i1"),
             "d2min_event": rng.random(n), "n_atoms": n}
     league_nc.write(tmp_path / "l.nc", {"status": "ok", "reason": "", "seed": 4}, data, league.LOCAL)
-    back = league.read_system(tmp_path / "l.nc")
+    back = league_nc.read(tmp_path / "l.nc")
     assert back["predictors"] == " ".join(league.LOCAL) and int(back["seed"]) == 4
     np.testing.assert_array_equal(back["dgamma"], data["snapshot_dgamma"])
     for k in ("scores", "features_event", "mu", "species", "positive", "d2min_event"):

@@ -143,11 +143,6 @@ def evaluate_system(shear_path, analysis_path, cfg: dict, out_path, log=None, la
     return out
 
 
-def read_system(path) -> dict:
-    """``league.nc`` as a dict (attrs and arrays): :func:`jampy.io.league_nc.read`."""
-    return league_nc.read(path)
-
-
 # --------------------------------------------------------------------------- softness
 
 
@@ -255,12 +250,12 @@ def _c_scores(good, T_report):
 
 
 def _read_leagues(league_paths, systems) -> dict:
-    """seed -> :func:`read_system` of every league file; refuses two files of one seed and a file scored
+    """seed -> :func:`jampy.io.league_nc.read` of every league file; refuses two files of one seed and a file scored
     from another analysis than the system's ``analysis.nc`` (``MismatchError``)."""
     leagues = {}
     by_seed = {s.seed: s for s in systems}
     for path in league_paths:
-        lr = read_system(path)
+        lr = league_nc.read(path)
         seed = int(lr["seed"])
         if seed in leagues:
             raise MismatchError(f"{leagues[seed]['_path']} and {path} are both the league file of seed {seed}")

@@ -117,7 +117,7 @@ def _read_chunks(frame_files, expect: str, progress) -> dict:
     """frame -> :class:`StoredFrame` of every window chunk (``jampy analyse-window`` jobs)."""
     stored = {}
     for path in frame_files:
-        stored.update(read_window_chunk(path, expect=expect))
+        stored.update(window_chunk.read(path, expect))
     if frame_files:
         progress(f"{len(stored)} window frames read from {len(frame_files)} analyse-window chunks")
     return stored
@@ -680,12 +680,6 @@ def chunk_provenance(shear_attrs: dict, cfg: dict) -> str:
     return json.dumps({"seed": int(shear_nc.attribute(shear_attrs, "seed")),
                        "config_hash": str(shear_nc.attribute(shear_attrs, "config_hash")), "analysis": an},
                       sort_keys=True)
-
-
-def read_window_chunk(path, expect: str | None = None) -> dict:
-    """frame -> :class:`StoredFrame` of one chunk file (:func:`jampy.io.window_chunk.read`); ``expect``: the
-    :func:`chunk_provenance` it must have."""
-    return window_chunk.read(path, expect)
 
 
 def events_to_analyse(t_ev, pe, sigma, strain, converged, a) -> list:
