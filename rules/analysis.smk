@@ -17,6 +17,9 @@ rule analyse_window:
         benchmark_path("analyse_window", "seed", "chunk")
     # the analysis' priority: a sheared system's chunks run before the next compression starts
     priority: 20
+    # `--resources analysis_jobs=1` keeps one core on the analysis (chunks included), the others on simulations
+    resources:
+        analysis_jobs=1,
     threads: 1
     conda:
         CONDA_ENV

@@ -402,7 +402,8 @@ def test_killed_compression_and_shear_resume_bit_identical(tmp_path, extrapolate
                         {"system": {"n_particles": 64},
                          # two step sizes: a resume must take the step size of the state it resumes from
                          "compression": {"dphi": 1e-3, "dphi_unjammed": 3e-3, "extrapolate": extrapolate},
-                         "shear": {"gamma_final": 0.008, "extrapolate": extrapolate}, "analysis": {"window": 0.001}})
+                         # 400 AQS steps: enough for two kills after the first checkpoint
+                         "shear": {"gamma_final": 0.004, "extrapolate": extrapolate}, "analysis": {"window": 0.001}})
     cfg = jconfig.validate(raw)
     cj = json.dumps(cfg)
     runner.make_table(cfg, tmp_path / "t.table")
@@ -435,8 +436,9 @@ def test_killed_compression_and_shear_resume_bit_identical(tmp_path, extrapolate
 
 @pytest.mark.slow
 def test_killed_workflow_reruns_to_identical_outputs(tiny_run, tmp_path):
-    """SIGKILL the whole tiny workflow at a random instant, rerun it: every simulation output is byte-identical
-    to the uninterrupted run's, and the analysis and report agree exactly."""
+    """SIGKILL the tiny workflow at a random instant (in its simulations), rerun it: every simulation output is
+    byte-identical to the uninterrupted run's, and every analysis.nc agrees exactly. The targets stop at the
+    analyses: what runs after them (league, every event, report) reads only files that were never killed."""
     import filecmp
     import os
     import random
@@ -448,7 +450,9 @@ def test_killed_workflow_reruns_to_identical_outputs(tiny_run, tmp_path):
 
     rng = random.Random(int(os.environ.get("JAMPY_FAULT_SEED", "9")))
     work = tmp_path / "work"
-    cmd = snakemake("all", "--cores", "2", "--nolock", "--notemp", "--configfile", ROOT / "tests/config/tiny.yaml",
+    seeds = jconfig.seeds(tiny_run)
+    targets = [f"results/tiny/seed{s}/analysis.nc" for s in seeds]
+    cmd = snakemake(*targets, "--cores", "2", "--nolock", "--notemp", "--configfile", ROOT / "tests/config/tiny.yaml",
                     workdir=work)
     p = subprocess.Popen(cmd, cwd=ROOT, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     time.sleep(rng.uniform(4.0, 14.0))
@@ -457,10 +461,13 @@ def test_killed_workflow_reruns_to_identical_outputs(tiny_run, tmp_path):
     r = subprocess.run([*cmd, "--rerun-incomplete"], cwd=ROOT, capture_output=True, text=True)
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     new = work / "results" / "tiny"
-    for seed in jconfig.seeds(tiny_run):
+    for seed in seeds:
         for name in ("initial.data", "jammed.data", "compress.tsv", "shear.dump", "shear.tsv"):
             assert filecmp.cmp(TINY / f"seed{seed}" / name, new / f"seed{seed}" / name, shallow=False), (seed, name)
-    assert not compare(fingerprint(TINY), fingerprint(new), rtol=0, atol=0)
+    ref = {k: v for k, v in fingerprint(TINY).items() if k.split(":")[0].split("@")[0].endswith(("/shear.nc",
+                                                                                                "/analysis.nc"))}
+    assert len(ref) > 20 * len(seeds), "the fingerprint must cover every shear.nc and analysis.nc"
+    assert not compare(ref, fingerprint(new), rtol=0, atol=0)
 
 
 def test_progress_lines_carry_rate_and_eta():
