@@ -260,6 +260,12 @@ def _snapshot_sources(shear_files, systems) -> dict:
 def cmd_report(args):
     from jampy.pipeline import ensemble
 
+    from jampy.report.figs import style
+
+    try:
+        formats = style.check_formats(args.formats or style.FORMATS)
+    except ValueError as exc:
+        raise SystemExit(f"jampy report: --formats: {exc}") from None
     cfg = _load_cfg(args)
     out = _out(args, attr="out_dir", option="--out-dir", directory=True)
     with _open_log(args.log) as log:
@@ -271,7 +277,7 @@ def cmd_report(args):
         from jampy.report import figures
         from jampy.report import markdown as report
 
-        figs = figures.make_all(summary, cfg, _snapshot_sources(args.shear, summary["systems"]), out)
+        figs = figures.make_all(summary, cfg, _snapshot_sources(args.shear, summary["systems"]), out, formats=formats)
         lg.info(f"{len(figs)} figures ({summary['stats']['events_analysed']} events in the every-event figure)")
         report.write_report(summary, cfg, figs, out)
         lg.info(f"wrote {out / 'report.md'}")
@@ -578,6 +584,8 @@ def _add_analysis_commands(sub):
     q.add_argument("--analysis", nargs="+", required=True, help="analysis.nc of every system")
     q.add_argument("--shear", nargs="*", help="shear.nc files (for snapshot figures)")
     q.add_argument("--out-dir", required=True, help="directory of report.md, the figures and the tables")
+    q.add_argument("--formats", nargs="+", default=None, metavar="EXT",
+                   help="file formats of every figure, png required (default: png pdf)")
     q = _command(sub, "record", cmd_record, "compact per-system record to commit (records.dir/seed<K>.nc): the "
                  "analysis without per-snapshot particle arrays, or the simulation stage alone", cfg=True, nc=True,
                  out="record written (netCDF4)", log=True, force=True)

@@ -12,7 +12,10 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import json
 import re
+import subprocess
+import sys
 from pathlib import Path
 
 import netCDF4
@@ -149,12 +152,13 @@ def canon(rows):
     return sorted(tuple(sorted(r.items())) for r in rows)
 
 
-def check_outputs(out, names):
+def check_outputs(out, names, formats=style.FORMATS):
     assert names == [f.name for f in figures.REGISTRY]
     for name in names:
-        for ext in ("png", "pdf"):
+        for ext in formats:
             p = out / f"{name}.{ext}"
             assert p.exists() and p.stat().st_size > 1000, p
+        assert sorted(p.suffix[1:] for p in out.glob(f"{name}.*")) == sorted(formats), name
         assert list(out.glob(f"{name}_*.csv")), f"no CSV behind {name}"
 
 
@@ -497,11 +501,12 @@ def test_one_system_one_snapshot_row_and_missing_rearrangers(tmp_path):
     summary = synthetic_summary(out, systems)
     for stale in ("fig1_h_snapshot_worst_participation.csv", "fig1_i_snapshot_worst_d2min.csv"):
         (out / stale).write_text("seed\n")
-    with capture_saves() as built:
-        names = figures.make_all(summary, CFG, shear, out, strict=True)
+    (out / "fig1.pdf").write_bytes(b"%PDF stale")  # a format this report does not write: removed
+    with capture_saves() as built:  # PNG only: the synthetic and tiny reports write the PDFs
+        names = figures.make_all(summary, CFG, shear, out, strict=True, formats=("png",))
     check_page_layout(built)  # the text panels of the missing rearrangers too
     check_fonts(built)
-    check_outputs(out, names)
+    check_outputs(out, names, formats=("png",))
     best, worst = figures.best_worst(summary)
     assert best is worst and best.seed == 8
     assert len(read_csv(out / "fig1_f_snapshot_best_participation.csv")) == n
@@ -527,13 +532,16 @@ def test_no_event_and_no_system(tmp_path):
         out = tmp_path / label
         out.mkdir()
         summary = synthetic_summary(out, systems)
+        # no PDF (the synthetic and tiny reports write it); the empty report in SVG too, which report.md links
+        formats = ("png", "svg") if label == "empty" else ("png",)
         with capture_saves() as built:
-            names = figures.make_all(summary, CFG, {}, out, strict=True)
+            names = figures.make_all(summary, CFG, {}, out, strict=True, formats=formats)
         check_page_layout(built)  # the "no data" panels too
         check_fonts(built)
-        check_outputs(out, names)
+        check_outputs(out, names, formats=formats)
         report.write_report(summary, CFG, names, out)
         text = (out / "report.md").read_text()
+        assert ("[fig1.svg](fig1.svg); data: " in text) == (label == "empty") and ".pdf" not in text
         assert f"skipped: **{len(systems)}**" in text
         for s in systems:
             assert f"| {s.seed} |" in text
@@ -658,14 +666,16 @@ def test_every_text_at_least_the_minimum_font_and_one_kind_of_panel_letter(built
     """Tick labels, legends, annotations, colour-bar labels, panel letters, text panels: >= style.MIN_FONT_PT."""
     assert style.MIN_FONT_PT >= 7
     check_fonts(built_figures)
+    fig, ax = style.subplots(1, 1, style.SINGLE_COLUMN_IN, 1.5)  # the check can fail: a drawn 6 pt tick label
+    ax.tick_params(labelsize=6)
+    fig.canvas.draw()
+    with pytest.raises(AssertionError, match="planted"):
+        check_fonts([("planted", fig)])
 
 
 def check_fonts(built):
     import matplotlib.text
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-
-    for name, fig in built:
-        FigureCanvasAgg(fig).draw()  # tick labels and offsets get their text when drawn
+    for name, fig in built:  # every one was saved (style.save), so drawn: tick labels and offsets have their text
         texts = [t for t in fig.findobj(matplotlib.text.Text) if t.get_visible() and t.get_text().strip()]
         assert texts, name
         small = [(t.get_text(), t.get_fontsize()) for t in texts if t.get_fontsize() < style.MIN_FONT_PT - 1e-9]
@@ -674,6 +684,21 @@ def check_fonts(built):
         for t in letters:
             assert t.get_text() in "abcdefghi" and t.get_fontsize() == style.LETTER_PT, (name, t.get_text())
         assert not [t.get_text() for t in texts if re.fullmatch(r"\([a-z]\)", t.get_text())], name
+
+
+def test_figure_formats_are_checked_before_drawing(tmp_path):
+    """An unknown format or one without PNG is refused (naming it) before any figure is drawn; the CLI says which
+    option."""
+    for bad, what in ((("png", "docx"), "docx"), (("pdf",), "'png' is required")):
+        with pytest.raises(ValueError, match=re.escape(what)):
+            figures.make_all(synthetic_summary(tmp_path, []), CFG, {}, tmp_path, strict=True, formats=bad)
+    assert not list(tmp_path.glob("fig*")), "nothing drawn"
+    assert style.check_formats([".PNG", "pdf", "png"]) == ("png", "pdf")
+    r = subprocess.run([sys.executable, "-m", "jampy.cli", "report", "--config-json", json.dumps(CFG), "--analysis",
+                        str(tmp_path / "none.nc"), "--out-dir", str(tmp_path / "r"), "--formats", "png", "docx"],
+                       capture_output=True, text=True)
+    assert r.returncode != 0 and "--formats" in r.stderr and "docx" in r.stderr, r.stderr
+    assert not (tmp_path / "r").exists()
 
 
 def test_style_is_the_one_place_of_sizes():

@@ -101,6 +101,8 @@ from jampy.report.figs.select import best_worst, fig2_T, t_report
 
 NO_EVENT = style.NO_EVENT
 ERRORS_FILE = "figure_errors.txt"
+#: every image format a figure could have been saved in (a stale one is removed)
+SAVED_FORMATS = style.WRITABLE_FORMATS
 #: the caption files, NAME.rst: report.md and ``snakemake --report`` read the same text
 CAPTIONS = Path(__file__).parent / "captions"
 #: a slot of a caption file, ``{{ name | default("text") }}`` (Jinja2 syntax, which Snakemake renders)
@@ -183,7 +185,7 @@ def _placeholder(out_dir, name, msg):
     style.save(fig, out_dir, name)
 
 
-def make_all(summary, cfg, shear_paths, out_dir, strict: bool = False) -> list[str]:
+def make_all(summary, cfg, shear_paths, out_dir, strict: bool = False, formats=style.FORMATS) -> list[str]:
     """Draw every figure of :data:`REGISTRY` into ``out_dir`` (PNG, PDF, per-panel CSVs).
 
     Parameters
@@ -197,6 +199,8 @@ def make_all(summary, cfg, shear_paths, out_dir, strict: bool = False) -> list[s
     out_dir : path
     strict : bool
         Re-raise a failing figure builder instead of drawing a placeholder.
+    formats : sequence of str
+        File formats of every figure (:func:`jampy.report.figs.style.formats`; "png" required).
 
     Returns
     -------
@@ -208,11 +212,14 @@ def make_all(summary, cfg, shear_paths, out_dir, strict: bool = False) -> list[s
     shear_paths = {int(k): v for k, v in (shear_paths or {}).items()}
     errors = []
     cache = {}
-    with style.rc():  # every builder applies it too (style.styled)
+    with style.formats(formats) as style_formats, style.rc():  # every builder applies rc too (style.styled)
         for fig in REGISTRY:
             name = fig.name
             for old in out_dir.glob(f"{name}_*.csv"):  # panels of an earlier layout must not linger
                 old.unlink()
+            for old in out_dir.glob(f"{name}.*"):  # nor formats this report does not write
+                if old.suffix[1:] in SAVED_FORMATS and old.suffix[1:] not in style_formats:
+                    old.unlink()
             try:
                 fig.build(summary, cfg, shear_paths, out_dir, cache)
             except Exception as exc:  # a bug: keep the other figures and the report

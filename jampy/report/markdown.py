@@ -218,11 +218,14 @@ def _results(summary, S):
 
 
 def _figure(fig, summary, cfg, out_dir):
-    """One figure's block: heading, image, caption; a paper figure also links its PDF and panel CSVs."""
+    """One figure's block: heading, image, caption; a paper figure also links its other formats (PDF) and its
+    panel CSVs."""
     L = [f"### {fig.title}", "", f"![{fig.name}]({fig.name}.png)", "", jfig.caption(fig.name, summary, cfg), ""]
     if fig.section == "paper":
         csvs = sorted(p.name for p in out_dir.glob(f"{fig.name}_*.csv"))
-        L += [f"[{fig.name}.pdf]({fig.name}.pdf); data: " + (", ".join(f"[{c}]({c})" for c in csvs) or "none"), ""]
+        other = [f"[{p.name}]({p.name})" for p in sorted(out_dir.glob(f"{fig.name}.*"))
+                 if p.suffix not in (".png", ".csv")]
+        L += ["; ".join([*other, "data: " + (", ".join(f"[{c}]({c})" for c in csvs) or "none")]), ""]
     return L
 
 

@@ -14,17 +14,25 @@ from __future__ import annotations
 import functools
 import textwrap
 from contextlib import contextmanager
+from contextvars import ContextVar
 
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib import colors as mcolors
 from matplotlib import ticker
+from matplotlib.backend_bases import FigureCanvasBase
 from matplotlib.transforms import ScaledTranslation
 
 from jampy.io.tables import write_csv
 
 NO_EVENT = "no system with a selected event"
 DPI = 300
+#: the files of every figure by default: PNG at :data:`DPI` (what report.md and ``snakemake --report`` show)
+#: and PDF (vector, for print)
+FORMATS = ("png", "pdf")
+_FORMATS = ContextVar("jampy_figure_formats", default=FORMATS)
+#: the formats matplotlib writes (:func:`formats` accepts these)
+WRITABLE_FORMATS = frozenset(FigureCanvasBase.get_supported_filetypes())
 #: printed widths [in]: one journal column, two columns (a full page), and the most any figure may take
 SINGLE_COLUMN_IN = 3.4
 DOUBLE_COLUMN_IN = 7.0
@@ -148,10 +156,40 @@ def letter(ax, text):
 
 
 def save(fig, out_dir, name):
-    """``NAME.png`` (:data:`DPI`) and ``NAME.pdf`` at the figure's own size, then close it."""
-    fig.savefig(out_dir / f"{name}.png", dpi=DPI)
-    fig.savefig(out_dir / f"{name}.pdf")
+    """``NAME.<format>`` for every format of :func:`formats` (default :data:`FORMATS`: PNG and PDF) at the
+    figure's own size and :data:`DPI`, then close it."""
+    for ext in _FORMATS.get():
+        fig.savefig(out_dir / f"{name}.{ext}", dpi=DPI)
     plt.close(fig)
+
+
+def check_formats(names) -> tuple:
+    """``names`` as :func:`formats` takes them (lower case, no dot, no repeats); ValueError if one is not a
+    format matplotlib writes or "png" is missing."""
+    names = tuple(dict.fromkeys(str(n).lower().lstrip(".") for n in names))
+    bad = [n for n in names if n not in WRITABLE_FORMATS]
+    if bad:
+        raise ValueError(f"figure formats {bad}: not formats matplotlib writes (it writes {sorted(WRITABLE_FORMATS)})")
+    if "png" not in names:
+        raise ValueError(f"figure formats {list(names)}: 'png' is required (report.md shows the PNGs)")
+    return names
+
+
+@contextmanager
+def formats(names):
+    """Inside the block :func:`save` writes the formats ``names`` (file extensions that matplotlib writes, e.g.
+    ``("png", "svg")``); "png" is required, since report.md and ``snakemake --report`` show the PNGs.
+
+    Raises
+    ------
+    ValueError
+        Naming the format matplotlib cannot write, or saying that "png" is missing, before any figure is drawn.
+    """
+    token = _FORMATS.set(check_formats(names))
+    try:
+        yield _FORMATS.get()
+    finally:
+        _FORMATS.reset(token)
 
 
 def text_figure(out_dir, name, why, empty_csvs, width=SINGLE_COLUMN_IN):
