@@ -7,7 +7,6 @@ and computes packing observables (phi, pressure, non-rattler contact number).
 
 from __future__ import annotations
 
-import copy
 import io
 import os
 import platform
@@ -24,7 +23,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from jampy import config as jconfig  # noqa: E402
-from jampy.simulate import runner as simulation
+from jampy.simulate import runner as simulation  # noqa: E402
 from jampy.io import shear_nc as trajectory  # noqa: E402
 from jampy.geometry.box import Box  # noqa: E402
 from jampy.physics.rattlers import find_rattlers  # noqa: E402
@@ -209,7 +208,7 @@ def pe_drops(rec, thresh=1.1e-5):
 def machine_summary() -> str:
     try:
         ls = subprocess.run(["lscpu"], capture_output=True, text=True).stdout
-        model = next((l.split(":", 1)[1].strip() for l in ls.splitlines() if l.startswith("Model name")), "?")
+        model = next((ln.split(":", 1)[1].strip() for ln in ls.splitlines() if ln.startswith("Model name")), "?")
     except Exception:
         model = platform.processor()
     import importlib.metadata as md

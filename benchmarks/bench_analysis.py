@@ -52,7 +52,7 @@ from jampy.physics.controllability import (  # noqa: E402
     normalised_rank,
     vibrality,
 )
-from jampy.physics.hessian import dynamical_matrix, energy, forces, virial_stress  # noqa: E402
+from jampy.physics.hessian import dynamical_matrix, forces, virial_stress  # noqa: E402
 from jampy.physics.modes import (  # noqa: E402
     DEFAULT_DRIVER,
     classify_modes,
@@ -234,7 +234,6 @@ def main(argv=None):
     }
     copies = iter([np.array(V, order="F", copy=True) for _ in range(r5)])  # _finish works in place
     steps["normal_modes: exact translations"] = timed(lambda: _finish(D, w.copy(), next(copies), True), r5)[0]
-    del copies
     print(f"\n## one frame end to end (driver '{DEFAULT_DRIVER}'), T = 1..100; "
           f"{reps} interleaved repeats")
     print(f"{'step':38s} {'median_s':>9s} {'% of eigh':>9s}")
@@ -262,7 +261,7 @@ def main(argv=None):
             med, ts = eig_med, t_eig_runs
             wd, Vd = scipy.linalg.eigh(Dd, driver=drv)
         else:
-            med, ts, (wd, Vd) = timed(lambda: scipy.linalg.eigh(Dd, driver=drv), reps if drv != "ev" else 1)
+            med, ts, (wd, Vd) = timed(lambda drv=drv: scipy.linalg.eigh(Dd, driver=drv), reps if drv != "ev" else 1)
         orth = np.abs(Vd.T @ Vd - np.eye(M)).max()
         resid = np.abs(Dd @ Vd - Vd * wd).max() / normD
         del wd, Vd
@@ -282,7 +281,7 @@ def main(argv=None):
     print(f"{'method':34s} {'median_s':>9s} {'% of eigh':>9s} {'max rel err v':>14s} {'max |dr_v|':>10s}")
     pinv = {}
     for meth in ("dense", "sparse"):
-        med, ts, pd = timed(lambda: pinv_diagonal(D, method=meth), reps if meth == "dense" else 1)
+        med, ts, pd = timed(lambda meth=meth: pinv_diagonal(D, method=meth), reps if meth == "dense" else 1)
         pinv[meth] = (med, pd)
         v_sr = pd.reshape(-1, 2).sum(1)
         dr = np.abs(normalised_rank(v_sr) - normalised_rank(v_ref)).max()
@@ -317,12 +316,12 @@ def main(argv=None):
     for k in ks:
         if k >= M - 1:
             continue
-        tk, _, (wk, Vk) = timed(lambda: normal_modes(D, method="sparse", k=k), 1)
+        tk, _, (wk, Vk) = timed(lambda k=k: normal_modes(D, method="sparse", k=k), 1)
         t0 = time.perf_counter()
         c = average_controllability_sumrule(wk, Vk, T_VALUES, pdiag, scale=spectral_scale(D))
         report(f"eigsh k={k} + sum rules", tk + t_pinv + time.perf_counter() - t0, c)
     for k in ks[-1:]:
-        tk, _, (wk, Vk) = timed(lambda: normal_modes(D, method="subset", k=k), 1)
+        tk, _, (wk, Vk) = timed(lambda k=k: normal_modes(D, method="subset", k=k), 1)
         t0 = time.perf_counter()
         c = average_controllability_sumrule(wk, Vk, T_VALUES, pdiag, scale=spectral_scale(D))
         report(f"eigh subset k={k} + sum rules", tk + t_pinv + time.perf_counter() - t0, c)

@@ -23,9 +23,9 @@ from _common import (VARIANT, phi_at_p23, phi_j_fit, machine_summary, make_cfg, 
                      run_create, run_shear, table_md, workdir)
 
 PROTOCOLS = {
-    "A: dphi 1e-4": dict(dphi=1e-4, extra={}),
-    "B: dphi 1e-3": dict(dphi=1e-3, extra={}),
-    "C: 1e-3 then 1e-4 above p=1e-4": dict(dphi=1e-3, extra={"dphi2": 1e-4, "p_switch": 1e-4}),
+    "A: dphi 1e-4": {"dphi": 1e-4, "extra": {}},
+    "B: dphi 1e-3": {"dphi": 1e-3, "extra": {}},
+    "C: 1e-3 then 1e-4 above p=1e-4": {"dphi": 1e-3, "extra": {"dphi2": 1e-4, "p_switch": 1e-4}},
 }
 
 
@@ -54,7 +54,7 @@ def reanalyse(N, seeds):
             same = "-" if k == 0 else ("yes" if abs(srec["potential_energy"][0] - pe0) < 1e-9 else "no")
             if k == 0:
                 pe0 = srec["potential_energy"][0]
-            v = dict(phiJ=phi_j_fit(rec), phit=phi_at_p23(rec, 0.02), z=st["z"], G=float(np.median(sl)))
+            v = {"phiJ": phi_j_fit(rec), "phit": phi_at_p23(rec, 0.02), "z": st["z"], "G": float(np.median(sl))}
             vals[(seed, name)] = v
             rows.append([name, seed, v["phiJ"], v["phit"], v["z"], G_fit, v["G"], len(pe_drops(srec)), same])
     print(table_md(hdr, rows, {"phi_J (fit)": ".5f", "phi(p=0.02)": ".5f", "z": ".4f", "G (lstsq fit)": ".4f",
@@ -64,7 +64,7 @@ def reanalyse(N, seeds):
            "paired d phi_t vs A", "paired d z vs A", "paired dG/G vs A"]
     rows = []
     for name in PROTOCOLS:
-        f = lambda key: np.array([vals[(s, name)][key] for s in seeds])
+        f = lambda key, name=name: np.array([vals[(s, name)][key] for s in seeds])
         fa = lambda key: np.array([vals[(s, A)][key] for s in seeds])
         pm = lambda x: f"{np.mean(x):+.2g} +- {np.std(x, ddof=1):.2g}" if len(x) > 1 else f"{np.mean(x):+.2g}"
         rows.append([name, float(f("phiJ").mean()), float(f("phit").mean()), float(f("z").mean()), float(f("G").mean()),
@@ -106,9 +106,9 @@ def main():
             srec, ws = run_shear(cfg, seed, wd, out, tag=f"_P{k}")
             g = srec["strain"]
             G = np.polyfit(g, srec["shear_stress"], 1)[0]
-            res[(seed, name)] = dict(steps=len(rec["step"]), its=rec["fire_iterations"].sum(), wall=rec["_cpu"],
-                                     loop=rec["_loop"], phiJ=phi_at_p(rec, 1e-5), phit=phi_at_p(rec, 0.02),
-                                     z=st["z"], fr=st["f_ratt"], G=G, ndrop=len(pe_drops(srec)))
+            res[(seed, name)] = {"steps": len(rec["step"]), "its": rec["fire_iterations"].sum(), "wall": rec["_cpu"],
+                                     "loop": rec["_loop"], "phiJ": phi_at_p(rec, 1e-5), "phit": phi_at_p(rec, 0.02),
+                                     "z": st["z"], "fr": st["f_ratt"], "G": G, "ndrop": len(pe_drops(srec))}
             r = res[(seed, name)]
             print(f"#  seed {seed} {name}: {r['steps']} steps {int(r['its'])} it {r['wall']:.1f} CPU s ({w:.0f} s wall) phiJ {r['phiJ']:.5f} "
                   f"phi_t {r['phit']:.5f} z {r['z']:.4f} G {G:.5f}", flush=True)
@@ -130,8 +130,8 @@ def main():
     for name in PROTOCOLS:
         rr = [res[(s, name)] for s in seeds]
         ra = [res[(s, A)] for s in seeds]
-        f = lambda key: np.array([r[key] for r in rr])
-        fa = lambda key: np.array([r[key] for r in ra])
+        f = lambda key, rr=rr: np.array([r[key] for r in rr])
+        fa = lambda key, ra=ra: np.array([r[key] for r in ra])
         sd = lambda x: float(np.std(x, ddof=1)) if len(x) > 1 else float("nan")
         rows.append([name, med(f("wall")), med(f("wall") / fa("wall")), float(f("phiJ").mean()), sd(f("phiJ")),
                      float(f("phit").mean()), sd(f("phit")), float(f("z").mean()), sd(f("z")), float(f("G").mean()),

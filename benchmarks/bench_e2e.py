@@ -66,10 +66,10 @@ def measure(N, n_steps, n_shear, dts, skip=()):
             if (label, dt) in skip:
                 continue
 
-            def go():
+            def go(cfg=cfg, wdl=wdl, init=init, label=label, dt=dt, startup=startup):
                 out, rec, w = run_compress(cfg, 1, wdl, init, tag=f"_{label}_dt{dt}", script=VARIANT,
                                            extra={"n_stop": n_steps})
-                return dict(rec=rec, cpu=rec["_cpu"], startup=startup)
+                return {"rec": rec, "cpu": rec["_cpu"], "startup": startup}
             meas[(label, dt)] = _cached(f"N{N}_{label}_dt{dt}_n{n_steps}", go)
             rec = meas[(label, dt)]["rec"]
             print(f"#  {label} dt {dt}: it/step {rec['fire_iterations'].astype(int).tolist()} p {rec['pressure'][-1]:.3g}"
@@ -82,13 +82,13 @@ def measure(N, n_steps, n_shear, dts, skip=()):
     for dt in dts:
         cfg = make_cfg({"system": {"n_particles": N}, "fire": {"timestep": dt}, "compression": {"p_target": 1.0},
                         "shear": {"gamma_final": n_shear * 1e-5}})
-        def go_c():
+        def go_c(cfg=cfg, dt=dt):
             out, rec, w = run_compress(cfg, 1, wd, jam, tag=f"_R3_dt{dt}", script=VARIANT, extra={"n_stop": n_steps})
-            return dict(rec=rec, cpu=rec["_cpu"], startup=startup)
+            return {"rec": rec, "cpu": rec["_cpu"], "startup": startup}
 
-        def go_s():
+        def go_s(cfg=cfg, dt=dt):
             srec, ws = run_shear(cfg, 1, wd, jam, tag=f"_dt{dt}")
-            return dict(rec=srec, cpu=srec["_cpu"], startup=startup)
+            return {"rec": srec, "cpu": srec["_cpu"], "startup": startup}
         meas[("R3", dt)] = _cached(f"N{N}_R3_dt{dt}_n{n_steps}", go_c)
         meas[("shear", dt)] = _cached(f"N{N}_shear_dt{dt}_n{n_shear}", go_s)
         rec, srec = meas[("R3", dt)]["rec"], meas[("shear", dt)]["rec"]

@@ -58,8 +58,8 @@ def main():
             out, rec, w = run_compress(cfg, seed, wd, base, tag=f"_dt{dt}", script=VARIANT)
             st = packing_stats(out, cfg)
             n = len(rec["step"])
-            comp[(seed, dt)] = dict(steps=n, its=rec["fire_iterations"].sum(), wall=rec["_cpu"], total=w,
-                                    phiJ=phi_at_p(rec, 1e-5), phi_t=phi_at_p(rec, 0.02), z=st["z"])
+            comp[(seed, dt)] = {"steps": n, "its": rec["fire_iterations"].sum(), "wall": rec["_cpu"], "total": w,
+                                    "phiJ": phi_at_p(rec, 1e-5), "phi_t": phi_at_p(rec, 0.02), "z": st["z"]}
             if dt == 0.05:
                 jammed_ref = out
             print(f"#  seed {seed} compress dt {dt}: {n} steps, {int(rec['fire_iterations'].sum())} it, {w:.1f} s",
@@ -69,7 +69,7 @@ def main():
             cfg = make_cfg({"system": {"n_particles": N}, "fire": {"timestep": dt, "tmax": tmax},
                             "shear": {"gamma_final": gf}})
             rec, w = run_shear(cfg, seed, wd, jammed_ref, tag=f"_dt{dt}_tm{tmax}")
-            shear[(seed, dt, tmax)] = dict(rec=rec, wall=rec["_cpu"], total=w)
+            shear[(seed, dt, tmax)] = {"rec": rec, "wall": rec["_cpu"], "total": w}
             print(f"#  seed {seed} shear dt {dt} tmax {tmax}: {int(rec['fire_iterations'].sum())} it, {w:.1f} s",
                   flush=True)
 

@@ -22,15 +22,15 @@ os.environ.setdefault("JAX_ENABLE_X64", "1")
 os.environ.setdefault("XLA_FLAGS", "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1")
 os.environ.setdefault("JAX_PLATFORMS", "cpu")
 
-import argparse  # noqa: E402
-import time  # noqa: E402
+import argparse
+import time
 
-import numpy as np  # noqa: E402
+import numpy as np
 
-from _common import cached_packing, diameters_of, machine_summary, make_cfg, read_data, table_md, workdir  # noqa: E402
+from _common import cached_packing, machine_summary, make_cfg, read_data, table_md, workdir
 from jampy.simulate import lammps_env
-from jampy.simulate import runner as simulation  # noqa: E402
-from jampy.simulate.table import TableSpec, pair_commands, write_table  # noqa: E402
+from jampy.simulate import runner as simulation
+from jampy.simulate.table import pair_commands, write_table
 
 
 def _spec(**kw):
@@ -116,8 +116,8 @@ def jax_side(x0, box_l, species, n_it, reps):
         return -grad(R, nb)
 
     def init(R, nb):
-        return dict(R=R, V=jnp.zeros_like(R), F=force(R, nb), dt=jnp.array(dt0), dtv=jnp.array(dt0),
-                    alpha=jnp.array(0.25), since_neg=jnp.array(0), it=jnp.array(0), nb=nb)
+        return {"R": R, "V": jnp.zeros_like(R), "F": force(R, nb), "dt": jnp.array(dt0), "dtv": jnp.array(dt0),
+                    "alpha": jnp.array(0.25), "since_neg": jnp.array(0), "it": jnp.array(0), "nb": nb}
 
     def step(s):
         # one LAMMPS min_fire iteration (eulerimplicit, halfstepback, initialdelay, delaystep 20)
@@ -140,7 +140,7 @@ def jax_side(x0, box_l, species, n_it, reps):
         V = jnp.where(pos, (1 - alpha) * V + scale2 * F, V)
         R = R + dtv * V
         nb = s["nb"].update(R)
-        return dict(R=R, V=V, F=force(R, nb), dt=dt_new, dtv=dtv, alpha=alpha, since_neg=since_neg, it=it, nb=nb)
+        return {"R": R, "V": V, "F": force(R, nb), "dt": dt_new, "dtv": dtv, "alpha": alpha, "since_neg": since_neg, "it": it, "nb": nb}
 
     @jax.jit
     def fixed(R, nb):
@@ -210,7 +210,7 @@ def main():
     import jax
     print(f"# bench_jax: {machine_summary()}, jax {jax.__version__}, XLA_FLAGS={os.environ['XLA_FLAGS']}")
     data, _ = cached_packing(N, 1, dt=0.05, dphi=1e-3)
-    cfg = make_cfg({"system": {"n_particles": N}})
+    make_cfg({"system": {"n_particles": N}})
     x, t, box = read_data(data)
     assert box.xy == 0 and abs(box.lx - box.ly) < 1e-12
     x_pert = x + np.random.default_rng(0).normal(0, 1e-3, x.shape)

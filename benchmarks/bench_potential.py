@@ -27,7 +27,7 @@ from jampy.physics import hessian
 from jampy.simulate import lammps_env
 from jampy.physics import potential
 from jampy.geometry.neighbors import contacts
-from jampy.simulate.table import TableSpec, pair_commands, write_table
+from jampy.simulate.table import pair_commands, write_table
 
 
 def _spec(**kw):
@@ -109,7 +109,7 @@ def tiny_overlap_errors(lmp, wd, tag, npts=400):
         if f.exists():
             f.unlink()
         lmp.command(f"pair_write 1 1 {npts} r {1 - hi!r} {1 - lo!r} {f} PW")
-        rows = [l.split() for l in f.read_text().splitlines()]
+        rows = [ln.split() for ln in f.read_text().splitlines()]
         a = np.array([[float(x) for x in r[1:4]] for r in rows if len(r) == 4 and r[0].isdigit()])
         r, fr = a[:, 0], a[:, 2]
         fa = potential.force(r, 1.0)
@@ -175,7 +175,7 @@ def main():
         tiny[label] = tiny_overlap_errors(lmp, wd, "_".join(map(str, label)))
     # timing: round robin over the variants (fair under a fluctuating load), CPU time of this process
     for rep in range(reps + 1):
-        for label, r in results.items():
+        for _label, r in results.items():
             c, w, nits = time_fire(r[0], x_pert, n_it)
             if rep > 0:  # first round = warm-up
                 r[2].append(c)
@@ -192,13 +192,13 @@ def main():
     hdr = ["N_table", "spacing", "style", "pair |dF| max", "pair dF rms", "pair max rel", "particle |dF_i| max",
            "particle rms/dof", "|dE|/N", "CPU us/FIRE it", "wall us/it", "cost / default", "cost / lepton"]
     print(f"\n## Hertzian force error on the jammed N = {N} packing and FIRE cost ({n_it} it, median of {reps})")
-    print(table_md(hdr, rows, {h: ".2e" for h in hdr[3:9]} | {"CPU us/FIRE it": ".1f", "wall us/it": ".1f", "cost / default": ".3f",
+    print(table_md(hdr, rows, dict.fromkeys(hdr[3:9], ".2e") | {"CPU us/FIRE it": ".1f", "wall us/it": ".1f", "cost / default": ".3f",
                                                             "cost / lepton": ".3f"}))
     print("(default = 100000 rsq spline; FIRE tolerances: rms force per dof 1e-7 (compression), 1e-8 (shear))")
     print("\n## Max relative force error |F_table - F| / F of the AA (s = 1) table per decade of overlap 1 - r/s "
           "(pair_write, 400 points per decade)")
     hdr = ["N_table", "spacing", "style"] + [f"[{lo:.0e},{hi:.0e})" for lo, hi in DECADES]
-    print(table_md(hdr, [[*k, *v] for k, v in tiny.items()], {h: ".1e" for h in hdr[3:]}))
+    print(table_md(hdr, [[*k, *v] for k, v in tiny.items()], dict.fromkeys(hdr[3:], ".1e")))
 
 
 if __name__ == "__main__":

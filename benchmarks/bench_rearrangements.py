@@ -34,13 +34,13 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import SCRATCH, deep_update, diameters_of, make_cfg, packing_stats, phi_at_p23  # noqa: E402
+from _common import SCRATCH, deep_update, diameters_of, make_cfg, packing_stats, phi_at_p23
 
-from jampy.io import dump as jdump  # noqa: E402
+from jampy.io import dump as jdump
 from jampy.simulate import runner as simulation
-from jampy.io import shear_nc as trajectory  # noqa: E402
-from jampy.pipeline.frame import lowest_omega2  # noqa: E402
-from jampy.physics.d2min import d2min  # noqa: E402
+from jampy.io import shear_nc as trajectory
+from jampy.pipeline.frame import lowest_omega2
+from jampy.physics.d2min import d2min
 
 OUT = SCRATCH / "rearr"
 EVENT = 1.1e-5  # PE drop of a non-negligible rearrangement (method.md 4)

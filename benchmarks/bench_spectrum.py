@@ -26,10 +26,10 @@ import numpy as np
 
 sys.path.insert(0, os.path.abspath(os.path.join(os.path.dirname(__file__), "..")))
 
-from jampy.geometry.box import Box  # noqa: E402
-from jampy.physics import modes  # noqa: E402
-from jampy.physics.minimise import lbfgs  # noqa: E402
-from jampy.pipeline.frame import analyse_frame, lowest_omega2  # noqa: E402
+from jampy.geometry.box import Box
+from jampy.physics import modes
+from jampy.physics.minimise import lbfgs
+from jampy.pipeline.frame import analyse_frame, lowest_omega2
 
 N_FRAMES, N_WINDOW = 1001, 201
 
