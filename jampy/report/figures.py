@@ -9,7 +9,7 @@ both read: plain text with slots ``{{ name | default("text") }}``, which
 report.md fills with the run's values and Snakemake's Jinja2 rendering leaves
 at their default text (CONTRIBUTING.md, "Adding a figure").
 
-:func:`make_all` writes, under ``out_dir``, ``NAME.png`` and ``NAME.pdf`` for
+:func:`make_all` writes, under ``out_dir``, ``NAME.png`` and ``NAME.pdf`` (its ``formats``) for
 every figure of :data:`REGISTRY` (always all of them; :data:`FIGURES` are the
 paper's, the every-event figure comes after them), and one tidy CSV per
 plotted panel, ``NAME_<panel>.csv`` (``<panel>`` = the panel letter printed in
@@ -186,7 +186,7 @@ def _placeholder(out_dir, name, msg):
 
 
 def make_all(summary, cfg, shear_paths, out_dir, strict: bool = False, formats=style.FORMATS) -> list[str]:
-    """Draw every figure of :data:`REGISTRY` into ``out_dir`` (PNG, PDF, per-panel CSVs).
+    """Draw every figure of :data:`REGISTRY` into ``out_dir`` (PNG and PDF by default, per-panel CSVs).
 
     Parameters
     ----------
