@@ -259,7 +259,6 @@ def _snapshot_sources(shear_files, systems) -> dict:
 
 def cmd_report(args):
     from jampy.pipeline import ensemble
-
     from jampy.report.figs import style
 
     try:

@@ -101,8 +101,6 @@ from jampy.report.figs.select import best_worst, fig2_T, t_report
 
 NO_EVENT = style.NO_EVENT
 ERRORS_FILE = "figure_errors.txt"
-#: every image format a figure could have been saved in (a stale one is removed)
-SAVED_FORMATS = style.WRITABLE_FORMATS
 #: the caption files, NAME.rst: report.md and ``snakemake --report`` read the same text
 CAPTIONS = Path(__file__).parent / "captions"
 #: a slot of a caption file, ``{{ name | default("text") }}`` (Jinja2 syntax, which Snakemake renders)
@@ -218,7 +216,7 @@ def make_all(summary, cfg, shear_paths, out_dir, strict: bool = False, formats=s
             for old in out_dir.glob(f"{name}_*.csv"):  # panels of an earlier layout must not linger
                 old.unlink()
             for old in out_dir.glob(f"{name}.*"):  # nor formats this report does not write
-                if old.suffix[1:] in SAVED_FORMATS and old.suffix[1:] not in style_formats:
+                if old.suffix[1:] in style.WRITABLE_FORMATS and old.suffix[1:] not in style_formats:
                     old.unlink()
             try:
                 fig.build(summary, cfg, shear_paths, out_dir, cache)

@@ -224,7 +224,7 @@ def _figure(fig, summary, cfg, out_dir):
     if fig.section == "paper":
         csvs = sorted(p.name for p in out_dir.glob(f"{fig.name}_*.csv"))
         other = [f"[{p.name}]({p.name})" for p in sorted(out_dir.glob(f"{fig.name}.*"))
-                 if p.suffix not in (".png", ".csv")]
+                 if p.suffix != ".png" and p.suffix[1:] in style.WRITABLE_FORMATS]
         L += ["; ".join([*other, "data: " + (", ".join(f"[{c}]({c})" for c in csvs) or "none")]), ""]
     return L
 
