@@ -41,6 +41,7 @@ def test_a_kink_between_kept_points_is_measured_in_sem():
     rows = {(r["metric"], r["stride"]): r for r in stride.stride_errors(systems, strides=(2, 5), dgamma_step=1e-5)}
     sem = np.std(offsets, ddof=1) / 2  # the same at every dgamma
     assert rows[("vibrality", 2)]["max_interp_sem"] == pytest.approx(0.1 / sem, rel=1e-9)
+    assert rows[("vibrality", 2)]["max_interp_abs"] == pytest.approx(0.1, rel=1e-9)
     # the window mean moves by the spike's share: stride 2 keeps 0, 2, 4, 6, 8, 10 (not 3)
     assert rows[("vibrality", 2)]["max_window_mean_sem"] == pytest.approx((0.1 / 11) / sem, rel=1e-9)
 
@@ -49,3 +50,23 @@ def test_needs_two_systems():
     dg = np.arange(5) * 1e-5
     with pytest.raises(ValueError, match="at least 2"):
         stride.stride_errors([_system(1, np.zeros((2, 5, 5)), dg)])
+
+
+def test_median_sem_is_robust_where_two_systems_agree():
+    """With two systems the local SEM is |a - b| / 2: where they cross it vanishes and the local column
+    explodes; the median-SEM column divides by the curve's typical SEM instead."""
+    dg = np.arange(11) * 1e-5
+    spread = np.full(11, 0.02)
+    spread[3] = 1e-6  # the two systems nearly agree at the spike's dgamma
+    base = np.full(11, 0.5)
+    base[3] = 0.6
+    systems = [_system(s + 1, (base + sign * spread)[None, None, :] * np.ones((2, 5, 1)), dg)
+               for s, sign in enumerate((-1.0, 1.0))]
+    rows = {(r["metric"], r["stride"]): r for r in stride.stride_errors(systems, strides=(2,), dgamma_step=1e-5)}
+    r = rows[("c_T10", 2)]
+    local = np.std([-1e-6, 1e-6], ddof=1) / np.sqrt(2)  # the SEM at the spike
+    median = np.std([-0.02, 0.02], ddof=1) / np.sqrt(2)  # the SEM at the other 10 points
+    assert r["max_interp_abs"] == pytest.approx(0.1, rel=1e-9)
+    assert r["max_interp_sem"] == pytest.approx(0.1 / local, rel=1e-6)
+    assert r["max_interp_median_sem"] == pytest.approx(0.1 / median, rel=1e-9)
+    assert r["max_interp_median_sem"] < 1e-3 * r["max_interp_sem"]
