@@ -769,3 +769,22 @@ def test_tiny_pngs_at_journal_widths_and_markdown_without_tex(tiny_run):
     for md in (TINY / "report" / "report.md", TINY / "league" / "league.md"):
         found = TEX.findall(md.read_text())
         assert not found, (md.name, found[:5])
+
+
+def test_caption_counts_the_systems_of_the_drawn_curves_only():
+    """Figures 3 and 4 count the systems behind the curves they draw: the held-out T_opt rank has none at
+    dgamma = 0 (no other half to take T_opt from), which is not drawn there and must not make 'n = 0..2'."""
+    from jampy.report.figs import fig3, fig4
+
+    systems = [synthetic_system(1, 20, 50, True, np.random.default_rng(0))]
+    n_at = {"c_T50": (2, 2), "c_T10": (2, 2), "vibrality": (1, 2), "c_Topt": (2, 2), "c_Topt_heldout": (0, 2)}
+    rows = [{"definition": d, "rearranger": 1, "metric": m, "dgamma": g, "mean": 0.9, "sem": 0.01, "n_systems": n[i]}
+            for d in DEFINITIONS for m, n in n_at.items() for i, g in enumerate((0.0, 1e-5))]
+    summary = {"systems": systems, "ranks": rows, "t_opt": []}
+    assert fig3.figure("fig3", 1)[1](summary, CFG)["systems"] == " Systems per point: n = 1..2."
+    assert fig4.figure("fig4", 1)[1](summary, CFG)["systems"] == " Systems per point: n = 1..2."
+    n_at["vibrality"] = (2, 2)
+    rows = [dict(r, n_systems=n_at[r["metric"]][0 if r["dgamma"] == 0 else 1]) for r in rows]
+    summary["ranks"] = rows
+    assert fig3.figure("fig3", 1)[1](summary, CFG)["systems"] == " Systems per point: n = 2."
+    assert fig4.figure("fig4", 1)[1](summary, CFG)["systems"] == " Systems per point: n = 2."

@@ -30,6 +30,12 @@ def _empty_csvs(summary, cfg):
     return [(f"{lt}_{slug}", RANKS_COLUMNS) for lt, slug, _, _ in panel_slugs(t2)]
 
 
+def _metrics(summary, cfg):
+    """The rank metrics the figure draws: c_i(T) at its two horizons, and vibrality."""
+    return [f"c_T{T}" for _, _, T, _ in panel_slugs(select.fig2_T(select.t_report(summary, cfg))) if T is not None] \
+        + ["vibrality"]
+
+
 def _draw(axs, summary, cfg, out_dir, name, rearranger):
     t_rep = select.t_report(summary, cfg)
     for ax, (lt, slug, T, dname) in zip(axs.flat, panel_slugs(select.fig2_T(t_rep))):
@@ -48,6 +54,6 @@ def figure(name, rearranger):
 
     def caption_values(summary, cfg):
         return {"horizons": select.horizons_text(summary, cfg),
-                "systems": ranks.systems_text(summary, cfg, rearranger)}
+                "systems": ranks.systems_text(summary, cfg, rearranger, _metrics(summary, cfg))}
 
     return ranks.rank_figure(name, rearranger, _draw, _empty_csvs, "figure 3"), caption_values

@@ -18,6 +18,8 @@ from jampy.pipeline.ensemble import RANKS_COLUMNS, TOPT_COLUMNS
 from jampy.report.figs import ranks, select, style
 from jampy.vocabulary import DEFINITIONS, TIE_RULES
 
+#: the rank metrics of panels (a, b)
+RANK_METRICS = ["c_Topt", "vibrality"]
 #: a share of per-system T_opt at 1 or at T_max from which a dgamma is flagged
 LIMIT_SHARE = 0.5
 LIMIT_COLUMNS = ["definition", "rearranger", "dgamma", "mean", "n_systems", "n_values", "n_at_1", "n_at_T_max",
@@ -142,7 +144,7 @@ def _draw(axs, summary, cfg, out_dir, name, rearranger):
     rank, topt = panel_slugs()
     for ax, (lt, dname) in zip(axs[0], rank):
         style.letter(ax, lt)
-        data = ranks.curves(summary, dname, rearranger, ["c_Topt", "vibrality"], t_rep)
+        data = ranks.curves(summary, dname, rearranger, RANK_METRICS, t_rep)
         rows = ranks.panel_rank(ax, data, style.DEF_LABEL[dname])
         style.panel_csv(out_dir, name, f"{lt}_{dname}", rows, RANKS_COLUMNS)
     for ax, (lt, slug, dname) in zip(axs[1], topt):
@@ -157,6 +159,6 @@ def figure(name, rearranger):
 
     def caption_values(summary, cfg):
         a = settings(cfg).analysis
-        return {"T_max": a.T_max, "t_opt_ties": a.t_opt_ties, "systems": ranks.systems_text(summary, cfg, rearranger)}
+        return {"T_max": a.T_max, "t_opt_ties": a.t_opt_ties, "systems": ranks.systems_text(summary, cfg, rearranger, RANK_METRICS)}
 
     return ranks.rank_figure(name, rearranger, _draw, _empty_csvs, "figure 4"), caption_values

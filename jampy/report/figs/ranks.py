@@ -97,14 +97,15 @@ def is_finite_rows(rows):
     return bool(rows) and bool(np.isfinite([float(r["mean"]) for r in rows]).any())
 
 
-def systems_text(summary, cfg, rearranger):
-    """The caption's sentence on the systems behind rearranger r's curves (" Systems per point: n = 3."), or why
-    its figure is a text panel (the analysis has fewer rearrangers); "" without curves."""
+def systems_text(summary, cfg, rearranger, metrics):
+    """The caption's sentence on the systems behind rearranger r's curves of ``metrics`` (the rank metrics
+    the figure draws: " Systems per point: n = 3."), or why its figure is a text panel (the analysis has
+    fewer rearrangers); "" without curves."""
     n_r = settings(cfg).analysis.n_rearrangers
     if rearranger > n_r:
         return (f" The analysis has {n_r} rearrangers per definition (analysis.n_rearrangers), so this figure is a "
                 "text panel saying so.")
-    n = n_systems_text(summary, rearranger)
+    n = n_systems_text(summary, rearranger, metrics)
     return f" Systems per point: {n}." if n else ""
 
 
