@@ -34,19 +34,23 @@ if CFG["records"]["enabled"]:
 else:
     RECORDED = []
 TO_COMPUTE = [s for s in SEEDS if s not in RECORDED]
-# records.enabled: a jammed packing kept in records.dir (seed<K>.packing.tar.gz) stands in for the compression
-# of a seed whose jammed.data is not here (rule unpack); the others' packings are written after their jam
+# the league table: in a records run with records.league, from the records, their league files
+# (records.dir/seed<K>.league.nc) and every system's shear.nc; a records run ignores analysis.league.enabled
 if CFG["records"]["enabled"]:
-    PACKED = [s for s in TO_COMPUTE if jrecord.packing_path(CFG, s).exists()]
+    LEAGUE = CFG["records"]["league"]
+    if CFG["analysis"]["league"]["enabled"] and not LEAGUE:
+        print("jampy: records.enabled: the league table is built only with records.league: true", file=sys.stderr)
+else:
+    LEAGUE = CFG["analysis"]["league"]["enabled"]
+# records.enabled: a jammed packing kept in records.dir (seed<K>.packing.tar.gz) stands in for the compression
+# of a seed whose jammed.data is not here (rule unpack); the others' packings are written after their jam.
+# With the league, a recorded seed needs its shear.nc again: it too is unpacked and sheared.
+if CFG["records"]["enabled"]:
+    PACKED = [s for s in (SEEDS if LEAGUE else TO_COMPUTE) if jrecord.packing_path(CFG, s).exists()]
     UNPACK = [s for s in PACKED if not os.path.exists(f"{RES}/seed{s}/jammed.data")]
     TO_PACK = [s for s in TO_COMPUTE if s not in PACKED]
 else:
     UNPACK, TO_PACK = [], []
-# the league table needs every system's shear.nc, which a record does not keep: a records run leaves it out
-LEAGUE = CFG["analysis"]["league"]["enabled"] and not CFG["records"]["enabled"]
-if CFG["analysis"]["league"]["enabled"] and CFG["records"]["enabled"]:
-    print("jampy: records.enabled: the league table is not built (it needs every system's shear.nc); "
-          "run it in a run without records", file=sys.stderr)
 
 report: "rules/captions/workflow.rst"
 
@@ -73,7 +77,7 @@ rule all:
         expand(PACKING_FILE, seed=TO_PACK),
         f"{RES}/report/report.md",
         [f"{RES}/league/league.md"] if LEAGUE else [],
-        expand(f"{RES}/seed{{seed}}/league.nc", seed=TO_COMPUTE) if LEAGUE else [],
+        LEAGUE_FILES if LEAGUE else [],
 
 
 onsuccess:

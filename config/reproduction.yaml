@@ -22,7 +22,8 @@ analysis:
   window_stride: 1
   every_event: false
   league:
-    enabled: false   # the league needs every shear.nc; records keep the event frame only
+    enabled: false   # part of the records' analysis hash, kept as it was; a records run builds the league with records.league
 records:
   enabled: true
   dir: reproduction
+  league: true       # each analysed system's league.nc kept as reproduction/seed<K>.league.nc; the league table from them

@@ -580,7 +580,7 @@ def _add_analysis_commands(sub):
     q.add_argument("--chunk", type=int, required=True, help="chunk index 0 .. n_chunks - 1")
     q = _command(sub, "report", cmd_report, "ensemble statistics, figures and report from analysis.nc files",
                  cfg=True, log=True)
-    q.add_argument("--analysis", nargs="+", required=True, help="analysis.nc of every system")
+    q.add_argument("--analysis", nargs="+", required=True, help="analysis.nc (or analysed record, records.dir/seed<K>.nc) of every system")
     q.add_argument("--shear", nargs="*", help="shear.nc files (for snapshot figures)")
     q.add_argument("--out-dir", required=True, help="directory of report.md, the figures and the tables")
     q.add_argument("--formats", nargs="+", default=None, metavar="EXT",
@@ -622,7 +622,7 @@ def _add_league_commands(sub):
     q.add_argument("--analysis", required=True, help="its analysis.nc")
     q = _command(sub, "league", cmd_league, "league table of rearrangement predictors over the ensemble (trains "
                  "the softness) -> league.csv, league_curves.csv, league.png, league.md", cfg=True, log=True)
-    q.add_argument("--analysis", nargs="+", required=True, help="analysis.nc of every system")
+    q.add_argument("--analysis", nargs="+", required=True, help="analysis.nc (or analysed record, records.dir/seed<K>.nc) of every system")
     q.add_argument("--league", nargs="+", required=True, help="league.nc of every system")
     q.add_argument("--shear", nargs="+", required=True, help="shear.nc of every system (softness evaluation)")
     q.add_argument("--out-dir", required=True, help="directory of the league outputs")

@@ -30,7 +30,7 @@ ENSEMBLE_KEYS = tuple(f"system.{k}" for k in ENSEMBLE_SYSTEM_KEYS)
 JOB_SECTIONS = ("run_name", *SIMULATION_SECTIONS, "analysis")
 #: keys that never change a computed result, left out of the jobs' params: the ensemble
 #: keys (which systems exist) and the MPI rank count (passed to LAMMPS as the rule's threads)
-NON_RESULT_KEYS = (*ENSEMBLE_KEYS, "lammps.mpi_ranks", "records.enabled", "records.dir")
+NON_RESULT_KEYS = (*ENSEMBLE_KEYS, "lammps.mpi_ranks", "records.enabled", "records.dir", "records.league")
 
 
 class ConfigError(ValueError):

@@ -58,9 +58,14 @@ if CFG["records"]["enabled"]:
     # the record files of the ensemble: the report's input (they keep the snapshot frames too)
     SYSTEM_FILES = [f"{REC_DIR}/seed{s}.nc" for s in SEEDS]
     SHEAR_FILES = []
+    # records.league: every system's league file is kept beside its record
+    LEAGUE_FILES = [f"{REC_DIR}/seed{s}.league.nc" for s in SEEDS]
+    LEAGUE_TO_RECORD = [s for s in SEEDS if not os.path.exists(f"{REC_DIR}/seed{s}.league.nc")]
 else:
     SYSTEM_FILES = expand(f"{RES}/seed{{seed}}/analysis.nc", seed=SEEDS)
     SHEAR_FILES = expand(f"{RES}/seed{{seed}}/shear.nc", seed=SEEDS)
+    LEAGUE_FILES = expand(f"{RES}/seed{{seed}}/league.nc", seed=SEEDS)
+    LEAGUE_TO_RECORD = []
 
 
 if CFG["records"]["enabled"] and TO_COMPUTE:
@@ -118,6 +123,28 @@ if CFG["records"]["enabled"] and TO_COMPUTE:
         shell:
             "jampy record --config-json {params.cfg} --nc {input.nc} --compress-record {input.compress_record} "
             "--benchmark {params.benchmarks} --out {output} --force --log {log}"
+
+
+if LEAGUE and LEAGUE_TO_RECORD:
+
+    rule record_league:
+        """A system's league file kept beside its record (records.dir/seed<K>.league.nc, meant to be committed):
+        the league table is then built from the records (records.league)."""
+        input:
+            f"{RES}/seed{{seed}}/league.nc",
+        output:
+            f"{REC_DIR}/seed{{seed}}.league.nc",
+        wildcard_constraints:
+            # only seeds without a kept league file: an existing one is an input, never remade
+            seed="|".join(str(s) for s in LEAGUE_TO_RECORD),
+        log:
+            log_path("record_league", "seed"),
+        benchmark:
+            benchmark_path("record_league", "seed")
+        priority: 40
+        threads: 1
+        shell:
+            "cp {input} {output} > {log} 2>&1"
 
 
 rule report:
@@ -179,8 +206,9 @@ rule league:
     """League table of rearrangement predictors over the ensemble (softness trained here)."""
     input:
         run_config=rules.run_config.output,
-        analysis=expand(f"{RES}/seed{{seed}}/analysis.nc", seed=SEEDS),
-        league=expand(f"{RES}/seed{{seed}}/league.nc", seed=SEEDS),
+        # a records run (records.league): the records and their league files; shear.nc for the softness
+        analysis=SYSTEM_FILES,
+        league=LEAGUE_FILES,
         shear=expand(f"{RES}/seed{{seed}}/shear.nc", seed=SEEDS),
     output:
         table=report(f"{RES}/league/league.csv", caption="captions/league_table.rst", category="League table"),

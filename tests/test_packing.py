@@ -104,3 +104,42 @@ def test_workflow_shears_a_kept_packing_without_compressing(tiny_run, tmp_path):
     # seed 2's packing, written by the workflow, holds its compression
     _, data = packing.read(rec_dir / "seed2.packing.tar.gz")
     assert data["seed2/jammed.data"] == (TINY / "seed2/jammed.data").read_bytes()
+
+
+def _planned_jobs(dry_stdout):
+    return [line.split()[1].rstrip(":") for line in dry_stdout.splitlines() if line.startswith("rule ")]
+
+
+def test_league_in_a_records_run_reshears_a_recorded_seed(tiny_run, tmp_path):
+    """records.league: the league table of a records run. Seed 1 has an analysed record and a packing and
+    nothing in results/: without records.league nothing of it is planned; with it, its packing is unpacked
+    and sheared again (the softness reads shear.nc), its league file is made and kept beside the record,
+    and the record itself is never remade. analysis.league.enabled alone builds no league in a records run."""
+    from _tiny import ROOT, TINY, snakemake
+
+    from jampy.pipeline import record as rec
+
+    rec_dir = tmp_path / "records"
+    cfg = _cfg(tiny_run, rec_dir)
+    _pack(cfg, 1, rec_dir / "seed1.packing.tar.gz")
+    rec.make_record(cfg, TINY / "seed1/shear.nc", rec_dir / "seed1.nc", analysis_path=TINY / "seed1/analysis.nc",
+                    compress_tsv=TINY / "seed1/compress.tsv")
+    n = len(jconfig.seeds(cfg))
+    plans = {}
+    for league_on in (False, True):
+        over = tmp_path / f"records_{league_on}.yaml"
+        over.write_text(yaml.safe_dump({"records": {"enabled": True, "dir": str(rec_dir), "league": league_on},
+                                        "analysis": {"league": {"enabled": True}}}))
+        dry = subprocess.run(snakemake("-n", "--cores", "2", "--nolock", "--configfile",
+                                       ROOT / "tests/config/tiny.yaml", over, workdir=tmp_path / "work"),
+                             cwd=ROOT, capture_output=True, text=True)
+        assert dry.returncode == 0, dry.stdout[-3000:] + dry.stderr[-3000:]
+        plans[league_on] = (_planned_jobs(dry.stdout), dry.stderr)
+    jobs, err = plans[False]
+    assert "records.league: true" in err  # analysis.league.enabled is ignored, and the log says so
+    assert not {"league", "league_system", "record_league", "unpack"} & set(jobs)
+    assert jobs.count("shear") == n - 1 and jobs.count("record") == n - 1
+    jobs, _ = plans[True]
+    assert jobs.count("unpack") == 1 and jobs.count("shear") == n and jobs.count("league_system") == n
+    assert jobs.count("record_league") == n and jobs.count("league") == 1
+    assert jobs.count("record") == n - 1  # seed 1's analysed record is an input, never remade

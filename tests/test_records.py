@@ -171,3 +171,21 @@ def test_record_files_prefer_the_analysed_record(tiny_records, tmp_path):
     s = rec.summarise_records(rec.record_files(tmp_path))
     assert s["stats"]["n_systems"] == 2 and s["stats"]["n_analysed"] == 1
     assert "| 1 | analysis |" in rec.format_records(s)
+
+
+def test_league_table_from_records_equals_the_one_from_analysis(tiny_records, tmp_path):
+    """The league reads no per-snapshot particle array of analysis.nc (a record keeps the event snapshot's
+    only): from the records and the same league and shear files it writes the same tables, byte for byte."""
+    from _tiny import TINY
+
+    from jampy.pipeline import league
+
+    cfg, paths, _ = tiny_records
+    seeds = (1, 2, 3)
+    lg = [TINY / f"seed{s}/league.nc" for s in seeds]
+    sh = [TINY / f"seed{s}/shear.nc" for s in seeds]
+    res = league.league_table([paths[s]["analysis"] for s in seeds], lg, sh, cfg, tmp_path / "rec")
+    league.league_table([TINY / f"seed{s}/analysis.nc" for s in seeds], lg, sh, cfg, tmp_path / "nc")
+    assert "softness scored on" in res["softness"]  # the path that read the per-snapshot particle mask
+    for name in ("league.csv", "league_curves.csv", "league_by_T.csv"):
+        assert (tmp_path / "rec" / name).read_bytes() == (tmp_path / "nc" / name).read_bytes(), name

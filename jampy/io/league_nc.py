@@ -21,6 +21,8 @@ VARIABLES = {
     "dgamma": ("f8", ("dgamma",), "1", "gamma_r - gamma_p"),
     "snapshot_frame": ("i8", ("dgamma",), "1", "frame of the window snapshot"),
     "scores": ("f8", ("predictor", "metric", "dgamma"), "1", "jampy.pipeline.scores metrics"),
+    "scored": ("i1", ("dgamma", "atom"), "1",
+               "1 for the particles scored at the snapshot (the non-rattlers, those with a vibrality)"),
     "mu": ("f8", ("mu",), "d", "radii of the structure functions"),
     "features_event": ("f4", ("atom", "feature"), "1",
                        "radial structure functions G_X(i; mu) at the event frame t, species-major"),
@@ -92,6 +94,8 @@ def read(path) -> dict:
 def _read(path) -> dict:
     with netCDF4.Dataset(path) as nc:
         out = {k: getattr(nc, k) for k in nc.ncattrs()}
+        if out.get("status") == "ok" and "scored" not in nc.variables:
+            raise KeyError("no variable 'scored' (written by jampy before the league could be built from records)")
         for k in nc.variables:
             if k in LABELS:
                 continue

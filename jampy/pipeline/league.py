@@ -114,12 +114,15 @@ def evaluate_system(shear_path, analysis_path, cfg: dict, out_path, log=None, la
     positive = ev["league_positive"].astype(bool)
     bad = (ev["n_unstable"] > 0) if a["exclude_unstable"] else np.zeros(len(frames_needed), bool)
     sc = np.full((len(LOCAL), len(METRICS), len(frames_needed)), np.nan)
+    # the particles scored at each snapshot, kept so that the ensemble stage needs no per-snapshot
+    # particle array of analysis.nc (a record keeps the event snapshot's only)
+    scored = np.isfinite(ev["vibrality"]) & ~bad[:, None]
     t0 = time.perf_counter()
     for s, k in enumerate(frames_needed):
         if bad[s]:
             continue
         pos, box = frames[k]
-        valid = np.isfinite(ev["vibrality"][s])
+        valid = scored[s]
         vals = _raw_values(ev, s, pos, diam, box)
         for p, name in enumerate(LOCAL):
             v = pr.by_name(name).orientation * np.asarray(vals[name], dtype=float)
@@ -135,7 +138,7 @@ def evaluate_system(shear_path, analysis_path, cfg: dict, out_path, log=None, la
     feats = radial_structure_functions(pos_t, diam, box_t, mu, lg["softness_width"])
     out.update(cost_s=time.perf_counter() - t_start)
     league_nc.write(out_path, out, {
-        "scores": sc, "snapshot_frame": ev["snapshot_frame"], "snapshot_dgamma": ev["snapshot_dgamma"],
+        "scores": sc, "scored": scored.astype(np.int8), "snapshot_frame": ev["snapshot_frame"], "snapshot_dgamma": ev["snapshot_dgamma"],
         "features_event": feats, "mu": mu, "species": species_of(diam), "positive": positive.astype(np.int8),
         "rattler_event": ev["rattler_event"], "d2min_event": ev["d2min_event"], "n_atoms": n}, LOCAL)
     progress(f"wrote {out_path}: {len(LOCAL)} predictors x {len(frames_needed)} snapshots in "
@@ -189,7 +192,8 @@ def train_softness(leagues, C: float, n_mu: int | None = None):
 
 
 def softness_scores(clf, shear_path, system, league, lg, n_mu: int) -> np.ndarray:
-    """(metric, snapshot) scores of the softness of ``clf`` on every window snapshot of one system."""
+    """(metric, snapshot) scores of the softness of ``clf`` on every window snapshot of one system, on the
+    particles its league file scored (``system`` may be a record: no per-snapshot particle array is read)."""
     ev = system.data
     mu = league["mu"][:n_mu]
     frames_needed = [int(k) for k in ev["snapshot_frame"]]
@@ -204,7 +208,7 @@ def softness_scores(clf, shear_path, system, league, lg, n_mu: int) -> np.ndarra
             pos, box = tr.frame(k)
             G = radial_structure_functions(pos, diam, box, mu, lg["softness_width"])
             v = clf.decision_function(np.column_stack([G, sp]))
-            v = np.where(np.isfinite(ev["vibrality"][s]), v, np.nan)
+            v = np.where(league["scored"][s].astype(bool), v, np.nan)
             r = scores.score(v, ev["rearrangers"], league["positive"].astype(bool), lg["top_fraction"])
             out[:, s] = [r[m] for m in METRICS]
     finally:

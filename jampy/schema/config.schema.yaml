@@ -420,3 +420,7 @@ properties:
         minLength: 1
         default: reproduction
         description: "Folder of the records, relative to the working directory (outside results/, so that git can keep them)."
+      league:
+        type: boolean
+        default: false
+        description: "Build the league table in a records run: each analysed system's league.nc is kept as <dir>/seed<K>.league.nc (rule record_league), and the league reads the records, those files and every system's shear.nc (re-sheared from its kept packing where results/ lacks it). A records run ignores analysis.league.enabled, which is part of the records' analysis hash."
