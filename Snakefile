@@ -36,12 +36,9 @@ else:
 TO_COMPUTE = [s for s in SEEDS if s not in RECORDED]
 # the league table: in a records run with records.league, from the records, their league files
 # (records.dir/seed<K>.league.nc) and every system's shear.nc; a records run ignores analysis.league.enabled
-if CFG["records"]["enabled"]:
-    LEAGUE = CFG["records"]["league"]
-    if CFG["analysis"]["league"]["enabled"] and not LEAGUE:
-        print("jampy: records.enabled: the league table is built only with records.league: true", file=sys.stderr)
-else:
-    LEAGUE = CFG["analysis"]["league"]["enabled"]
+LEAGUE = jconfig.builds_league(CFG)
+if CFG["records"]["enabled"] and CFG["analysis"]["league"]["enabled"] and not LEAGUE:
+    print("jampy: records.enabled: the league table is built only with records.league: true", file=sys.stderr)
 # records.enabled: a jammed packing kept in records.dir (seed<K>.packing.tar.gz) stands in for the compression
 # of a seed whose jammed.data is not here (rule unpack); the others' packings are written after their jam.
 # With the league, a recorded seed needs its shear.nc again: it too is unpacked and sheared.

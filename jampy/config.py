@@ -353,6 +353,15 @@ def seeds(cfg: dict) -> list[int]:
     return list(range(s0, s0 + cfg["system"]["n_systems"]))
 
 
+def builds_league(cfg: dict) -> bool:
+    """Whether the workflow builds the league table: ``records.league`` in a records run (whose
+    ``analysis.league.enabled`` is part of the records' analysis hash and ignored), else
+    ``analysis.league.enabled``."""
+    if cfg.get("records", {}).get("enabled"):
+        return bool(cfg["records"].get("league"))
+    return bool(cfg["analysis"]["league"]["enabled"])
+
+
 def lammps_seeds(seed: int) -> tuple[int, int]:
     """Two independent LAMMPS RNG seeds (positions, types) derived from a system seed.
 

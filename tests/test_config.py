@@ -140,3 +140,20 @@ def test_settings_are_the_validated_configuration():
     assert sj.system.n_systems is None and sj.system.n_particles == cfg["system"]["n_particles"]
     schema_default = jconfig.schema()["properties"]["analysis"]["properties"]["window"]["default"]
     assert sj.analysis.window == schema_default
+
+
+@pytest.mark.parametrize("records, records_league, league_enabled, built", [
+    (False, False, True, True), (False, True, False, False),  # no records: analysis.league.enabled decides
+    (True, False, True, False), (True, True, False, True),  # records: records.league decides
+])
+def test_builds_league(cfg, records, records_league, league_enabled, built):
+    cfg = copy.deepcopy(cfg)
+    cfg.setdefault("records", {}).update(enabled=records, league=records_league)
+    cfg.setdefault("analysis", {}).setdefault("league", {})["enabled"] = league_enabled
+    full = jconfig.validate(cfg)
+    assert jconfig.builds_league(full) is built
+    # the records' switch never enters a job's parameters or a hash (records.* are not result keys)
+    off = copy.deepcopy(full)
+    off["records"]["league"] = not records_league
+    assert jconfig.job_config(off) == jconfig.job_config(full)
+    assert jconfig.analysis_hash(off) == jconfig.analysis_hash(full)

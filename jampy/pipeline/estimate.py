@@ -109,7 +109,7 @@ def estimate(cfg: dict) -> dict:
     analysis = (windows * window * _eigh_seconds(n) + (frames + frames_spec) / 2 * PER_FRAME_S_256 * n / 256
                 + OVERHEAD_S / 4)
     per = {"compression": comp, "shear": shear, "analysis": analysis}
-    if S.analysis.league.enabled:
+    if jconfig.builds_league(cfg):
         per["league"] = window * LEAGUE_SNAPSHOT_S_512 * n / 512 + OVERHEAD_S / 4
     files = disk_per_system(cfg, n, frames, steps, window)
     disk = n_sys * sum(files.values())
@@ -141,7 +141,7 @@ def disk_per_system(cfg: dict, n: int, frames: int, steps: float, window: int) -
         "initial.data, jammed.data": 2 * n * DATA_ATOM,
     }
     lg = a["league"]
-    if lg["enabled"]:
+    if jconfig.builds_league(cfg):
         n_mu = int(round((lg["softness_mu_max"] - 0.5) / lg["softness_dmu"])) + 1
         out["league.nc"] = n * (2 * n_mu * 4 + 12) + window * 7 * 6 * 8 + 10_000
     return out

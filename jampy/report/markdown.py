@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from jampy.config import config_hash, settings, simulation_hash
+from jampy.config import builds_league, config_hash, settings, simulation_hash
 from jampy.io.analysis_nc import read_attrs
 from jampy.pipeline.ensemble import mean_sem
 from jampy.report import figures as jfig
@@ -235,10 +235,10 @@ def _figures(summary, cfg, names, out_dir, section):
             for line in _figure(jfig.BY_NAME[name], summary, cfg, out_dir)]
 
 
-def _beyond(summary, cfg, names, out_dir, S):
+def _beyond(summary, cfg, names, out_dir):
     """Beyond the paper: the every-event figure, the league table, the ensemble tables."""
     L = ["## Beyond the paper", "", *_figures(summary, cfg, names, out_dir, "beyond")]
-    if S.analysis.league.enabled:
+    if builds_league(cfg):
         L += ["### League table of predictors", "",
               "Every predictor (c_i(T), vibrality, soft spots, local energy, pressure and shear stress, contact "
               "number, free area, learned softness) scored on the same events, snapshots and particles: "
@@ -276,7 +276,7 @@ def write_report(summary, cfg, figures, out_dir):
     L += _ensemble(systems, S, t_rep) + _event_rate(summary.get("stats", {}), S) + _unconverged_and_skipped(systems)
     L += _provenance(systems, cfg) + _results(summary, S) + _rank_table(summary, t_rep) + [""]
     L += ["## Figures", "", SI_NOTE, "", *_figures(summary, cfg, figures, out_dir, "paper")]
-    L += _beyond(summary, cfg, figures, out_dir, S)
+    L += _beyond(summary, cfg, figures, out_dir)
     path = out_dir / "report.md"
     path.write_text("\n".join(L))
     return path
