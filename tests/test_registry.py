@@ -90,20 +90,26 @@ def test_window_chunk_round_trip(packing_n32, tmp_path):
         window_chunk.read(path, expect="other")
 
 
-def test_league_nc_round_trip(tmp_path):
+def test_league_nc_round_trip(tmp_path, monkeypatch):
     rng = np.random.default_rng(0)
     n, ns, n_mu = 6, 3, 4
     data = {"scores": rng.random((len(league.LOCAL), len(METRICS), ns)), "snapshot_frame": np.arange(ns),
             "snapshot_dgamma": np.linspace(0, 1e-3, ns), "features_event": rng.random((n, 2 * n_mu)).astype("f4"),
             "mu": np.linspace(0.5, 2.0, n_mu), "species": np.r_[np.zeros(3), np.ones(3)].astype("i1"),
             "positive": np.eye(1, n, 2, dtype="i1")[0], "rattler_event": np.zeros(n, "i1"),
-            "d2min_event": rng.random(n), "n_atoms": n}
+            "d2min_event": rng.random(n), "scored": (rng.random((ns, n)) > 0.2).astype("i1"), "n_atoms": n}
     league_nc.write(tmp_path / "l.nc", {"status": "ok", "reason": "", "seed": 4}, data, league.LOCAL)
     back = league_nc.read(tmp_path / "l.nc")
     assert back["predictors"] == " ".join(league.LOCAL) and int(back["seed"]) == 4
     np.testing.assert_array_equal(back["dgamma"], data["snapshot_dgamma"])
-    for k in ("scores", "features_event", "mu", "species", "positive", "d2min_event"):
+    for k in ("scores", "features_event", "mu", "species", "positive", "d2min_event", "scored"):
         np.testing.assert_array_equal(back[k], data[k], err_msg=k)
+    # a file of an earlier jampy without the scored particles is refused with the remedy (not a KeyError later)
+    monkeypatch.delitem(league_nc.VARIABLES, "scored")
+    league_nc.write(tmp_path / "old.nc", {"status": "ok", "reason": "", "seed": 4}, data, league.LOCAL)
+    monkeypatch.undo()
+    with pytest.raises(ValueError, match="scored.*rerun the rule league_system"):
+        league_nc.read(tmp_path / "old.nc")
     league_nc.write(tmp_path / "s.nc", {"status": "skipped", "reason": "no event", "seed": 5}, None)
     assert league_nc.read(tmp_path / "s.nc")["status"] == "skipped"
     (tmp_path / "bad.nc").write_bytes(b"not netcdf")
