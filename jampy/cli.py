@@ -278,7 +278,7 @@ def cmd_report(args):
 
         figs = figures.make_all(summary, cfg, _snapshot_sources(args.shear, summary["systems"]), out, formats=formats)
         lg.info(f"{len(figs)} figures ({summary['stats']['events_analysed']} events in the every-event figure)")
-        report.write_report(summary, cfg, figs, out)
+        report.write_report(summary, cfg, figs, out, league_md=args.league_md)
         lg.info(f"wrote {out / 'report.md'}")
 
 
@@ -585,6 +585,8 @@ def _add_analysis_commands(sub):
     q.add_argument("--out-dir", required=True, help="directory of report.md, the figures and the tables")
     q.add_argument("--formats", nargs="+", default=None, metavar="EXT",
                    help="file formats of every figure, png required (default: png pdf)")
+    q.add_argument("--league-md", default=None, metavar="FILE",
+                   help="the league table's league.md (rule league) to link from report.md")
     q = _command(sub, "record", cmd_record, "compact per-system record to commit (records.dir/seed<K>.nc): the "
                  "analysis without per-snapshot particle arrays, or the simulation stage alone", cfg=True, nc=True,
                  out="record written (netCDF4)", log=True, force=True)

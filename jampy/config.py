@@ -357,9 +357,8 @@ def builds_league(cfg: dict) -> bool:
     """Whether the workflow builds the league table: ``records.league`` in a records run (whose
     ``analysis.league.enabled`` is part of the records' analysis hash and ignored), else
     ``analysis.league.enabled``."""
-    if cfg.get("records", {}).get("enabled"):
-        return bool(cfg["records"].get("league"))
-    return bool(cfg["analysis"]["league"]["enabled"])
+    S = settings(cfg)  # a job's configuration may leave a section out: the schema default then
+    return bool(S.records.league if S.records.enabled else S.analysis.league.enabled)
 
 
 def lammps_seeds(seed: int) -> tuple[int, int]:

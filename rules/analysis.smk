@@ -169,6 +169,8 @@ rule report:
     params:
         cfg=cfg_json(),
         out_dir=lambda wildcards, output: os.path.dirname(output.report),
+        # the league table (rule league), linked from report.md when the workflow builds it
+        league=f"--league-md {RES}/league/league.md" if LEAGUE else "",
     log:
         log_path("report"),
     benchmark:
@@ -178,7 +180,7 @@ rule report:
         CONDA_ENV
     shell:
         "jampy report --config-json {params.cfg} --analysis {input.analysis} --shear {input.shear} "
-        "--out-dir {params.out_dir} --log {log}"
+        "--out-dir {params.out_dir} {params.league} --log {log}"
 
 
 rule league_system:

@@ -157,3 +157,9 @@ def test_builds_league(cfg, records, records_league, league_enabled, built):
     off["records"]["league"] = not records_league
     assert jconfig.job_config(off) == jconfig.job_config(full)
     assert jconfig.analysis_hash(off) == jconfig.analysis_hash(full)
+
+
+def test_builds_league_of_a_partial_configuration():
+    """A job's or a test's configuration may leave sections out: the schema defaults answer."""
+    assert jconfig.builds_league({}) is True  # analysis.league.enabled defaults to true, records to off
+    assert jconfig.builds_league({"records": {"enabled": True}}) is False  # records.league defaults to false

@@ -13,6 +13,7 @@ from __future__ import annotations
 import contextlib
 import csv
 import json
+import os
 import re
 import subprocess
 import sys
@@ -487,6 +488,16 @@ def test_synthetic_report(synthetic):
     from jampy.config import config_hash
 
     assert config_hash(CFG) in text
+    assert "League table of predictors" not in text  # no league.md given: no section pointing nowhere
+
+
+def test_report_links_the_league_table_it_is_given(synthetic, tmp_path):
+    out, names, summary = synthetic
+    other = tmp_path / "elsewhere"
+    other.mkdir()
+    text = report.write_report(summary, CFG, names, other, league_md=out.parent / "lg" / "league.md").read_text()
+    rel = Path(os.path.relpath(out.parent / "lg" / "league.md", other)).as_posix()
+    assert "### League table of predictors" in text and f"[{rel}]({rel})" in text
 
 
 def test_one_system_one_snapshot_row_and_missing_rearrangers(tmp_path):
@@ -570,6 +581,11 @@ def test_tiny_report(tiny_run):
         assert f"| {r['seed']} |" in text and r["reason"] in text
     for name in names:
         assert f"({name}.png)" in text
+    # the workflow builds the league here, and report.md links it where it lies
+    from jampy import config as jconfig
+
+    assert jconfig.builds_league(cfg) and "[../league/league.md](../league/league.md)" in text
+    assert (out / "../league/league.md").exists()
 
 
 # ---------------------------------------------------------------------------

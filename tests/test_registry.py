@@ -108,7 +108,7 @@ def test_league_nc_round_trip(tmp_path, monkeypatch):
     monkeypatch.delitem(league_nc.VARIABLES, "scored")
     league_nc.write(tmp_path / "old.nc", {"status": "ok", "reason": "", "seed": 4}, data, league.LOCAL)
     monkeypatch.undo()
-    with pytest.raises(ValueError, match="scored.*rerun the rule league_system"):
+    with pytest.raises(ValueError, match=r"scored.*rerun the rule league_system"):
         league_nc.read(tmp_path / "old.nc")
     league_nc.write(tmp_path / "s.nc", {"status": "skipped", "reason": "no event", "seed": 5}, None)
     assert league_nc.read(tmp_path / "s.nc")["status"] == "skipped"

@@ -12,12 +12,13 @@ this run) and links to the CSVs behind its panels.
 from __future__ import annotations
 
 import importlib.metadata as md
+import os
 import platform
 from pathlib import Path
 
 import numpy as np
 
-from jampy.config import builds_league, config_hash, settings, simulation_hash
+from jampy.config import config_hash, settings, simulation_hash
 from jampy.io.analysis_nc import read_attrs
 from jampy.pipeline.ensemble import mean_sem
 from jampy.report import figures as jfig
@@ -235,20 +236,22 @@ def _figures(summary, cfg, names, out_dir, section):
             for line in _figure(jfig.BY_NAME[name], summary, cfg, out_dir)]
 
 
-def _beyond(summary, cfg, names, out_dir):
-    """Beyond the paper: the every-event figure, the league table, the ensemble tables."""
+def _beyond(summary, cfg, names, out_dir, league_md):
+    """Beyond the paper: the every-event figure, the league table (linked when ``league_md`` is given),
+    the ensemble tables."""
     L = ["## Beyond the paper", "", *_figures(summary, cfg, names, out_dir, "beyond")]
-    if builds_league(cfg):
+    if league_md is not None:
+        rel = Path(os.path.relpath(Path(league_md).resolve(), Path(out_dir).resolve())).as_posix()
         L += ["### League table of predictors", "",
               "Every predictor (c_i(T), vibrality, soft spots, local energy, pressure and shear stress, contact "
-              "number, free area, learned softness) scored on the same events, snapshots and particles: "
-              "[../league/league.md](../league/league.md) (rule `league`).", ""]
+              f"number, free area, learned softness) scored on the same events, snapshots and particles: "
+              f"[{rel}]({rel}) (rule `league`).", ""]
     return L + ["Tables: [ranks.csv](ranks.csv) (rank curves, all rearrangers and metrics), [t_opt.csv](t_opt.csv), "
                 "[systems.csv](systems.csv) (one row per system, with status and reason), "
                 "[ranks_all_events.csv](ranks_all_events.csv).", ""]
 
 
-def write_report(summary, cfg, figures, out_dir):
+def write_report(summary, cfg, figures, out_dir, league_md=None):
     """Write ``out_dir/report.md``.
 
     Parameters
@@ -261,6 +264,8 @@ def write_report(summary, cfg, figures, out_dir):
         The figures drawn (:func:`jampy.report.figures.make_all`), each shown in its section.
     out_dir : path
         The report folder (figures and CSVs next to report.md).
+    league_md : path, optional
+        The league table's league.md (rule ``league``) to link; no league section without it.
 
     Returns
     -------
@@ -276,7 +281,7 @@ def write_report(summary, cfg, figures, out_dir):
     L += _ensemble(systems, S, t_rep) + _event_rate(summary.get("stats", {}), S) + _unconverged_and_skipped(systems)
     L += _provenance(systems, cfg) + _results(summary, S) + _rank_table(summary, t_rep) + [""]
     L += ["## Figures", "", SI_NOTE, "", *_figures(summary, cfg, figures, out_dir, "paper")]
-    L += _beyond(summary, cfg, figures, out_dir)
+    L += _beyond(summary, cfg, figures, out_dir, league_md)
     path = out_dir / "report.md"
     path.write_text("\n".join(L))
     return path
