@@ -26,10 +26,15 @@ def _summ(a) -> list:
     return [int(a.size), int(len(f)), float(f.sum()), float((f * f).sum()), float(f[0]), float(f[-1])]
 
 
-def fingerprint(run_dir) -> dict:
+def fingerprint(run_dir, files=None) -> dict:
+    """Summaries of every numeric netCDF variable and key attribute of the run's ``seed*/*.nc`` and of
+    every report CSV column; ``files`` (names such as ``("shear.nc", "analysis.nc")``): those netCDF
+    files of every system only, and no report."""
     run_dir = Path(run_dir)
     out = {}
     for nc_path in sorted(run_dir.glob("seed*/*.nc")):
+        if files is not None and nc_path.name not in files:
+            continue
         with netCDF4.Dataset(nc_path) as nc:
             for name, v in nc.variables.items():
                 if getattr(v.dtype, "kind", "") in tuple("fiu"):
@@ -38,7 +43,7 @@ def fingerprint(run_dir) -> dict:
                 if att in nc.ncattrs():
                     val = getattr(nc, att)
                     out[f"{nc_path.parent.name}/{nc_path.name}@{att}"] = val if isinstance(val, str) else float(val)
-    for csv_path in sorted((run_dir / "report").glob("*.csv")):
+    for csv_path in sorted((run_dir / "report").glob("*.csv")) if files is None else ():
         with csv_path.open() as fh:
             rows = list(csv.DictReader(fh))
         if not rows:

@@ -464,10 +464,10 @@ def test_killed_workflow_reruns_to_identical_outputs(tiny_run, tmp_path):
     for seed in seeds:
         for name in ("initial.data", "jammed.data", "compress.tsv", "shear.dump", "shear.tsv"):
             assert filecmp.cmp(TINY / f"seed{seed}" / name, new / f"seed{seed}" / name, shallow=False), (seed, name)
-    ref = {k: v for k, v in fingerprint(TINY).items() if k.split(":")[0].split("@")[0].endswith(("/shear.nc",
-                                                                                                "/analysis.nc"))}
+    kept = ("shear.nc", "analysis.nc")
+    ref = fingerprint(TINY, files=kept)
     assert len(ref) > 20 * len(seeds), "the fingerprint must cover every shear.nc and analysis.nc"
-    assert not compare(ref, fingerprint(new), rtol=0, atol=0)
+    assert not compare(ref, fingerprint(new, files=kept), rtol=0, atol=0)
 
 
 def test_progress_lines_carry_rate_and_eta():
