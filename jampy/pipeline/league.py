@@ -138,7 +138,8 @@ def evaluate_system(shear_path, analysis_path, cfg: dict, out_path, log=None, la
     feats = radial_structure_functions(pos_t, diam, box_t, mu, lg["softness_width"])
     out.update(cost_s=time.perf_counter() - t_start)
     league_nc.write(out_path, out, {
-        "scores": sc, "scored": scored.astype(np.int8), "snapshot_frame": ev["snapshot_frame"], "snapshot_dgamma": ev["snapshot_dgamma"],
+        "scores": sc, "scored": scored.astype(np.int8), "snapshot_frame": ev["snapshot_frame"],
+        "snapshot_dgamma": ev["snapshot_dgamma"],
         "features_event": feats, "mu": mu, "species": species_of(diam), "positive": positive.astype(np.int8),
         "rattler_event": ev["rattler_event"], "d2min_event": ev["d2min_event"], "n_atoms": n}, LOCAL)
     progress(f"wrote {out_path}: {len(LOCAL)} predictors x {len(frames_needed)} snapshots in "

@@ -244,7 +244,7 @@ def _beyond(summary, cfg, names, out_dir, league_md):
         rel = Path(os.path.relpath(Path(league_md).resolve(), Path(out_dir).resolve())).as_posix()
         L += ["### League table of predictors", "",
               "Every predictor (c_i(T), vibrality, soft spots, local energy, pressure and shear stress, contact "
-              f"number, free area, learned softness) scored on the same events, snapshots and particles: "
+              "number, free area, learned softness) scored on the same events, snapshots and particles: "
               f"[{rel}]({rel}) (rule `league`).", ""]
     return L + ["Tables: [ranks.csv](ranks.csv) (rank curves, all rearrangers and metrics), [t_opt.csv](t_opt.csv), "
                 "[systems.csv](systems.csv) (one row per system, with status and reason), "
