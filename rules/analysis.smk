@@ -59,8 +59,8 @@ if CFG["records"]["enabled"]:
     SYSTEM_FILES = [f"{REC_DIR}/seed{s}.nc" for s in SEEDS]
     SHEAR_FILES = []
     # records.league: every system's league file is kept beside its record
-    LEAGUE_FILES = [f"{REC_DIR}/seed{s}.league.nc" for s in SEEDS]
-    LEAGUE_TO_RECORD = [s for s in SEEDS if not os.path.exists(f"{REC_DIR}/seed{s}.league.nc")]
+    LEAGUE_FILES = [str(jrecord.record_path(CFG, s, "league")) for s in SEEDS]
+    LEAGUE_TO_RECORD = [s for s, f in zip(SEEDS, LEAGUE_FILES) if not os.path.exists(f)]
 else:
     SYSTEM_FILES = expand(f"{RES}/seed{{seed}}/analysis.nc", seed=SEEDS)
     SHEAR_FILES = expand(f"{RES}/seed{{seed}}/shear.nc", seed=SEEDS)

@@ -27,11 +27,15 @@ from jampy.pipeline.system import plan_events
 SHEAR_MODULUS_STEPS = 10
 
 
+#: record stage -> file suffix of ``<records.dir>/seed<K><suffix>``
+RECORD_SUFFIX = {"analysis": ".nc", "simulation": ".simulation.nc", "league": ".league.nc"}
+
+
 def record_path(cfg: dict, seed: int, stage: str = "analysis") -> Path:
-    """Where the record of ``seed`` lives: ``<records.dir>/seed<K>.nc`` (analysed) or
-    ``seed<K>.simulation.nc`` (the simulation stage, kept until the system is analysed)."""
-    return Path(cfg["records"]["dir"]) / (f"seed{int(seed)}.nc" if stage == "analysis" else
-                                          f"seed{int(seed)}.simulation.nc")
+    """Where the record of ``seed`` lives: ``<records.dir>/seed<K>.nc`` (analysed),
+    ``seed<K>.simulation.nc`` (the simulation stage, kept until the system is analysed) or
+    ``seed<K>.league.nc`` (its league file, ``records.league``)."""
+    return Path(cfg["records"]["dir"]) / f"seed{int(seed)}{RECORD_SUFFIX[stage]}"
 
 
 def packing_path(cfg: dict, seed: int) -> Path:

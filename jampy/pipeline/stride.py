@@ -73,14 +73,15 @@ def stride_errors(systems, strides=(2, 5, 10, 20), dgamma_step: float | None = N
                         fin = np.isfinite(dev)
                         if not fin.any():
                             continue
-                        worst_abs = max(worst_abs, float(dev[fin].max()))
+                        top = float(dev[fin].max())
+                        worst_abs = max(worst_abs, top)
                         with np.errstate(invalid="ignore", divide="ignore"):  # SEM 0: a constant curve
                             z = dev / e[d, r, drop]
                         z = z[np.isfinite(z)]
                         worst = max(worst, float(z.max()) if len(z) else 0.0)
                         sem = e[d, r][np.isfinite(e[d, r]) & (e[d, r] > 0)]
                         if len(sem):
-                            worst_med = max(worst_med, float(dev[fin].max() / np.median(sem)))
+                            worst_med = max(worst_med, top / float(np.median(sem)))
             wk, _, _ = mean_sem(np.nanmean(st[..., keep], axis=-1), axis=0)
             with np.errstate(invalid="ignore", divide="ignore"):
                 zw = np.abs(wk - w1) / we1
