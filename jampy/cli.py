@@ -319,7 +319,16 @@ def cmd_records(args):
     paths = record_files(args.dir)
     if not paths:
         raise jconfig.ConfigError(f"{args.dir}: no records (seed<K>.nc) there")
-    print(format_records(summarise_records(paths)))
+    if args.against is None:
+        print(format_records(summarise_records(paths)))
+        return
+    from jampy.pipeline.compare import FRAME_TOLERANCE, compare_records, format_comparison
+
+    other = record_files(args.against)
+    if not other:
+        raise jconfig.ConfigError(f"--against {args.against}: no records (seed<K>.nc) there")
+    tol = FRAME_TOLERANCE if args.frame_tolerance is None else args.frame_tolerance
+    print(format_comparison(compare_records(paths, other, frame_tolerance=tol), args.dir, args.against))
 
 
 def cmd_stride_study(args):
@@ -611,6 +620,10 @@ def _add_records_commands(sub):
     q = _command(sub, "records", cmd_records, "event and packing statistics of a folder of records "
                  "(REPRODUCTION.md)")
     q.add_argument("dir", nargs="?", default="reproduction", help="folder of seed<K>.nc records (default reproduction)")
+    q.add_argument("--against", metavar="DIR", help="a second folder of records: compare the two seed by seed "
+                   "(paired differences B - A, the same events, FIRE iteration ratios)")
+    q.add_argument("--frame-tolerance", type=int, help="with --against: two events are the same if their frames "
+                   "differ by at most this many AQS steps (default jampy.pipeline.compare.FRAME_TOLERANCE, 2)")
     q = _command(sub, "stride-study", cmd_stride_study, "what analysis.window_stride k costs: stride-1 analyses "
                  "subsampled, deviations in units of the SEM over systems (REPRODUCTION.md)")
     q.add_argument("path", help="a run folder (seed*/analysis.nc) or a records folder, analysed at stride 1")

@@ -1,0 +1,181 @@
+"""Two folders of records compared seed by seed: what a change of setting does to the same systems.
+
+``jampy records A --against B`` pairs the records (either stage) of two runs by seed, for
+example the campaign's extrapolated compression start against the paper's affine start on the
+same random starts (REPRODUCTION.md, "Extrapolated against affine compression start"). For
+each packing quantity it gives the paired difference B - A (mean, SEM over seeds, the two-sided
+paired t-test's p) and that mean in units of A's standard deviation over systems (how large
+the change is against the ensemble's own spread); for the events, how many of A's
+non-negligible events B has within ``frame_tolerance`` AQS frames (a one-to-one matching) and
+whether the selected event is the same; for the cost, the median over seeds of the FIRE
+iteration ratios, which unlike CPU seconds do not depend on the machine's load.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import scipy.stats
+
+from jampy import config as jconfig
+from jampy.io import record as rec_io
+from jampy.pipeline import record as rec
+from jampy.pipeline.system import plan_events
+
+#: two events of the same system are the same event if their frames differ by at most this many
+#: AQS steps: BENCHMARKS.md ("Extrapolated starts") finds the same event one or two frames apart
+#: under a changed FIRE start, and distinct events of one N = 2500 system are >= 10 frames apart
+FRAME_TOLERANCE = 2
+
+#: paired packing quantities (record attribute -> label)
+QUANTITIES = {"phi": "phi", "contact_number": "z (non-rattlers)", "rattler_fraction": "rattler fraction",
+              "shear_modulus": "G (eps/d^2)", "shear_stress_0": "sigma_xy(0) (eps/d^2)",
+              "pressure_0": "p(0) (eps/d^2)", "n_events_qualifying": "non-negligible events",
+              "first_event_strain": "first event strain", "event_drop": "selected PE drop (eps)"}
+
+#: cost ratios B / A per seed (record attribute -> label)
+COSTS = {"compression_fire_iterations": "compression FIRE iterations",
+         "shear_fire_iterations": "shear FIRE iterations", "cpu_s_jam": "compression CPU s",
+         "cpu_s_shear": "shear CPU s"}
+
+
+def match_events(a, b, tolerance: int = FRAME_TOLERANCE) -> list[tuple[int, int]]:
+    """The largest one-to-one matching of two sorted lists of event frames within ``tolerance``.
+
+    Greedy from the left on sorted frames, which is optimal for matching points on a line
+    within a fixed distance (an exchange argument: the leftmost unmatched event of ``a`` loses
+    nothing by taking the leftmost partner it can reach).
+
+    Returns
+    -------
+    list of (frame in a, frame in b)
+    """
+    a, b = sorted(int(x) for x in a), sorted(int(x) for x in b)
+    out, j = [], 0
+    for x in a:
+        while j < len(b) and b[j] < x - tolerance:
+            j += 1
+        if j < len(b) and b[j] <= x + tolerance:
+            out.append((x, b[j]))
+            j += 1
+    return out
+
+
+def config_differences(cfg_a: dict, cfg_b: dict) -> dict[str, tuple]:
+    """``{dotted key: (value in a, value in b)}`` of every job-configuration key that differs."""
+    def flat(d, prefix=""):
+        out = {}
+        for k, v in d.items():
+            if isinstance(v, dict):
+                out.update(flat(v, f"{prefix}{k}."))
+            else:
+                out[f"{prefix}{k}"] = v
+        return out
+
+    fa, fb = flat(cfg_a), flat(cfg_b)
+    return {k: (fa.get(k), fb.get(k)) for k in sorted(fa.keys() | fb.keys()) if fa.get(k) != fb.get(k)}
+
+
+def _row(path) -> dict:
+    """:func:`jampy.pipeline.record.read_summary` plus the record's configuration and its non-negligible
+    events, planned again from its own shear series with its own analysis settings (either stage)."""
+    r = rec.read_summary(path)
+    d = rec_io.read(path)
+    r["config"] = json.loads(d["attrs"]["config"])
+    sh = d["shear"]
+    plan = plan_events(sh["strain"], sh["shear_stress"], sh["potential_energy"], sh["converged"].astype(bool),
+                       jconfig.settings(r["config"]).analysis)
+    r["event_frames"] = [int(x) for x in plan["qual_events"]]
+    r["event_drop"] = -r["event_dpe"]
+    return r
+
+
+def compare_records(paths_a, paths_b, *, frame_tolerance: int = FRAME_TOLERANCE) -> dict:
+    """Pair two runs' records by seed and compare them (module docstring).
+
+    Each side must be one run (:func:`jampy.pipeline.record.check_same_run`), and the two of the
+    same N. Seeds in only one of them are listed, not compared.
+
+    Returns
+    -------
+    dict
+        ``pairs`` (per seed: both rows, the matched events), ``paired`` (per quantity: mean and SEM
+        of B - A, n, paired-t p, mean / SD of A), ``costs`` (per cost: median and range of B / A),
+        ``events`` (totals), ``config_differences``, ``only_a`` / ``only_b`` (seeds).
+    """
+    rows_a = {int(r["seed"]): r for r in map(_row, paths_a)}
+    rows_b = {int(r["seed"]): r for r in map(_row, paths_b)}
+    for rows in (rows_a, rows_b):
+        rec.check_same_run(list(rows.values()))
+    common = sorted(rows_a.keys() & rows_b.keys())
+    if not common:
+        raise rec_io.RecordError(f"no seed in both: {sorted(rows_a)} against {sorted(rows_b)}")
+    ra, rb = rows_a[common[0]], rows_b[common[0]]
+    if int(ra["n_atoms"]) != int(rb["n_atoms"]):
+        raise rec_io.RecordError(f"{ra['path']} has N = {ra['n_atoms']}, {rb['path']} N = {rb['n_atoms']}: "
+                                 "records of different system sizes are not paired")
+    pairs = []
+    for s in common:
+        a, b = rows_a[s], rows_b[s]
+        matched = match_events(a["event_frames"], b["event_frames"], frame_tolerance)
+        same_selected = (int(a["event_frame"]) >= 0 and int(b["event_frame"]) >= 0
+                         and abs(int(a["event_frame"]) - int(b["event_frame"])) <= frame_tolerance)
+        pairs.append({"seed": s, "a": a, "b": b, "matched": matched, "same_selected": same_selected})
+    paired = {}
+    all_a = list(rows_a.values())
+    for q in QUANTITIES:
+        d = np.array([float(p["b"][q]) - float(p["a"][q]) for p in pairs])
+        d = d[np.isfinite(d)]
+        sd_a = np.std([float(r[q]) for r in all_a if np.isfinite(float(r[q]))], ddof=1) if len(all_a) > 1 else math.nan
+        n = len(d)
+        mean = float(d.mean()) if n else math.nan
+        sem = float(d.std(ddof=1) / math.sqrt(n)) if n > 1 else math.nan
+        p = (float(scipy.stats.ttest_rel(d, np.zeros(n)).pvalue) if n > 1 and np.any(d != 0)
+             else (1.0 if n > 1 else math.nan))
+        paired[q] = {"mean": mean, "sem": sem, "n": n, "p": p,
+                     "in_sd_a": mean / sd_a if sd_a and np.isfinite(sd_a) else math.nan}
+    costs = {}
+    for c in COSTS:
+        ratio = np.array([float(p["b"][c]) / float(p["a"][c]) for p in pairs
+                          if float(p["a"][c]) > 0 and np.isfinite(float(p["b"][c]))])
+        costs[c] = ((float(np.median(ratio)), float(ratio.min()), float(ratio.max()), len(ratio)) if len(ratio)
+                    else (math.nan, math.nan, math.nan, 0))
+    events = {"a": sum(len(p["a"]["event_frames"]) for p in pairs),
+              "b": sum(len(p["b"]["event_frames"]) for p in pairs),
+              "matched": sum(len(p["matched"]) for p in pairs),
+              "same_selected": sum(p["same_selected"] for p in pairs), "n": len(pairs)}
+    return {"pairs": pairs, "paired": paired, "costs": costs, "events": events, "frame_tolerance": frame_tolerance,
+            "config_differences": config_differences(ra["config"], rb["config"]),
+            "only_a": sorted(rows_a.keys() - rows_b.keys()), "only_b": sorted(rows_b.keys() - rows_a.keys())}
+
+
+def format_comparison(cmp: dict, label_a: str = "A", label_b: str = "B") -> str:
+    """The Markdown of :func:`compare_records`."""
+    diff = ", ".join(f"{k}: {a!r} -> {b!r}" for k, (a, b) in cmp["config_differences"].items()) or "none"
+    ev = cmp["events"]
+    out = [f"A = {label_a} against B = {label_b}, {ev['n']} seeds paired "
+           f"({', '.join(str(p['seed']) for p in cmp['pairs'])}); configuration differences: {diff}.", ""]
+    if cmp["only_a"] or cmp["only_b"]:
+        out += [f"Not paired: seeds {cmp['only_a']} only in {label_a}, {cmp['only_b']} only in {label_b}.", ""]
+    out += ["| quantity | mean B - A | SEM | n | paired-t p | mean / SD of A over systems |",
+            "| --- | --- | --- | --- | --- | --- |"]
+    for q, label in QUANTITIES.items():
+        s = cmp["paired"][q]
+        out.append(f"| {label} | {s['mean']:.3g} | {s['sem']:.2g} | {s['n']} | {s['p']:.2g} | {s['in_sd_a']:.2f} |")
+    out += ["", f"Non-negligible events: {ev['a']} in {label_a}, {ev['b']} in {label_b}, {ev['matched']} the same "
+                f"within {cmp['frame_tolerance']} frames; the selected event the same in {ev['same_selected']} of "
+                f"{ev['n']} systems.", "", "| cost | median B / A | range | n |", "| --- | --- | --- | --- |"]
+    for c, label in COSTS.items():
+        m, lo, hi, n = cmp["costs"][c]
+        out.append(f"| {label} | {m:.3g} | {lo:.3g}-{hi:.3g} | {n} |")
+    out += ["", "| seed | event frames A | event frames B | selected A, B | phi A, B | z A, B | G A, B | "
+                "sigma_xy(0) A, B |", "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for p in cmp["pairs"]:
+        a, b = p["a"], p["b"]
+        out.append(f"| {p['seed']} | {' '.join(map(str, a['event_frames']))} | {' '.join(map(str, b['event_frames']))} "
+                   f"| {a['event_frame']}, {b['event_frame']} | {a['phi']:.5f}, {b['phi']:.5f} | "
+                   f"{a['contact_number']:.4f}, {b['contact_number']:.4f} | {a['shear_modulus']:.4g}, "
+                   f"{b['shear_modulus']:.4g} | {a['shear_stress_0']:.3g}, {b['shear_stress_0']:.3g} |")
+    return "\n".join(out)
