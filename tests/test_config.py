@@ -40,6 +40,20 @@ def test_paper_config_has_paper_parameters():
     assert p["compression"]["f_tol"] == 1e-7 and p["shear"]["f_tol"] == 1e-8
 
 
+def test_affine_comparison_config_is_the_campaign_but_the_compression_start():
+    """config/reproduction_affine.yaml (REPRODUCTION.md, item 3 of issue 22) differs from the campaign
+    in compression.extrapolate alone, whether or not it is merged over config/reproduction.yaml."""
+    camp = jconfig.load(ROOT / "config.yaml", ROOT / "config/reproduction.yaml")
+    alone = jconfig.load(ROOT / "config.yaml", ROOT / "config/reproduction_affine.yaml")
+    merged = jconfig.load(ROOT / "config.yaml", ROOT / "config/reproduction.yaml", ROOT / "config/reproduction_affine.yaml")
+    assert jconfig.job_config(alone) == jconfig.job_config(merged)
+    diffs = jconfig.leaf_diffs(jconfig.job_config(camp), jconfig.job_config(alone), jconfig.JOB_SECTIONS)
+    assert diffs == ["run_name: 'reproduction' -> 'reproduction_affine'", "compression.extrapolate: True -> None"]
+    assert camp["compression"]["extrapolate"] and not alone["compression"]["extrapolate"]
+    assert set(jconfig.seeds(alone)) <= set(jconfig.seeds(camp))
+    assert alone["records"]["enabled"] and alone["records"]["dir"] != camp["records"]["dir"]
+
+
 def test_defaults_filled(cfg):
     del cfg["fire"]["vdfmax"]
     out = jconfig.validate(cfg)
