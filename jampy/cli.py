@@ -319,6 +319,15 @@ def cmd_records(args):
     paths = record_files(args.dir)
     if not paths:
         raise jconfig.ConfigError(f"{args.dir}: no records (seed<K>.nc) there")
+    if args.figure is not None:
+        from jampy.pipeline.record import recorded_curves
+        from jampy.report.figs import figS1
+
+        curves, thr = recorded_curves(paths)
+        out = Path(args.figure)
+        out.mkdir(parents=True, exist_ok=True)
+        figS1.draw(curves, thr, out, name="records_stress_strain", labels=("event selected", "skipped"))
+        print(f"jampy records: {out}/records_stress_strain.png: {len(curves)} systems of {args.dir}")
     if args.against is None:
         print(format_records(summarise_records(paths)))
         return
@@ -620,6 +629,8 @@ def _add_records_commands(sub):
     q = _command(sub, "records", cmd_records, "event and packing statistics of a folder of records "
                  "(REPRODUCTION.md)")
     q.add_argument("dir", nargs="?", default="reproduction", help="folder of seed<K>.nc records (default reproduction)")
+    q.add_argument("--figure", metavar="OUT_DIR", help="also draw figure S1 of every record (stress-strain curves "
+                   "with their events, the sigma_xy(0) histogram) to OUT_DIR/records_stress_strain.{png,pdf} and CSVs")
     q.add_argument("--against", metavar="DIR", help="a second folder of records: compare the two seed by seed "
                    "(paired differences B - A, the same events, FIRE iteration ratios)")
     q.add_argument("--frame-tolerance", type=int, help="with --against: two events are the same if their frames "

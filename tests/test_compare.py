@@ -7,7 +7,6 @@ paired t statistic written out from its definition and scipy's Student t distrib
 
 from __future__ import annotations
 
-import json
 import math
 
 import numpy as np
@@ -19,34 +18,7 @@ from jampy import cli
 from jampy.io import record as rec_io
 from jampy.pipeline import compare
 
-#: frames of a synthetic shear (gamma = 0 .. 0.01 in steps of 1e-5, as the paper's)
-N_FRAMES = 1001
-#: PE drop of every synthetic event (eps): far above the default event_threshold (1.1e-5)
-DROP = 1e-3
-
-
-def _shear(events):
-    """A stress-strain series with PE drops of DROP after each frame t in ``events``, sigma_xy > 0."""
-    strain = np.linspace(0.0, 0.01, N_FRAMES)
-    pe = 0.5 * strain**2 * 1e3
-    for t in events:
-        pe[t + 1:] -= DROP
-    return {"strain": strain, "shear_stress": 1e-4 + 0.05 * strain, "potential_energy": pe,
-            "pressure": np.full(N_FRAMES, 0.02), "fire_iterations": np.full(N_FRAMES, 100),
-            "converged": np.ones(N_FRAMES, dtype="i1")}
-
-
-def _record(path, seed, *, events, phi, n_atoms=64, extrapolate=True, iterations=1000, config_hash="h1"):
-    sel = max(events) if events else -1
-    attrs = {"record_stage": "simulation", "seed": seed, "n_atoms": n_atoms, "run_name": "synthetic",
-             "config": json.dumps({"compression": {"extrapolate": extrapolate}}), "config_hash": config_hash,
-             "status": "ok", "reason": "", "event_frame": sel, "n_events_qualifying": len(events),
-             "first_event_strain": 1e-5 * min(events) if events else math.nan,
-             "phi": phi, "pressure_0": 0.02, "shear_stress_0": 1e-4, "contact_number": 5.0 + phi,
-             "rattler_fraction": 0.0, "shear_modulus": 0.05, "compression_steps": 10,
-             "compression_fire_iterations": iterations, "shear_fire_iterations": 500,
-             **dict.fromkeys(rec_io.COST, 1.0), "event_dpe": -DROP if events else math.nan}
-    return rec_io.write(path, attrs=attrs, shear=_shear(events))
+from _records import write_record
 
 
 @pytest.mark.parametrize("seed", range(20))
@@ -76,10 +48,10 @@ def _folders(tmp_path):
     # seed 1: every event one frame later; seed 2: the later event lost, one new far away; seed 3: same
     ev_b = {1: [101, 401, 701], 2: [250, 900], 3: [300]}
     for s in (1, 2, 3):
-        _record(a / f"seed{s}.simulation.nc", s, events=ev_a[s], phi=phi_a[s], iterations=2000)
-        _record(b / f"seed{s}.simulation.nc", s, events=ev_b[s], phi=phi_a[s] + shift[s], extrapolate=False,
+        write_record(a / f"seed{s}.simulation.nc", s, events=ev_a[s], phi=phi_a[s], iterations=2000)
+        write_record(b / f"seed{s}.simulation.nc", s, events=ev_b[s], phi=phi_a[s] + shift[s], extrapolate=False,
                 iterations=2000 * (2 + s), config_hash="h2")
-    _record(b / "seed4.simulation.nc", 4, events=[500], phi=0.94, extrapolate=False, config_hash="h2")
+    write_record(b / "seed4.simulation.nc", 4, events=[500], phi=0.94, extrapolate=False, config_hash="h2")
     return a, b, phi_a, shift
 
 
@@ -109,9 +81,9 @@ def test_paired_differences_events_and_costs(tmp_path):
 
 
 def test_records_of_different_sizes_or_no_common_seed_are_refused(tmp_path):
-    a = _record(tmp_path / "a" / "seed1.simulation.nc", 1, events=[10], phi=0.94)
-    b = _record(tmp_path / "b" / "seed1.simulation.nc", 1, events=[10], phi=0.94, n_atoms=128)
-    c = _record(tmp_path / "c" / "seed2.simulation.nc", 2, events=[10], phi=0.94)
+    a = write_record(tmp_path / "a" / "seed1.simulation.nc", 1, events=[10], phi=0.94)
+    b = write_record(tmp_path / "b" / "seed1.simulation.nc", 1, events=[10], phi=0.94, n_atoms=128)
+    c = write_record(tmp_path / "c" / "seed2.simulation.nc", 2, events=[10], phi=0.94)
     with pytest.raises(rec_io.RecordError, match="different system sizes"):
         compare.compare_records([a], [b])
     with pytest.raises(rec_io.RecordError, match="no seed in both"):

@@ -189,3 +189,39 @@ def test_league_table_from_records_equals_the_one_from_analysis(tiny_records, tm
     assert "softness scored on" in res["softness"]  # the path that read the per-snapshot particle mask
     for name in ("league.csv", "league_curves.csv", "league_by_T.csv"):
         assert (tmp_path / "rec" / name).read_bytes() == (tmp_path / "nc" / name).read_bytes(), name
+
+
+def test_records_figure_draws_every_record(tmp_path, capsys):
+    """``jampy records DIR --figure OUT``: figure S1 of every record, its CSVs the records' own series."""
+    import csv
+
+    from jampy import cli
+
+    from _records import N_FRAMES, write_record
+
+    recs = tmp_path / "recs"
+    stress_0 = {1: 2e-4, 2: -1e-4, 3: 5e-5}
+    events = {1: [100, 400], 2: [], 3: [300]}
+    for s in (1, 2, 3):
+        write_record(recs / f"seed{s}.simulation.nc", s, events=events[s], phi=0.94, stress_0=stress_0[s])
+    cli.main(["records", str(recs), "--figure", str(tmp_path / "fig")])
+    assert "3 systems of" in capsys.readouterr().out
+    assert (tmp_path / "fig/records_stress_strain.png").stat().st_size > 0
+    with open(tmp_path / "fig/records_stress_strain_a_stress_strain.csv") as f:
+        rows = [r for r in csv.DictReader(f) if not r["seed"].startswith("#")]
+    assert len(rows) == 3 * N_FRAMES
+    for s in (1, 2, 3):
+        mine = [r for r in rows if int(r["seed"]) == s]
+        assert float(mine[0]["shear_stress"]) == pytest.approx(stress_0[s], rel=1e-12)
+        marked = {int(r["frame"]): r["event"] for r in mine if r["event"]}
+        want = dict.fromkeys(events[s], "event")
+        if events[s]:
+            want[max(events[s])] = "selected"
+        assert marked == want
+        assert {r["status"] for r in mine} == {"ok" if events[s] else "skipped"}
+    with open(tmp_path / "fig/records_stress_strain_b_histogram.csv") as f:
+        hist = [r for r in csv.DictReader(f) if not r["bin_lo"].startswith("#")]
+    assert sum(int(r["count_analysed"]) for r in hist) == 2 and sum(int(r["count_skipped"]) for r in hist) == 1
+    neg = [r for r in hist if float(r["bin_hi"]) <= 0]
+    assert sum(int(r["count_skipped"]) for r in neg) == 1
+

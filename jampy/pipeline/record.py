@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -237,6 +238,40 @@ def read_summary(path) -> dict:
     row["max_drop"] = float(-dpe.min()) if len(dpe) else math.nan
     row["strain_final"] = float(sh["strain"][-1])
     return row
+
+
+@dataclass
+class RecordedCurve:
+    """One record's stress-strain curve and event plan (figure S1 of every sheared system)."""
+
+    seed: int
+    status: str
+    event_frame: int
+    strain: np.ndarray
+    shear_stress: np.ndarray
+    dpe: np.ndarray
+
+    @property
+    def ok(self) -> bool:
+        """The event plan selected an event that the analysis takes (status ok)."""
+        return self.status == "ok"
+
+
+def recorded_curves(paths) -> tuple[list[RecordedCurve], float]:
+    """The curves of records of one run (either stage, seed order) and the run's event threshold (eps)."""
+    rows = [read_summary(p) for p in paths]
+    check_same_run(rows)
+    curves, thr = [], None
+    for p in paths:
+        r = rec_io.read(p)
+        at, sh = r["attrs"], r["shear"]
+        if thr is None:
+            thr = jconfig.settings(json.loads(at["config"])).analysis.event_threshold
+        curves.append(RecordedCurve(seed=int(at["seed"]), status=str(at.get("status", "")),
+                                    event_frame=int(at.get("event_frame", -1)), strain=np.asarray(sh["strain"], float),
+                                    shear_stress=np.asarray(sh["shear_stress"], float),
+                                    dpe=np.diff(np.asarray(sh["potential_energy"], float))))
+    return sorted(curves, key=lambda c: c.seed), thr
 
 
 def wilson_interval(k: int, n: int, z: float = 1.959964) -> tuple[float, float]:

@@ -16,6 +16,8 @@ NAME = "figS1"
 CURVE_COLUMNS = ["seed", "status", "offset", "frame", "strain", "shear_stress", "event"]
 HIST_COLUMNS = ["bin_lo", "bin_hi", "count_analysed", "count_skipped"]
 WIDTH, HEIGHT = style.DOUBLE_COLUMN_IN, 3.0
+#: legend of panel (b): systems whose ``ok`` is true, and the others
+LABELS = ("analysed", "skipped")
 
 
 def curves_data(systems, thr):
@@ -66,10 +68,10 @@ def initial_stress_data(systems):
             "count_skipped": np.histogram(v[~okm], bins)[0], "n_negative": int((v < 0).sum()), "n": len(v)}
 
 
-def panel_initial_stress(ax, d):
+def panel_initial_stress(ax, d, labels=LABELS):
     bins, c_ok, c_sk = d["bins"], d["count_analysed"], d["count_skipped"]
-    ax.stairs(c_ok + c_sk, bins, fill=True, color="0.75", label=f"skipped ({int(c_sk.sum())})")
-    ax.stairs(c_ok, bins, fill=True, color="C0", label=f"analysed ({int(c_ok.sum())})")
+    ax.stairs(c_ok + c_sk, bins, fill=True, color="0.75", label=f"{labels[1]} ({int(c_sk.sum())})")
+    ax.stairs(c_ok, bins, fill=True, color="C0", label=f"{labels[0]} ({int(c_ok.sum())})")
     ax.axvline(0, color="k", lw=0.8, ls="--")
     ax.legend()
     return [{"bin_lo": bins[k], "bin_hi": bins[k + 1], "count_analysed": int(c_ok[k]),
@@ -94,9 +96,13 @@ def caption_values(summary, cfg):
 
 @style.styled
 def build(summary, cfg, shear_paths, out_dir, cache):
-    name = NAME
-    systems = summary.get("systems", [])
-    thr = settings(cfg).analysis.event_threshold
+    draw(summary.get("systems", []), settings(cfg).analysis.event_threshold, out_dir)
+
+
+@style.styled
+def draw(systems, thr, out_dir, name=NAME, labels=LABELS):
+    """Both panels of ``systems`` (anything with seed, status, ok, strain, shear_stress, dpe, event_frame) to
+    ``out_dir/name.<format>`` and its CSVs; ``labels`` name the ok and the other systems in panel (b)."""
     fig, (ax, bx) = style.subplots(1, 2, WIDTH, HEIGHT, width_ratios=[1.6, 1])
     style.letter(ax, "a")
     style.letter(bx, "b")
@@ -115,7 +121,7 @@ def build(summary, cfg, shear_paths, out_dir, cache):
     else:
         d = initial_stress_data(systems)
         style.panel_csv(out_dir, name, "b_initial_stress", d["rows"], ["seed", "status", "initial_shear_stress"])
-        style.panel_csv(out_dir, name, "b_histogram", panel_initial_stress(bx, d), HIST_COLUMNS)
+        style.panel_csv(out_dir, name, "b_histogram", panel_initial_stress(bx, d, labels), HIST_COLUMNS)
     bx.set_xlabel(r"$\sigma_{xy}(\gamma=0)$ " + style.UNIT_STRESS)
     bx.set_ylabel("number of systems [1]")
     bx.yaxis.set_major_locator(MaxNLocator(integer=True))
