@@ -80,6 +80,8 @@ def test_simulation_record_event_plan_matches_the_analysis(tiny_records):
         assert row["record_stage"] == "simulation"
         assert row["status"] == s.status and row["event_frame"] == s.event_frame
         assert row["n_events_qualifying"] == s.n_events_qualifying
+        assert row["n_events_all"] == len(s.event_frames)  # analysis.nc: every drop > event_threshold
+        assert row["abs_shear_stress_0"] == abs(s.shear_stress[0])
         assert (math.isnan(row["first_event_strain"]) and math.isnan(s.first_event_strain)) or \
             row["first_event_strain"] == s.first_event_strain
 

@@ -236,6 +236,9 @@ def read_summary(path) -> dict:
     row["event_dpe"] = float(dpe[row["event_frame"]]) if row["event_frame"] is not None and row["event_frame"] >= 0 \
         else math.nan
     row["max_drop"] = float(-dpe.min()) if len(dpe) else math.nan
+    thr = jconfig.settings(json.loads(at["config"])).analysis.event_threshold
+    row["n_events_all"] = int((-dpe > thr).sum())  # non-negligible drops whatever the sign of sigma_xy(t)
+    row["abs_shear_stress_0"] = abs(float(row["shear_stress_0"]))
     row["strain_final"] = float(sh["strain"][-1])
     return row
 
@@ -325,7 +328,9 @@ def summarise_records(paths) -> dict:
         "non_negligible": (sig, wilson_interval(sig, n)),
         "events_per_system": _mean_sem([r["n_events_qualifying"] for r in rows]),
         "first_event_strain": _mean_sem([r["first_event_strain"] for r in rows]),
+        "events_all_per_system": _mean_sem([r["n_events_all"] for r in rows]),
         "shear_stress_0": _mean_sem([r["shear_stress_0"] for r in rows]),
+        "abs_shear_stress_0": _mean_sem([r["abs_shear_stress_0"] for r in rows]),
         "negative_start": sum(r["shear_stress_0"] < 0 for r in rows),
         "strain_sigma_nonnegative": _mean_sem([r["strain_sigma_nonnegative"] for r in rows]),
         **{k: _mean_sem([r[k] for r in rows]) for k in ("phi", "contact_number", "shear_modulus", "rattler_fraction",
@@ -350,8 +355,10 @@ def format_records(summary: dict) -> str:
            f"| with a selectable event (PE drop at sigma_xy >= 0) | {s}/{n} = {s / n:.2f}, 95 % CI [{lo:.2f}, {hi:.2f}] |",
            f"| with a non-negligible one (drop > event_threshold) | {q}/{n} = {q / n:.2f}, 95 % CI [{qlo:.2f}, {qhi:.2f}] |",
            f"| non-negligible events per system | {ms('events_per_system', '.3g')} |",
+           f"| non-negligible events per system, any sign of sigma_xy | {ms('events_all_per_system', '.3g')} |",
            f"| strain of the first non-negligible event | {ms('first_event_strain')} |",
            f"| sigma_xy(gamma = 0) (eps/d^2) | {ms('shear_stress_0')}; {st['negative_start']}/{n} negative |",
+           f"| abs(sigma_xy(gamma = 0)) (eps/d^2) | {ms('abs_shear_stress_0')} |",
            f"| strain where sigma_xy first >= 0 | {ms('strain_sigma_nonnegative')} |",
            f"| phi | {ms('phi', '.5f')} |", f"| z (non-rattlers) | {ms('contact_number')} |",
            f"| rattler fraction | {ms('rattler_fraction', '.3g')} |",
