@@ -14,6 +14,7 @@ compression:
   p_target: 0.02
   f_tol: 1.0e-7
   e_tol: 1.0e-10
+  extrapolate: false   # the paper's affine start of every step (config.yaml extrapolates)
 shear:
   dgamma: 1.0e-5
   gamma_final: 0.01

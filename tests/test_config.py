@@ -38,6 +38,9 @@ def test_paper_config_has_paper_parameters():
     assert p["fire"]["timestep"] == 0.005 and p["compression"]["dphi"] == 1e-4
     assert p["shear"]["dgamma"] == 1e-5 and p["shear"]["gamma_final"] == 0.01
     assert p["compression"]["f_tol"] == 1e-7 and p["shear"]["f_tol"] == 1e-8
+    # the paper's affine start of every step, although config.yaml (merged under it) extrapolates
+    merged = jconfig.load(ROOT / "config.yaml", ROOT / "config/paper.yaml")
+    assert not merged["compression"]["extrapolate"] and not merged["shear"]["extrapolate"]
 
 
 def test_affine_comparison_config_is_the_campaign_but_the_compression_start():
