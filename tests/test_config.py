@@ -43,6 +43,21 @@ def test_paper_config_has_paper_parameters():
     assert not merged["compression"]["extrapolate"] and not merged["shear"]["extrapolate"]
 
 
+@pytest.mark.parametrize("files, predictor", [(["config.yaml"], "1"), (["config.yaml", "config/paper.yaml"], "0"),
+                                              (["config.yaml", "tests/config/tiny.yaml"], "0")])
+def test_compression_start_reaches_lammps(files, predictor, capsys):
+    """compression.extrapolate as the shipped configurations set it is what the compression's LAMMPS
+    command gets (-var predictor): on in config.yaml, the affine start in the paper's and the tiny one."""
+    import json
+
+    from jampy import cli
+
+    cfg = jconfig.load(*(ROOT / f for f in files))
+    cli.main(["lammps-command", "compress", "--config-json", json.dumps(cfg)])
+    words = capsys.readouterr().out.split()
+    assert words[words.index("predictor") + 1] == predictor
+
+
 def test_affine_comparison_config_is_the_campaign_but_the_compression_start():
     """config/reproduction_affine.yaml (REPRODUCTION.md, item 3 of issue 22) differs from the campaign
     in compression.extrapolate alone, whether or not it is merged over config/reproduction.yaml."""

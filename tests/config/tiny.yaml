@@ -8,6 +8,8 @@ system:
   seed_start: 1
 compression:
   dphi: 2.0e-3
+  extrapolate: false  # the affine start: these packings are the fixture every tiny test knows (all three
+                      # systems have events; test_simulation.py checks the extrapolated start's minima)
 shear:
   dgamma: 2.0e-4
   gamma_final: 0.03
