@@ -109,6 +109,7 @@ def test_cost_model_reproduces_its_anchors():
 
     cfg = jconfig.validate(yaml.safe_load((ROOT / "config.yaml").read_text()), ensemble=True)
     cfg["system"]["n_particles"] = 256
+    cfg["compression"]["extrapolate"] = False  # the anchors were measured from the affine start
     e = est.estimate(cfg)
     # phi from 0.6 to 0.94 in steps of 1e-4: 3400 steps, the anchor's protocol
     assert e["compression_steps"] == pytest.approx(3400, rel=1e-9)

@@ -82,6 +82,12 @@ def test_simulation_record_event_plan_matches_the_analysis(tiny_records):
         assert row["n_events_qualifying"] == s.n_events_qualifying
         assert row["n_events_all"] == len(s.event_frames)  # analysis.nc: every drop > event_threshold
         assert row["abs_shear_stress_0"] == abs(s.shear_stress[0])
+        # the tiny run analyses every event: the frames it decomposed are the union of its events' windows
+        with netCDF4.Dataset(TINY / f"seed{seed}/analysis.nc") as nc:
+            snap = np.asarray(nc["all_event_snapshot_frame"][:]) if "all_event_snapshot_frame" in nc.variables \
+                else np.zeros(0, dtype=int)
+        assert row["frames_every_event"] == len(set(snap[snap >= 0].tolist()))
+        assert row["frames_selected_event"] <= row["frames_every_event"]
         assert (math.isnan(row["first_event_strain"]) and math.isnan(s.first_event_strain)) or \
             row["first_event_strain"] == s.first_event_strain
 

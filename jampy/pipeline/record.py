@@ -8,6 +8,7 @@ ensemble of records of either stage (REPRODUCTION.md).
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from dataclasses import dataclass
@@ -236,8 +237,14 @@ def read_summary(path) -> dict:
     row["event_dpe"] = float(dpe[row["event_frame"]]) if row["event_frame"] is not None and row["event_frame"] >= 0 \
         else math.nan
     row["max_drop"] = float(-dpe.min()) if len(dpe) else math.nan
-    thr = jconfig.settings(json.loads(at["config"])).analysis.event_threshold
-    row["n_events_all"] = int((-dpe > thr).sum())  # non-negligible drops whatever the sign of sigma_xy(t)
+    a = jconfig.settings(json.loads(at["config"])).analysis
+    row["n_events_all"] = int((-dpe > a.event_threshold).sum())  # non-negligible drops, any sign of sigma_xy(t)
+    # the frames the analysis decomposes (the union of the analysed events' windows), for the selected
+    # event alone and with analysis.every_event: what every_event would cost
+    for key, every in (("frames_selected_event", False), ("frames_every_event", True)):
+        plan = plan_events(sh["strain"], sig, sh["potential_energy"], sh["converged"].astype(bool),
+                           dataclasses.replace(a, every_event=every))
+        row[key] = len(plan["todo"])
     row["abs_shear_stress_0"] = abs(float(row["shear_stress_0"]))
     row["strain_final"] = float(sh["strain"][-1])
     return row
@@ -329,6 +336,8 @@ def summarise_records(paths) -> dict:
         "events_per_system": _mean_sem([r["n_events_qualifying"] for r in rows]),
         "first_event_strain": _mean_sem([r["first_event_strain"] for r in rows]),
         "events_all_per_system": _mean_sem([r["n_events_all"] for r in rows]),
+        "frames_selected_event": _mean_sem([r["frames_selected_event"] for r in rows]),
+        "frames_every_event": _mean_sem([r["frames_every_event"] for r in rows]),
         "shear_stress_0": _mean_sem([r["shear_stress_0"] for r in rows]),
         "abs_shear_stress_0": _mean_sem([r["abs_shear_stress_0"] for r in rows]),
         "negative_start": sum(r["shear_stress_0"] < 0 for r in rows),
@@ -357,6 +366,8 @@ def format_records(summary: dict) -> str:
            f"| non-negligible events per system | {ms('events_per_system', '.3g')} |",
            f"| non-negligible events per system, any sign of sigma_xy | {ms('events_all_per_system', '.3g')} |",
            f"| strain of the first non-negligible event | {ms('first_event_strain')} |",
+           f"| frames analysed per system: selected event; every event (analysis.every_event) | "
+           f"{ms('frames_selected_event', '.4g')}; {ms('frames_every_event', '.4g')} |",
            f"| sigma_xy(gamma = 0) (eps/d^2) | {ms('shear_stress_0')}; {st['negative_start']}/{n} negative |",
            f"| abs(sigma_xy(gamma = 0)) (eps/d^2) | {ms('abs_shear_stress_0')} |",
            f"| strain where sigma_xy first >= 0 | {ms('strain_sigma_nonnegative')} |",
