@@ -422,10 +422,16 @@ def test_killed_compression_and_shear_resume_bit_identical(tmp_path, extrapolate
         killed_with_checkpoint = 0
         for _ in range(2):
             p = subprocess.Popen(_cli(stage, cj, B, extra(B)), start_new_session=True)
-            time.sleep(rng.uniform(0.4, 0.8) * ta)
-            os.killpg(p.pid, signal.SIGKILL)
+            # kill at a random instant after a checkpoint exists: waiting for it, not for a fraction of run A's
+            # time, keeps the kill inside the job on a loaded machine, where B can run slower than A did
+            deadline = time.perf_counter() + 20 * ta + 60
+            while not any(B.glob("*.partial/restart.done")) and p.poll() is None and time.perf_counter() < deadline:
+                time.sleep(0.02)
+            time.sleep(rng.uniform(0.0, 0.4) * ta)
+            if p.poll() is None:
+                os.killpg(p.pid, signal.SIGKILL)
             p.wait()
-            killed_with_checkpoint += any(B.glob("*.partial/restart.done"))
+            killed_with_checkpoint += p.returncode == -signal.SIGKILL and any(B.glob("*.partial/restart.done"))
         assert killed_with_checkpoint, "the kills must hit a running job"
         subprocess.run(_cli(stage, cj, B, extra(B)), check=True)
         assert "resuming from the checkpoint" in (B / f"{stage}.log").read_text()
