@@ -21,8 +21,9 @@ compression:
   f_tol: 1.0e-7           # rms force per dof (paper 1e-7)
   e_tol: 1.0e-10          # energy change per particle between tests (paper 1e-10)
   extrapolate: true       # each step starts from the extrapolated path of minima, not the affine start (paper:
-                          # false, config/paper.yaml): the same packings and events at N = 256-2500, 2x less
-                          # compression CPU (BENCHMARKS.md, "Extrapolated starts"; REPRODUCTION.md)
+                          # false, config/paper.yaml): the same packing and event statistics at N = 256-1024
+                          # (8 seeds each) and the same events at N = 2500 (seed 1), 2x less compression CPU
+                          # (BENCHMARKS.md, "Extrapolated starts"; REPRODUCTION.md)
 
 shear:
   dgamma: 1.0e-5          # strain step (paper 1e-5)

@@ -74,7 +74,7 @@ properties:
         x-omit-at-default: true
         type: boolean
         default: false
-        description: "Each step starts from the affinely compressed previous minimum plus the previous step's non-affine displacement (scaled by the ratio of the steps), a linear extrapolation of the path of minima; above p_unjammed kept only where it does not raise the energy. The same FIRE and criteria from a closer start; false is the paper (the affine start, config/paper.yaml). On in config.yaml: the same packings and events as the affine start at N = 256-2500 at half the compression's FIRE iterations (BENCHMARKS.md, \"Extrapolated starts\"; REPRODUCTION.md at N = 2500). The schema's default stays false, so that a configuration that never named the key keeps its meaning and its hash."
+        description: "Each step starts from the affinely compressed previous minimum plus the previous step's non-affine displacement (scaled by the ratio of the steps), a linear extrapolation of the path of minima; above p_unjammed kept only where it does not raise the energy. The same FIRE and criteria from a closer start; false is the paper (the affine start, config/paper.yaml). On in config.yaml: the packing and event statistics of the affine start at N = 256-1024 (8 seeds each) and its events at N = 2500 (seed 1), at half the compression's FIRE iterations (BENCHMARKS.md, \"Extrapolated starts\"; REPRODUCTION.md at N = 2500). The schema's default stays false, so that a configuration that never named the key keeps its meaning and its hash."
       p_target:
         type: number
         exclusiveMinimum: 0
