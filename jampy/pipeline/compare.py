@@ -13,16 +13,13 @@ iteration ratios, which unlike CPU seconds do not depend on the machine's load.
 
 from __future__ import annotations
 
-import json
 import math
 
 import numpy as np
 import scipy.stats
 
-from jampy import config as jconfig
 from jampy.io import record as rec_io
 from jampy.pipeline import record as rec
-from jampy.pipeline.system import plan_events
 
 #: two events of the same system are the same event if their frames differ by at most this many
 #: AQS steps: BENCHMARKS.md ("Extrapolated starts") finds the same event one or two frames apart
@@ -79,15 +76,10 @@ def config_differences(cfg_a: dict, cfg_b: dict) -> dict[str, tuple]:
 
 
 def _row(path) -> dict:
-    """:func:`jampy.pipeline.record.read_summary` plus the record's configuration and its non-negligible
-    events, planned again from its own shear series with its own analysis settings (either stage)."""
+    """:func:`jampy.pipeline.record.read_summary` with its non-negligible events (planned from the record's own
+    shear series and analysis settings, either stage) as ``event_frames`` and the selected drop as positive."""
     r = rec.read_summary(path)
-    d = rec_io.read(path)
-    r["config"] = json.loads(d["attrs"]["config"])
-    sh = d["shear"]
-    plan = plan_events(sh["strain"], sh["shear_stress"], sh["potential_energy"], sh["converged"].astype(bool),
-                       jconfig.settings(r["config"]).analysis)
-    r["event_frames"] = [int(x) for x in plan["qual_events"]]
+    r["event_frames"] = r["qualifying_event_frames"]
     r["event_drop"] = -r["event_dpe"]
     return r
 

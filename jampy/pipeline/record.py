@@ -237,14 +237,17 @@ def read_summary(path) -> dict:
     row["event_dpe"] = float(dpe[row["event_frame"]]) if row["event_frame"] is not None and row["event_frame"] >= 0 \
         else math.nan
     row["max_drop"] = float(-dpe.min()) if len(dpe) else math.nan
-    a = jconfig.settings(json.loads(at["config"])).analysis
+    row["config"] = json.loads(at["config"])
+    a = jconfig.settings(row["config"]).analysis
     row["n_events_all"] = int((-dpe > a.event_threshold).sum())  # non-negligible drops, any sign of sigma_xy(t)
     # the frames the analysis decomposes (the union of the analysed events' windows), for the selected
-    # event alone and with analysis.every_event: what every_event would cost
+    # event alone and with analysis.every_event: what every_event would cost; and the non-negligible
+    # events at sigma_xy >= 0 as the record's own analysis settings plan them (either stage)
     for key, every in (("frames_selected_event", False), ("frames_every_event", True)):
         plan = plan_events(sh["strain"], sig, sh["potential_energy"], sh["converged"].astype(bool),
                            dataclasses.replace(a, every_event=every))
         row[key] = len(plan["todo"])
+    row["qualifying_event_frames"] = [int(x) for x in plan["qual_events"]]
     row["abs_shear_stress_0"] = abs(float(row["shear_stress_0"]))
     row["strain_final"] = float(sh["strain"][-1])
     return row
@@ -269,11 +272,11 @@ class RecordedCurve:
 
 def recorded_curves(paths) -> tuple[list[RecordedCurve], float]:
     """The curves of records of one run (either stage, seed order) and the run's event threshold (eps)."""
-    rows = [read_summary(p) for p in paths]
-    check_same_run(rows)
+    records = [(p, rec_io.read(p)) for p in paths]
+    check_same_run([{"seed": r["attrs"]["seed"], "path": str(p), "config_hash": r["attrs"].get("config_hash")}
+                    for p, r in records])
     curves, thr = [], None
-    for p in paths:
-        r = rec_io.read(p)
+    for _, r in records:
         at, sh = r["attrs"], r["shear"]
         if thr is None:
             thr = jconfig.settings(json.loads(at["config"])).analysis.event_threshold
