@@ -30,10 +30,11 @@ def write_record(path, seed, *, events, phi, n_atoms=64, extrapolate=True, itera
                  stress_0=1e-4):
     """A simulation-stage record of seed ``seed``: PE drops of DROP after the frames ``events`` (the last one
     selected; none and status "skipped" without events), area fraction ``phi`` and z = 5 + phi, sigma_xy =
-    stress_0 + 0.05 gamma."""
+    stress_0 + 0.05 gamma. ``extrapolate=None`` leaves the key out of the configuration, as
+    :func:`jampy.config.job_config` does at its default."""
     sel = max(events) if events else -1
     attrs = {"record_stage": "simulation", "seed": seed, "n_atoms": n_atoms, "run_name": "synthetic",
-             "config": json.dumps({"compression": {"extrapolate": extrapolate}}), "config_hash": config_hash,
+             "config": json.dumps({"compression": {} if extrapolate is None else {"extrapolate": extrapolate}}), "config_hash": config_hash,
              "status": "ok" if events else "skipped", "reason": "" if events else "no PE drop", "event_frame": sel, "n_events_qualifying": len(events),
              "first_event_strain": 1e-5 * min(events) if events else math.nan,
              "phi": phi, "pressure_0": 0.02, "shear_stress_0": stress_0, "contact_number": 5.0 + phi,

@@ -16,6 +16,7 @@ import scipy.stats
 
 from jampy import cli
 from jampy.io import record as rec_io
+from jampy import config as jconfig
 from jampy.pipeline import compare
 
 from _records import write_record
@@ -78,6 +79,17 @@ def test_paired_differences_events_and_costs(tmp_path):
     assert out["costs"]["compression_fire_iterations"][:3] == (4.0, 3.0, 5.0)
     assert out["config_differences"] == {"compression.extrapolate": (True, False)}
     assert out["only_a"] == [] and out["only_b"] == [4]
+
+
+def test_a_key_left_out_at_its_default_compares_at_the_default():
+    """job_config leaves compression.extrapolate out at its default (false): the record of such a run reads
+    False, not None, and two runs that differ only by naming the default do not differ."""
+    assert jconfig.omitted_at_default()["compression.extrapolate"] is False
+    a = {"compression": {"extrapolate": True, "dphi": 1e-4}}
+    b = {"compression": {"dphi": 1e-4}}
+    assert compare.config_differences(a, b) == {"compression.extrapolate": (True, False)}
+    assert compare.config_differences(b, {"compression": {"extrapolate": False, "dphi": 1e-4}}) == {}
+    assert compare.config_differences(b, {"compression": {"dphi": 2e-4}}) == {"compression.dphi": (1e-4, 2e-4)}
 
 
 def test_records_of_different_sizes_or_no_common_seed_are_refused(tmp_path):

@@ -18,6 +18,7 @@ import math
 import numpy as np
 import scipy.stats
 
+from jampy import config as jconfig
 from jampy.io import record as rec_io
 from jampy.pipeline import record as rec
 
@@ -61,7 +62,11 @@ def match_events(a, b, tolerance: int = FRAME_TOLERANCE) -> list[tuple[int, int]
 
 
 def config_differences(cfg_a: dict, cfg_b: dict) -> dict[str, tuple]:
-    """``{dotted key: (value in a, value in b)}`` of every job-configuration key that differs."""
+    """``{dotted key: (value in a, value in b)}`` of every job-configuration key that differs.
+
+    A record's configuration leaves out the keys that are at their schema default and marked to
+    be omitted there (:func:`jampy.config.omitted_at_default`, e.g. ``compression.extrapolate:
+    false``); such a key counts at its default, so that the difference reads ``True -> False``."""
     def flat(d, prefix=""):
         out = {}
         for k, v in d.items():
@@ -71,7 +76,13 @@ def config_differences(cfg_a: dict, cfg_b: dict) -> dict[str, tuple]:
                 out[f"{prefix}{k}"] = v
         return out
 
-    fa, fb = flat(cfg_a), flat(cfg_b)
+    def with_defaults(f, cfg):
+        for key, default in jconfig.omitted_at_default().items():
+            if key.split(".")[0] in cfg:
+                f.setdefault(key, default)
+        return f
+
+    fa, fb = with_defaults(flat(cfg_a), cfg_a), with_defaults(flat(cfg_b), cfg_b)
     return {k: (fa.get(k), fb.get(k)) for k in sorted(fa.keys() | fb.keys()) if fa.get(k) != fb.get(k)}
 
 
