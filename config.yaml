@@ -22,7 +22,8 @@ compression:
   e_tol: 1.0e-10          # energy change per particle between tests (paper 1e-10)
   extrapolate: true       # each step starts from the extrapolated path of minima, not the affine start (paper:
                           # false, config/paper.yaml): the same packing and event statistics at N = 256-1024
-                          # (8 seeds each) and the same events at N = 2500 (seed 1), 2x less compression CPU
+                          # (8 seeds each), 2-2.5x fewer compression FIRE iterations (N = 256-2500); each
+                          # packing is another minimum of the same start, not the affine start's packing
                           # (BENCHMARKS.md, "Extrapolated starts"; REPRODUCTION.md)
 
 shear:
