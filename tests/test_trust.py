@@ -6,14 +6,16 @@ from __future__ import annotations
 import copy
 import subprocess
 import sys
+from pathlib import Path
 
+import netCDF4
 import numpy as np
 import pytest
 import yaml
 from _tiny import ROOT, snakemake, tiny_config
 
 from jampy import config as jconfig
-from jampy.io import run_guard
+from jampy.io import run_guard, shear_nc
 
 SIM = ("run_name", *jconfig.SIMULATION_SECTIONS)
 
@@ -415,29 +417,71 @@ def test_killed_compression_and_shear_resume_bit_identical(tmp_path, extrapolate
                                       str(d / "c.tsv")]),
               ("shear", lambda d: ["--data-in", str(A / "j.data"), "--dump", str(d / "s.dump"), "--record",
                                    str(d / "s.tsv"), "--nc", str(d / "s.nc")])]
+    env_b = {**os.environ, "JAMPY_COST_INTERVAL_S": "0.05"}  # B's runs note their cost often: kills come in seconds
+    killed, killed_wall = {}, {}
+
+    def checkpointed():
+        """The last checkpointed step of B's running stage, or None."""
+        try:
+            return next(B.glob("*.partial/restart.done")).read_text().strip() or None
+        except (StopIteration, OSError):
+            return None
+
     for stage, extra in stages:
         t0 = time.perf_counter()
         subprocess.run(_cli(stage, cj, A, extra(A)), check=True)
         ta = time.perf_counter() - t0
-        killed_with_checkpoint = 0
-        for _ in range(2):
-            p = subprocess.Popen(_cli(stage, cj, B, extra(B)), start_new_session=True)
-            # kill at a random instant after a checkpoint exists: waiting for it, not for a fraction of run A's
-            # time, keeps the kill inside the job on a loaded machine, where B can run slower than A did
+        # kill B twice in a row at random instants after a checkpoint exists (waiting for it, not for a fraction of
+        # run A's time, keeps the kill inside the job on a loaded machine, where B can run slower than A did); a run
+        # that finished before its kill came starts the count again, since the next run then starts afresh
+        killed[stage], killed_wall[stage], attempts = 0, 0.0, 0
+        while killed[stage] < 2 and attempts < 8:
+            attempts += 1
+            tb = time.perf_counter()
+            before = checkpointed()
+            p = subprocess.Popen(_cli(stage, cj, B, extra(B)), start_new_session=True, env=env_b)
             deadline = time.perf_counter() + 20 * ta + 60
-            while not any(B.glob("*.partial/restart.done")) and p.poll() is None and time.perf_counter() < deadline:
+            # this run's own first checkpoint: a step beyond the one it resumed from
+            while checkpointed() in (None, before) and p.poll() is None and time.perf_counter() < deadline:
                 time.sleep(0.02)
-            time.sleep(rng.uniform(0.0, 0.4) * ta)
+            time.sleep(rng.uniform(0.0, 0.25) * ta)
             if p.poll() is None:
                 os.killpg(p.pid, signal.SIGKILL)
             p.wait()
-            killed_with_checkpoint += p.returncode == -signal.SIGKILL and any(B.glob("*.partial/restart.done"))
-        assert killed_with_checkpoint, "the kills must hit a running job"
-        subprocess.run(_cli(stage, cj, B, extra(B)), check=True)
+            if p.returncode == -signal.SIGKILL and any(B.glob("*.partial/restart.done")):
+                killed[stage] += 1
+                killed_wall[stage] += time.perf_counter() - tb
+            else:
+                killed[stage], killed_wall[stage] = 0, 0.0
+                for f in {"compress": ("j.data", "c.tsv"), "shear": ("s.dump", "s.tsv", "s.nc")}[stage]:
+                    (B / f).unlink(missing_ok=True)
+        assert killed[stage] == 2, f"two kills in a row must hit the running {stage} job ({attempts} attempts)"
+        subprocess.run(_cli(stage, cj, B, extra(B)), check=True, env=env_b)
         assert "resuming from the checkpoint" in (B / f"{stage}.log").read_text()
         assert not list(B.glob("*.partial")), "the checkpoint is removed once the job finished"
-    for f in ("j.data", "c.tsv", "s.dump", "s.tsv"):
+    for f in ("j.data", "s.dump"):
         assert filecmp.cmp(A / f, B / f, shallow=False), f"{f} differs after kill and resume"
+    # the records: every row byte for byte; the resumed one adds one comment line, the cost of its killed runs
+    for f, stage in (("c.tsv", "compress"), ("s.tsv", "shear")):
+        assert _rows(B / f) == (A / f).read_bytes(), f"{f}'s rows differ after kill and resume"
+        assert shear_nc.earlier_runs(A / f) is None, "an uninterrupted job notes no earlier runs"
+        e = shear_nc.earlier_runs(B / f)
+        assert e is not None and e["runs"] == killed[stage] == 2, (f, e)
+        # a killed run ran at least until its first checkpoint; it cannot have taken more than the test's clock
+        # saw of it, nor more CPU than its wall time (one LAMMPS process, one thread)
+        assert 0 < e["wall_s"] <= killed_wall[stage] and 0 < e["cpu_s"] <= 1.05 * e["wall_s"] + 0.1, (f, e)
+    with netCDF4.Dataset(B / "s.nc") as nc:
+        assert int(nc.shear_earlier_runs) == shear_nc.earlier_runs(B / "s.tsv")["runs"]
+    with netCDF4.Dataset(A / "s.nc") as nc:
+        assert "shear_earlier_runs" not in nc.ncattrs()
+
+
+def _rows(path) -> bytes:
+    """A per-step record without its line of earlier runs' cost (jampy.simulate.checkpoint.cost_line)."""
+    from jampy.simulate.checkpoint import COST_TAG
+
+    return b"".join(ln for ln in Path(path).read_bytes().splitlines(keepends=True)
+                    if not ln.startswith(COST_TAG.encode()))
 
 
 @pytest.mark.slow
@@ -468,8 +512,10 @@ def test_killed_workflow_reruns_to_identical_outputs(tiny_run, tmp_path):
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     new = work / "results" / "tiny"
     for seed in seeds:
-        for name in ("initial.data", "jammed.data", "compress.tsv", "shear.dump", "shear.tsv"):
+        for name in ("initial.data", "jammed.data", "shear.dump"):
             assert filecmp.cmp(TINY / f"seed{seed}" / name, new / f"seed{seed}" / name, shallow=False), (seed, name)
+        for name in ("compress.tsv", "shear.tsv"):  # a resumed job's record adds the line of its killed runs' cost
+            assert _rows(new / f"seed{seed}" / name) == (TINY / f"seed{seed}" / name).read_bytes(), (seed, name)
     kept = ("shear.nc", "analysis.nc")
     ref = fingerprint(TINY, files=kept)
     assert len(ref) > 20 * len(seeds), "the fingerprint must cover every shear.nc and analysis.nc"

@@ -60,7 +60,8 @@ PACKING = {
     "shear_fire_iterations": ("FIRE iterations of the whole shear", "1"),
 }
 
-#: CPU seconds per stage, from the Snakemake benchmark files (NaN where not available)
+#: CPU and wall seconds per stage, from the Snakemake benchmark files (NaN where not available) plus the killed
+#: runs of a resumed compression or shear (:func:`jampy.pipeline.record.with_earlier_runs`)
 COST = ("cpu_s_prepare", "cpu_s_jam", "cpu_s_shear", "cpu_s_analyse", "wall_s_prepare", "wall_s_jam",
         "wall_s_shear", "wall_s_analyse")
 

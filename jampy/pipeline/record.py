@@ -117,6 +117,22 @@ def benchmark_cost(benchmarks: dict) -> dict:
     return out
 
 
+def with_earlier_runs(cost: dict, compress_tsv=None, shear_attrs=None) -> dict:
+    """``cost`` (:func:`benchmark_cost`) plus the killed runs of a resumed compression (the ``#
+    earlier_runs`` line of ``compress_tsv``) and of a resumed shear (``shear_earlier_*`` of shear.nc's
+    attributes ``shear_attrs``), which the Snakemake benchmarks, holding each job's last run only,
+    leave out. A stage without a benchmark stays NaN."""
+    out = dict(cost)
+    earlier = {"jam": shear_nc.earlier_runs(compress_tsv) if compress_tsv and Path(compress_tsv).exists() else None,
+               "shear": ({k: float(shear_attrs[f"shear_earlier_{k}"]) for k in ("runs", "cpu_s", "wall_s")}
+                         if shear_attrs and "shear_earlier_runs" in shear_attrs else None)}
+    for stage, e in earlier.items():
+        if e:
+            out[f"cpu_s_{stage}"] += e["cpu_s"]
+            out[f"wall_s_{stage}"] += e["wall_s"]
+    return out
+
+
 def make_record(cfg: dict, shear_path, out_path, *, analysis_path=None, compress_tsv=None,
                 benchmarks: dict | None = None, log=None) -> Path:
     """Write the record of one system; the analysis stage if ``analysis_path`` is given.
@@ -142,7 +158,7 @@ def make_record(cfg: dict, shear_path, out_path, *, analysis_path=None, compress
             "jampy_version": str(sa.get("jampy_version", "")), "lammps_version": str(sa.get("lammps_version", "")),
             "source_shear": rec_io.file_identity(shear_path),
             "shear_modulus_steps": SHEAR_MODULUS_STEPS,
-            **props, **benchmark_cost(benchmarks or {}),
+            **props, **with_earlier_runs(benchmark_cost(benchmarks or {}), compress_tsv, sa),
         }
         from jampy import __version__
 

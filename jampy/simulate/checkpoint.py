@@ -17,6 +17,13 @@ The checkpoint lives in ``<output>.partial/`` beside the outputs, not among a Sn
 declared outputs, so Snakemake does not delete it when it reruns the failed job. It holds the
 job's identity (every LAMMPS variable that is not a path, and the SHA-256 of the input files);
 a checkpoint of a different job is discarded, never resumed.
+
+Each run of the job notes its own wall and CPU seconds in ``runs.json`` (at its start, every
+:data:`COST_INTERVAL_S` seconds and at its end), so that a killed run's cost is not lost with it:
+Snakemake's benchmark of the job holds its last run only. A finished job that was resumed
+appends the earlier runs' total to its per-step record as one comment line
+(:func:`cost_line`, read back by :func:`jampy.io.shear_nc.earlier_runs`); an uninterrupted
+job's record is unchanged.
 """
 
 from __future__ import annotations
@@ -25,6 +32,21 @@ import hashlib
 import json
 import shutil
 from pathlib import Path
+
+
+#: a running job notes its cost at most this often (a kill loses at most this much of it)
+COST_INTERVAL_S = 30.0
+
+#: the comment that starts the line of the earlier runs' cost in a resumed job's record
+COST_TAG = "# earlier_runs"
+
+
+def cost_line(earlier: list[dict]) -> str:
+    """The record's comment line for the ``earlier`` runs (dicts with ``wall_s`` and ``cpu_s``, NaN if unknown)."""
+    wall = sum(float(r["wall_s"]) for r in earlier)
+    cpu = sum(float(r["cpu_s"]) for r in earlier)
+    return (f"{COST_TAG} {len(earlier)} cpu_s {cpu:.3f} wall_s {wall:.3f} (runs of this job killed and resumed "
+            "from a checkpoint; not in its Snakemake benchmark)\n")
 
 
 def _sha256(path) -> str:
@@ -50,6 +72,7 @@ class Checkpoint:
     """
 
     IDENTITY = "identity.json"
+    RUNS = "runs.json"
 
     def __init__(self, directory, variables: dict, inputs=(), outputs=()):
         self.dir = Path(directory)
@@ -86,6 +109,29 @@ class Checkpoint:
             shutil.rmtree(self.dir)
         self.dir.mkdir(parents=True)
         (self.dir / self.IDENTITY).write_text(json.dumps(self.identity, sort_keys=True))
+
+    def runs(self) -> list[dict]:
+        """The runs of this job noted so far (``runs.json``; oldest first)."""
+        try:
+            return list(json.loads((self.dir / self.RUNS).read_text()))
+        except (OSError, ValueError):
+            return []
+
+    def note_run(self, index: int, wall_s: float, cpu_s: float) -> None:
+        """Set the cost of run ``index`` (written under a temporary name and renamed)."""
+        runs = self.runs()[:index] + [{"wall_s": float(wall_s), "cpu_s": float(cpu_s)}]
+        tmp = self.dir / (self.RUNS + ".tmp")
+        tmp.write_text(json.dumps(runs))
+        tmp.replace(self.dir / self.RUNS)
+
+    def note_earlier_runs(self, name, earlier: list[dict]) -> None:
+        """Append :func:`cost_line` of the ``earlier`` runs to the record ``name`` in the checkpoint (replacing
+        a line of an earlier attempt to finish); nothing if there were none."""
+        if not earlier:
+            return
+        p = self.dir / name
+        lines = [ln for ln in p.read_text().splitlines(keepends=True) if not ln.startswith(COST_TAG)]
+        p.write_text("".join(lines) + cost_line(earlier))
 
     def write_set_commands(self, last: int) -> Path:
         """``restart.set``: LAMMPS ``set`` commands restoring the exact positions and image flags of step

@@ -9,7 +9,9 @@ naming the system, step and force reached.
 
 from __future__ import annotations
 
+import os
 import subprocess
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -18,7 +20,7 @@ from pathlib import Path
 from jampy import config as jconfig
 from jampy.log import as_logger, eta_text
 from jampy.simulate import lammps_env
-from jampy.simulate.checkpoint import Checkpoint
+from jampy.simulate.checkpoint import Checkpoint, cost_line
 from jampy.simulate.table import TableSpec, write_table
 
 INPUTS = Path(__file__).resolve().parent / "lammps_inputs"  # package data; ./lammps_inputs links here
@@ -71,19 +73,73 @@ def _rate(line: str, elapsed: float, variables: dict) -> str:
     return ""
 
 
-def run_lammps(script: str, variables: dict, lammps_log, log=None, ranks: int = 1, label: str = "") -> float:
+def _children_cpu_s() -> float:
+    """CPU seconds (user + system) of this process's terminated and waited-for children."""
+    import resource
+
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return ru.ru_utime + ru.ru_stime
+
+
+def process_tree_cpu_s(pid: int) -> float:
+    """CPU seconds so far of the running process ``pid`` and its descendants (an MPI launcher's ranks),
+    including their waited-for children, from Linux ``/proc``; NaN where ``/proc`` is not there."""
+    tick = os.sysconf("SC_CLK_TCK")
+    parent, cpu = {}, {}
+    try:
+        names = [d for d in os.listdir("/proc") if d.isdigit()]
+    except OSError:
+        return float("nan")
+    for d in names:
+        try:
+            with open(f"/proc/{d}/stat") as fh:
+                f = fh.read().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        parent[int(d)] = int(f[1])
+        cpu[int(d)] = sum(int(x) for x in f[11:15]) / tick  # utime stime cutime cstime
+    if pid not in cpu:
+        return float("nan")
+    total, todo = 0.0, [pid]
+    while todo:
+        p = todo.pop()
+        total += cpu.get(p, 0.0)
+        todo += [c for c, pp in parent.items() if pp == p]
+    return total
+
+
+def run_lammps(script: str, variables: dict, lammps_log, log=None, ranks: int = 1, label: str = "",
+               on_cost: Callable[[float, float], None] | None = None) -> float:
     """Run ``lmp -in lammps_inputs/<script> -var k v ...``; return wall seconds.
 
     ``log`` is a text stream (or logger) receiving time-stamped progress lines;
-    LAMMPS' full output goes to ``lammps_log``.
+    LAMMPS' full output goes to ``lammps_log``. ``on_cost(wall_s, cpu_s)``, if given, is called
+    with the run's cost so far at its start, every :data:`jampy.simulate.checkpoint.COST_INTERVAL_S`
+    seconds while it runs (environment variable ``JAMPY_COST_INTERVAL_S`` overrides it; CPU from
+    :func:`process_tree_cpu_s`) and at its end (CPU from the operating system's account of the
+    waited-for process, also after a failure).
     """
+    from jampy.simulate.checkpoint import COST_INTERVAL_S
+
     lg = as_logger(log, label)
     cmd = lammps_command(script, variables, lammps_log, ranks)
     t0 = time.perf_counter()
+    cpu0 = _children_cpu_s()
     lg.info("start: %s", " ".join(cmd))
     proc = subprocess.Popen(
         cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=lammps_env.lmp_environment()
     )
+    stop = threading.Event()
+    if on_cost:
+        on_cost(0.0, 0.0)
+        interval = float(os.environ.get("JAMPY_COST_INTERVAL_S", COST_INTERVAL_S))
+
+        def note():
+            while not stop.wait(interval):
+                on_cost(time.perf_counter() - t0, process_tree_cpu_s(proc.pid))
+
+        noter = threading.Thread(target=note, daemon=True)
+        noter.start()
     tail, messages = [], []
     for line in proc.stdout:
         tail = (tail + [line.rstrip()])[-40:]
@@ -92,6 +148,10 @@ def run_lammps(script: str, variables: dict, lammps_log, log=None, ranks: int = 
             lg.info("%s%s", line.rstrip(), _rate(line, time.perf_counter() - t0, variables))
     rc = proc.wait()
     wall = time.perf_counter() - t0
+    if on_cost:
+        stop.set()
+        noter.join()
+        on_cost(wall, _children_cpu_s() - cpu0)
     if rc != 0:
         reason = next((m for m in messages if "NOT CONVERGED" in m or "ERROR" in m), None)
         detail = reason or "\n".join(tail[-15:])
@@ -180,7 +240,15 @@ def run_checkpointed(stage: CheckpointedStage, v: dict, directory, final: dict, 
         v.update(resume=1, k0=m + 1)
         ck.write_set_commands(m)
         as_logger(log, label).info("resuming from the checkpoint of %s %d in %s", stage.unit, m, ck.dir)
-    wall = run_lammps(stage.script, v, lammps_log, log, ranks=ranks, label=label) if run else 0.0
+    earlier = ck.runs()
+    if run:
+        wall = run_lammps(stage.script, v, lammps_log, log, ranks=ranks, label=label,
+                          on_cost=lambda w, c: ck.note_run(len(earlier), w, c))
+    else:
+        wall = 0.0
+    if earlier:
+        as_logger(log, label).info("%s", cost_line(earlier).strip())
+    ck.note_earlier_runs(stage.in_checkpoint["record"], earlier)
     ck.finish({name: final[k] for k, name in stage.in_checkpoint.items()})
     return wall
 
