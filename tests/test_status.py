@@ -64,3 +64,19 @@ def test_progress_logs_every_tenth_and_at_least_every_minute():
     q = Progress(201, every_s=0.0)  # a slow loop: every unit is past the time bound
     assert all(q.due(k) for k in range(1, 202))
     assert q.text(50).startswith("50/201 (") and "ETA" in q.text(50)
+
+
+def test_job_time_counts_the_killed_runs_of_resumed_jobs(tmp_path):
+    """Two benchmarks (10 s and 20 s) and one resumed compression whose two killed runs took 300 s of wall time."""
+    from jampy.simulate.checkpoint import cost_line
+
+    run = tmp_path / "r"
+    (run / "benchmarks/jam").mkdir(parents=True)
+    (run / "seed1").mkdir()
+    head = "s\th:m:s\tmax_rss\tmax_vms\tmax_uss\tmax_pss\tio_in\tio_out\tmean_load\tcpu_time\n"
+    for seed, wall in ((1, 10.0), (2, 20.0)):
+        (run / f"benchmarks/jam/seed{seed}.tsv").write_text(head + f"{wall}\t0:00:10\t1\t1\t1\t1\t0\t0\t90\t{wall}\n")
+    assert status.benchmark_wall(run) == 30.0
+    (run / "seed1/compress.tsv").write_text("# step phi\n0 0.6\n" + cost_line([{"wall_s": 100.0, "cpu_s": 90.0},
+                                                                                 {"wall_s": 200.0, "cpu_s": 150.0}]))
+    assert status.benchmark_wall(run) == 330.0

@@ -7,7 +7,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from jampy.io import analysis_nc, benchmark
+from jampy.io import analysis_nc, benchmark, shear_nc
 
 #: a job log written to within this many seconds counts as running (the jobs log at least every ~minute)
 RUNNING_S = 300.0
@@ -103,13 +103,20 @@ def run_status(run_dir, seeds, expected_steps: float | None = None) -> list[Syst
 
 
 def benchmark_wall(run_dir) -> float:
-    """Sum of the wall seconds of every job of the run (Snakemake benchmark files)."""
+    """Sum of the wall seconds of every job of the run (Snakemake benchmark files), with the runs killed before a
+    resumed compression or shear (the ``# earlier_runs`` line of its compress.tsv or shear.tsv), which a job's
+    benchmark, holding its last run only, leaves out."""
     total = 0.0
     for p in Path(run_dir).glob("benchmarks/**/*.tsv"):
         try:
             row = benchmark.last_row(p)
             total += benchmark.wall_seconds(row) if row else 0.0
         except (OSError, KeyError, ValueError):
+            continue
+    for p in (*Path(run_dir).glob("seed*/compress.tsv"), *Path(run_dir).glob("seed*/shear.tsv")):
+        try:
+            total += (shear_nc.earlier_runs(p) or {}).get("wall_s", 0.0)
+        except (OSError, ValueError, IndexError):
             continue
     return total
 
