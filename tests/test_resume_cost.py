@@ -1,6 +1,6 @@
 """The cost of killed and resumed jobs: each run notes its wall and CPU seconds in the checkpoint, and a resumed
 job's record carries the earlier runs' total, which the record adds to the Snakemake benchmark of its last run
-(jampy.simulate.checkpoint, runner.run_lammps, io.shear_nc.earlier_runs, pipeline.record.with_earlier_runs)."""
+(jampy.simulate.checkpoint, runner.run_lammps, io.benchmark.earlier_runs, pipeline.record.with_earlier_runs)."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ import time
 
 import pytest
 
-from jampy.io import shear_nc
+from jampy.io import benchmark, shear_nc
 from jampy.pipeline import record as rec
 from jampy.simulate import runner
 from jampy.simulate.checkpoint import COST_TAG, Checkpoint, cost_line
@@ -78,11 +78,12 @@ def test_checkpoint_notes_runs_and_the_record_carries_the_earlier_ones(tmp_path)
     ck.note_earlier_runs("record.tsv", ck.runs())
     text = (ck.dir / "record.tsv").read_text()
     assert text.startswith(rows) and text.count(COST_TAG) == 1
-    e = shear_nc.earlier_runs(ck.dir / "record.tsv")
+    assert COST_TAG == benchmark.COST_TAG  # the writer (simulate) and the reader (io) name the same line
+    e = benchmark.earlier_runs(ck.dir / "record.tsv")
     assert e["runs"] == 2 and e["cpu_s"] == pytest.approx(14.5) and e["wall_s"] == pytest.approx(16.5)
     # the record's rows are still what read_record gives
     assert list(shear_nc.read_record(ck.dir / "record.tsv")["phi"]) == [0.6, 0.61]
-    assert shear_nc.earlier_runs(tmp_path / "j.partial" / "identity.json") is None
+    assert benchmark.earlier_runs(tmp_path / "j.partial" / "identity.json") is None
 
 
 def test_record_cost_adds_the_earlier_runs_to_the_benchmark(tmp_path):

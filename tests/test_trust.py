@@ -15,7 +15,7 @@ import yaml
 from _tiny import ROOT, snakemake, tiny_config
 
 from jampy import config as jconfig
-from jampy.io import run_guard, shear_nc
+from jampy.io import benchmark, run_guard
 
 SIM = ("run_name", *jconfig.SIMULATION_SECTIONS)
 
@@ -464,14 +464,14 @@ def test_killed_compression_and_shear_resume_bit_identical(tmp_path, extrapolate
     # the records: every row byte for byte; the resumed one adds one comment line, the cost of its killed runs
     for f, stage in (("c.tsv", "compress"), ("s.tsv", "shear")):
         assert _rows(B / f) == (A / f).read_bytes(), f"{f}'s rows differ after kill and resume"
-        assert shear_nc.earlier_runs(A / f) is None, "an uninterrupted job notes no earlier runs"
-        e = shear_nc.earlier_runs(B / f)
+        assert benchmark.earlier_runs(A / f) is None, "an uninterrupted job notes no earlier runs"
+        e = benchmark.earlier_runs(B / f)
         assert e is not None and e["runs"] == killed[stage] == 2, (f, e)
         # a killed run ran at least until its first checkpoint; it cannot have taken more than the test's clock
         # saw of it, nor more CPU than its wall time (one LAMMPS process, one thread)
         assert 0 < e["wall_s"] <= killed_wall[stage] and 0 < e["cpu_s"] <= 1.05 * e["wall_s"] + 0.1, (f, e)
     with netCDF4.Dataset(B / "s.nc") as nc:
-        assert int(nc.shear_earlier_runs) == shear_nc.earlier_runs(B / "s.tsv")["runs"]
+        assert int(nc.shear_earlier_runs) == benchmark.earlier_runs(B / "s.tsv")["runs"]
     with netCDF4.Dataset(A / "s.nc") as nc:
         assert "shear_earlier_runs" not in nc.ncattrs()
 

@@ -2,12 +2,34 @@
 
 The columns jampy reads are ``s`` (wall seconds) and ``cpu_time`` (CPU seconds) of the last row
 (the latest run of the job); the others (memory, I/O) are kept as text.
+
+A job's benchmark holds its last run only. A compression or shear resumed from a checkpoint
+(:mod:`jampy.simulate.checkpoint`) therefore writes the cost of the runs killed before it into its
+per-step record (compress.tsv, shear.tsv) as one comment line
+(:func:`jampy.simulate.checkpoint.cost_line`), read back by :func:`earlier_runs`.
 """
 
 from __future__ import annotations
 
 import csv
 from pathlib import Path
+
+
+#: the comment that starts the line of the earlier runs' cost in a resumed job's record (written by
+#: :func:`jampy.simulate.checkpoint.cost_line`, whose layer may not import this one: tests/test_resume_cost.py
+#: reads the written line back)
+COST_TAG = "# earlier_runs"
+
+
+def earlier_runs(path) -> dict | None:
+    """The cost of the earlier, killed runs of the job that wrote the per-step record ``path`` (its
+    :data:`COST_TAG` line): ``{"runs": k, "cpu_s": ..., "wall_s": ...}``, or None for a job that ran uninterrupted."""
+    with Path(path).open() as fh:
+        for line in fh:
+            if line.startswith(COST_TAG):
+                f = line.split()
+                return {"runs": int(f[2]), "cpu_s": float(f[4]), "wall_s": float(f[6])}
+    return None
 
 
 def last_row(path) -> dict:

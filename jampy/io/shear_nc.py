@@ -34,6 +34,7 @@ import netCDF4
 import numpy as np
 
 from jampy.geometry.box import Box
+from jampy.io import benchmark
 from jampy.io.dump import iter_frames
 
 RECORD_COLUMNS = (
@@ -92,18 +93,6 @@ def read_record(path) -> dict:
     return {name: data[:, k] for k, name in enumerate(header)}
 
 
-def earlier_runs(path) -> dict | None:
-    """The cost of the earlier, killed runs of the job that wrote the per-step record ``path``
-    (its ``# earlier_runs`` line, :func:`jampy.simulate.checkpoint.cost_line`): ``{"runs": k,
-    "cpu_s": ..., "wall_s": ...}``, or None for a job that ran uninterrupted."""
-    with Path(path).open() as fh:
-        for line in fh:
-            if line.startswith("# earlier_runs"):
-                f = line.split()
-                return {"runs": int(f[2]), "cpu_s": float(f[4]), "wall_s": float(f[6])}
-    return None
-
-
 def cell_lengths_angles(box: Box, lz: float | None = None):
     """AMBER cell lengths and angles (degrees) of a 2D LAMMPS box.
 
@@ -132,7 +121,7 @@ def write_shear_netcdf(path, dump_path, record_path, diameters, attrs=None) -> i
         nc.application = "jampy"
         nc.jampy_units = ("lengths in d (small diameter), written as 'angstrom' as the AMBER convention requires; "
                           "time is the frame index, written as 'picosecond'; energies in eps")
-        earlier = {f"shear_earlier_{k}": v for k, v in (earlier_runs(record_path) or {}).items()}  # resumed: killed runs
+        earlier = {f"shear_earlier_{k}": v for k, v in (benchmark.earlier_runs(record_path) or {}).items()}  # resumed: killed runs
         for k, v in {**(attrs or {}), **earlier}.items():
             setattr(nc, k, v)
         nc.createDimension("frame", None)

@@ -123,7 +123,7 @@ def with_earlier_runs(cost: dict, compress_tsv=None, shear_attrs=None) -> dict:
     attributes ``shear_attrs``), which the Snakemake benchmarks, holding each job's last run only,
     leave out. A stage without a benchmark stays NaN."""
     out = dict(cost)
-    earlier = {"jam": shear_nc.earlier_runs(compress_tsv) if compress_tsv and Path(compress_tsv).exists() else None,
+    earlier = {"jam": benchmark.earlier_runs(compress_tsv) if compress_tsv and Path(compress_tsv).exists() else None,
                "shear": ({k: float(shear_attrs[f"shear_earlier_{k}"]) for k in ("runs", "cpu_s", "wall_s")}
                          if shear_attrs and "shear_earlier_runs" in shear_attrs else None)}
     for stage, e in earlier.items():

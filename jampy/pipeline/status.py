@@ -7,7 +7,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from jampy.io import analysis_nc, benchmark, shear_nc
+from jampy.io import analysis_nc, benchmark
 
 #: a job log written to within this many seconds counts as running (the jobs log at least every ~minute)
 RUNNING_S = 300.0
@@ -115,7 +115,7 @@ def benchmark_wall(run_dir) -> float:
             continue
     for p in (*Path(run_dir).glob("seed*/compress.tsv"), *Path(run_dir).glob("seed*/shear.tsv")):
         try:
-            total += (shear_nc.earlier_runs(p) or {}).get("wall_s", 0.0)
+            total += (benchmark.earlier_runs(p) or {}).get("wall_s", 0.0)
         except (OSError, ValueError, IndexError):
             continue
     return total

@@ -22,7 +22,7 @@ Each run of the job notes its own wall and CPU seconds in ``runs.json`` (at its 
 :data:`COST_INTERVAL_S` seconds and at its end), so that a killed run's cost is not lost with it:
 Snakemake's benchmark of the job holds its last run only. A finished job that was resumed
 appends the earlier runs' total to its per-step record as one comment line
-(:func:`cost_line`, read back by :func:`jampy.io.shear_nc.earlier_runs`); an uninterrupted
+(:func:`cost_line`, read back by :func:`jampy.io.benchmark.earlier_runs`); an uninterrupted
 job's record is unchanged.
 """
 
@@ -37,7 +37,8 @@ from pathlib import Path
 #: a running job notes its cost at most this often (a kill loses at most this much of it)
 COST_INTERVAL_S = 30.0
 
-#: the comment that starts the line of the earlier runs' cost in a resumed job's record
+#: the comment that starts the line of the earlier runs' cost in a resumed job's record; the same as
+#: :data:`jampy.io.benchmark.COST_TAG`, which reads it (io and simulate are one layer and do not import each other)
 COST_TAG = "# earlier_runs"
 
 
