@@ -409,6 +409,36 @@ def test_fig2_pooled_curve_is_the_pooled_mean_per_bin(synthetic):
     assert diff_seen, "the fixture does not tell the pooled mean from the per-system mean"
 
 
+def test_fig2_extreme_panel_floors_its_log_axis_and_marks_the_bins_below():
+    """Panels (c, d): a bin mean far below the rest (one mode without weight, 1e-25 at N = 2500) sits on the
+    lower limit, EXTREME_DECADES below the largest, as a triangle; without one the limit is matplotlib's."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from jampy.report.figs import fig2
+
+    bins = np.linspace(0.0, 2.0, 6)
+    high = {"group": "high", "color": "red", "mean": np.array([3e-2, 1e-3, 1e-4, 2e-4, 1e-25]),
+            "n_modes": np.array([2, 9, 9, 9, 1]), "n_systems": np.array([2, 3, 3, 3, 1])}
+    low = {"group": "low", "color": "blue", "mean": np.array([1e-4, 1e-4, np.nan, 2e-4, 3e-5]),
+           "n_modes": np.array([2, 9, 0, 9, 1]), "n_systems": np.array([2, 3, 0, 3, 1])}
+    fig, (ax, ax2) = plt.subplots(1, 2)
+    rows = fig2.panel_extreme(ax, {"bins": bins, "T": 50, "kind": "pooled", "groups": [high, low]}, 10)
+    floor = 3e-2 * 10.0 ** -fig2.EXTREME_DECADES
+    assert np.isclose(ax.get_ylim()[0], floor, rtol=1e-12)
+    tri = [ln for ln in ax.get_lines() if ln.get_marker() == "v"]
+    assert len(tri) == 1 and tri[0].get_color() == "red"
+    assert np.allclose(tri[0].get_xdata(), [1.8]) and np.allclose(tri[0].get_ydata(), [floor])
+    assert [r["mean"] for r in rows if r["group"] == "high"][-1] == 1e-25, "the CSV keeps the true value"
+    high["mean"] = np.array([*high["mean"][:4], 1e-6])
+    fig2.panel_extreme(ax2, {"bins": bins, "T": 10, "kind": "pooled", "groups": [high, low]}, 10)
+    assert not [ln for ln in ax2.get_lines() if ln.get_marker() == "v"]
+    assert ax2.get_ylim()[0] < 1e-6
+    plt.close(fig)
+
+
 def test_topt_limit_flags_exactly_at_the_limits(synthetic):
     from jampy.report.figs import fig4
 

@@ -177,6 +177,28 @@ def panel_dos(ax, d):
             for k in range(len(dens))]
 
 
+EXTREME_DECADES = 8
+"""Decades of panels (c, d) below their largest bin mean. A bin holding one or two modes in which the group has
+almost no weight (1e-25 in the highest-omega bin at N = 2500) would otherwise squash the other 100 bins into
+the top of the panel; such bins are drawn as triangles on the lower axis limit, their values in the CSVs."""
+
+
+def _floor_log_axis(ax, mid, groups, decades=EXTREME_DECADES):
+    """Lower y-limit of a log panel at ``decades`` below its largest mean; means below it as triangles there."""
+    means = [np.asarray(g["mean"], dtype=float) for g in groups]
+    pos = np.concatenate([m[np.isfinite(m) & (m > 0)] for m in means] or [np.array([])])
+    if pos.size == 0:
+        return
+    floor = pos.max() * 10.0 ** -decades
+    if pos.min() >= floor:
+        return
+    for g, m in zip(groups, means):
+        low = np.isfinite(m) & (m > 0) & (m < floor)
+        if low.any():
+            ax.plot(mid[low], np.full(low.sum(), floor), "v", ms=4, color=g["color"], clip_on=False, zorder=3)
+    ax.set_ylim(bottom=floor)
+
+
 def panel_extreme(ax, d, n_extreme):
     """Mean |e_omega|^2 of the high (red) and low (blue) c_i(T) groups; pooled or per-system mean +- SEM."""
     bins, T = d["bins"], d["T"]
@@ -197,6 +219,7 @@ def panel_extreme(ax, d, n_extreme):
                       "mean": m[j], "sem": grp["sem"][j], "n_systems": int(grp["n_systems"][j])}
                      for j in range(len(m))]
     ax.set_yscale("log")
+    _floor_log_axis(ax, mid, d["groups"])
     ax.set_xlabel(r"$\omega$ " + style.UNIT_OMEGA)
     ax.set_ylabel(r"mean $|e_{i,\omega}|^2$ [1]")
     ax.set_title(f"$T = {T}$")
