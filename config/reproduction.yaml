@@ -19,7 +19,7 @@ shear:
   dgamma: 1.0e-5
   gamma_final: 0.01
 analysis:
-  window_stride: 1
+  window_stride: 1   # the paper's; 5 moves figures 3-4 per point by up to 1.2 SEM (REPRODUCTION.md, "Window stride")
   frames_per_job: 10  # each system's 201 window frames in ~20 chunk jobs that outlive a session (no result changes)
   every_event: false
   league:
