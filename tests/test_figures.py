@@ -437,6 +437,9 @@ def test_fig2_extreme_panel_floors_its_log_axis_and_marks_the_bins_below():
     assert not [ln for ln in ax2.get_lines() if ln.get_marker() == "v"]
     assert ax2.get_ylim()[0] < 1e-6
     plt.close(fig)
+    # the captions state the constant as a literal (snakemake --report renders them without slot values)
+    for name in ("fig2", "figS12"):
+        assert f"is {fig2.EXTREME_DECADES} decades below" in (figures.CAPTIONS / f"{name}.rst").read_text(), name
 
 
 def test_topt_limit_flags_exactly_at_the_limits(synthetic):
