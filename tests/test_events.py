@@ -46,6 +46,95 @@ def test_significant_events_and_intervals():
     np.testing.assert_allclose(events.strain_since_previous(ev, strain), [np.nan, 5e-5], equal_nan=True)
 
 
+#: an N = 2500 box (d^2), the paper's strain step and a start at sigma_xy(0) = -4.35e-4 (the campaign's seed 23):
+#: its elastic unloading, A |sigma_xy| dgamma = 1.35e-5 eps per step, exceeds the threshold 1.1e-5
+UNLOADING = {"area": 3100.0, "dgamma": 1e-5, "sigma_0": -4.35e-4, "modulus": 0.05}
+
+
+def _unloading_series(drops):
+    """sigma_xy = sigma_0 + G gamma and the PE of its elastic branch (the exact integral of A sigma_xy dgamma),
+    with a PE drop of ``d`` after each frame t of ``drops`` {t: d}."""
+    u = UNLOADING
+    strain = np.arange(1001) * u["dgamma"]
+    sigma = u["sigma_0"] + u["modulus"] * strain
+    pe = u["area"] * (u["sigma_0"] * strain + u["modulus"] * strain**2 / 2)
+    for t, d in drops.items():
+        pe[t + 1:] -= d
+    return strain, sigma, pe
+
+
+def test_significant_events_leave_out_elastic_unloading():
+    """Sheared against a negative stress the PE falls smoothly by A sigma_xy dgamma per step: no event. A drop
+    counts at sigma_xy < 0 only beyond that, and at sigma_xy >= 0 the paper's rule is unchanged."""
+    thr = events.EVENT_THRESHOLD
+    # t = 100 (sigma = -3.85e-4): 3e-5 beyond the unloading, an event; t = 200 (sigma = -3.35e-4): 5e-6 beyond it,
+    # 1.5e-5 in all, not one; t = 950 (sigma = +4e-5): 1.5e-5 less the elastic rise 1.2e-6 = 1.38e-5 > thr, an
+    # event as before
+    strain, sigma, pe = _unloading_series({100: 3e-5, 200: 5e-6, 950: 1.5e-5})
+    el = events.elastic_energy_changes(sigma, strain, UNLOADING["area"])
+    raw = events.significant_events(pe, thr)
+    assert 100 in raw and 200 in raw and 950 in raw
+    n_unloading = int(np.sum(-el > thr))  # steps whose elastic unloading alone exceeds the threshold
+    assert n_unloading > 100 and len(raw) >= n_unloading  # the artefact the elastic part removes
+    np.testing.assert_array_equal(events.significant_events(pe, thr, elastic=el), [100, 950])
+    np.testing.assert_array_equal(events.significant_events(pe, thr, shear_stress=sigma, elastic=el), [950])
+    np.testing.assert_array_equal(events.significant_events(pe, thr, shear_stress=sigma),
+                                  events.significant_events(pe, thr, shear_stress=sigma, elastic=el))
+    # at sigma_xy >= 0 everywhere the elastic part changes nothing, even where it is large
+    strain, sigma, pe = _unloading_series({100: 1.2e-5, 500: 5e-5})
+    sigma, pe = -sigma, -pe + 2 * pe[0]  # a positive stress, loading: the PE rises by A sigma dgamma
+    el = events.elastic_energy_changes(sigma, strain, UNLOADING["area"])
+    assert (el > thr).any()
+    np.testing.assert_array_equal(events.significant_events(pe, thr, elastic=el), events.significant_events(pe, thr))
+    with pytest.raises(ValueError, match="shape"):
+        events.significant_events(pe, thr, elastic=el[:-1])
+
+
+def test_event_plan_leaves_out_elastic_unloading():
+    """plan_events' any-sign events (analysis.nc's event_frames, the records' count) take the elastic part."""
+    from dataclasses import replace
+
+    from _tiny import tiny_config
+
+    from jampy import config as jconfig
+    from jampy.pipeline.system import plan_events
+
+    a = replace(jconfig.settings(tiny_config()).analysis, every_event=False, window=0.002, window_stride=1)
+    strain, sigma, pe = _unloading_series({100: 3e-5, 200: 5e-6, 950: 1.5e-5})
+    plan = plan_events(strain, sigma, pe, np.ones(len(strain), bool), UNLOADING["area"], a)
+    np.testing.assert_array_equal(plan["sig_events"], [100, 950])
+    np.testing.assert_array_equal(plan["qual_events"], [950])
+    assert plan["t_ev"] == 950 and plan["status"] == "ok"
+
+
+#: LAMMPS' PE change over a step of rising stress against the trapezoid A (sigma(t) + sigma(t+1)) dgamma / 2:
+#: the trapezoid is exact to O(dgamma^3) on an elastic branch; measured on the tiny run (N = 48, dgamma = 2e-4)
+#: the median relative difference is 7e-6 to 1.5e-5 and the 90th percentile <= 1.6e-4 (steps of rising stress
+#: can hold small plastic events, hence the percentile, not the maximum). A wrong sign gives 2, a wrong area its
+#: relative error.
+ELASTIC_MEDIAN_RTOL = 1e-3
+ELASTIC_P90_RTOL = 1e-2
+
+
+def test_elastic_energy_change_matches_lammps(tiny_run):
+    """dPE/dgamma = A sigma_xy (the sign and the area of elastic_energy_changes) on LAMMPS' own AQS steps."""
+    from _tiny import TINY
+
+    from jampy import config as jconfig
+    from jampy.io.shear_nc import ShearTrajectory
+
+    for seed in jconfig.seeds(tiny_run):
+        with ShearTrajectory(TINY / f"seed{seed}/shear.nc") as tr:
+            strain, sigma, pe, area = (tr.series("strain"), tr.series("shear_stress"), tr.series("potential_energy"),
+                                       tr.box(0).area)
+        el = events.elastic_energy_changes(sigma, strain, area)
+        trapezoid = el + area * np.diff(sigma) * np.diff(strain) / 2
+        rising = np.diff(sigma) > 0
+        assert rising.sum() > len(rising) / 2, seed
+        rel = np.abs(np.diff(pe) - trapezoid)[rising] / np.abs(trapezoid[rising])
+        assert np.median(rel) < ELASTIC_MEDIAN_RTOL and np.percentile(rel, 90) < ELASTIC_P90_RTOL, (seed, rel.max())
+
+
 def test_window_frames():
     strain = np.arange(300) * 1e-5
     w = events.window_frames(250, strain, 0.002)

@@ -19,7 +19,7 @@ def _plan_series():
     pe = np.linspace(0, 1e-3, nf)
     for t, dpe in ((120, 2e-4), (200, 3e-4), (260, 5e-5)):
         pe[t + 1:] -= dpe + (pe[t + 1] - pe[t])
-    return strain, np.ones(nf), pe, np.ones(nf, bool)
+    return strain, np.ones(nf), pe, np.ones(nf, bool), 1.0  # sigma_xy > 0: the box area (d^2) does not matter
 
 
 def test_chunks_partition_the_window_frames():

@@ -7,6 +7,7 @@ record's event plan), scipy's Wilson interval, an analytic stress-strain line.
 
 from __future__ import annotations
 
+import json
 import math
 
 import netCDF4
@@ -101,6 +102,11 @@ def test_packing_area_fraction_from_the_trajectory(tiny_records):
         area = float(sh["box_lx"][0]) * float(sh["box_ly"][0])
     row = rec.read_summary(paths[1]["analysis"])
     assert row["phi"] == pytest.approx(np.pi / 4 * np.sum(d**2) / area, rel=1e-14)
+    assert row["box_area"] == pytest.approx(area, rel=1e-14)
+    # a record written before box_area was recorded: the area from phi and half of the disks of each diameter
+    at = rec_io.read(paths[1]["simulation"])["attrs"]
+    old = {k: v for k, v in at.items() if k != "box_area"}
+    assert rec.box_area(old, json.loads(at["config"])) == pytest.approx(area, rel=1e-13)
     assert row["cpu_s_jam"] > 0 and math.isnan(row["cpu_s_analyse"])
 
 

@@ -26,7 +26,8 @@ SERIES = {
     "d2min_mean": ("f8", ("pair",), "d^2", "<D2min>(t, t+1) over particles"),
     "lowest_omega2": ("f8", ("frame", "lowest"), "eps/(m d^2)",
                       "lowest non-translation eigenvalues omega^2 (rattlers removed); NaN where not computed"),
-    "event_frames": ("i8", ("event",), "1", "frames t of PE drops > event_threshold"),
+    "event_frames": ("i8", ("event",), "1", "frames t of PE drops > event_threshold, any sign of sigma_xy(t), at sigma_xy(t) < 0 beyond the elastic "
+                     "part A sigma_xy dgamma"),
     "event_dpe": ("f8", ("event",), "eps", "PE drop of each such event"),
     "event_dstrain": ("f8", ("event",), "1", "strain since the previous non-negligible event (NaN for the first)"),
     "event_spearman": ("f8", ("event",), "1",

@@ -49,6 +49,7 @@ SHEAR_SERIES = {"strain": "1", "shear_stress": "eps/d^2", "potential_energy": "e
 #: packing attributes (name -> meaning, units)
 PACKING = {
     "phi": ("area fraction of the jammed packing (frame 0 of the shear)", "1"),
+    "box_area": ("area lx ly of the box (frame 0 of the shear; the AQS tilt keeps it)", "d^2"),
     "pressure_0": ("virial pressure at gamma = 0", "eps/d^2"),
     "shear_stress_0": ("sigma_xy at gamma = 0", "eps/d^2"),
     "contact_number": ("mean contact number of the non-rattlers at gamma = 0", "1"),

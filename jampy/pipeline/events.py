@@ -45,13 +45,46 @@ def select_event(pe, shear_stress, require_positive_stress: bool = True, min_fra
     return int(np.argmin(cand))
 
 
-def significant_events(pe, threshold: float = EVENT_THRESHOLD, shear_stress=None) -> np.ndarray:
+def elastic_energy_changes(shear_stress, strain, box_area: float) -> np.ndarray:
+    """``A sigma_xy(t) (gamma(t+1) - gamma(t))``: the PE change of step t were it elastic (eps).
+
+    To first order in the strain step, an affine shear of a packing of area ``A`` (d^2)
+    under shear stress ``sigma_xy`` (eps/d^2, the sign convention of :mod:`jampy.io.shear_nc`,
+    dPE/dgamma = A sigma_xy) changes its energy by ``A sigma_xy dgamma``; the next order,
+    ``A G dgamma^2 / 2``, is ~1e-3 of it at the paper's step. Against a negative stress the
+    PE falls smoothly by this much at every step without any rearrangement.
+    """
+    sig = np.asarray(shear_stress, dtype=float)[:-1]
+    return float(box_area) * sig * np.diff(np.asarray(strain, dtype=float))
+
+
+def significant_events(pe, threshold: float = EVENT_THRESHOLD, shear_stress=None, elastic=None) -> np.ndarray:
     """Frames t whose PE drop ``-dPE(t)`` exceeds ``threshold`` (ascending).
 
-    With ``shear_stress``, only the t with ``sigma_xy(t) >= 0`` (the drops the
-    event selection may choose).
+    Parameters
+    ----------
+    pe : array (n_frames,)
+        Potential energy per frame (eps).
+    threshold : float
+        Smallest drop that counts (eps; method.md section 4).
+    shear_stress : array (n_frames,), optional
+        With it, only the t with ``sigma_xy(t) >= 0`` (the drops the event selection may
+        choose, the paper's non-negligible events).
+    elastic : array (n_frames - 1,), optional
+        The elastic part of each step's PE change (:func:`elastic_energy_changes`). With it, a
+        step whose elastic part is negative (sheared against a negative stress) counts only if
+        its drop beyond the elastic unloading, ``-(dPE - A sigma_xy dgamma)``, exceeds
+        ``threshold`` too; steps at ``sigma_xy >= 0`` keep the paper's rule. Without it, any
+        drop above ``threshold`` counts, smooth elastic unloading included.
     """
-    t = np.flatnonzero(-energy_changes(pe) > threshold)
+    d = energy_changes(pe)
+    drop = -d
+    if elastic is not None:
+        el = np.asarray(elastic, dtype=float)
+        if el.shape != d.shape:
+            raise ValueError(f"elastic has shape {el.shape}, the PE changes {d.shape}")
+        drop = drop + np.minimum(el, 0.0)  # the drop beyond an elastic unloading; unchanged where el >= 0
+    t = np.flatnonzero(drop > threshold)
     if shear_stress is not None:
         t = t[np.asarray(shear_stress, dtype=float)[t] >= 0]
     return t

@@ -79,6 +79,7 @@ def packing_properties(tr, series, compress_tsv=None, min_contacts: int = 3) -> 
     ratt, info = find_rattlers(pos, d, box, min_contacts=min_contacts, return_info=True)
     out = {
         "phi": float(np.pi / 4 * np.sum(d**2) / box.area),
+        "box_area": float(box.area),
         "pressure_0": float(series["pressure"][0]),
         "shear_stress_0": float(series["shear_stress"][0]),
         "contact_number": float(info["contacts"][~ratt].mean()) if (~ratt).any() else 0.0,
@@ -173,7 +174,7 @@ def make_record(cfg: dict, shear_path, out_path, *, analysis_path=None, compress
         else:
             a = jconfig.settings(cfg).analysis
             plan = plan_events(series["strain"], series["shear_stress"], series["potential_energy"],
-                               series["converged"].astype(bool), a)
+                               series["converged"].astype(bool), props["box_area"], a)
             q = plan["qual_events"]
             attrs.update(status=plan["status"], reason=plan["reason"],
                          event_frame=-1 if plan["t_ev"] is None else int(plan["t_ev"]),
@@ -238,6 +239,16 @@ def recorded_seeds(cfg: dict) -> list[int]:
     return out
 
 
+def box_area(attrs: dict, cfg: dict) -> float:
+    """The box area of a record's system (d^2): its ``box_area`` attribute, or, in a record written before that
+    attribute, ``pi/4 sum d^2 / phi`` with the diameters of ``cfg`` in equal numbers (jampy's packings: half of
+    the ``n_atoms`` particles of each diameter, ``lammps_inputs/create.lmp``; N is even, jampy.config)."""
+    if "box_area" in attrs:
+        return float(attrs["box_area"])
+    n, (d1, d2) = int(attrs["n_atoms"]), jconfig.settings(cfg).system.diameters
+    return float(np.pi / 4 * n / 2 * (d1**2 + d2**2) / float(attrs["phi"]))
+
+
 def read_summary(path) -> dict:
     """The per-system numbers of one record (either stage) for the ensemble event statistics."""
     r = rec_io.read(path)
@@ -255,14 +266,16 @@ def read_summary(path) -> dict:
     row["max_drop"] = float(-dpe.min()) if len(dpe) else math.nan
     row["config"] = json.loads(at["config"])
     a = jconfig.settings(row["config"]).analysis
-    row["n_events_all"] = int((-dpe > a.event_threshold).sum())  # non-negligible drops, any sign of sigma_xy(t)
+    area = row["box_area"] = box_area(at, row["config"])
     # the frames the analysis decomposes (the union of the analysed events' windows), for the selected
     # event alone and with analysis.every_event: what every_event would cost; and the non-negligible
     # events at sigma_xy >= 0 as the record's own analysis settings plan them (either stage)
     for key, every in (("frames_selected_event", False), ("frames_every_event", True)):
-        plan = plan_events(sh["strain"], sig, sh["potential_energy"], sh["converged"].astype(bool),
+        plan = plan_events(sh["strain"], sig, sh["potential_energy"], sh["converged"].astype(bool), area,
                            dataclasses.replace(a, every_event=every))
         row[key] = len(plan["todo"])
+    # non-negligible drops whatever the sign of sigma_xy(t), elastic unloading against a negative stress left out
+    row["n_events_all"] = len(plan["sig_events"])
     row["qualifying_event_frames"] = [int(x) for x in plan["qual_events"]]
     row["abs_shear_stress_0"] = abs(float(row["shear_stress_0"]))
     row["strain_final"] = float(sh["strain"][-1])
@@ -383,7 +396,8 @@ def format_records(summary: dict) -> str:
            f"| with a selectable event (PE drop at sigma_xy >= 0) | {s}/{n} = {s / n:.2f}, 95 % CI [{lo:.2f}, {hi:.2f}] |",
            f"| with a non-negligible one (drop > event_threshold) | {q}/{n} = {q / n:.2f}, 95 % CI [{qlo:.2f}, {qhi:.2f}] |",
            f"| non-negligible events per system | {ms('events_per_system', '.3g')} |",
-           f"| non-negligible events per system, any sign of sigma_xy | {ms('events_all_per_system', '.3g')} |",
+           f"| non-negligible events per system, any sign of sigma_xy (elastic unloading at sigma_xy < 0 left out) | "
+           f"{ms('events_all_per_system', '.3g')} |",
            f"| strain of the first non-negligible event | {ms('first_event_strain')} |",
            f"| frames analysed per system: selected event; every event (analysis.every_event) | "
            f"{ms('frames_selected_event', '.4g')}; {ms('frames_every_event', '.4g')} |",

@@ -57,14 +57,14 @@ def analyse_system(nc_path, cfg: dict, out_path, log=None, label: str = "", fram
     T = np.arange(1, a.T_max + 1, dtype=float)
     with ShearTrajectory(nc_path) as tr:
         diam = tr.diameters
-        strain, sigma, pe, converged = _series(tr)
+        strain, sigma, pe, converged, box_area = _series(tr)
         frames = [tr.frame(k) for k in range(tr.n_frames)]
         attrs = tr.attrs()
     n, nf = len(diam), len(frames)
     progress(f"{nf} frames of N = {n}")
     d2m_mean = _d2min_series(frames, a)
     progress("<D2min>(t, t+1) done")
-    plan = plan_events(strain, sigma, pe, converged, a)
+    plan = plan_events(strain, sigma, pe, converged, box_area, a)
     summary = _summary(plan, attrs, strain, converged)
     if summary["n_unconverged_frames"]:
         progress(f"{summary['n_unconverged_frames']} shear frames did not meet the FIRE criteria "
@@ -583,26 +583,29 @@ def _every_event(evs, t_ev, T, a, dgamma_step: float, spearman: dict) -> EveryEv
 
 
 def _series(tr):
-    """strain, shear stress, potential energy and the converged flags of a trajectory: what
-    :func:`plan_events` needs."""
-    return tr.series("strain"), tr.series("shear_stress"), tr.series("potential_energy"), tr.converged()
+    """strain, shear stress, potential energy, the converged flags and the box area (d^2, frame 0's; an
+    AQS tilt keeps it) of a trajectory: what :func:`plan_events` needs."""
+    return (tr.series("strain"), tr.series("shear_stress"), tr.series("potential_energy"), tr.converged(),
+            tr.box(0).area)
 
 
-def plan_events(strain, sigma, pe, converged, a) -> dict:
+def plan_events(strain, sigma, pe, converged, box_area, a) -> dict:
     """Event selection and windows from the per-frame series alone (no decomposition).
 
     Returns ``t_ev`` (selected event frame or None), ``status``/``reason``, ``dpe`` (PE(t+1) - PE(t)), ``window`` (its
-    snapshot frames), ``sig_events`` (every PE drop > event_threshold), ``qual_events`` (those
-    with sigma_xy(t) >= 0), ``others`` (:func:`events_to_analyse`, empty unless status is ok) and
-    ``todo`` (every frame a window holds, sorted) and ``event_frames`` (the frames t of the
-    analysed events, decomposed where their rearrangers are chosen).
+    snapshot frames), ``sig_events`` (every PE drop > event_threshold, whatever the sign of sigma_xy(t), that is
+    not an elastic unloading: at sigma_xy(t) < 0 the drop beyond ``box_area`` sigma_xy dgamma must exceed the
+    threshold too, :func:`jampy.pipeline.events.significant_events`), ``qual_events`` (the PE drops >
+    event_threshold with sigma_xy(t) >= 0, the paper's), ``others`` (:func:`events_to_analyse`, empty unless status
+    is ok) and ``todo`` (every frame a window holds, sorted) and ``event_frames`` (the frames t of the analysed
+    events, decomposed where their rearrangers are chosen).
     """
     dpe = ev.energy_changes(pe)
     # frames FIRE did not converge (kept with fire.on_unconverged: flag) are never an event or a snapshot
     t_ev = ev.select_event(pe, sigma, valid=converged)
     out = {"t_ev": t_ev, "status": "ok", "reason": "", "window": np.zeros(0, dtype=int), "others": [], "todo": [],
            "event_frames": set(), "dpe": dpe,
-           "sig_events": ev.significant_events(pe, a.event_threshold),
+           "sig_events": any_sign_events(pe, sigma, strain, box_area, a),
            "qual_events": ev.significant_events(pe, a.event_threshold, shear_stress=sigma)}
     if t_ev is None:
         out.update(status="skipped", reason="no PE drop with sigma_xy(t) >= 0")
@@ -617,7 +620,7 @@ def plan_events(strain, sigma, pe, converged, a) -> dict:
     elif len(window) < a.min_window_snapshots:
         out.update(status="skipped", reason=f"only {len(window)} window snapshots (< {a.min_window_snapshots})")
     if out["status"] == "ok":
-        out["others"] = events_to_analyse(t_ev, pe, sigma, strain, converged, a)
+        out["others"] = events_to_analyse(t_ev, pe, sigma, strain, converged, box_area, a)
         out["event_frames"] = {int(t_ev)} | {int(t) for t, _ in out["others"]}
         out["todo"] = sorted({int(f) for f in window}.union(*({int(f) for f in w} for _, w in out["others"])))
     return out
@@ -682,14 +685,20 @@ def chunk_provenance(shear_attrs: dict, cfg: dict) -> str:
                       sort_keys=True)
 
 
-def events_to_analyse(t_ev, pe, sigma, strain, converged, a) -> list:
+def any_sign_events(pe, sigma, strain, box_area, a) -> np.ndarray:
+    """The non-negligible events whatever the sign of sigma_xy(t): PE drops > event_threshold that are not
+    an elastic unloading against a negative stress (:func:`jampy.pipeline.events.significant_events`)."""
+    return ev.significant_events(pe, a.event_threshold, elastic=ev.elastic_energy_changes(sigma, strain, box_area))
+
+
+def events_to_analyse(t_ev, pe, sigma, strain, converged, box_area, a) -> list:
     """(t, window frames) of every event analysed: every non-negligible one, or the selected one alone.
 
     With ``analysis.every_event`` every non-negligible event (PE drop > event_threshold with
     sigma_xy(t) >= 0, frames t and t+1 converged), else the selected event alone with the
     selected event's window. With ``every_event``, each window spans dgamma in [0, window] before
-    its event, stopped after the previous non-negligible event with
-    ``analysis.window_stops_at_previous_event``; other events with fewer than
+    its event, stopped after the previous non-negligible event of either sign of sigma_xy
+    (:func:`any_sign_events`, ``box_area`` in d^2) with ``analysis.window_stops_at_previous_event``; other events with fewer than
     ``min_window_snapshots`` snapshots are left out (the selected event is always kept).
     """
     if not a.every_event:
@@ -697,7 +706,7 @@ def events_to_analyse(t_ev, pe, sigma, strain, converged, a) -> list:
         return [(int(t_ev), w[converged[w]])]
     q = ev.significant_events(pe, a.event_threshold, shear_stress=sigma)
     cand = {int(t) for t in q if converged[t] and converged[t + 1]} | {int(t_ev)}
-    sig = ev.significant_events(pe, a.event_threshold)
+    sig = any_sign_events(pe, sigma, strain, box_area, a)
     out = []
     for t in sorted(cand):
         w = ev.window_frames(t, strain, a.window, a.window_stride)

@@ -196,8 +196,8 @@ def _results(summary, S):
             f"which sets its window 0.002) = {_msn(*mean_sem(col('strain_to_previous_event')))} (analysed systems "
             "with an earlier event).",
             f"- Strain between any two consecutive non-negligible events (PE drop > "
-            f"{_num(a.event_threshold)} eps, whatever the sign of sigma_xy; not the paper's "
-            f"definition) = {_msn(*st.get('strain_between_events', none))} (all intervals of all systems).",
+            f"{_num(a.event_threshold)} eps, whatever the sign of sigma_xy, where a drop at sigma_xy < 0 counts only "
+            f"beyond its elastic part A sigma_xy dgamma; not the paper's definition) = {_msn(*st.get('strain_between_events', none))} (all intervals of all systems).",
             f"- The critical mode (lowest non-trivial at t) overlaps the event's non-affine displacement by "
             f"{_msn(*mean_sem(col('critical_overlap')), 3)}; another of the {a.overlap_modes} lowest modes overlaps "
             f"more in {int((mom > 0).sum())} of {len(ok)} analysed systems.",
