@@ -261,11 +261,12 @@ def cmd_report(args):
     from jampy.pipeline import ensemble
     from jampy.report.figs import style
 
-    try:
-        formats = style.check_formats(args.formats or style.FORMATS)
+    try:  # --formats is checked first, before the configuration is read
+        formats = style.check_formats(args.formats) if args.formats else None
     except ValueError as exc:
         raise SystemExit(f"jampy report: --formats: {exc}") from None
     cfg = _load_cfg(args)
+    formats = formats or style.check_formats(jconfig.settings(cfg).report.formats)  # validated with the configuration
     out = _out(args, attr="out_dir", option="--out-dir", directory=True)
     with _open_log(args.log) as log:
         t0 = time.perf_counter()
@@ -602,7 +603,7 @@ def _add_analysis_commands(sub):
     q.add_argument("--shear", nargs="*", help="shear.nc files (for snapshot figures)")
     q.add_argument("--out-dir", required=True, help="directory of report.md, the figures and the tables")
     q.add_argument("--formats", nargs="+", default=None, metavar="EXT",
-                   help="file formats of every figure, png required (default: png pdf)")
+                   help="file formats of every figure, png required (default: the configuration's report.formats, png pdf)")
     q.add_argument("--league-md", default=None, metavar="FILE",
                    help="the league table's league.md (rule league) to link from report.md")
     q = _command(sub, "record", cmd_record, "compact per-system record to commit (records.dir/seed<K>.nc): the "

@@ -29,8 +29,10 @@ ENSEMBLE_KEYS = tuple(f"system.{k}" for k in ENSEMBLE_SYSTEM_KEYS)
 #: ``("run_name", *SIMULATION_SECTIONS)``
 JOB_SECTIONS = ("run_name", *SIMULATION_SECTIONS, "analysis")
 #: keys that never change a computed result, left out of the jobs' params: the ensemble
-#: keys (which systems exist) and the MPI rank count (passed to LAMMPS as the rule's threads)
-NON_RESULT_KEYS = (*ENSEMBLE_KEYS, "lammps.mpi_ranks", "records.enabled", "records.dir", "records.league")
+#: keys (which systems exist), the MPI rank count (passed to LAMMPS as the rule's threads), the records'
+#: keys and the report's figure formats (the report rule alone redraws its figures when they change)
+NON_RESULT_KEYS = (*ENSEMBLE_KEYS, "lammps.mpi_ranks", "records.enabled", "records.dir", "records.league",
+                   "report.formats")
 
 
 class ConfigError(ValueError):
@@ -129,6 +131,10 @@ def _semantic_errors(cfg: dict) -> list[str]:
     d1, d2 = sysc["diameters"]
     if d1 > d2:
         msgs.append(f"config key 'system.diameters': {sysc['diameters']} must list the small diameter first")
+    fmts = cfg.get("report", {}).get("formats", ["png"])
+    if "png" not in fmts:
+        msgs.append(f"config key 'report.formats': {fmts} must include png (report.md and snakemake --report show "
+                    "the PNGs)")
     if sh["gamma_final"] < sh["dgamma"]:
         msgs.append(
             f"config key 'shear.gamma_final': {sh['gamma_final']} is smaller than shear.dgamma = {sh['dgamma']}"

@@ -171,6 +171,7 @@ rule report:
         out_dir=lambda wildcards, output: os.path.dirname(output.report),
         # the league table (rule league), linked from report.md when the workflow builds it
         league=f"--league-md {RES}/league/league.md" if LEAGUE else "",
+        formats=report_formats_option(),
     log:
         log_path("report"),
     benchmark:
@@ -180,7 +181,7 @@ rule report:
         CONDA_ENV
     shell:
         "jampy report --config-json {params.cfg} --analysis {input.analysis} --shear {input.shear} "
-        "--out-dir {params.out_dir} {params.league} --log {log}"
+        "--out-dir {params.out_dir} {params.league} {params.formats} --log {log}"
 
 
 rule league_system:

@@ -47,6 +47,13 @@ def cfg_json(keys=None):
     return shlex.quote(json.dumps(jconfig.job_config(CFG, keys), sort_keys=True))
 
 
+def report_formats_option():
+    """``--formats ...`` of rule report from report.formats; empty at the default (jampy report's own), so that a
+    run made before the key existed reruns no report."""
+    formats = CFG["report"]["formats"]
+    return "" if formats == jconfig.omitted_at_default()["report.formats"] else "--formats " + " ".join(formats)
+
+
 def run_summary():
     """The end-of-run line (Snakemake's onsuccess / onerror): systems analysed, skipped, failed; job time."""
     from jampy.pipeline import status

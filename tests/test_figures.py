@@ -604,7 +604,9 @@ def test_tiny_report(tiny_run):
     out = TINY / "report"
     cfg = tiny_run
     names = [f.name for f in figures.REGISTRY]  # the paper's figures, then the every-event figure
-    check_outputs(out, names)
+    # the formats of the configuration's report.formats (tests/config/tiny.yaml: png alone), no other
+    assert tuple(cfg["report"]["formats"]) != style.FORMATS, "the tiny run checks a non-default report.formats"
+    check_outputs(out, names, formats=tuple(cfg["report"]["formats"]))
     check_rank_csvs(out, sorted(cfg["analysis"]["T_report"], reverse=True))
     text = (out / "report.md").read_text()
     sysrows = read_csv(out / "systems.csv")
@@ -748,6 +750,16 @@ def test_figure_formats_are_checked_before_drawing(tmp_path):
                        capture_output=True, text=True)
     assert r.returncode != 0 and "--formats" in r.stderr and "docx" in r.stderr, r.stderr
     assert not (tmp_path / "r").exists()
+
+
+def test_report_formats_key_is_matplotlibs_and_checked():
+    """report.formats: the schema's formats are those matplotlib writes (no stale list), png is required, and the
+    default is the report's own default."""
+    from jampy import config as jconfig
+
+    item = jconfig.schema()["properties"]["report"]["properties"]["formats"]
+    assert set(item["items"]["enum"]) == set(style.WRITABLE_FORMATS)
+    assert tuple(item["default"]) == style.FORMATS
 
 
 def test_style_is_the_one_place_of_sizes():

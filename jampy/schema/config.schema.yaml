@@ -405,6 +405,22 @@ properties:
             exclusiveMinimum: 0
             default: 1.0
             description: Inverse regularisation strength of the linear softness classifier (scikit-learn LogisticRegression C, features standardised).
+  report:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: "The ensemble report (rule report, jampy report)."
+    properties:
+      formats:
+        x-omit-at-default: true
+        type: array
+        items:
+          type: string
+          enum: [avif, eps, gif, jpeg, jpg, pdf, pgf, png, ps, raw, rgba, svg, svgz, tif, tiff, webp]
+        minItems: 1
+        uniqueItems: true
+        default: [png, pdf]
+        description: "File formats of every figure of the report (those matplotlib writes); png is required, since report.md and snakemake --report show the PNGs. A paper figure links its other formats. jampy report --formats overrides it."
   records:
     type: object
     additionalProperties: false

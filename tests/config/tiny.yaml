@@ -20,3 +20,5 @@ analysis:
   league:
     softness_mu_max: 2.5  # the tiny box (N = 48) is too small for the default 3.5
   every_event: true       # exercised by the tests (tests/test_every_event.py)
+report:
+  formats: [png]          # CI time: the PDFs double the report's drawing; tests/test_figures.py writes them
