@@ -230,8 +230,9 @@ def synthetic(tmp_path_factory):
     out.mkdir()
     summary = synthetic_summary(out, systems)
     (out / "fig1_z_stale.csv").write_text("x\n1\n")  # an earlier layout's panel: make_all removes it
+    # PNG alone (CI time: the PDFs doubled this fixture's drawing); the default formats: test_default_formats_...
     with capture_saves() as built:  # kept for the layout tests (built_figures), which need not render them again
-        names = figures.make_all(summary, CFG, shear, out, strict=True)
+        names = figures.make_all(summary, CFG, shear, out, strict=True, formats=("png",))
     SYNTHETIC_FIGURES[:] = built
     report.write_report(summary, CFG, names, out)
     return out, names, summary
@@ -253,7 +254,7 @@ def capture_saves():
 
 def test_synthetic_files(synthetic):
     out, names, _ = synthetic
-    check_outputs(out, names)
+    check_outputs(out, names, formats=("png",))
     assert not (out / figures.ERRORS_FILE).exists()
     assert not (out / "fig1_z_stale.csv").exists()
 
@@ -750,6 +751,22 @@ def test_figure_formats_are_checked_before_drawing(tmp_path):
                        capture_output=True, text=True)
     assert r.returncode != 0 and "--formats" in r.stderr and "docx" in r.stderr, r.stderr
     assert not (tmp_path / "r").exists()
+
+
+def test_default_formats_write_png_and_pdf(tmp_path):
+    """style.save outside any formats() block writes the default formats, PNG and PDF, each a real file of its
+    kind; inside one, only those named."""
+    import matplotlib.pyplot as plt
+
+    assert style.FORMATS == ("png", "pdf")
+    for name, block in (("default", contextlib.nullcontext()), ("png_only", style.formats(("png",)))):
+        with block:
+            fig, ax = plt.subplots(figsize=(style.SINGLE_COLUMN_IN, 2.0))
+            ax.plot([0, 1], [0, 1])
+            style.save(fig, tmp_path, name)
+    assert (tmp_path / "default.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert (tmp_path / "default.pdf").read_bytes()[:5] == b"%PDF-"
+    assert sorted(p.name for p in tmp_path.glob("png_only.*")) == ["png_only.png"]
 
 
 def test_report_formats_key_is_matplotlibs_and_checked():
