@@ -131,10 +131,7 @@ def _semantic_errors(cfg: dict) -> list[str]:
     d1, d2 = sysc["diameters"]
     if d1 > d2:
         msgs.append(f"config key 'system.diameters': {sysc['diameters']} must list the small diameter first")
-    fmts = cfg.get("report", {}).get("formats", ["png"])
-    if "png" not in fmts:
-        msgs.append(f"config key 'report.formats': {fmts} must include png (report.md and snakemake --report show "
-                    "the PNGs)")
+    msgs += _formats_errors(cfg.get("report", {}).get("formats", ["png"]))
     if sh["gamma_final"] < sh["dgamma"]:
         msgs.append(
             f"config key 'shear.gamma_final': {sh['gamma_final']} is smaller than shear.dgamma = {sh['dgamma']}"
@@ -167,6 +164,23 @@ def _semantic_errors(cfg: dict) -> list[str]:
     fire = cfg["fire"]
     if fire["tmin"] >= 1:
         msgs.append(f"config key 'fire.tmin': {fire['tmin']} must be < 1 (a fraction of the initial time step)")
+    return msgs
+
+
+def _formats_errors(fmts) -> list[str]:
+    """report.formats: png among them, and only formats the installed matplotlib writes (imported only then)."""
+    msgs = []
+    if "png" not in fmts:
+        msgs.append(f"config key 'report.formats': {fmts} must include png (report.md and snakemake --report show "
+                    "the PNGs)")
+    if set(fmts) - {"png", "pdf"}:
+        from matplotlib.backend_bases import FigureCanvasBase
+
+        known = FigureCanvasBase.get_supported_filetypes()
+        bad = [f for f in fmts if f not in known]
+        if bad:
+            msgs.append(f"config key 'report.formats': {bad} are not formats matplotlib writes (it writes "
+                        f"{sorted(known)})")
     return msgs
 
 

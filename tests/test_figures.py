@@ -769,14 +769,28 @@ def test_default_formats_write_png_and_pdf(tmp_path):
     assert sorted(p.name for p in tmp_path.glob("png_only.*")) == ["png_only.png"]
 
 
-def test_report_formats_key_is_matplotlibs_and_checked():
-    """report.formats: the schema's formats are those matplotlib writes (no stale list), png is required, and the
-    default is the report's own default."""
+def test_report_formats_key_is_checked_as_the_report_checks_formats():
+    """report.formats: validation accepts what style.check_formats accepts (every format matplotlib writes, png
+    among them) and refuses the rest naming the key; its default is the report's own."""
+    import yaml
+    from _tiny import ROOT
+
     from jampy import config as jconfig
 
     item = jconfig.schema()["properties"]["report"]["properties"]["formats"]
-    assert set(item["items"]["enum"]) == set(style.WRITABLE_FORMATS)
     assert tuple(item["default"]) == style.FORMATS
+    base = yaml.safe_load((ROOT / "config.yaml").read_text())
+    for fmts in (["png"], ["png", "pdf"], sorted(style.WRITABLE_FORMATS), ["pdf"], ["png", "docx"]):
+        try:
+            style.check_formats(fmts)
+            ok = True
+        except ValueError:
+            ok = False
+        if ok:
+            assert jconfig.validate(jconfig.merge(base, {"report": {"formats": fmts}}))["report"]["formats"] == fmts
+        else:
+            with pytest.raises(jconfig.ConfigError, match=re.escape("report.formats")):
+                jconfig.validate(jconfig.merge(base, {"report": {"formats": fmts}}))
 
 
 def test_style_is_the_one_place_of_sizes():

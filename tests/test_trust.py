@@ -45,8 +45,8 @@ def changed_values(value, sub):
         return [v * 1.25, v * 0.8, v * 2]
     if t == "string":
         return [value + "_x"]
-    if t == "array" and "enum" in sub.get("items", {}):  # a list of choices: one more, one fewer
-        return [value + [v for v in sub["items"]["enum"] if v not in value][:1], value[:-1]]
+    if t == "array" and sub.get("items", {}).get("type") == "string":  # report.formats: one format more, one fewer
+        return [value + ["svg"], value[:-1]]
     if t == "array":
         return [[x * 1.1 if isinstance(x, float) else x + 1 for x in value], value[:-1] + [value[-1] + 1]]
     raise AssertionError(f"no mutation for schema {sub}")
@@ -162,7 +162,7 @@ BAD_CONFIGS = [
     ("analysis.unknown_key", 1, "unknown key"),
     ("lammps.mpi_ranks", 0, "minimum"),
     ("report.formats", ["pdf"], "must include png"),
-    ("report.formats", ["png", "docx"], "is not one of"),
+    ("report.formats", ["png", "docx"], "not formats matplotlib writes"),
     ("report.formats", [], "should be non-empty"),
 ]
 

@@ -414,9 +414,7 @@ properties:
       formats:
         x-omit-at-default: true
         type: array
-        items:
-          type: string
-          enum: [avif, eps, gif, jpeg, jpg, pdf, pgf, png, ps, raw, rgba, svg, svgz, tif, tiff, webp]
+        items: {type: string, minLength: 1}
         minItems: 1
         uniqueItems: true
         default: [png, pdf]
