@@ -11,7 +11,7 @@ from jampy.io import analysis_nc
 from jampy.physics import controllability as ctl
 from jampy.pipeline import ensemble
 from jampy.pipeline.frame import analyse_frame
-from jampy.pipeline.system import events_to_analyse
+from jampy.pipeline.system import any_sign_events, events_to_analyse
 
 #: rank_c is stored as float32
 F32_RTOL = 1e-6
@@ -29,6 +29,11 @@ def _cfg(**kw):
                          "window_stops_at_previous_event": False, "min_window_snapshots": 2, **kw})
 
 
+def _sig(pe, sigma, strain):
+    """The series' non-negligible events of either sign of sigma_xy, as plan_events gives them to events_to_analyse."""
+    return any_sign_events(pe, sigma, strain, AREA, _cfg())
+
+
 def _series():
     nf = 21
     strain = np.arange(nf) * 1e-3
@@ -43,21 +48,21 @@ def _series():
 def test_events_to_analyse_every_qualifying_event_with_its_window():
     strain, pe, sigma = _series()
     conv = np.ones(len(strain), bool)
-    out = events_to_analyse(14, pe, sigma, strain, conv, AREA, _cfg())
+    out = events_to_analyse(14, pe, sigma, strain, conv, _sig(pe, sigma, strain), _cfg())
     assert [t for t, _ in out] == [9, 14]  # 5 starts at sigma < 0, 17 is negligible
     for t, w in out:
         np.testing.assert_array_equal(w, np.arange(t, t - 5, -1))  # dgamma = 0 first
     # stopped after the previous non-negligible event (t = 9 before 14; t = 5 before 9)
-    out = dict(events_to_analyse(14, pe, sigma, strain, conv, AREA, _cfg(window_stops_at_previous_event=True)))
+    out = dict(events_to_analyse(14, pe, sigma, strain, conv, _sig(pe, sigma, strain), _cfg(window_stops_at_previous_event=True)))
     np.testing.assert_array_equal(out[14], np.arange(14, 9, -1))
     np.testing.assert_array_equal(out[9], np.arange(9, 5, -1))
     # an unconverged event frame is left out; unconverged window frames are dropped
     conv[9] = False
     conv[12] = False
-    out = dict(events_to_analyse(14, pe, sigma, strain, conv, AREA, _cfg()))
+    out = dict(events_to_analyse(14, pe, sigma, strain, conv, _sig(pe, sigma, strain), _cfg()))
     assert list(out) == [14] and 12 not in out[14]
     # every_event off: the selected event alone
-    assert [t for t, _ in events_to_analyse(14, pe, sigma, strain, np.ones(21, bool), AREA, _cfg(every_event=False))] == [14]
+    assert [t for t, _ in events_to_analyse(14, pe, sigma, strain, np.ones(21, bool), _sig(pe, sigma, strain), _cfg(every_event=False))] == [14]
 
 
 def _system(seed, events):

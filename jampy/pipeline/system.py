@@ -620,7 +620,7 @@ def plan_events(strain, sigma, pe, converged, box_area, a) -> dict:
     elif len(window) < a.min_window_snapshots:
         out.update(status="skipped", reason=f"only {len(window)} window snapshots (< {a.min_window_snapshots})")
     if out["status"] == "ok":
-        out["others"] = events_to_analyse(t_ev, pe, sigma, strain, converged, box_area, a)
+        out["others"] = events_to_analyse(t_ev, pe, sigma, strain, converged, out["sig_events"], a)
         out["event_frames"] = {int(t_ev)} | {int(t) for t, _ in out["others"]}
         out["todo"] = sorted({int(f) for f in window}.union(*({int(f) for f in w} for _, w in out["others"])))
     return out
@@ -691,14 +691,15 @@ def any_sign_events(pe, sigma, strain, box_area, a) -> np.ndarray:
     return ev.significant_events(pe, a.event_threshold, elastic=ev.elastic_energy_changes(sigma, strain, box_area))
 
 
-def events_to_analyse(t_ev, pe, sigma, strain, converged, box_area, a) -> list:
+def events_to_analyse(t_ev, pe, sigma, strain, converged, sig_events, a) -> list:
     """(t, window frames) of every event analysed: every non-negligible one, or the selected one alone.
 
     With ``analysis.every_event`` every non-negligible event (PE drop > event_threshold with
     sigma_xy(t) >= 0, frames t and t+1 converged), else the selected event alone with the
     selected event's window. With ``every_event``, each window spans dgamma in [0, window] before
-    its event, stopped after the previous non-negligible event of either sign of sigma_xy
-    (:func:`any_sign_events`, ``box_area`` in d^2) with ``analysis.window_stops_at_previous_event``; other events with fewer than
+    its event, stopped after the previous event of ``sig_events`` (the non-negligible events of either sign of
+    sigma_xy, :func:`any_sign_events`, as :func:`plan_events` has them) with
+    ``analysis.window_stops_at_previous_event``; other events with fewer than
     ``min_window_snapshots`` snapshots are left out (the selected event is always kept).
     """
     if not a.every_event:
@@ -706,7 +707,7 @@ def events_to_analyse(t_ev, pe, sigma, strain, converged, box_area, a) -> list:
         return [(int(t_ev), w[converged[w]])]
     q = ev.significant_events(pe, a.event_threshold, shear_stress=sigma)
     cand = {int(t) for t in q if converged[t] and converged[t + 1]} | {int(t_ev)}
-    sig = any_sign_events(pe, sigma, strain, box_area, a)
+    sig = np.asarray(sig_events, dtype=int)
     out = []
     for t in sorted(cand):
         w = ev.window_frames(t, strain, a.window, a.window_stride)
