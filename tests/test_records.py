@@ -239,3 +239,28 @@ def test_records_figure_draws_every_record(tmp_path, capsys):
     neg = [r for r in hist if float(r["bin_hi"]) <= 0]
     assert sum(int(r["count_skipped"]) for r in neg) == 1
 
+
+
+#: exposures of the synthetic lines below are sums of 1e-5 steps: exact to round-off
+EXPOSURE_RTOL = 1e-9
+
+
+def test_eligible_event_rate_of_synthetic_lines(tmp_path):
+    """The Poisson-in-strain rows of ``jampy records``: the strain at sigma_xy >= 0 of a stress line
+    sigma_xy = stress_0 + 0.05 gamma is known in closed form (all 1000 steps; from gamma = 0.0041, 590 steps;
+    none), and the expected number of systems without an event is the sum of Poisson P(0) at the pooled rate."""
+    from _records import write_record
+
+    for seed, (events, s0) in enumerate((([100, 300], 1e-4), ([500], -2.05e-4), ([], -1e-3)), start=1):
+        write_record(tmp_path / f"seed{seed}.simulation.nc", seed, events=events, phi=0.84, stress_0=s0)
+    s = rec.summarise_records(rec.record_files(tmp_path))
+    x = np.array([0.01, 590e-5, 0.0])
+    np.testing.assert_allclose([r["strain_at_nonnegative_stress"] for r in s["rows"]], x, rtol=EXPOSURE_RTOL)
+    r = s["stats"]["event_rate"]
+    rate = 3 / x.sum()
+    assert r["rate"] == pytest.approx(rate, rel=EXPOSURE_RTOL) and r["events"] == 3 and r["observed_without"] == 1
+    p0 = scipy.stats.poisson.pmf(0, rate * x)
+    assert r["expected_without"] == pytest.approx(p0.sum(), rel=EXPOSURE_RTOL)
+    assert r["p_all_reference"] == pytest.approx((1 - p0.mean()) ** 100, rel=1e-6)
+    assert r["dispersion"] == pytest.approx(1.0)  # counts 2, 1, 0: variance 1, mean 1
+    assert "| non-negligible events per unit strain at sigma_xy >= 0" in rec.format_records(s)

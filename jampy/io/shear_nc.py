@@ -93,6 +93,19 @@ def read_record(path) -> dict:
     return {name: data[:, k] for k, name in enumerate(header)}
 
 
+#: the comment that starts the line of a step started from the affine start after its extrapolated start
+#: failed; the same as :data:`jampy.simulate.checkpoint.AFFINE_TAG`, which writes it (io and simulate are one
+#: layer and do not import each other; tests/test_trust.py reads the written line back)
+AFFINE_TAG = "# affine_start"
+
+
+def affine_starts(path) -> list[int]:
+    """The steps (compression) or frames (shear) of a per-step record that started from the affine start
+    because their extrapolated start failed (its :data:`AFFINE_TAG` lines); empty for most runs."""
+    with Path(path).open() as fh:
+        return sorted({int(line.split()[2]) for line in fh if line.startswith(AFFINE_TAG)})
+
+
 def cell_lengths_angles(box: Box, lz: float | None = None):
     """AMBER cell lengths and angles (degrees) of a 2D LAMMPS box.
 
@@ -102,6 +115,16 @@ def cell_lengths_angles(box: Box, lz: float | None = None):
     b = np.hypot(box.xy, box.ly)
     gamma = np.degrees(np.arccos(box.xy / b))
     return np.array([box.lx, b, max(box.lx, b) if lz is None else lz]), np.array([90.0, 90.0, gamma])
+
+
+def _record_notes(record_path) -> dict:
+    """shear.nc attributes from the comment lines of a shear record: the killed runs of a resumed job
+    (``shear_earlier_*``) and the frames whose extrapolated start failed (``shear_affine_starts``)."""
+    notes = {f"shear_earlier_{k}": v for k, v in (benchmark.earlier_runs(record_path) or {}).items()}
+    affine = affine_starts(record_path)
+    if affine:
+        notes["shear_affine_starts"] = " ".join(str(k) for k in affine)
+    return notes
 
 
 def write_shear_netcdf(path, dump_path, record_path, diameters, attrs=None) -> int:
@@ -121,8 +144,7 @@ def write_shear_netcdf(path, dump_path, record_path, diameters, attrs=None) -> i
         nc.application = "jampy"
         nc.jampy_units = ("lengths in d (small diameter), written as 'angstrom' as the AMBER convention requires; "
                           "time is the frame index, written as 'picosecond'; energies in eps")
-        earlier = {f"shear_earlier_{k}": v for k, v in (benchmark.earlier_runs(record_path) or {}).items()}  # resumed: killed runs
-        for k, v in {**(attrs or {}), **earlier}.items():
+        for k, v in {**(attrs or {}), **_record_notes(record_path)}.items():
             setattr(nc, k, v)
         nc.createDimension("frame", None)
         nc.createDimension("spatial", 3)

@@ -86,11 +86,12 @@ def packing_properties(tr, series, compress_tsv=None, min_contacts: int = 3) -> 
         "rattler_fraction": float(ratt.mean()),
         "shear_modulus": shear_modulus(series["strain"], series["shear_stress"], series["converged"]),
         "shear_fire_iterations": int(np.nansum(series["fire_iterations"])),
-        "compression_steps": -1, "compression_fire_iterations": -1,
+        "compression_steps": -1, "compression_fire_iterations": -1, "compression_affine_starts": -1,
     }
     if compress_tsv is not None and Path(compress_tsv).exists():
         c = read_record(compress_tsv)
         out["compression_steps"] = int(len(c["converged"]))
+        out["compression_affine_starts"] = len(shear_nc.affine_starts(compress_tsv))
         if "fire_iterations" in c:
             out["compression_fire_iterations"] = int(np.sum(c["fire_iterations"]))
     return out
@@ -278,8 +279,49 @@ def read_summary(path) -> dict:
     row["n_events_all"] = len(plan["sig_events"])
     row["qualifying_event_frames"] = [int(x) for x in plan["qual_events"]]
     row["abs_shear_stress_0"] = abs(float(row["shear_stress_0"]))
+    row["strain_at_nonnegative_stress"] = eligible_strain(sh["strain"], sig, sh["converged"].astype(bool))
     row["strain_final"] = float(sh["strain"][-1])
     return row
+
+
+def eligible_strain(strain, sigma, converged) -> float:
+    """The strain over which an event is eligible (the paper's sign rule): the sum of the AQS steps t -> t + 1
+    that start at sigma_xy(t) >= 0 between two converged frames."""
+    strain, sigma, ok = np.asarray(strain, float), np.asarray(sigma, float), np.asarray(converged, bool)
+    step = (sigma[:-1] >= 0) & ok[:-1] & ok[1:]
+    return float(np.sum(np.diff(strain)[step]))
+
+
+def eligible_event_rate(counts, strains, n_reference: int = 100) -> dict:
+    """Eligible events as a Poisson process in strain, pooled over systems.
+
+    Parameters
+    ----------
+    counts : array_like of int
+        Non-negligible events at sigma_xy >= 0 of each system.
+    strains : array_like of float
+        Each system's :func:`eligible_strain` (the exposure).
+    n_reference : int
+        A number of systems for ``p_all_reference`` (the paper's 100).
+
+    Returns
+    -------
+    dict
+        ``rate`` (events per unit strain: sum of counts / sum of strains), ``events``, ``strain``,
+        ``expected_without`` (sum over systems of exp(-rate x own strain): the systems expected to have
+        no eligible event), ``observed_without``, ``p_without`` (expected_without / n),
+        ``p_all_reference`` ((1 - p_without) ** n_reference) and ``dispersion`` (variance / mean of the
+        counts, 1 for a Poisson process; NaN for fewer than 2 systems).
+    """
+    c, x = np.asarray(counts, float), np.asarray(strains, float)
+    n, total, exposure = len(c), float(c.sum()), float(x.sum())
+    rate = total / exposure if exposure > 0 else math.nan
+    expected = float(np.sum(np.exp(-rate * x))) if n and exposure > 0 else math.nan
+    p = expected / n if n else math.nan
+    return {"rate": rate, "events": int(total), "strain": exposure, "expected_without": expected,
+            "observed_without": int(np.sum(c == 0)), "p_without": p, "p_all_reference": (1.0 - p) ** n_reference,
+            "n_reference": n_reference,
+            "dispersion": float(c.var(ddof=1) / c.mean()) if n > 1 and c.mean() > 0 else math.nan}
 
 
 @dataclass
@@ -377,8 +419,20 @@ def summarise_records(paths) -> dict:
         **{k: _mean_sem([r[k] for r in rows]) for k in ("phi", "contact_number", "shear_modulus", "rattler_fraction",
                                                         "pressure_0")},
         **{k: _mean_sem([r[k] for r in rows]) for k in rec_io.COST},
+        "event_rate": eligible_event_rate([r["n_events_qualifying"] for r in rows],
+                                          [r["strain_at_nonnegative_stress"] for r in rows]),
     }
     return {"rows": rows, "stats": stats}
+
+
+def _rate_rows(r: dict, n: int) -> list[str]:
+    """The :func:`eligible_event_rate` rows of :func:`format_records`."""
+    return [f"| non-negligible events per unit strain at sigma_xy >= 0 (pooled, as a Poisson process in strain) | "
+            f"{r['rate']:.4g} ({r['events']} events over {r['strain']:.4g} of strain) |",
+            f"| systems expected without one at that rate (sum of exp(-rate x each system's strain at sigma_xy >= 0)) | "
+            f"{r['expected_without']:.3g} of {n} ({100 * r['p_without']:.2g} % per system; observed "
+            f"{r['observed_without']}); all of {r['n_reference']} with one: probability {r['p_all_reference']:.2g} |",
+            f"| variance / mean of the events per system (1 for a Poisson process) | {r['dispersion']:.3g} |"]
 
 
 def format_records(summary: dict) -> str:
@@ -404,6 +458,7 @@ def format_records(summary: dict) -> str:
            f"| sigma_xy(gamma = 0) (eps/d^2) | {ms('shear_stress_0')}; {st['negative_start']}/{n} negative |",
            f"| abs(sigma_xy(gamma = 0)) (eps/d^2) | {ms('abs_shear_stress_0')} |",
            f"| strain where sigma_xy first >= 0 | {ms('strain_sigma_nonnegative')} |",
+           *_rate_rows(st["event_rate"], n),
            f"| phi | {ms('phi', '.5f')} |", f"| z (non-rattlers) | {ms('contact_number')} |",
            f"| rattler fraction | {ms('rattler_fraction', '.3g')} |",
            f"| G (eps/d^2, first 10 AQS steps) | {ms('shear_modulus')} |",

@@ -42,6 +42,17 @@ COST_INTERVAL_S = 30.0
 COST_TAG = "# earlier_runs"
 
 
+#: the comment that starts the line of a step whose extrapolated start failed and which started from the
+#: affine start (:meth:`Checkpoint.note_affine_start`; read back by :func:`jampy.io.shear_nc.affine_starts`)
+AFFINE_TAG = "# affine_start"
+
+
+def affine_line(step: int) -> str:
+    """The record's comment line for ``step``, started from the affine start after its extrapolated start failed."""
+    return (f"{AFFINE_TAG} {int(step)} (its extrapolated start put two disks closer than the pair table's inner "
+            "distance; this step started from the affine start)\n")
+
+
 def cost_line(earlier: list[dict]) -> str:
     """The record's comment line for the ``earlier`` runs (dicts with ``wall_s`` and ``cpu_s``, NaN if unknown)."""
     wall = sum(float(r["wall_s"]) for r in earlier)
@@ -133,6 +144,23 @@ class Checkpoint:
         p = self.dir / name
         lines = [ln for ln in p.read_text().splitlines(keepends=True) if not ln.startswith(COST_TAG)]
         p.write_text("".join(lines) + cost_line(earlier))
+
+    def affine_starts(self, name) -> list[int]:
+        """The steps noted by :meth:`note_affine_start` in the record ``name`` of the checkpoint."""
+        try:
+            lines = (self.dir / name).read_text().splitlines()
+        except OSError:
+            return []
+        return sorted({int(ln.split()[2]) for ln in lines if ln.startswith(AFFINE_TAG)})
+
+    def note_affine_start(self, name, step: int) -> None:
+        """Append :func:`affine_line` of ``step`` to the record ``name`` in the checkpoint (once)."""
+        if step in self.affine_starts(name):
+            return
+        p = self.dir / name
+        tmp = p.with_name(p.name + ".tmp")
+        tmp.write_text(p.read_text() + affine_line(step))
+        tmp.replace(p)
 
     def write_set_commands(self, last: int) -> Path:
         """``restart.set``: LAMMPS ``set`` commands restoring the exact positions and image flags of step

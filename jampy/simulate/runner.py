@@ -9,6 +9,7 @@ naming the system, step and force reached.
 
 from __future__ import annotations
 
+import functools
 import os
 import subprocess
 import threading
@@ -27,7 +28,32 @@ INPUTS = Path(__file__).resolve().parent / "lammps_inputs"  # package data; ./la
 
 
 class LammpsError(RuntimeError):
-    """LAMMPS stopped with an error or a minimisation did not converge."""
+    """LAMMPS stopped with an error or a minimisation did not converge.
+
+    ``predictor_step`` is the step k whose extrapolated start (predict.lmp) stopped LAMMPS in the
+    energy evaluation after its move, else None.
+    """
+
+    def __init__(self, message: str, predictor_step: int | None = None):
+        super().__init__(message)
+        self.predictor_step = predictor_step
+
+
+#: what predict.lmp prints before and after the energy evaluation of an extrapolated start
+PREDICT_MARK = "jampy-predict:"
+
+
+def predictor_failure(lines) -> int | None:
+    """The step k whose extrapolated start stopped LAMMPS, from its output ``lines``: an ``ERROR`` line
+    after predict.lmp's "jampy-predict: step k moved" and before its "... evaluated"; else None."""
+    pending = None
+    for line in lines:
+        if line.startswith(PREDICT_MARK):
+            words = line.split()
+            pending = int(words[2]) if words[3:4] == ["moved"] else None
+        elif line.startswith("ERROR") and pending is not None:
+            return pending
+    return None
 
 
 def inputs_dir() -> Path:
@@ -140,11 +166,15 @@ def run_lammps(script: str, variables: dict, lammps_log, log=None, ranks: int = 
 
         noter = threading.Thread(target=note, daemon=True)
         noter.start()
-    tail, messages = [], []
+    tail, messages, marks = [], [], []
     for line in proc.stdout:
         tail = (tail + [line.rstrip()])[-40:]
-        if line.startswith("jampy:") or line.startswith("ERROR") or "WARNING" in line:
+        if line.startswith(PREDICT_MARK):
+            marks = [line.strip()]  # only the last one matters (predictor_failure)
+        elif line.startswith("jampy:") or line.startswith("ERROR") or "WARNING" in line:
             messages.append(line.strip())
+            if line.startswith("ERROR"):
+                marks.append(line.strip())
             lg.info("%s%s", line.rstrip(), _rate(line, time.perf_counter() - t0, variables))
     rc = proc.wait()
     wall = time.perf_counter() - t0
@@ -155,7 +185,8 @@ def run_lammps(script: str, variables: dict, lammps_log, log=None, ranks: int = 
     if rc != 0:
         reason = next((m for m in messages if "NOT CONVERGED" in m or "ERROR" in m), None)
         detail = reason or "\n".join(tail[-15:])
-        raise LammpsError(f"{label}: LAMMPS {script} exited with status {rc}: {detail} (full log: {lammps_log})")
+        raise LammpsError(f"{label}: LAMMPS {script} exited with status {rc}: {detail} (full log: {lammps_log})",
+                          predictor_step=predictor_failure(marks) if rc > 0 else None)
     lg.info("done in %.1f s", wall)
     compress_log(lammps_log)
     return wall
@@ -229,23 +260,49 @@ def run_checkpointed(stage: CheckpointedStage, v: dict, directory, final: dict, 
     A resumed run continues at step ``m + 1`` of the checkpoint's last step ``m`` from its exact
     state, bit-identical to an uninterrupted run. Returns LAMMPS' wall seconds (0 when the
     checkpoint had finished).
+
+    A run that LAMMPS stopped in the energy evaluation of step k's extrapolated start
+    (:attr:`LammpsError.predictor_step`: the move put two disks closer than the pair table's
+    inner distance, so predict.lmp's energy test could not take it back) is rerun from the
+    checkpoint of step k - 1 with ``predict_skip = k``: step k starts from the affine start, the
+    one that test keeps for a move that raises the energy. The record (``in_checkpoint["record"]``)
+    gets a :data:`jampy.simulate.checkpoint.AFFINE_TAG` line for step k and the job log a
+    warning; a run that never fails this way is unchanged, bit for bit. A second failure at the
+    same step, or one with no checkpoint of step k - 1, is raised.
     """
     ck = Checkpoint(directory, {**v, "ranks": ranks}, inputs=("data_in", "table_file"), outputs=stage.outputs)
-    m = ck.last_step()
-    v.update({k: str(ck.path(name)) for k, name in stage.in_checkpoint.items()})
-    v.update(restart=str(ck.restart), resume=0, k0=0, **stage.fresh)
-    run = True
-    if m is not None:
-        run = stage.resume(ck, m, v)
-        v.update(resume=1, k0=m + 1)
-        ck.write_set_commands(m)
-        as_logger(log, label).info("resuming from the checkpoint of %s %d in %s", stage.unit, m, ck.dir)
-    earlier = ck.runs()
-    if run:
-        wall = run_lammps(stage.script, v, lammps_log, log, ranks=ranks, label=label,
-                          on_cost=lambda w, c: ck.note_run(len(earlier), w, c))
-    else:
-        wall = 0.0
+    lg = as_logger(log, label)
+    record = stage.in_checkpoint["record"]
+    while True:
+        m = ck.last_step()
+        v.update({k: str(ck.path(name)) for k, name in stage.in_checkpoint.items()})
+        v.update(restart=str(ck.restart), resume=0, k0=0, predict_skip=0, **stage.fresh)
+        run = True
+        if m is not None:
+            run = stage.resume(ck, m, v)
+            # a step noted as an affine start by an earlier run of this job that was killed before finishing it
+            v.update(resume=1, k0=m + 1, predict_skip=m + 1 if m + 1 in ck.affine_starts(record) else 0)
+            ck.write_set_commands(m)
+            lg.info("resuming from the checkpoint of %s %d in %s", stage.unit, m, ck.dir)
+        earlier = ck.runs()
+        if not run:
+            wall = 0.0
+            break
+        try:
+            wall = run_lammps(stage.script, v, lammps_log, log, ranks=ranks, label=label,
+                              on_cost=functools.partial(ck.note_run, len(earlier)))
+            break
+        except LammpsError as err:
+            k = err.predictor_step
+            if k is None or k == v["predict_skip"] or ck.last_step() != k - 1:
+                raise
+            ck.note_affine_start(record, k)
+            failed_log = Path(lammps_log).with_name(f"{Path(lammps_log).name}.{stage.unit}{k}.failed")
+            if Path(lammps_log).exists():
+                Path(lammps_log).replace(failed_log)  # the rerun writes lammps_log afresh
+            lg.warning("WARNING: %s %d: the extrapolated start put two disks closer than the pair table's inner "
+                       "distance (%s; kept as %s); rerunning %s %d from the affine start, from the checkpoint of "
+                       "%s %d", stage.unit, k, err, failed_log.name, stage.unit, k, stage.unit, k - 1)
     if earlier:
         as_logger(log, label).info("%s", cost_line(earlier).strip())
     ck.note_earlier_runs(stage.in_checkpoint["record"], earlier)
