@@ -330,7 +330,10 @@ def cmd_records(args):
         figS1.draw(curves, thr, out, name="records_stress_strain", labels=("event selected", "skipped"))
         print(f"jampy records: {out}/records_stress_strain.png: {len(curves)} systems of {args.dir}")
     if args.against is None:
-        print(format_records(summarise_records(paths)))
+        summary = summarise_records(paths)
+        print(format_records(summary))
+        if args.update is not None:
+            _update_records_markdown(Path(args.update), summary, args.dir)
         return
     from jampy.pipeline.compare import FRAME_TOLERANCE, compare_records, format_comparison
 
@@ -339,6 +342,23 @@ def cmd_records(args):
         raise jconfig.ConfigError(f"--against {args.against}: no records (seed<K>.nc) there")
     tol = FRAME_TOLERANCE if args.frame_tolerance is None else args.frame_tolerance
     print(format_comparison(compare_records(paths, other, frame_tolerance=tol), args.dir, args.against))
+
+
+def _update_records_markdown(path: Path, summary: dict, folder) -> None:
+    """``jampy records --update FILE``: its generated parts, the block ``records`` and the size-trend row."""
+    from jampy.pipeline.record import format_records, size_trend_row
+    from jampy.report.markdown import replace_block, replace_table_row
+
+    if not path.exists():
+        raise jconfig.ConfigError(f"--update {path}: no such file")
+    row = size_trend_row(summary)
+    text = replace_block(path.read_text(), "records", f"`jampy records {folder}` on the committed records gives:\n\n"
+                         + format_records(summary), source=str(path))
+    text = replace_table_row(text, "size trend", row.split("|")[1].strip(), row, source=str(path))
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    tmp.replace(path)
+    print(f"jampy records: {path}: the records tables and the N = {row.split('|')[1].strip()} size-trend row updated")
 
 
 def cmd_stride_study(args):
@@ -634,6 +654,9 @@ def _add_records_commands(sub):
                    "with their events, the sigma_xy(0) histogram) to OUT_DIR/records_stress_strain.{png,pdf} and CSVs")
     q.add_argument("--against", metavar="DIR", help="a second folder of records: compare the two seed by seed "
                    "(paired differences B - A, the same events, FIRE iteration ratios)")
+    q.add_argument("--update", metavar="FILE", help="also rewrite the generated parts of a Markdown file (e.g. "
+                   "REPRODUCTION.md): the lines between '<!-- begin: records -->' and '<!-- end: records -->', and "
+                   "the row of this N in the table after '<!-- rows: size trend -->'")
     q.add_argument("--frame-tolerance", type=int, help="with --against: two events are the same if their frames "
                    "differ by at most this many AQS steps (default jampy.pipeline.compare.FRAME_TOLERANCE, 2)")
     q = _command(sub, "stride-study", cmd_stride_study, "what analysis.window_stride k costs: stride-1 analyses "

@@ -264,3 +264,38 @@ def test_eligible_event_rate_of_synthetic_lines(tmp_path):
     assert r["p_all_reference"] == pytest.approx((1 - p0.mean()) ** 100, rel=1e-6)
     assert r["dispersion"] == pytest.approx(1.0)  # counts 2, 1, 0: variance 1, mean 1
     assert "| non-negligible events per unit strain at sigma_xy >= 0" in rec.format_records(s)
+
+
+def test_records_update_rewrites_only_the_generated_parts(tmp_path, capsys):
+    """``jampy records DIR --update FILE``: the block between the records markers and the row of the records'
+    N in the size-trend table are regenerated (the row's numbers counted by hand here); everything else of the
+    file is kept, a second update changes nothing, and a file without the markers is refused by name."""
+    from _records import write_record
+
+    from jampy import cli
+
+    recs = tmp_path / "recs"
+    recs.mkdir()
+    for seed, events in ((1, [100, 300]), (2, [500]), (3, [])):
+        write_record(recs / f"seed{seed}.simulation.nc", seed, events=events, phi=0.84, stress_0=2e-4)
+    doc = tmp_path / "R.md"
+    head = "# Campaign\n\nprose kept\n\n"
+    table = ("| N | systems | selectable |\n|---|---|---|\n| 32 | 8 | 3/8 |\n| 64 | 1 | 0/1 |\n")
+    doc.write_text(head + "<!-- begin: records -->\nold table\n<!-- end: records -->\n\nmore prose\n\n"
+                   "<!-- rows: size trend -->\n\n" + table + "\nend\n")
+    cli.main(["records", str(recs), "--update", str(doc)])
+    text = doc.read_text()
+    assert text.startswith(head) and "old table" not in text and "more prose" in text and text.endswith("\nend\n")
+    assert "| with a selectable event (PE drop at sigma_xy >= 0) | 2/3 = 0.67" in text
+    row = next(ln for ln in text.splitlines() if ln.startswith("| 64 |"))
+    # events 2, 1, 0: mean 1.00, SEM 1/sqrt(3); per 1000 particles 1000 x 1/64; |sigma_xy(0)| = 2e-4 exactly
+    assert row.split(" | ")[:6] == ["| 64", "3", "2/3", "1.00 ± 0.58", "1.00 ± 0.58", "15.6"]
+    assert "(2.0 ± 0.0)e-4" in row and "| 32 | 8 | 3/8 |" in text
+    cli.main(["records", str(recs), "--update", str(doc)])
+    assert doc.read_text() == text
+    bare = tmp_path / "bare.md"
+    bare.write_text("no markers\n")
+    capsys.readouterr()
+    assert cli.main(["records", str(recs), "--update", str(bare)]) == 1
+    assert f"{bare}: needs one line '<!-- begin: records -->'" in capsys.readouterr().err
+    assert bare.read_text() == "no markers\n"

@@ -435,6 +435,38 @@ def _rate_rows(r: dict, n: int) -> list[str]:
             f"| variance / mean of the events per system (1 for a Poisson process) | {r['dispersion']:.3g} |"]
 
 
+def _sci(m: float, e: float) -> str:
+    """``(1.4 ± 0.3)e-4``: a mean and its SEM on the mean's power of ten."""
+    if not (math.isfinite(m) and m != 0):
+        return f"{m:.2g} ± {e:.2g}"
+    p = math.floor(math.log10(abs(m)))
+    return f"({m / 10**p:.1f} ± {e / 10**p:.1f})e{p}"
+
+
+#: the columns of the size-trend table (REPRODUCTION.md, "The size trend of BENCHMARKS.md, continued")
+SIZE_TREND_COLUMNS = ("N", "systems", "selectable", "events at sigma_xy >= 0 per system", "events, any sign",
+                      "per 1000 particles", "mean abs(sigma_xy(0))", "strain where sigma_xy first >= 0",
+                      "first event strain")
+
+
+def size_trend_row(summary: dict) -> str:
+    """One row of the size-trend table (:data:`SIZE_TREND_COLUMNS`) from :func:`summarise_records`: the
+    ensemble's N, its selectable fraction, events per system (at sigma_xy >= 0 and of any sign, elastic
+    unloading left out; the latter per 1000 particles), mean abs(sigma_xy(0)) and the two strains, mean ± SEM."""
+    st, rows = summary["stats"], summary["rows"]
+    sizes = {int(r["n_atoms"]) for r in rows}
+    if len(sizes) != 1:
+        raise rec_io.RecordError(f"records of several system sizes {sorted(sizes)}: a size-trend row is one N")
+    n_part, n = sizes.pop(), st["n_systems"]
+    ev, ev_all = st["events_per_system"], st["events_all_per_system"]
+    cells = [str(n_part), str(n), f"{st['selectable'][0]}/{n}", f"{ev[0]:.2f} ± {ev[1]:.2f}",
+             f"{ev_all[0]:.2f} ± {ev_all[1]:.2f}", f"{1000 * ev_all[0] / n_part:.1f}",
+             _sci(*st["abs_shear_stress_0"][:2]),
+             "{:.4f} ± {:.4f}".format(*st["strain_sigma_nonnegative"][:2]),
+             "{:.4f} ± {:.4f}".format(*st["first_event_strain"][:2])]
+    return "| " + " | ".join(cells) + " |"
+
+
 def format_records(summary: dict) -> str:
     """The Markdown of :func:`summarise_records`: the ensemble statistics and one row per system."""
     st, rows = summary["stats"], summary["rows"]

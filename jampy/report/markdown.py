@@ -285,3 +285,48 @@ def write_report(summary, cfg, figures, out_dir, league_md=None):
     path = out_dir / "report.md"
     path.write_text("\n".join(L))
     return path
+
+
+def replace_block(text: str, name: str, content: str, source: str = "the document") -> str:
+    """``text`` with the lines between ``<!-- begin: NAME -->`` and ``<!-- end: NAME -->`` replaced by
+    ``content`` (a generated part of a hand-written Markdown file, e.g. REPRODUCTION.md's records tables).
+
+    Raises ``ValueError`` naming ``source`` and the marker when the pair is missing, repeated or out of order.
+    """
+    begin, end = f"<!-- begin: {name} -->", f"<!-- end: {name} -->"
+    lines = text.splitlines()
+    b = [i for i, ln in enumerate(lines) if ln.strip() == begin]
+    e = [i for i, ln in enumerate(lines) if ln.strip() == end]
+    if len(b) != 1 or len(e) != 1 or e[0] < b[0]:
+        raise ValueError(f"{source}: needs one line '{begin}' and, after it, one line '{end}' "
+                         f"(found {len(b)} and {len(e)})")
+    out = lines[:b[0] + 1] + content.rstrip("\n").splitlines() + lines[e[0]:]
+    return "\n".join(out) + "\n"
+
+
+def replace_table_row(text: str, name: str, first_cell: str, row: str, source: str = "the document") -> str:
+    """``text`` with the row whose first cell is ``first_cell``, in the table that follows the line
+    ``<!-- rows: NAME -->``, replaced by ``row`` (appended to that table if it has none).
+
+    Raises ``ValueError`` naming ``source`` when the marker is missing or no table follows it.
+    """
+    marker = f"<!-- rows: {name} -->"
+    lines = text.splitlines()
+    at = [i for i, ln in enumerate(lines) if ln.strip() == marker]
+    if len(at) != 1:
+        raise ValueError(f"{source}: needs one line '{marker}' before the table (found {len(at)})")
+    i = at[0] + 1
+    while i < len(lines) and not lines[i].startswith("|"):
+        i += 1
+    start = i
+    while i < len(lines) and lines[i].startswith("|"):
+        i += 1
+    if i - start < 2:
+        raise ValueError(f"{source}: no Markdown table after '{marker}'")
+    hit = [k for k in range(start + 2, i) if lines[k].split("|")[1].strip() == first_cell]
+    if hit:
+        lines[hit[0]] = row
+    else:
+        lines.insert(i, row)
+    return "\n".join(lines) + "\n"
+
