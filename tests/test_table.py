@@ -105,3 +105,36 @@ def test_spec_rejects_bad_values():
         _spec(spacing="log")
     with pytest.raises(ValueError, match="r_min_fraction"):
         _spec(r_min_fraction=1.0)
+
+
+#: x^2 sqrt(x) and x sqrt(x) round three and two times: within 2 ulp (relative 2 x 2^-52 ~ 4.4e-16) of the
+#: correctly rounded x^2.5, x^1.5 (measured 2.2e-16 against mpmath)
+BASIC_OPS_RTOL = 4.5e-16
+
+
+def test_table_columns_are_the_same_bits_on_every_machine(tmp_path):
+    """The written energies and forces are what scalar IEEE-754 arithmetic (Python floats and math.sqrt,
+    no SIMD, no transcendental function) gives for every grid point, bit for bit: nothing in the table
+    depends on numpy's CPU-dispatched power. And they are the Hertzian law: the powers of x within 2 ulp of
+    mpmath's."""
+    import math
+
+    import mpmath
+
+    spec = _spec()
+    tf = tmp_path / "h.table"
+    write_table(tf, spec, diameters=DIAM)
+    sections = tf.read_text().split("HERTZ_")[1:]
+    assert len(sections) == 3
+    mpmath.mp.prec = 120
+    for sec, s in zip(sections, (1.0, 1.2, 1.4)):
+        rows = np.array([[float(w) for w in ln.split()[1:]] for ln in sec.splitlines()[3:] if ln.strip()])
+        assert len(rows) == spec.n_points
+        pick = np.r_[0:50, len(rows) - 50:len(rows), 1000:len(rows):997]  # both ends and a sweep
+        for r, e, f in rows[pick]:
+            x = 1.0 - r / s if r < s else 0.0
+            root = math.sqrt(x)
+            assert e == x * x * root and f == 2.5 / s * (x * root), (s, r)
+            xm = mpmath.mpf(x)  # the powers of the same x (1 - r/s itself rounds alike in every method)
+            assert abs(e - float(xm**2.5)) <= BASIC_OPS_RTOL * abs(e)
+            assert abs(f - float(mpmath.mpf(2.5) / s * xm**1.5)) <= BASIC_OPS_RTOL * abs(f)

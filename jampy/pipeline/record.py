@@ -158,6 +158,7 @@ def make_record(cfg: dict, shear_path, out_path, *, analysis_path=None, compress
             "config_hash": want,
             "analysis_hash": jconfig.analysis_hash(cfg),
             "jampy_version": str(sa.get("jampy_version", "")), "lammps_version": str(sa.get("lammps_version", "")),
+            "cpu_model": str(sa.get("cpu_model", "")),  # the shear's machine ("" before jampy recorded it)
             "source_shear": rec_io.file_identity(shear_path),
             "shear_modulus_steps": SHEAR_MODULUS_STEPS,
             **props, **with_earlier_runs(benchmark_cost(benchmarks or {}), compress_tsv, sa),

@@ -519,4 +519,23 @@ def provenance(cfg: dict, seed: int) -> dict:
         "config": yaml.safe_dump(cfg, sort_keys=False),
         "n_particles": int(cfg["system"]["n_particles"]),
         "rms_force_definition": "sqrt(sum_i |f_i|^2 / (2 N))",
+        "cpu_model": cpu_model(),
     }
+
+
+def cpu_model() -> str:
+    """The processor that ran the job (``model name`` of Linux /proc/cpuinfo, else the platform's words).
+
+    Provenance only: LAMMPS' floating-point results can differ in the last bits between machines (a
+    compression from a random state then diverges; REPRODUCTION.md), so a record says where it was made.
+    """
+    import platform
+
+    try:
+        with open("/proc/cpuinfo") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    return f"{line.split(':', 1)[1].strip()} ({platform.machine()})"
+    except OSError:
+        pass
+    return f"{platform.processor() or 'unknown'} ({platform.machine()})"

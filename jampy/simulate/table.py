@@ -81,6 +81,21 @@ def grid(s: float, spec: TableSpec) -> np.ndarray:
     return r
 
 
+def hertz_columns(r, s: float, eps: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """Energy and force columns of the table: ``eps x^2 sqrt(x)`` and ``(5/2) (eps/s) x sqrt(x)``, x = 1 - r/s.
+
+    The same numbers as :func:`jampy.physics.potential.energy` and ``force`` to ~2 ulp, but from the
+    correctly rounded IEEE-754 operations alone (+, -, *, /, sqrt), never a transcendental function:
+    numpy's ``x**2.5`` picks its implementation by CPU (SIMD dispatch, e.g. SVML on AVX-512), so its
+    last bit, and with it every LAMMPS trajectory that reads the table, could depend on the machine.
+    These columns are the same bits on every IEEE-754 machine.
+    """
+    r = np.asarray(r, dtype=float)
+    x = np.where(r < s, 1.0 - r / s, 0.0)
+    root = np.sqrt(x)
+    return eps * (x * x * root), 2.5 * eps / s * (x * root)
+
+
 def write_table(path, spec: TableSpec, *, diameters, eps: float = 1.0) -> dict:
     """Write the table file and return ``{(ti, tj): (section, cutoff)}``.
 
@@ -109,8 +124,7 @@ def write_table(path, spec: TableSpec, *, diameters, eps: float = 1.0) -> dict:
         for tj in range(ti, ntypes + 1):
             s = float(potential.contact_distance(diameters[ti - 1], diameters[tj - 1]))
             r = grid(s, spec)
-            e = potential.energy(r, s, eps)
-            f = potential.force(r, s, eps)
+            e, f = hertz_columns(r, s, eps)
             # FPRIME: dF/dr at both ends, for LAMMPS' preliminary splines.
             fp = -potential.d2energy(np.array([r[0], r[-1]]), s, eps)
             name = section_name(ti, tj)
