@@ -880,3 +880,35 @@ def test_caption_counts_the_systems_of_the_drawn_curves_only():
     summary["ranks"] = rows
     assert fig3.figure("fig3", 1)[1](summary, CFG)["systems"] == " Systems per point: n = 2."
     assert fig4.figure("fig4", 1)[1](summary, CFG)["systems"] == " Systems per point: n = 2."
+
+
+#: mean absolute RGB difference (of 255) between a figure and its web copy scaled back: measured 2.1 for the
+#: plot below, against 13.6 for a blank white image in its place (the check can fail)
+WEB_COPY_MEAN_DIFF = 5.0
+
+
+def test_web_copy_is_smaller_and_looks_the_same(tmp_path):
+    """style.web_copy: 2/3 of the size in a 256-colour palette, fewer bytes, and the same picture (the
+    copy scaled back differs from the original by little in mean, line art on white)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from PIL import Image
+
+    from jampy.report.figs import style
+
+    fig, ax = style.subplots(1, 1, style.SINGLE_COLUMN_IN, 2.5)
+    x = np.linspace(0, 1, 200)
+    for k in range(4):
+        ax.plot(x, np.sin(6 * x + k), label=f"k = {k}")
+    ax.legend()
+    with style.formats(["png"]):
+        style.save(fig, tmp_path, "f")
+    out = style.web_copy(tmp_path / "f.png", tmp_path / "small.png")
+    with Image.open(tmp_path / "f.png") as a, Image.open(out) as b:
+        assert b.mode == "P" and b.size == (round(a.width * 2 / 3), round(a.height * 2 / 3))
+        back = np.asarray(b.convert("RGB").resize(a.size), float)
+        assert np.abs(back - np.asarray(a.convert("RGB"), float)).mean() < WEB_COPY_MEAN_DIFF
+    assert out.stat().st_size < (tmp_path / "f.png").stat().st_size
+    with pytest.raises(ValueError, match="colours 300"):
+        style.web_copy(tmp_path / "f.png", tmp_path / "x.png", colours=300)

@@ -295,3 +295,24 @@ def share_ylim(axes):
     hi = max(ax.get_ylim()[1] for ax in axes)
     for ax in axes:
         ax.set_ylim(lo, hi)
+
+
+#: :func:`web_copy`'s default scale and palette: a figure's copy in a Markdown page (REPRODUCTION.md's
+#: docs/reproduction/*.png) at 2/3 of the 300-dpi size, 256 colours (the line art loses nothing visible)
+WEB_SCALE, WEB_COLOURS = 2 / 3, 256
+
+
+def web_copy(src, dst, scale: float = WEB_SCALE, colours: int = WEB_COLOURS):
+    """A smaller copy of a figure's PNG for a document kept in git: resized by ``scale`` (Lanczos) and
+    quantised to ``colours`` colours (an 8-bit palette PNG, about a third of the bytes). Returns ``dst``."""
+    from pathlib import Path
+
+    from PIL import Image
+
+    if not 0 < scale <= 1 or not 2 <= colours <= 256:
+        raise ValueError(f"web_copy: scale {scale} must lie in (0, 1] and colours {colours} in [2, 256]")
+    with Image.open(src) as im:
+        size = (max(1, round(im.width * scale)), max(1, round(im.height * scale)))
+        small = im.convert("RGB").resize(size, Image.LANCZOS)
+    small.quantize(colors=colours, method=Image.MEDIANCUT).save(dst, optimize=True)
+    return Path(dst)
