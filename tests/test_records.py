@@ -299,3 +299,19 @@ def test_records_update_rewrites_only_the_generated_parts(tmp_path, capsys):
     assert cli.main(["records", str(recs), "--update", str(bare)]) == 1
     assert f"{bare}: needs one line '<!-- begin: records -->'" in capsys.readouterr().err
     assert bare.read_text() == "no markers\n"
+
+
+def test_analysis_cost_leaves_out_systems_without_an_event(tmp_path):
+    """The CPU analyse row is over the systems with a selected event: a skipped system's analysis has no window
+    to diagonalise, and its minutes would make the mean a poor estimate of a system's cost."""
+    from _records import write_record
+
+    for seed, events, cpu in ((1, [100], 6000.0), (2, [200], 12000.0), (3, [], 60.0)):
+        path = tmp_path / f"seed{seed}.simulation.nc"
+        write_record(path, seed, events=events, phi=0.84)
+        with netCDF4.Dataset(path, "a") as nc:
+            nc.cpu_s_analyse = cpu
+    s = rec.summarise_records(rec.record_files(tmp_path))
+    assert s["stats"]["cpu_s_analyse"][0] == pytest.approx(9000.0) and s["stats"]["cpu_s_analyse"][2] == 2
+    assert s["stats"]["cpu_s_jam"][2] == 3
+    assert "| CPU analyse (min per system with a selected event) | 150.0 ± 50.0 (n = 2) |" in rec.format_records(s)

@@ -419,7 +419,9 @@ def summarise_records(paths) -> dict:
         "strain_sigma_nonnegative": _mean_sem([r["strain_sigma_nonnegative"] for r in rows]),
         **{k: _mean_sem([r[k] for r in rows]) for k in ("phi", "contact_number", "shear_modulus", "rattler_fraction",
                                                         "pressure_0")},
-        **{k: _mean_sem([r[k] for r in rows]) for k in rec_io.COST},
+        # the analysis cost of a system without a selectable event (nothing to diagonalise) is left out
+        **{k: _mean_sem([r[k] for r in rows if not k.endswith("_analyse") or int(r["event_frame"]) >= 0])
+           for k in rec_io.COST},
         "event_rate": eligible_event_rate([r["n_events_qualifying"] for r in rows],
                                           [r["strain_at_nonnegative_stress"] for r in rows]),
     }
@@ -495,7 +497,7 @@ def format_records(summary: dict) -> str:
            f"| phi | {ms('phi', '.5f')} |", f"| z (non-rattlers) | {ms('contact_number')} |",
            f"| rattler fraction | {ms('rattler_fraction', '.3g')} |",
            f"| G (eps/d^2, first 10 AQS steps) | {ms('shear_modulus')} |",
-           *(f"| CPU {k.removeprefix('cpu_s_')} (min per system) | "
+           *(f"| CPU {k.removeprefix('cpu_s_')} (min per system{' with a selected event' if 'analyse' in k else ''}) | "
              f"{st[k][0] / 60:.1f} ± {st[k][1] / 60:.1f} (n = {st[k][2]}) |" for k in rec_io.COST
              if k.startswith("cpu_s_") and st[k][2]),
            "", "| seed | stage | event frame | PE drop (eps) | non-negligible events | first event strain | "
