@@ -122,18 +122,19 @@ def cmd_status(args):
     if not run_dir.is_dir():
         raise jconfig.ConfigError(f"{run_dir}: no such run folder (give results/<run_name>)")
     saved = run_dir / "config.yaml"
-    expected, seeds = None, None
+    expected, seeds, chunks = None, None, None
     if saved.exists():
         cfg = jconfig.validate(yaml.safe_load(saved.read_text()), ensemble=True)
         seeds = jconfig.seeds(cfg)
         from jampy.pipeline.estimate import estimate
 
         expected = estimate(cfg)["compression_steps"]
+        chunks = jconfig.n_window_chunks(cfg) or None
     if seeds is None:
         from jampy.io.paths import seed_of
 
         seeds = sorted(k for p in run_dir.glob("seed*") if (k := seed_of(p.name)) is not None)
-    statuses = status.run_status(run_dir, seeds, expected)
+    statuses = status.run_status(run_dir, seeds, expected, chunks)
     print(status.summary_line(run_dir, statuses) if args.summary else status.format_status(run_dir, statuses))
 
 

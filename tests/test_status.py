@@ -80,3 +80,28 @@ def test_job_time_counts_the_killed_runs_of_resumed_jobs(tmp_path):
     (run / "seed1/compress.tsv").write_text("# step phi\n0 0.6\n" + cost_line([{"wall_s": 100.0, "cpu_s": 90.0},
                                                                                  {"wall_s": 200.0, "cpu_s": 150.0}]))
     assert status.benchmark_wall(run) == 330.0
+
+
+def test_chunked_analysis_shows_its_window_chunks(tmp_path):
+    """A sheared system whose window is diagonalised in chunk jobs (analysis.frames_per_job): chunks done (their
+    .npz) out of the run's number, and the latest line of each running chunk; none running: waiting."""
+    run = tmp_path / "r"
+    (run / "logs/analyse_window").mkdir(parents=True)
+    for seed, done, running in ((5, (0, 1), (2,)), (6, (0, 1, 2), ())):
+        (run / f"seed{seed}/window").mkdir(parents=True)
+        (run / f"seed{seed}/shear.nc").write_text("x")
+        old = time.time() - 2 * status.RUNNING_S
+        for c in done:
+            (run / f"seed{seed}/window/chunk{c}.npz").write_text("x")
+            log = run / f"logs/analyse_window/seed{seed}_chunk{c}.log"
+            log.write_text(f"[12:00:00 +  9.0s] seed{seed}: window chunk {c}: frame 10/10\n")
+            os.utime(log, (old, old))
+        for c in running:
+            (run / f"logs/analyse_window/seed{seed}_chunk{c}.log").write_text(
+                f"[12:00:00 +  9.0s] seed{seed}: window chunk {c}: frame 4/10 (90 s; ETA 135 s)\n")
+    sts = {st.seed: st for st in status.run_status(run, [5, 6, 7], n_chunks=21)}
+    assert sts[5].state == "running" and sts[5].stage == "sheared"
+    assert sts[5].detail == ("analyse_window: window chunks: 2 of 21 done, 1 running (seed5: window chunk 2: frame "
+                             "4/10 (90 s; ETA 135 s))")
+    assert sts[6].state == "waiting" and sts[6].detail == "analyse_window: window chunks: 3 of 21 done"
+    assert sts[7].state == "waiting" and sts[7].stage == "not started"

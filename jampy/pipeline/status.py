@@ -62,9 +62,27 @@ def compression_progress(partial: Path, expected_steps: float) -> str:
     return f"compression step {k} of ~{expected_steps:.0f} expected ({100 * k / expected_steps:.0f} %), p {p:.3g}"
 
 
-def system_status(run_dir: Path, seed: int, expected_steps: float | None = None, now: float | None = None
-                  ) -> SystemStatus:
-    """The status of ``run_dir/seed<K>`` from its files and job logs."""
+def window_progress(run_dir: Path, seed: int, n_chunks: int | None, now: float) -> tuple[str, bool]:
+    """``(detail, running)`` of a system's window chunks (``analysis.frames_per_job > 0``): how many are done
+    (``seed<K>/window/chunk<i>.npz``), and the latest line of each running one (a chunk log written to within
+    :data:`RUNNING_S`); ``("", False)`` when no chunk has started."""
+    d = run_dir / f"seed{seed}" / "window"
+    done = {p.stem for p in d.glob("chunk*.npz")}
+    logs = sorted(run_dir.glob(f"logs/analyse_window/seed{seed}_chunk*.log"))
+    running = [lg for lg in logs if lg.stem.split("_", 1)[1] not in done and now - lg.stat().st_mtime < RUNNING_S]
+    if not done and not logs:
+        return "", False
+    total = f" of {n_chunks}" if n_chunks else ""
+    parts = [f"window chunks: {len(done)}{total} done"]
+    if running:
+        parts.append(f"{len(running)} running (" + "; ".join(_last_line(lg).split("] ", 1)[-1] for lg in running) + ")")
+    return ", ".join(parts), bool(running)
+
+
+def system_status(run_dir: Path, seed: int, expected_steps: float | None = None, now: float | None = None,
+                  n_chunks: int | None = None) -> SystemStatus:
+    """The status of ``run_dir/seed<K>`` from its files and job logs (``n_chunks``: the run's window chunks per
+    system, for the progress of a chunked analysis)."""
     now = time.time() if now is None else now
     d = run_dir / f"seed{seed}"
     stage = ""
@@ -79,6 +97,10 @@ def system_status(run_dir: Path, seed: int, expected_steps: float | None = None,
         return SystemStatus(seed, stage, state, str(at.get("reason", "")), str(d / "analysis.nc"))
     rule = RULE_OF[stage]
     log = run_dir / "logs" / rule / f"seed{seed}.log"
+    if stage == "sheared" and not log.exists():  # a chunked analysis: its window chunks come first
+        detail, running = window_progress(run_dir, seed, n_chunks, now)
+        return SystemStatus(seed, stage, "running" if running else "waiting", f"analyse_window: {detail}"[:300]
+                            if detail else "")
     if not log.exists():
         return SystemStatus(seed, stage or "not started", "waiting")
     last = _last_line(log)
@@ -96,10 +118,11 @@ def system_status(run_dir: Path, seed: int, expected_steps: float | None = None,
                         f"{rule} log idle for {age / 60:.0f} min (killed? rerun snakemake: it resumes)", str(log))
 
 
-def run_status(run_dir, seeds, expected_steps: float | None = None) -> list[SystemStatus]:
+def run_status(run_dir, seeds, expected_steps: float | None = None, n_chunks: int | None = None
+               ) -> list[SystemStatus]:
     """:func:`system_status` of every seed."""
     run_dir = Path(run_dir)
-    return [system_status(run_dir, s, expected_steps) for s in seeds]
+    return [system_status(run_dir, s, expected_steps, n_chunks=n_chunks) for s in seeds]
 
 
 def benchmark_wall(run_dir) -> float:
