@@ -49,8 +49,8 @@ AFFINE_TAG = "# affine_start"
 
 def affine_line(step: int) -> str:
     """The record's comment line for ``step``, started from the affine start after its extrapolated start failed."""
-    return (f"{AFFINE_TAG} {int(step)} (its extrapolated start put two disks closer than the pair table's inner "
-            "distance; this step started from the affine start)\n")
+    return (f"{AFFINE_TAG} {int(step)} (its extrapolated start stopped LAMMPS' energy evaluation, e.g. two disks "
+            "closer than the pair table's inner distance; this step started from the affine start)\n")
 
 
 def cost_line(earlier: list[dict]) -> str:

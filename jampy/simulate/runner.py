@@ -300,9 +300,9 @@ def run_checkpointed(stage: CheckpointedStage, v: dict, directory, final: dict, 
             failed_log = Path(lammps_log).with_name(f"{Path(lammps_log).name}.{stage.unit}{k}.failed")
             if Path(lammps_log).exists():
                 Path(lammps_log).replace(failed_log)  # the rerun writes lammps_log afresh
-            lg.warning("WARNING: %s %d: the extrapolated start put two disks closer than the pair table's inner "
-                       "distance (%s; kept as %s); rerunning %s %d from the affine start, from the checkpoint of "
-                       "%s %d", stage.unit, k, err, failed_log.name, stage.unit, k, stage.unit, k - 1)
+            lg.warning("WARNING: %s %d: the extrapolated start stopped LAMMPS in its energy evaluation (%s; its log "
+                       "kept as %s); rerunning %s %d from the affine start, from the checkpoint of %s %d",
+                       stage.unit, k, err, failed_log.name, stage.unit, k, stage.unit, k - 1)
     if earlier:
         as_logger(log, label).info("%s", cost_line(earlier).strip())
     ck.note_earlier_runs(stage.in_checkpoint["record"], earlier)
