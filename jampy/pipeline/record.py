@@ -446,16 +446,11 @@ def _sci(m: float, e: float) -> str:
     return f"({m / 10**p:.1f} ± {e / 10**p:.1f})e{p}"
 
 
-#: the columns of the size-trend table (REPRODUCTION.md, "The size trend of BENCHMARKS.md, continued")
-SIZE_TREND_COLUMNS = ("N", "systems", "selectable", "events at sigma_xy >= 0 per system", "events, any sign",
-                      "per 1000 particles", "mean abs(sigma_xy(0))", "strain where sigma_xy first >= 0",
-                      "first event strain")
-
-
 def size_trend_row(summary: dict) -> str:
-    """One row of the size-trend table (:data:`SIZE_TREND_COLUMNS`) from :func:`summarise_records`: the
-    ensemble's N, its selectable fraction, events per system (at sigma_xy >= 0 and of any sign, elastic
-    unloading left out; the latter per 1000 particles), mean abs(sigma_xy(0)) and the two strains, mean ± SEM."""
+    """One row of the size-trend table (REPRODUCTION.md, "The size trend of BENCHMARKS.md, continued") from
+    :func:`summarise_records`, its columns: N, systems, selectable, events at sigma_xy >= 0 per system, events of
+    any sign (elastic unloading left out), the latter per 1000 particles, mean abs(sigma_xy(0)), the strain where
+    sigma_xy first >= 0 and the first event strain (mean ± SEM)."""
     st, rows = summary["stats"], summary["rows"]
     sizes = {int(r["n_atoms"]) for r in rows}
     if len(sizes) != 1:
