@@ -353,13 +353,14 @@ def _update_records_markdown(path: Path, summary: dict, folder) -> None:
     if not path.exists():
         raise jconfig.ConfigError(f"--update {path}: no such file")
     row = size_trend_row(summary)
+    n_particles = row.split("|")[1].strip()  # the row's first cell
     text = replace_block(path.read_text(), "records", f"`jampy records {folder}` on the committed records gives:\n\n"
                          + format_records(summary), source=str(path))
-    text = replace_table_row(text, "size trend", row.split("|")[1].strip(), row, source=str(path))
+    text = replace_table_row(text, "size trend", n_particles, row, source=str(path))
     tmp = path.with_name(path.name + ".tmp")
     tmp.write_text(text)
     tmp.replace(path)
-    print(f"jampy records: {path}: the records tables and the N = {row.split('|')[1].strip()} size-trend row updated")
+    print(f"jampy records: {path}: the records tables and the N = {n_particles} size-trend row updated")
 
 
 def cmd_stride_study(args):

@@ -59,8 +59,8 @@ PACKING = {
     "compression_steps": ("compression steps to p > p_target", "1"),
     "compression_fire_iterations": ("FIRE iterations of the whole compression", "1"),
     "compression_affine_starts": ("compression steps started from the affine start because their extrapolated "
-                                  "start put two disks closer than the pair table's inner distance "
-                                  "(compression.extrapolate; -1: not recorded)", "1"),
+                                  "start stopped LAMMPS' energy evaluation, e.g. two disks closer than the pair "
+                                  "table's inner distance (compression.extrapolate; -1: not recorded)", "1"),
     "shear_fire_iterations": ("FIRE iterations of the whole shear", "1"),
 }
 

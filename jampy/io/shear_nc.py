@@ -95,7 +95,7 @@ def read_record(path) -> dict:
 
 #: the comment that starts the line of a step started from the affine start after its extrapolated start
 #: failed; the same as :data:`jampy.simulate.checkpoint.AFFINE_TAG`, which writes it (io and simulate are one
-#: layer and do not import each other; tests/test_trust.py reads the written line back)
+#: layer and do not import each other; tests/test_extrapolated_start.py reads the written line back)
 AFFINE_TAG = "# affine_start"
 
 

@@ -329,4 +329,3 @@ def replace_table_row(text: str, name: str, first_cell: str, row: str, source: s
     else:
         lines.insert(i, row)
     return "\n".join(lines) + "\n"
-
