@@ -315,3 +315,42 @@ def test_analysis_cost_leaves_out_systems_without_an_event(tmp_path):
     assert s["stats"]["cpu_s_analyse"][0] == pytest.approx(9000.0) and s["stats"]["cpu_s_analyse"][2] == 2
     assert s["stats"]["cpu_s_jam"][2] == 3
     assert "| CPU analyse (min per system with a selected event) | 150.0 ± 50.0 (n = 2) |" in rec.format_records(s)
+
+
+def test_analysed_systems_table_is_each_analysis_own_result(tiny_records, tmp_path):
+    """The records' table of analysed systems: one row per analysis record with a selected event, its numbers
+    the ones analysis.nc holds (read here with netCDF4 alone), the window's snapshots its snapshot_frame's, and
+    the summary line the mean of the rows; simulation records and skipped systems have no row."""
+    from _tiny import TINY
+
+    _, paths, out = tiny_records
+    for seed in (1, 2, 3):
+        (tmp_path / f"seed{seed}.nc").write_bytes(paths[seed]["analysis"].read_bytes())
+    (tmp_path / "seed4.simulation.nc").write_bytes(paths[1]["simulation"].read_bytes())
+    with netCDF4.Dataset(tmp_path / "seed4.simulation.nc", "a") as nc:
+        nc.seed = 4
+    s = rec.summarise_records(rec.record_files(tmp_path))
+    text = rec.format_records(s)
+    header = next(ln for ln in text.splitlines() if ln.startswith("| seed | event frame | strain |"))
+    cols = [c.strip() for c in header.strip("|").split("|")]
+    rows = {int(ln.split("|")[1]): dict(zip(cols, (c.strip() for c in ln.strip("|").split("|"))))
+            for ln in text.splitlines()[text.splitlines().index(header) + 2:] if ln.startswith("| ")}
+    expected, omega = set(), []
+    for seed in (1, 2, 3):
+        with netCDF4.Dataset(TINY / f"seed{seed}/analysis.nc") as a:
+            if a.status != "ok":
+                continue
+            expected.add(seed)
+            r = rows[seed]
+            assert int(r["event frame"]) == a.event_frame
+            assert int(r["window snapshots"]) == len(a["snapshot_frame"])
+            assert float(r["omega_C (tau^-1)"]) == pytest.approx(a.omega_c, rel=5e-3)
+            assert float(r["Spearman rho"]) == pytest.approx(a.spearman, abs=5e-3)
+            assert float(r["critical-mode overlap"]) == pytest.approx(a.critical_overlap, abs=5e-3)
+            assert int(r["mode overlapping most (0 = critical)"]) == a.max_overlap_mode
+            assert int(r["unstable excluded"]) == a.n_unstable_excluded
+            omega.append(float(a.omega_c))
+    assert expected and set(rows) == expected
+    assert s["stats"]["omega_c"][0] == pytest.approx(np.mean(omega), rel=1e-12)
+    assert s["stats"]["omega_c"][2] == len(expected)
+    assert f"overlaps most in {s['stats']['critical_mode_overlaps_most']} of {len(expected)}." in text

@@ -186,7 +186,8 @@ def _copy_analysis(nc, analysis_path) -> None:
 
 
 def read(path) -> dict:
-    """``{"attrs": ..., "shear": {name: array}, "event_state": (pos, box, diam) or None}`` of a record."""
+    """``{"attrs": ..., "shear": {name: array}, "event_state": (pos, box, diam) or None, "n_snapshots": int}`` of
+    a record; ``n_snapshots``: the analysis window's snapshots (dimension ``dgamma``; 0 in a simulation record)."""
     path = Path(path)
     try:
         with netCDF4.Dataset(path) as nc:
@@ -198,9 +199,10 @@ def read(path) -> dict:
             if "event_positions" in nc.variables:
                 state = (np.asarray(nc["event_positions"][:], float), tuple(float(x) for x in nc["event_box"][:]),
                          np.asarray(nc["diameter"][:], float))
+            n_snapshots = len(nc.dimensions["dgamma"]) if "dgamma" in nc.dimensions else 0
     except OSError as exc:
         raise RecordError(f"{path}: not a readable netCDF file ({exc})") from None
-    return {"attrs": attrs, "shear": shear, "event_state": state}
+    return {"attrs": attrs, "shear": shear, "event_state": state, "n_snapshots": n_snapshots}
 
 
 def is_record(path) -> bool:

@@ -251,6 +251,11 @@ def box_area(attrs: dict, cfg: dict) -> float:
     return float(np.pi / 4 * n / 2 * (d1**2 + d2**2) / float(attrs["phi"]))
 
 
+#: the event attributes of an analysis record (:data:`jampy.io.analysis_nc.ATTRS`) that :func:`format_records`
+#: tabulates per analysed system
+ANALYSIS_RESULTS = ("omega_c", "omega2_c", "spearman", "critical_overlap", "max_overlap_mode", "n_unstable_excluded")
+
+
 def read_summary(path) -> dict:
     """The per-system numbers of one record (either stage) for the ensemble event statistics."""
     r = rec_io.read(path)
@@ -259,11 +264,18 @@ def read_summary(path) -> dict:
                                   "n_events_qualifying", "first_event_strain", *rec_io.PACKING, *rec_io.COST)}
     row["path"] = str(path)
     row["config_hash"] = at.get("config_hash")
+    row["record_mb"] = Path(path).stat().st_size / 1e6
+    # what the analysis found at the selected event (analysis records; NaN / -1 / 0 otherwise)
+    for k in ANALYSIS_RESULTS:
+        row[k] = analysis_nc.attribute(at, k)
+    row["n_snapshots"] = r["n_snapshots"]
     sig = sh["shear_stress"]
     k = np.flatnonzero(sig >= 0)
     row["strain_sigma_nonnegative"] = float(sh["strain"][k[0]]) if len(k) else math.nan
     dpe = np.diff(sh["potential_energy"])
     row["event_dpe"] = float(dpe[row["event_frame"]]) if row["event_frame"] is not None and row["event_frame"] >= 0 \
+        else math.nan
+    row["event_strain"] = float(sh["strain"][row["event_frame"]]) if row["event_dpe"] == row["event_dpe"] \
         else math.nan
     row["max_drop"] = float(-dpe.min()) if len(dpe) else math.nan
     row["config"] = json.loads(at["config"])
@@ -422,10 +434,17 @@ def summarise_records(paths) -> dict:
         # the analysis cost of a system without a selectable event (nothing to diagonalise) is left out
         **{k: _mean_sem([r[k] for r in rows if not k.endswith("_analyse") or int(r["event_frame"]) >= 0])
            for k in rec_io.COST},
+        **{k: _mean_sem([r[k] for r in _analysed(rows)]) for k in ("omega_c", "spearman", "critical_overlap")},
+        "critical_mode_overlaps_most": sum(int(r["max_overlap_mode"]) == 0 for r in _analysed(rows)),
         "event_rate": eligible_event_rate([r["n_events_qualifying"] for r in rows],
                                           [r["strain_at_nonnegative_stress"] for r in rows]),
     }
     return {"rows": rows, "stats": stats}
+
+
+def _analysed(rows) -> list[dict]:
+    """The rows of analysis records with a selected event."""
+    return [r for r in rows if r["record_stage"] == "analysis" and int(r["event_frame"]) >= 0]
 
 
 def _rate_rows(r: dict, n: int) -> list[str]:
@@ -501,4 +520,30 @@ def format_records(summary: dict) -> str:
         out.append(f"| {r['seed']} | {r['record_stage']} | {r['event_frame']} | {-r['event_dpe']:.3g} | "
                    f"{r['n_events_qualifying']} | {r['first_event_strain']:.5g} | {r['shear_stress_0']:.3g} | "
                    f"{r['phi']:.5f} | {r['contact_number']:.4f} | {r['shear_modulus']:.4g} |")
-    return "\n".join(out)
+    return "\n".join(out + _analysed_rows(summary))
+
+
+def _analysed_rows(summary: dict) -> list[str]:
+    """:func:`format_records`' part on the analysed systems: what the analysis found at each selected event
+    (nothing where no record has been analysed)."""
+    st, done = summary["stats"], _analysed(summary["rows"])
+    if not done:
+        return []
+
+    def ms(key):
+        m, e, k = st[key]
+        return f"{m:.3g} ± {e:.2g} (n = {k})"
+
+    out = ["", f"Analysed systems with a selected event ({len(done)}): omega_C {ms('omega_c')} tau^-1; Spearman "
+               f"rho of critical-mode participation and D2min (top D2min fraction) {ms('spearman')}; overlap of the "
+               f"critical mode with the event's non-affine displacement {ms('critical_overlap')}; the critical mode "
+               f"is the lowest mode that overlaps most in {st['critical_mode_overlaps_most']} of {len(done)}.", "",
+           "| seed | event frame | strain | window snapshots | unstable excluded | omega_C (tau^-1) | omega_C^2 | "
+           "Spearman rho | critical-mode overlap | mode overlapping most (0 = critical) | CPU analyse (min) | "
+           "record (MB) |", "| --- " * 12 + "|"]
+    for r in done:
+        out.append(f"| {r['seed']} | {r['event_frame']} | {r['event_strain']:.5g} | {r['n_snapshots']} | "
+                   f"{r['n_unstable_excluded']} | {r['omega_c']:.3g} | {r['omega2_c']:.3g} | {r['spearman']:.2f} | "
+                   f"{r['critical_overlap']:.2f} | {r['max_overlap_mode']} | {r['cpu_s_analyse'] / 60:.0f} | "
+                   f"{r['record_mb']:.1f} |")
+    return out
