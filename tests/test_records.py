@@ -323,7 +323,7 @@ def test_analysed_systems_table_is_each_analysis_own_result(tiny_records, tmp_pa
     the summary line the mean of the rows; simulation records and skipped systems have no row."""
     from _tiny import TINY
 
-    _, paths, out = tiny_records
+    _, paths, _ = tiny_records
     for seed in (1, 2, 3):
         (tmp_path / f"seed{seed}.nc").write_bytes(paths[seed]["analysis"].read_bytes())
     (tmp_path / "seed4.simulation.nc").write_bytes(paths[1]["simulation"].read_bytes())

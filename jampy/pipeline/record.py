@@ -251,7 +251,7 @@ def box_area(attrs: dict, cfg: dict) -> float:
     return float(np.pi / 4 * n / 2 * (d1**2 + d2**2) / float(attrs["phi"]))
 
 
-#: the event attributes of an analysis record (:data:`jampy.io.analysis_nc.ATTRS`) that :func:`format_records`
+#: the event attributes of an analysis record (:data:`jampy.io.analysis_nc.ATTRIBUTES`) that :func:`format_records`
 #: tabulates per analysed system
 ANALYSIS_RESULTS = ("omega_c", "omega2_c", "spearman", "critical_overlap", "max_overlap_mode", "n_unstable_excluded")
 
@@ -273,10 +273,10 @@ def read_summary(path) -> dict:
     k = np.flatnonzero(sig >= 0)
     row["strain_sigma_nonnegative"] = float(sh["strain"][k[0]]) if len(k) else math.nan
     dpe = np.diff(sh["potential_energy"])
-    row["event_dpe"] = float(dpe[row["event_frame"]]) if row["event_frame"] is not None and row["event_frame"] >= 0 \
-        else math.nan
-    row["event_strain"] = float(sh["strain"][row["event_frame"]]) if row["event_dpe"] == row["event_dpe"] \
-        else math.nan
+    ef = row["event_frame"]
+    has_event = ef is not None and ef >= 0
+    row["event_dpe"] = float(dpe[ef]) if has_event else math.nan
+    row["event_strain"] = float(sh["strain"][ef]) if has_event else math.nan
     row["max_drop"] = float(-dpe.min()) if len(dpe) else math.nan
     row["config"] = json.loads(at["config"])
     a = jconfig.settings(row["config"]).analysis
@@ -413,6 +413,7 @@ def summarise_records(paths) -> dict:
     rows = sorted((read_summary(p) for p in paths), key=lambda r: int(r["seed"]))
     check_same_run(rows)
     n = len(rows)
+    done = _analysed(rows)
     sel = sum(int(r["event_frame"]) >= 0 for r in rows)
     sig = sum(int(r["n_events_qualifying"]) > 0 for r in rows)
     stats = {
@@ -434,8 +435,8 @@ def summarise_records(paths) -> dict:
         # the analysis cost of a system without a selectable event (nothing to diagonalise) is left out
         **{k: _mean_sem([r[k] for r in rows if not k.endswith("_analyse") or int(r["event_frame"]) >= 0])
            for k in rec_io.COST},
-        **{k: _mean_sem([r[k] for r in _analysed(rows)]) for k in ("omega_c", "spearman", "critical_overlap")},
-        "critical_mode_overlaps_most": sum(int(r["max_overlap_mode"]) == 0 for r in _analysed(rows)),
+        **{k: _mean_sem([r[k] for r in done]) for k in ("omega_c", "spearman", "critical_overlap")},
+        "critical_mode_overlaps_most": sum(int(r["max_overlap_mode"]) == 0 for r in done),
         "event_rate": eligible_event_rate([r["n_events_qualifying"] for r in rows],
                                           [r["strain_at_nonnegative_stress"] for r in rows]),
     }
@@ -484,13 +485,19 @@ def size_trend_row(summary: dict) -> str:
     return "| " + " | ".join(cells) + " |"
 
 
+def _ms(stat, fmt: str = ".4g", sem_fmt: str | None = None) -> str:
+    """``mean ± SEM (n = k)`` of a :func:`_mean_sem` triple (the SEM in ``sem_fmt``, default ``fmt``); "n/a" for
+    n = 0."""
+    m, e, k = stat
+    return f"{m:{fmt}} ± {e:{sem_fmt or fmt}} (n = {k})" if k else "n/a"
+
+
 def format_records(summary: dict) -> str:
     """The Markdown of :func:`summarise_records`: the ensemble statistics and one row per system."""
     st, rows = summary["stats"], summary["rows"]
 
     def ms(key, fmt=".4g"):
-        m, e, k = st[key]
-        return f"{m:{fmt}} ± {e:{fmt}} (n = {k})" if k else "n/a"
+        return _ms(st[key], fmt)
 
     n = st["n_systems"]
     (s, (lo, hi)), (q, (qlo, qhi)) = st["selectable"], st["non_negligible"]
@@ -531,8 +538,7 @@ def _analysed_rows(summary: dict) -> list[str]:
         return []
 
     def ms(key):
-        m, e, k = st[key]
-        return f"{m:.3g} ± {e:.2g} (n = {k})"
+        return _ms(st[key], ".3g", ".2g")
 
     out = ["", f"Analysed systems with a selected event ({len(done)}): omega_C {ms('omega_c')} tau^-1; Spearman "
                f"rho of critical-mode participation and D2min (top D2min fraction) {ms('spearman')}; overlap of the "
