@@ -34,16 +34,22 @@ if CFG["records"]["enabled"]:
 else:
     RECORDED = []
 TO_COMPUTE = [s for s in SEEDS if s not in RECORDED]
-# the league table: in a records run with records.league, from the records, their league files
-# (records.dir/seed<K>.league.nc) and every system's shear.nc; a records run ignores analysis.league.enabled
+# the league table: in a records run with records.league, from the records and their league files
+# (records.dir/seed<K>.league.nc, which keep the window coordinates; the shear.nc of a system whose league
+# file, of a jampy before 2026-12-21, does not); a records run ignores analysis.league.enabled
 LEAGUE = jconfig.builds_league(CFG)
 if CFG["records"]["enabled"] and CFG["analysis"]["league"]["enabled"] and not LEAGUE:
     print("jampy: records.enabled: the league table is built only with records.league: true", file=sys.stderr)
 # records.enabled: a jammed packing kept in records.dir (seed<K>.packing.tar.gz) stands in for the compression
 # of a seed whose jammed.data is not here (rule unpack); the others' packings are written after their jam.
-# With the league, a recorded seed needs its shear.nc again: it too is unpacked and sheared.
+# With the league, a recorded seed whose league file is missing or keeps no window coordinates needs its
+# shear.nc again: it too is unpacked and sheared.
+from jampy.io import league_nc
+
 if CFG["records"]["enabled"]:
-    PACKED = [s for s in (SEEDS if LEAGUE else TO_COMPUTE) if jrecord.packing_path(CFG, s).exists()]
+    RESHEAR = [s for s in RECORDED if LEAGUE and (not jrecord.record_path(CFG, s, "league").exists()
+                                                  or league_nc.needs_shear(jrecord.record_path(CFG, s, "league")))]
+    PACKED = [s for s in TO_COMPUTE + RESHEAR if jrecord.packing_path(CFG, s).exists()]
     UNPACK = [s for s in PACKED if not os.path.exists(f"{RES}/seed{s}/jammed.data")]
     TO_PACK = [s for s in TO_COMPUTE if s not in PACKED]
 else:

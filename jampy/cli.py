@@ -387,6 +387,16 @@ def cmd_league_system(args):
         print(json.dumps(s), file=log, flush=True)
 
 
+def cmd_league_window(args):
+    from jampy.pipeline.league import add_window
+
+    cfg = _load_cfg(args)
+    _out(args, args.nc, args.league)
+    _check_trajectory(args.nc, cfg)
+    with _open_log(args.log) as log:
+        add_window(args.league, args.nc, cfg, args.out, log=log)
+
+
 def cmd_league(args):
     from jampy.pipeline import league
     from jampy.report.figs import league as league_figure
@@ -668,7 +678,7 @@ def _add_records_commands(sub):
 
 
 def _add_league_commands(sub):
-    """league-system, league: the league table of predictors."""
+    """league-system, league, league-window: the league table of predictors."""
     q = _command(sub, "league-system", cmd_league_system, "league table, one system: score every predictor on the "
                  "window snapshots -> league.nc", cfg=True, nc=True, out="league.nc written", log=True, force=True)
     q.add_argument("--analysis", required=True, help="its analysis.nc")
@@ -676,8 +686,13 @@ def _add_league_commands(sub):
                  "the softness) -> league.csv, league_curves.csv, league.png, league.md", cfg=True, log=True)
     q.add_argument("--analysis", nargs="+", required=True, help="analysis.nc (or analysed record, records.dir/seed<K>.nc) of every system")
     q.add_argument("--league", nargs="+", required=True, help="league.nc of every system")
-    q.add_argument("--shear", nargs="+", required=True, help="shear.nc of every system (softness evaluation)")
+    q.add_argument("--shear", nargs="*", default=[], help="shear.nc of the systems whose league file keeps no window "
+                   "coordinates (written by jampy before 2026-12-21; the softness is evaluated on them)")
     q.add_argument("--out-dir", required=True, help="directory of the league outputs")
+    q = _command(sub, "league-window", cmd_league_window, "a league.nc of an earlier jampy with the window "
+                 "snapshots' coordinates added from its shear.nc (then the league needs no shear.nc)", cfg=True,
+                 nc=True, out="league.nc written (not the input)", log=True, force=True)
+    q.add_argument("--league", required=True, help="the league.nc without window coordinates")
 
 
 def _add_file_commands(sub):

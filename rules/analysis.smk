@@ -209,10 +209,12 @@ rule league:
     """League table of rearrangement predictors over the ensemble (softness trained here)."""
     input:
         run_config=rules.run_config.output,
-        # a records run (records.league): the records and their league files; shear.nc for the softness
+        # a records run (records.league): the records and their league files; a league file keeps its window
+        # snapshots' coordinates (the softness is evaluated on them), except one of a jampy before 2026-12-21,
+        # for which the system's shear.nc is an input (re-sheared from its packing where results/ lacks it)
         analysis=SYSTEM_FILES,
         league=LEAGUE_FILES,
-        shear=expand(f"{RES}/seed{{seed}}/shear.nc", seed=SEEDS),
+        shear=[f"{RES}/seed{s}/shear.nc" for s, f in zip(SEEDS, LEAGUE_FILES) if league_nc.needs_shear(f)],
     output:
         table=report(f"{RES}/league/league.csv", caption="captions/league_table.rst", category="League table"),
         curves=f"{RES}/league/league_curves.csv",

@@ -389,3 +389,158 @@ def _tiny_root():
     from _tiny import TINY
 
     return TINY
+
+
+# --------------------------------------------------------------------------- window coordinates
+
+
+#: ``window_position_code`` keeps fractional coordinates to half a step of 2**-32 (rounded), i.e. positions to
+#: half of max(lx, ly) / 2**32 per axis, plus the double rounding of the Cartesian <-> fractional transform
+def _position_atol(box):
+    return 0.5 * max(box.lx, box.ly) / league_nc.POSITION_SCALE * 1.5 + 1e-13 * max(box.lx, box.ly)
+
+
+def _window_snapshots(n=60, n_snap=12, seed=5):
+    """AQS-like snapshots: affine shear with the box tilt plus small non-affine steps, some particles put
+    in other periodic images, one crossing the boundary between snapshots, one at a fractional coordinate
+    a rounding below 1."""
+    rng = np.random.default_rng(seed)
+    L = 9.0
+    s0 = rng.random((n, 2))
+    s0[0] = [1 - 1e-17, 0.5]  # wraps to 0 on encoding
+    xs, boxes = [], []
+    s = s0.copy()
+    for k in range(n_snap):
+        box = Box(L, 1.05 * L, 1.05 * L * 1e-3 * k)
+        s = s + rng.normal(scale=1e-6, size=s.shape)
+        s[1, 0] = 1 - 2e-7 + 1e-7 * k  # crosses x = 1 -> 0 on the way
+        x = box.to_cartesian(s)
+        x[2] += [box.lx, 0.0]  # another periodic image
+        x[3] -= [box.xy, box.ly]
+        xs.append(x)
+        boxes.append(box)
+    return np.array(xs), boxes
+
+
+def test_window_positions_round_trip_to_their_quantum():
+    x, boxes = _window_snapshots()
+    code = league_nc.encode_positions(x, boxes)
+    assert code.dtype == np.int32 and code.shape == x.shape
+    back = league_nc.decode_positions(code, [b.lx for b in boxes], [b.ly for b in boxes], [b.xy for b in boxes])
+    for xk, bk, box in zip(x, back, boxes):
+        d = box.minimum_image(bk - xk)  # the same point, maybe in another image
+        assert np.abs(d).max() <= _position_atol(box)
+        s = box.to_fractional(bk)
+        assert (s > -1e-12).all() and (s < 1 + 1e-12).all()  # decoded into the primary cell
+    # affine motion moves the box, not the code: after the first snapshot the differences are small
+    # (non-affine steps of 1e-6 in fractional units, ~4300 quanta; a boundary crossing stays small too)
+    assert np.abs(code[1:].astype(np.int64)).max() < 1e-5 * league_nc.POSITION_SCALE
+    with pytest.raises(ValueError, match="want"):
+        league_nc.encode_positions(x[:, :, :1], boxes)
+
+
+def test_structure_functions_of_the_decoded_window():
+    """The softness sees the decoded coordinates: its features agree with those of the exact positions."""
+    x, d, box = overlapping_packing(n=60)
+    code = league_nc.encode_positions(x[None], [box])
+    back = league_nc.decode_positions(code, [box.lx], [box.ly], [box.xy])[0]
+    mu = np.arange(0.5, 2.0, 0.1)
+    G = radial_structure_functions(x, d, box, mu, 0.1)
+    Gb = radial_structure_functions(back, d, box, mu, 0.1)
+    # dG/G ~ |r - mu| dr / L^2 ~ 10 dr per unit: at dr ~ 1e-9, 1e-8 relative
+    np.testing.assert_allclose(Gb, G, rtol=1e-7, atol=1e-7 * np.abs(G).max())
+
+
+def test_league_nc_keeps_the_window(tmp_path):
+    """Written and read back exactly, also a code equal to netCDF's default int32 fill value (not masked)."""
+    import netCDF4
+
+    x, boxes = _window_snapshots(n=8, n_snap=3)
+    n, ns = x.shape[1], x.shape[0]
+    rng = np.random.default_rng(1)
+    data = {"scores": rng.random((len(league.LOCAL), len(METRICS), ns)), "snapshot_frame": np.arange(ns),
+            "snapshot_dgamma": np.linspace(0, 1e-3, ns), "features_event": rng.random((n, 4)).astype("f4"),
+            "mu": np.linspace(0.5, 2.0, 2), "species": np.r_[np.zeros(4), np.ones(4)].astype("i1"),
+            "positive": np.eye(1, n, 2, dtype="i1")[0], "rattler_event": np.zeros(n, "i1"),
+            "d2min_event": rng.random(n), "scored": np.ones((ns, n), "i1"), "n_atoms": n,
+            "window_positions": x, "window_boxes": boxes, "diameter": np.r_[np.ones(4), 1.4 * np.ones(4)]}
+    fill = netCDF4.default_fillvals["i4"]
+    x[0, 5] = boxes[0].to_cartesian(np.array([(fill % 2**32) / 2**32, 0.25]))  # code[0, 5, 0] == fill
+    assert league_nc.encode_positions(x, boxes)[0, 5, 0] == fill
+    path = league_nc.write(tmp_path / "w.nc", {"status": "ok", "reason": "", "seed": 4}, data, league.LOCAL)
+    lr = league_nc.read(path)
+    assert league_nc.keeps_window(lr) and not league_nc.needs_shear(path)
+    np.testing.assert_array_equal(lr["window_position_code"], league_nc.encode_positions(x, boxes))
+    diam, frames = league_nc.window_frames(lr)
+    np.testing.assert_array_equal(diam, data["diameter"])
+    for (pos, box), xk, bk in zip(frames, x, boxes):
+        assert box == bk
+        assert np.abs(bk.minimum_image(pos - xk)).max() <= _position_atol(bk)
+    old = {k: v for k, v in data.items() if k not in ("window_positions", "window_boxes", "diameter")}
+    league_nc.write(tmp_path / "old.nc", {"status": "ok", "reason": "", "seed": 4}, old, league.LOCAL)
+    assert league_nc.needs_shear(tmp_path / "old.nc") and not league_nc.keeps_window(league_nc.read(tmp_path / "old.nc"))
+    assert not league_nc.needs_shear(tmp_path / "missing.nc")
+
+
+def _without_window(src, dst):
+    """A copy of a league file as jampy wrote it before it kept the window coordinates."""
+    lr = league_nc.read(src)
+    attrs = {k: lr[k] for k in ("status", "reason", "seed", "config_hash", "analysis_hash") if k in lr}
+    data = {("snapshot_dgamma" if k == "dgamma" else k): lr[k] for k in league_nc.VARIABLES}
+    league_nc.write(dst, attrs, {**data, "n_atoms": len(lr["species"])}, lr["predictors"].split())
+    return dst
+
+
+#: league table from the window coordinates against the one from shear.nc: the positions differ by < 1e-8
+#: (the 32-bit quantum), the softness decision values by ~1e-9 relative, so a score changes only where two
+#: particles' softness nearly tie (at N = 2500, 7 systems: one snapshot's rank by 1.3e-5, window means by
+#: 6e-8); the tiny run has no such tie (it agrees byte for byte), the bound leaves room for one elsewhere
+WINDOW_LEAGUE_ATOL = 1e-6
+
+
+def test_league_from_window_coordinates_equals_the_one_from_shear(tiny_run, tmp_path):
+    """The league table from league files alone (their window coordinates) is the one from shear.nc
+    (:data:`WINDOW_LEAGUE_ATOL`); a league file without them and no shear.nc is refused before any training, naming the file; jampy
+    league-window adds them back from the shear, exactly, and refuses another system's shear."""
+    import csv
+
+    from jampy.pipeline.ensemble import MismatchError
+
+    cfg = tiny_run
+    root = _tiny_root()
+    seeds = [int(p.parent.name[4:]) for p in sorted(root.glob("seed*/league.nc"))]
+    ok = [s for s in seeds if league_nc.read(root / f"seed{s}/league.nc")["status"] == "ok"]
+    assert len({s % 2 for s in ok}) == 2, "the tiny run has analysed systems of both seed parities"
+    an = [root / f"seed{s}/analysis.nc" for s in seeds]
+    lg = [root / f"seed{s}/league.nc" for s in seeds]
+    assert all(league_nc.keeps_window(league_nc.read(p)) for p in lg if league_nc.read(p)["status"] == "ok")
+    old = [_without_window(p, tmp_path / f"seed{s}.league.nc") if s in ok else p for s, p in zip(seeds, lg)]
+    sh = [root / f"seed{s}/shear.nc" for s in seeds]
+    res = league.league_table(an, lg, [], cfg, tmp_path / "window")
+    league.league_table(an, old, sh, cfg, tmp_path / "shear")
+    assert "softness scored on" in res["softness"]
+    for name in ("league.csv", "league_curves.csv", "league_by_T.csv"):
+        a, b = (list(csv.DictReader(open(tmp_path / d / name))) for d in ("window", "shear"))
+        assert [list(r) for r in a] == [list(r) for r in b] and len(a) == len(b) > 0, name
+        for ra, rb in zip(a, b):
+            for k in ra:
+                try:
+                    va, vb = float(ra[k]), float(rb[k])
+                except ValueError:
+                    assert ra[k] == rb[k], (name, k)
+                    continue
+                assert va == pytest.approx(vb, abs=WINDOW_LEAGUE_ATOL, nan_ok=True), (name, ra, k)
+    with pytest.raises(MismatchError, match=rf"seed{ok[0]}\.league\.nc.*no window coordinates.*league-window"):
+        league.league_table(an, old, [], cfg, tmp_path / "none")
+    assert not (tmp_path / "none" / "league.csv").exists()
+    s = ok[0]
+    out = league.add_window(old[seeds.index(s)], root / f"seed{s}/shear.nc", cfg, tmp_path / "added.nc")
+    assert out["window_source"].startswith("shear.nc ")
+    a, b = league_nc.read(tmp_path / "added.nc"), league_nc.read(root / f"seed{s}/league.nc")
+    for k in (*league_nc.VARIABLES, *league_nc.WINDOW_VARIABLES):
+        np.testing.assert_array_equal(a[k], b[k], err_msg=k)
+    other = next(t for t in seeds if t != s)
+    with pytest.raises(MismatchError, match=r"not its trajectory|other particles|structure functions differ"):
+        league.add_window(old[seeds.index(s)], root / f"seed{other}/shear.nc", cfg, tmp_path / "wrong.nc")
+    with pytest.raises(ValueError, match="already keeps"):
+        league.add_window(root / f"seed{s}/league.nc", root / f"seed{s}/shear.nc", cfg, tmp_path / "again.nc")

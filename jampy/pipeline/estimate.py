@@ -54,6 +54,9 @@ EVERY_EVENT_WINDOWS = 1.67
 #: bytes per atom and frame of shear.nc (3 float64 coordinates); shear.dump (text, %.17g, ~75 B) is a
 #: temp() output, deleted once shear.nc is written
 NC_BYTES = 24
+#: bytes per value of league.nc's window_position_code (int32 differences, shuffle + zlib level 4): 1.4 on the
+#: N = 2500 windows of the reproduction (1.4 MB for 201 snapshots x 2500 atoms x 2)
+WINDOW_CODE_BYTES = 1.4
 #: measured on the tiny run (N = 48): the gzipped LAMMPS logs (run with -echo none) per compression step
 #: and per shear frame (390 and 320 B, independent of N: minimisation summaries), the plain head and
 #: tail kept next to them, the per-step records (.tsv)
@@ -124,7 +127,8 @@ def disk_per_system(cfg: dict, n: int, frames: int, steps: float, window: int) -
 
     shear.nc: float64 coordinates and per-frame series; analysis.nc: the per-frame series, the
     window's per-particle arrays (c_i at T_report, vibrality, soft spots; float64, zlib level 1 saves
-    ~10 %) and ranks/scores; league.nc: the event frame's structure functions; the gzipped LAMMPS
+    ~10 %) and ranks/scores; league.nc: the event frame's structure functions, the scores and the window
+    snapshots' coordinates (:data:`WINDOW_CODE_BYTES`); the gzipped LAMMPS
     logs and their plain head and tail; records, data files. Checked against the tiny run
     (tests/test_estimate.py).
     """
@@ -143,7 +147,8 @@ def disk_per_system(cfg: dict, n: int, frames: int, steps: float, window: int) -
     lg = a["league"]
     if jconfig.builds_league(cfg):
         n_mu = int(round((lg["softness_mu_max"] - 0.5) / lg["softness_dmu"])) + 1
-        out["league.nc"] = n * (2 * n_mu * 4 + 12) + window * 7 * 6 * 8 + 10_000
+        out["league.nc"] = (n * (2 * n_mu * 4 + 20) + window * (7 * 6 * 8 + 24) + window * n * 2 * WINDOW_CODE_BYTES
+                            + 10_000)
     return out
 
 

@@ -141,10 +141,78 @@ def evaluate_system(shear_path, analysis_path, cfg: dict, out_path, log=None, la
         "scores": sc, "scored": scored.astype(np.int8), "snapshot_frame": ev["snapshot_frame"],
         "snapshot_dgamma": ev["snapshot_dgamma"],
         "features_event": feats, "mu": mu, "species": species_of(diam), "positive": positive.astype(np.int8),
-        "rattler_event": ev["rattler_event"], "d2min_event": ev["d2min_event"], "n_atoms": n}, LOCAL)
+        "rattler_event": ev["rattler_event"], "d2min_event": ev["d2min_event"], "n_atoms": n,
+        # the window snapshots' coordinates: the ensemble's softness is evaluated on them without shear.nc
+        "window_positions": np.stack([frames[k][0] for k in frames_needed]),
+        "window_boxes": [frames[k][1] for k in frames_needed], "diameter": diam}, LOCAL)
     progress(f"wrote {out_path}: {len(LOCAL)} predictors x {len(frames_needed)} snapshots in "
              f"{out['cost_s']:.1f} s")
     return out
+
+
+#: event-frame structure functions recomputed from a shear.nc and the league file's float32 copy agree to this
+#: relative tolerance when the shear is the trajectory the league was scored on (float32 rounding is 6e-8)
+FEATURES_RTOL = 1e-5
+
+
+def add_window(league_path, shear_path, cfg: dict, out_path, log=None) -> dict:
+    """A league file written before jampy kept the window coordinates, with them added from its ``shear.nc``.
+
+    The shear must be the trajectory the league was scored on: same seed and simulation hash where both
+    record them, the same particles (species), every window snapshot's frame, and the event frame's radial
+    structure functions equal to the stored ``features_event`` (:data:`FEATURES_RTOL`); otherwise
+    ``MismatchError`` (the structure functions are computed with ``cfg``'s ``analysis.league``, so a league
+    file of other settings fails the same check). A re-sheared system passes (LAMMPS reruns bit for bit on one machine). Scores and
+    every other variable are copied unchanged; ``window_source`` records the shear's identity.
+    Returns the written file's global attributes.
+    """
+    progress = as_logger(log, "league-window").info
+    lr = league_nc.read(league_path)
+    if lr.get("status") != "ok":
+        raise ValueError(f"{league_path}: a skipped system's league file (status {lr.get('status')}): it has no "
+                         "window to keep")
+    if league_nc.keeps_window(lr):
+        raise ValueError(f"{league_path}: already keeps the window coordinates")
+    if str(lr.get("metrics", "")).split() != list(METRICS):
+        raise MismatchError(f"{league_path}: metrics {lr.get('metrics')!r}, this jampy's are {' '.join(METRICS)!r}: "
+                            "rerun the rule league_system")
+    tr = ShearTrajectory(shear_path)
+    try:
+        at = tr.attrs()
+        for key in ("seed", "config_hash"):
+            if key in at and key in lr and str(at[key]) != str(lr[key]):
+                raise MismatchError(f"{shear_path} has {key} {at[key]}, {league_path} {lr[key]}: not its trajectory")
+        diam = tr.diameters
+        frames_needed = [int(k) for k in lr["snapshot_frame"]]
+        if len(diam) != len(lr["species"]) or not np.array_equal(species_of(diam), lr["species"]):
+            raise MismatchError(f"{shear_path} has other particles than {league_path} ({len(diam)} and "
+                                f"{len(lr['species'])} atoms or other species)")
+        if max(frames_needed) >= tr.n_frames:
+            raise MismatchError(f"{shear_path} has {tr.n_frames} frames, {league_path} needs frame "
+                                f"{max(frames_needed)}")
+        frames = [tr.frame(k) for k in frames_needed]
+    finally:
+        tr.close()
+    zero = np.flatnonzero(np.asarray(lr["dgamma"]) == 0)
+    if not len(zero):
+        raise MismatchError(f"{league_path}: no window snapshot at dgamma = 0 (the event frame) to check "
+                            f"{shear_path} against")
+    pos_t, box_t = frames[int(zero[0])]
+    G = radial_structure_functions(pos_t, diam, box_t, lr["mu"], cfg["analysis"]["league"]["softness_width"])
+    if not np.allclose(G, lr["features_event"], rtol=FEATURES_RTOL, atol=FEATURES_RTOL * float(np.abs(G).max())):
+        worst = float(np.abs(G - lr["features_event"]).max())
+        raise MismatchError(f"{shear_path}: its event frame's structure functions differ from {league_path}'s by "
+                            f"up to {worst:.3g}: not the trajectory it was scored on")
+    attrs = {k: v for k, v in lr.items() if k not in league_nc.VARIABLES and k not in league_nc.WINDOW_VARIABLES
+             and k not in ("Conventions", "title", "predictors", "metrics", "_path")}
+    attrs["window_source"] = file_identity(shear_path)
+    data = {("snapshot_dgamma" if k == "dgamma" else k): lr[k] for k in league_nc.VARIABLES}
+    data.update(n_atoms=len(diam), window_positions=np.stack([f[0] for f in frames]),
+                window_boxes=[f[1] for f in frames], diameter=diam)
+    league_nc.write(out_path, attrs, data, str(lr["predictors"]).split())
+    progress(f"wrote {out_path}: {league_path} with the coordinates of its {len(frames)} window snapshots from "
+             f"{shear_path}")
+    return attrs
 
 
 # --------------------------------------------------------------------------- softness
@@ -192,28 +260,42 @@ def train_softness(leagues, C: float, n_mu: int | None = None):
     return clf
 
 
-def softness_scores(clf, shear_path, system, league, lg, n_mu: int) -> np.ndarray:
-    """(metric, snapshot) scores of the softness of ``clf`` on every window snapshot of one system, on the
-    particles its league file scored (``system`` may be a record: no per-snapshot particle array is read)."""
-    ev = system.data
-    mu = league["mu"][:n_mu]
-    frames_needed = [int(k) for k in ev["snapshot_frame"]]
-    out = np.full((len(METRICS), len(frames_needed)), np.nan)
+def window_frames(league: dict, shear_path=None):
+    """(diameters, [(positions, Box) per window snapshot]) of one system: decoded from its league file
+    where it keeps them (:func:`jampy.io.league_nc.window_frames`), else read from its ``shear.nc``."""
+    if league_nc.keeps_window(league):
+        return league_nc.window_frames(league)
+    if shear_path is None:
+        raise ValueError(f"{league.get('_path', 'a league file')} (seed {league.get('seed')}) keeps no window "
+                         "coordinates (written by an earlier jampy): give its shear.nc, or add them with "
+                         "jampy league-window")
     tr = ShearTrajectory(shear_path)
     try:
-        diam = tr.diameters
-        sp = species_of(diam)
-        for s, k in enumerate(frames_needed):
-            if np.all(np.isnan(league["scores"][:, :, s])):
-                continue  # a snapshot left out (unstable) for every predictor
-            pos, box = tr.frame(k)
-            G = radial_structure_functions(pos, diam, box, mu, lg["softness_width"])
-            v = clf.decision_function(np.column_stack([G, sp]))
-            v = np.where(league["scored"][s].astype(bool), v, np.nan)
-            r = scores.score(v, ev["rearrangers"], league["positive"].astype(bool), lg["top_fraction"])
-            out[:, s] = [r[m] for m in METRICS]
+        return tr.diameters, [tr.frame(int(k)) for k in league["snapshot_frame"]]
     finally:
         tr.close()
+
+
+def softness_scores(clf, frames, system, league, lg, n_mu: int) -> np.ndarray:
+    """(metric, snapshot) scores of the softness of ``clf`` on every window snapshot of one system, on the
+    particles its league file scored (``system`` may be a record: no per-snapshot particle array is read).
+    ``frames``: :func:`window_frames` of the system."""
+    ev = system.data
+    mu = league["mu"][:n_mu]
+    diam, snapshots = frames
+    if len(snapshots) != len(ev["snapshot_frame"]):
+        raise MismatchError(f"{league.get('_path', 'league file')}: {len(snapshots)} window snapshots, its analysis "
+                            f"{system.path} has {len(ev['snapshot_frame'])}")
+    out = np.full((len(METRICS), len(snapshots)), np.nan)
+    sp = species_of(diam)
+    for s, (pos, box) in enumerate(snapshots):
+        if np.all(np.isnan(league["scores"][:, :, s])):
+            continue  # a snapshot left out (unstable) for every predictor
+        G = radial_structure_functions(pos, diam, box, mu, lg["softness_width"])
+        v = clf.decision_function(np.column_stack([G, sp]))
+        v = np.where(league["scored"][s].astype(bool), v, np.nan)
+        r = scores.score(v, ev["rearrangers"], league["positive"].astype(bool), lg["top_fraction"])
+        out[:, s] = [r[m] for m in METRICS]
     return out
 
 
@@ -274,6 +356,19 @@ def _read_leagues(league_paths, systems) -> dict:
     return leagues
 
 
+def _check_window_sources(good, leagues, shear) -> None:
+    """Every analysed system's window snapshots can be read, from its league file or its shear.nc, where the
+    softness will be scored (systems of both seed parities)."""
+    if len({s.seed % 2 for s in good}) < 2:
+        return
+    lacking = [s.seed for s in good if not league_nc.keeps_window(leagues[s.seed]) and s.seed not in shear]
+    if lacking:  # before any training: name every file, and the two remedies
+        files = ", ".join(leagues[k]["_path"] for k in lacking)
+        raise MismatchError(f"{files}: no window coordinates (league files of an earlier jampy) and no shear.nc of "
+                            f"seed{'s' if len(lacking) > 1 else ''} {', '.join(map(str, lacking))} given: pass "
+                            "--shear results/<run>/seed<K>/shear.nc, or add them with jampy league-window")
+
+
 def _softness(good, leagues, shear, lg, progress):
     """seed -> (metric, snapshot) scores of the learned softness, two-fold by seed parity (trained on the
     systems of the other parity; NaN where that half is empty), and a one-line note on what was scored."""
@@ -288,7 +383,8 @@ def _softness(good, leagues, shear, lg, progress):
             if clf is None:
                 soft[s.seed] = np.full((len(METRICS), len(s.data["snapshot_frame"])), np.nan)
             else:
-                soft[s.seed] = softness_scores(clf, shear[s.seed], s, leagues[s.seed], lg, n_mu)
+                frames = window_frames(leagues[s.seed], shear.get(s.seed))
+                soft[s.seed] = softness_scores(clf, frames, s, leagues[s.seed], lg, n_mu)
     n_scored = sum(np.isfinite(v).any() for v in soft.values())
     note = (f"softness scored on {n_scored} of {len(good)} systems (trained on the other seed parity)"
             if n_scored else "softness not scored: it needs analysed systems of both seed parities")
@@ -298,6 +394,9 @@ def _softness(good, leagues, shear, lg, progress):
 
 def league_table(analysis_paths, league_paths, shear_paths, cfg: dict, out_dir, log=None) -> dict:
     """Ensemble league table: ``league_curves.csv`` (per dgamma) and ``league.csv`` (the table).
+
+    ``shear_paths`` (``seed<K>/shear.nc``) are needed only for league files without the window coordinates
+    (:func:`jampy.io.league_nc.needs_shear`); a league file's own coordinates are used where it keeps them.
 
     Returns ``{"curves": rows, "table": rows, "n_systems": int, "softness": str, "predictors": [...]}``.
     """
@@ -309,6 +408,7 @@ def league_table(analysis_paths, league_paths, shear_paths, cfg: dict, out_dir, 
     leagues = _read_leagues(league_paths, systems)
     shear = {seed_of_folder(p): p for p in shear_paths}
     good = [s for s in systems if s.ok and s.seed in leagues and "scores_c" in s.data]
+    _check_window_sources(good, leagues, shear)
     per = {}
     note = ""
     if good:
