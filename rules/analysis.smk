@@ -214,7 +214,7 @@ rule league:
         # for which the system's shear.nc is an input (re-sheared from its packing where results/ lacks it)
         analysis=SYSTEM_FILES,
         league=LEAGUE_FILES,
-        shear=[f"{RES}/seed{s}/shear.nc" for s, f in zip(SEEDS, LEAGUE_FILES) if league_nc.needs_shear(f)],
+        shear=league_shear_inputs(),
     output:
         table=report(f"{RES}/league/league.csv", caption="captions/league_table.rst", category="League table"),
         curves=f"{RES}/league/league_curves.csv",

@@ -542,5 +542,19 @@ def test_league_from_window_coordinates_equals_the_one_from_shear(tiny_run, tmp_
     other = next(t for t in seeds if t != s)
     with pytest.raises(MismatchError, match=r"not its trajectory|other particles|structure functions differ"):
         league.add_window(old[seeds.index(s)], root / f"seed{other}/shear.nc", cfg, tmp_path / "wrong.nc")
+    # the right seed's trajectory with the particles of one window frame in the middle moved: refused
+    import shutil
+
+    import netCDF4
+
+    bad = shutil.copy(root / f"seed{s}/shear.nc", tmp_path / "moved.nc")
+    lo = league_nc.read(old[seeds.index(s)])
+    q = next(q for q in range(len(lo["dgamma"]) // 2, len(lo["dgamma"])) if np.isfinite(lo["scores"][:, :, q]).any())
+    with netCDF4.Dataset(bad, "a") as nc:
+        k = int(lo["snapshot_frame"][q])
+        nc["coordinates"][k, :, :2] = nc["coordinates"][k, :, :2] + 0.3 * np.random.default_rng(0).normal(
+            size=(nc.dimensions["atom"].size, 2))
+    with pytest.raises(MismatchError, match=rf"snapshot {q} .*not the trajectory"):
+        league.add_window(old[seeds.index(s)], bad, cfg, tmp_path / "moved_league.nc")
     with pytest.raises(ValueError, match="already keeps"):
         league.add_window(root / f"seed{s}/league.nc", root / f"seed{s}/shear.nc", cfg, tmp_path / "again.nc")

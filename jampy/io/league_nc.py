@@ -10,8 +10,8 @@ The file also keeps the window snapshots' coordinates (:data:`WINDOW_VARIABLES`)
 ensemble stage evaluates the learned softness on them without the system's ``shear.nc``: the
 league table is rebuilt from committed records and league files alone. They are stored as
 fractional coordinates in 32-bit fixed point, differenced along the window (:func:`encode_positions`;
-1.4 MB per N = 2500 system of 201 snapshots with zlib): exact to ``max(lx, ly) / 2**32`` (1.3e-8
-at N = 2500), and decoded by :func:`decode_positions`. Files written before jampy kept them lack
+1.4 MB per N = 2500 system of 201 snapshots with zlib): exact to ``(lx + |xy|) / 2**33`` in x and
+``ly / 2**33`` in y (7e-9 at N = 2500), and decoded by :func:`decode_positions`. Files written before jampy kept them lack
 them (:func:`needs_shear`); ``jampy league-window`` adds them from the system's ``shear.nc``.
 """
 
@@ -57,7 +57,7 @@ LABELS = ("predictor", "metric")
 
 
 def encode_positions(positions, boxes) -> np.ndarray:
-    """Window snapshots' positions -> ``window_position_code`` (int32, exact to ``max(lx, ly) / 2**32``).
+    """Window snapshots' positions -> ``window_position_code`` (int32; positions exact to ``(lx + |xy|) / 2**33``).
 
     Parameters
     ----------
@@ -77,6 +77,8 @@ def encode_positions(positions, boxes) -> np.ndarray:
     x = np.asarray(positions, dtype=float)
     if x.ndim != 3 or x.shape[2] != 2 or len(boxes) != len(x):
         raise ValueError(f"positions of shape {x.shape} and {len(boxes)} boxes: want (S, N, 2) and S boxes")
+    if not np.isfinite(x).all():
+        raise ValueError("non-finite positions cannot be encoded")
     s = np.stack([b.to_fractional(p) for p, b in zip(x, boxes)])
     u = (np.rint((s - np.floor(s)) * POSITION_SCALE).astype(np.int64) % POSITION_SCALE).astype(np.uint32)
     d = np.diff(u, axis=0, prepend=np.zeros((1, *u.shape[1:]), np.uint32))  # uint32: modulo 2**32

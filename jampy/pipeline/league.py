@@ -159,8 +159,10 @@ def add_window(league_path, shear_path, cfg: dict, out_path, log=None) -> dict:
     """A league file written before jampy kept the window coordinates, with them added from its ``shear.nc``.
 
     The shear must be the trajectory the league was scored on: same seed and simulation hash where both
-    record them, the same particles (species), every window snapshot's frame, and the event frame's radial
-    structure functions equal to the stored ``features_event`` (:data:`FEATURES_RTOL`); otherwise
+    record them, the same particles (species), every window snapshot's frame at the file's dgamma
+    (:data:`STRAIN_ATOL`), the event frame's radial structure functions equal to the stored
+    ``features_event`` (:data:`FEATURES_RTOL`), and the local predictors' ROC-AUC and precision on every
+    kept snapshot equal to the stored scores (:data:`SCORE_ATOL`); otherwise
     ``MismatchError`` (the structure functions are computed with ``cfg``'s ``analysis.league``, so a league
     file of other settings fails the same check). A re-sheared system passes (LAMMPS reruns bit for bit on one machine). Scores and
     every other variable are copied unchanged; ``window_source`` records the shear's identity.
@@ -191,6 +193,7 @@ def add_window(league_path, shear_path, cfg: dict, out_path, log=None) -> dict:
             raise MismatchError(f"{shear_path} has {tr.n_frames} frames, {league_path} needs frame "
                                 f"{max(frames_needed)}")
         frames = [tr.frame(k) for k in frames_needed]
+        strain = tr.series("strain")
     finally:
         tr.close()
     zero = np.flatnonzero(np.asarray(lr["dgamma"]) == 0)
@@ -202,7 +205,10 @@ def add_window(league_path, shear_path, cfg: dict, out_path, log=None) -> dict:
     if not np.allclose(G, lr["features_event"], rtol=FEATURES_RTOL, atol=FEATURES_RTOL * float(np.abs(G).max())):
         worst = float(np.abs(G - lr["features_event"]).max())
         raise MismatchError(f"{shear_path}: its event frame's structure functions differ from {league_path}'s by "
-                            f"up to {worst:.3g}: not the trajectory it was scored on")
+                            f"up to {worst:.3g}: not the trajectory it was scored on (or a re-shear that differs "
+                            "by more than round-off)")
+    _check_window_strain(lr, strain, frames_needed, league_path, shear_path)
+    _check_snapshot_scores(lr, frames, diam, cfg, league_path, shear_path)
     attrs = {k: v for k, v in lr.items() if k not in league_nc.VARIABLES and k not in league_nc.WINDOW_VARIABLES
              and k not in ("Conventions", "title", "predictors", "metrics", "_path")}
     attrs["window_source"] = file_identity(shear_path)
@@ -210,9 +216,52 @@ def add_window(league_path, shear_path, cfg: dict, out_path, log=None) -> dict:
     data.update(n_atoms=len(diam), window_positions=np.stack([f[0] for f in frames]),
                 window_boxes=[f[1] for f in frames], diameter=diam)
     league_nc.write(out_path, attrs, data, str(lr["predictors"]).split())
+    same = attrs["window_source"] == str(lr.get("source_shear", ""))
     progress(f"wrote {out_path}: {league_path} with the coordinates of its {len(frames)} window snapshots from "
-             f"{shear_path}")
+             f"{shear_path} ({'the file it was scored from' if same else 'not byte for byte the file it was scored from (a re-shear?): checked at every window snapshot'})")
     return attrs
+
+
+#: a window snapshot's strain from shear.nc against the league file's dgamma (both in strain units; the
+#: trajectory's strains are sums of steps, ~1e-18 apart from the step count times dgamma)
+STRAIN_ATOL = 1e-12
+#: local predictors' ROC-AUC and precision recomputed on a window snapshot against the stored scores:
+#: one swapped pair of near-tied values moves an AUC by 1 / (n_pos n_neg) (3e-6 at N = 2500), so this allows
+#: round-off of a re-shear and refuses another configuration
+SCORE_ATOL = 1e-4
+
+
+def _check_window_strain(lr, strain, frames_needed, league_path, shear_path) -> None:
+    """Every window snapshot's gamma_t - gamma_k from the shear equals the league file's dgamma."""
+    t = frames_needed[int(np.flatnonzero(np.asarray(lr["dgamma"]) == 0)[0])]
+    got = strain[t] - strain[np.asarray(frames_needed)]
+    bad = np.flatnonzero(np.abs(got - np.asarray(lr["dgamma"])) > STRAIN_ATOL)
+    if len(bad):
+        k = int(bad[0])
+        raise MismatchError(f"{shear_path}: window snapshot {k} (frame {frames_needed[k]}) is at dgamma {got[k]:.6g}, "
+                            f"{league_path} has {lr['dgamma'][k]:.6g}: not the trajectory it was scored on")
+
+
+def _check_snapshot_scores(lr, frames, diam, cfg, league_path, shear_path) -> None:
+    """The local predictors' ROC-AUC and precision on every kept window snapshot, recomputed on the shear's
+    coordinates, equal the stored scores (:data:`SCORE_ATOL`; ~10 s for 201 snapshots of N = 2500)."""
+    names = str(lr["predictors"]).split()
+    dummy = np.zeros((len(DEFINITIONS), 1), int)  # the rank metrics need the rearrangers; AUC and precision do not
+    positive = lr["positive"].astype(bool)
+    for k, (pos, box) in enumerate(frames):
+        if np.all(np.isnan(lr["scores"][:, :, k])):
+            continue  # left out (unstable): nothing stored to compare
+        vals = local_values(pos, diam, box)
+        for name in (n for n in names if n in vals):
+            v = np.where(lr["scored"][k].astype(bool), pr.by_name(name).orientation * np.asarray(vals[name], float),
+                         np.nan)
+            r = scores.score(v, dummy, positive, cfg["analysis"]["league"]["top_fraction"])
+            for met in ("auc", "precision"):
+                want = float(lr["scores"][names.index(name), METRICS.index(met), k])
+                if not (np.isnan(want) and np.isnan(r[met])) and not abs(r[met] - want) <= SCORE_ATOL:
+                    raise MismatchError(f"{shear_path}: {name}'s {met} on window snapshot {k} (frame "
+                                        f"{int(lr['snapshot_frame'][k])}) is {r[met]:.6g}, {league_path} has "
+                                        f"{want:.6g}: not the trajectory it was scored on")
 
 
 # --------------------------------------------------------------------------- softness
@@ -361,11 +410,12 @@ def _check_window_sources(good, leagues, shear) -> None:
     softness will be scored (systems of both seed parities)."""
     if len({s.seed % 2 for s in good}) < 2:
         return
-    lacking = [s.seed for s in good if not league_nc.keeps_window(leagues[s.seed]) and s.seed not in shear]
+    lacking = [s.seed for s in good if not league_nc.keeps_window(leagues[s.seed])
+               and (s.seed not in shear or not Path(shear[s.seed]).exists())]
     if lacking:  # before any training: name every file, and the two remedies
         files = ", ".join(leagues[k]["_path"] for k in lacking)
         raise MismatchError(f"{files}: no window coordinates (league files of an earlier jampy) and no shear.nc of "
-                            f"seed{'s' if len(lacking) > 1 else ''} {', '.join(map(str, lacking))} given: pass "
+                            f"seed{'s' if len(lacking) > 1 else ''} {', '.join(map(str, lacking))} found: pass "
                             "--shear results/<run>/seed<K>/shear.nc, or add them with jampy league-window")
 
 
