@@ -118,3 +118,19 @@ def test_readme_readers_example_runs(tiny_run):
     env["u"].trajectory[nf - 1]
     np.testing.assert_allclose(env["u"].atoms.positions, x_last, rtol=0, atol=1e-4)  # MDAnalysis reads float32
     assert env["r"].sizes["dgamma"] >= 2
+
+
+def test_docs_league_window_decoding_runs(tiny_run):
+    """docs/outputs.md's plain-netCDF4 decoding of league.nc's window coordinates gives jampy's positions."""
+    from _tiny import TINY
+
+    from jampy.io import league_nc
+
+    path = next(p for p in sorted(TINY.glob("seed*/league.nc")) if league_nc.read(p)["status"] == "ok")
+    code = _example("league_window").replace('"league.nc"', repr(str(path)))
+    ns = {}
+    exec(compile(code, "docs/outputs.md", "exec"), ns)
+    lr = league_nc.read(path)
+    want = league_nc.decode_positions(lr["window_position_code"], lr["window_lx"], lr["window_ly"], lr["window_xy"])
+    np.testing.assert_array_equal(np.stack([ns["x"], ns["y"]], axis=-1), want)
+    assert want.shape == (len(lr["dgamma"]), len(lr["species"]), 2)
