@@ -85,6 +85,12 @@ def _raw_values(ev: dict, s: int, pos, diam, box) -> dict:
     return {**spectral, **local_values(pos, diam, box)}
 
 
+def _oriented(name: str, values, valid) -> np.ndarray:
+    """Predictor ``name``'s values oriented a priori (higher = predicted to rearrange), NaN off the scored
+    particles ``valid``: what :func:`jampy.pipeline.scores.score` is given."""
+    return np.where(valid, pr.by_name(name).orientation * np.asarray(values, dtype=float), np.nan)
+
+
 def evaluate_system(shear_path, analysis_path, cfg: dict, out_path, log=None, label: str = "") -> dict:
     """Score the per-system predictors on every window snapshot; write ``league.nc``."""
     t_start = time.perf_counter()
@@ -125,9 +131,7 @@ def evaluate_system(shear_path, analysis_path, cfg: dict, out_path, log=None, la
         valid = scored[s]
         vals = _raw_values(ev, s, pos, diam, box)
         for p, name in enumerate(LOCAL):
-            v = pr.by_name(name).orientation * np.asarray(vals[name], dtype=float)
-            v = np.where(valid, v, np.nan)
-            r = scores.score(v, rearr, positive, lg["top_fraction"])
+            r = scores.score(_oriented(name, vals[name], valid), rearr, positive, lg["top_fraction"])
             sc[p, :, s] = [r[m] for m in METRICS]
         if (s + 1) % max(1, len(frames_needed) // 5) == 0:
             el = time.perf_counter() - t0
@@ -200,14 +204,15 @@ def add_window(league_path, shear_path, cfg: dict, out_path, log=None) -> dict:
     if not len(zero):
         raise MismatchError(f"{league_path}: no window snapshot at dgamma = 0 (the event frame) to check "
                             f"{shear_path} against")
-    pos_t, box_t = frames[int(zero[0])]
+    i0 = int(zero[0])
+    pos_t, box_t = frames[i0]
     G = radial_structure_functions(pos_t, diam, box_t, lr["mu"], cfg["analysis"]["league"]["softness_width"])
     if not np.allclose(G, lr["features_event"], rtol=FEATURES_RTOL, atol=FEATURES_RTOL * float(np.abs(G).max())):
         worst = float(np.abs(G - lr["features_event"]).max())
         raise MismatchError(f"{shear_path}: its event frame's structure functions differ from {league_path}'s by "
                             f"up to {worst:.3g}: not the trajectory it was scored on (or a re-shear that differs "
                             "by more than round-off)")
-    _check_window_strain(lr, strain, frames_needed, league_path, shear_path)
+    _check_window_strain(lr, strain, frames_needed, i0, league_path, shear_path)
     _check_snapshot_scores(lr, frames, diam, cfg, league_path, shear_path)
     attrs = {k: v for k, v in lr.items() if k not in league_nc.VARIABLES and k not in league_nc.WINDOW_VARIABLES
              and k not in ("Conventions", "title", "predictors", "metrics", "_path")}
@@ -231,10 +236,10 @@ STRAIN_ATOL = 1e-12
 SCORE_ATOL = 1e-4
 
 
-def _check_window_strain(lr, strain, frames_needed, league_path, shear_path) -> None:
-    """Every window snapshot's gamma_t - gamma_k from the shear equals the league file's dgamma."""
-    t = frames_needed[int(np.flatnonzero(np.asarray(lr["dgamma"]) == 0)[0])]
-    got = strain[t] - strain[np.asarray(frames_needed)]
+def _check_window_strain(lr, strain, frames_needed, i0: int, league_path, shear_path) -> None:
+    """Every window snapshot's gamma_t - gamma_k from the shear equals the league file's dgamma (``i0``: the
+    snapshot of the event frame t, at dgamma = 0)."""
+    got = strain[frames_needed[i0]] - strain[np.asarray(frames_needed)]
     bad = np.flatnonzero(np.abs(got - np.asarray(lr["dgamma"])) > STRAIN_ATOL)
     if len(bad):
         k = int(bad[0])
@@ -253,9 +258,8 @@ def _check_snapshot_scores(lr, frames, diam, cfg, league_path, shear_path) -> No
             continue  # left out (unstable): nothing stored to compare
         vals = local_values(pos, diam, box)
         for name in (n for n in names if n in vals):
-            v = np.where(lr["scored"][k].astype(bool), pr.by_name(name).orientation * np.asarray(vals[name], float),
-                         np.nan)
-            r = scores.score(v, dummy, positive, cfg["analysis"]["league"]["top_fraction"])
+            r = scores.score(_oriented(name, vals[name], lr["scored"][k].astype(bool)), dummy, positive,
+                             cfg["analysis"]["league"]["top_fraction"])
             for met in ("auc", "precision"):
                 want = float(lr["scores"][names.index(name), METRICS.index(met), k])
                 if not (np.isnan(want) and np.isnan(r[met])) and not abs(r[met] - want) <= SCORE_ATOL:
