@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 import scipy.linalg
 import scipy.sparse
+import scipy.sparse.linalg
 from _spring_network import random_spring_network, rank_one_shift, triangular_lattice
 
 from jampy.physics.controllability import average_controllability, vibrality
@@ -15,6 +16,7 @@ from jampy.physics.modes import (
     TranslationModeWarning,
     UnstableModeWarning,
     classify_modes,
+    count_below,
     lowest_nontrivial,
     lowest_nontrivial_indices,
     lowest_nontrivial_values,
@@ -159,6 +161,39 @@ def test_classify_negative_mode_flagged_not_hidden():
         assert set(cls.trivial_indices) == {1, 2}
         j, w_c, e_c = lowest_nontrivial(w, V, warn=False)
         assert j == 0 and w_c == w[0] and abs(abs(e_c @ e) - 1) < 1e-10
+
+
+
+def test_count_below_is_the_inertia():
+    """count_below against the dense eigenvalues: shifts between, below and above the eigenvalues of
+    stable and unstable dynamical matrices (zero modes included)."""
+    D0, _, _ = random_spring_network(n=60, box=6.5, rc=1.45, seed=4)
+    for target in (3e-4, -2e-6, -0.3):
+        D, _ = rank_one_shift(D0, target)
+        w = np.linalg.eigvalsh(D)
+        # shifts at least 1e-9 ||D|| from every eigenvalue (inside a round-off pair, such as the two
+        # translations, the count is round-off itself)
+        mids = ((w[:-1] + w[1:]) / 2)[np.diff(w) > 2e-9 * spectral_scale(D)]
+        shifts = [w[0] - 1.0, -1e-6 * spectral_scale(D), *mids[:: len(mids) // 9], w[-1] + 1.0]
+        for s in shifts:
+            assert count_below(scipy.sparse.csr_matrix(D), s) == np.count_nonzero(w < s), (target, s)
+
+
+def test_sparse_finds_a_strongly_negative_mode(net60):
+    """A frame past an instability whose negative eigenvalue lies further below the default shift
+    than the k lowest positive ones above it: the k modes nearest the shift leave it out, and
+    method='sparse' must still return the k lowest (as the dense spectrum has them)."""
+    w0 = np.linalg.eigvalsh(net60)
+    k = 4
+    target = -3 * w0[k + 2]  # further from sigma ~ 0 than the k + 2 lowest positive eigenvalues
+    D, e = rank_one_shift(net60, target)
+    w, V = normal_modes(D)
+    ws, Vs = normal_modes(scipy.sparse.csr_matrix(D), method="sparse", k=k)
+    np.testing.assert_allclose(ws, w[:k], atol=EIG_ATOL_REL * np.abs(w).max())
+    assert abs(abs(Vs[:, 0] @ e) - 1) < 1e-10
+    # the case really is one that the nearest-to-sigma modes miss
+    near, _ = scipy.sparse.linalg.eigsh(scipy.sparse.csc_matrix(D), k=k, sigma=-1e-6 * spectral_scale(D))
+    assert near.min() > target / 2
 
 
 def test_roundoff_negative_translations_not_flagged(net60):

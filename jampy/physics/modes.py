@@ -49,6 +49,7 @@ __all__ = [
     "TranslationModeWarning",
     "UnstableModeWarning",
     "classify_modes",
+    "count_below",
     "lowest_nontrivial",
     "normal_modes",
     "participation",
@@ -162,9 +163,11 @@ def normal_modes(D, method: str = "dense", k: int | None = None, sigma: float | 
     sigma : float, optional
         Shift of ``"sparse"``. Default ``-1e-6 * spectral_scale(D)``: ``D - sigma I``
         is positive definite for a stable packing (zero modes included) and the
-        modes nearest ``sigma`` are the lowest. Eigenvalues below ``sigma`` are
-        found when among the ``k`` nearest to it; for a strongly unstable
-        matrix pass a ``sigma`` below its lowest eigenvalue.
+        modes nearest ``sigma`` are the lowest. Eigenvalues below ``sigma`` (a
+        frame past an instability) are never lost: :func:`count_below` counts
+        them (Sylvester's law of inertia), and when the ``k`` modes nearest
+        ``sigma`` miss one, the shift moves below the lowest eigenvalue and the
+        solve is repeated, so ``"sparse"`` always returns the ``k`` lowest.
     driver : str, optional
         LAPACK driver of :func:`scipy.linalg.eigh`: default :data:`DEFAULT_DRIVER`
         for ``"dense"``, ``"evr"`` for ``"subset"`` (``"evd"`` cannot do subsets).
@@ -245,10 +248,13 @@ def _subset_spectrum(D, k, subset_by_index, driver):
 
 
 def _sparse_spectrum(D, k, sigma, tol, v0, maxiter):
-    """The ``k`` modes nearest ``sigma`` by shift-invert :func:`scipy.sparse.linalg.eigsh` (``method="sparse"``).
+    """The ``k`` lowest modes by shift-invert :func:`scipy.sparse.linalg.eigsh` (``method="sparse"``).
 
-    Returns the CSC matrix used, the Rayleigh quotients ``e^T D e`` of the
-    (orthonormal) Ritz vectors, and the vectors.
+    The ``k`` modes nearest ``sigma``, checked by :func:`count_below`: if ``D`` has more eigenvalues
+    below ``sigma`` than those found, the solve is repeated from a shift below its whole spectrum
+    (:func:`_shift_below_spectrum`), or, where the inertia cannot be read, the ``k`` lowest are
+    taken from the dense matrix. Returns the CSC matrix used, the Rayleigh quotients ``e^T D e`` of
+    the (orthonormal) Ritz vectors, and the vectors.
     """
     M = D.shape[0]
     if k is None:
@@ -261,9 +267,79 @@ def _sparse_spectrum(D, k, sigma, tol, v0, maxiter):
         sigma = -1e-6 * spectral_scale(Ds)
     if v0 is None:
         v0 = np.random.default_rng(20240601).standard_normal(M)
-    w, v = scipy.sparse.linalg.eigsh(Ds, k=k, sigma=sigma, which="LM", v0=v0, tol=tol, maxiter=maxiter)
-    w = np.einsum("ij,ij->j", v, Ds @ v)
+
+    def nearest(shift):
+        w, v = scipy.sparse.linalg.eigsh(Ds, k=k, sigma=shift, which="LM", v0=v0, tol=tol, maxiter=maxiter)
+        return np.einsum("ij,ij->j", v, Ds @ v), v
+
+    w, v = nearest(sigma)
+    n_below = count_below(Ds, sigma)
+    if n_below is not None and n_below <= np.count_nonzero(w < sigma):
+        return Ds, w, v
+    # the k modes nearest sigma left out an eigenvalue below it: shift below the whole spectrum
+    shift = _shift_below_spectrum(Ds, sigma)
+    if shift is None:  # inertia not available (an off-diagonal pivot): the k lowest, dense
+        _, w, v = _subset_spectrum(Ds.toarray(), k, None, None)
+        return Ds, w, v
+    w, v = nearest(shift)
     return Ds, w, v
+
+
+def count_below(D, sigma: float) -> int | None:
+    """Number of eigenvalues of the symmetric matrix ``D`` below ``sigma``, without an eigensolve.
+
+    Sylvester's law of inertia: a congruence ``P^T (D - sigma I) P = L diag(u) L^T`` keeps the
+    number of negative eigenvalues, so it is the number of negative pivots ``u``. The factorisation
+    is SuperLU's sparse LU (:func:`scipy.sparse.linalg.splu`) in symmetric mode with diagonal
+    pivots only (``diag_pivot_thresh=0``), whose ``U`` is then ``diag(u) L^T``; about a tenth of a
+    shift-invert ``eigsh`` at M = 5000.
+
+    Parameters
+    ----------
+    D : (M, M) array_like or scipy.sparse matrix
+        Symmetric matrix (``eps / sigma^2``).
+    sigma : float
+        The shift (same units); should not be an eigenvalue.
+
+    Returns
+    -------
+    int or None
+        The count; None where SuperLU had to leave the diagonal (a row permutation other than the
+        column one) or ``D - sigma I`` is singular, so that its pivots do not give the inertia.
+
+    References
+    ----------
+    Golub & Van Loan, *Matrix Computations*, 4th ed., section 8.1.2 (inertia) and 4.1 (LDL^T).
+    """
+    A = scipy.sparse.csc_matrix(D, dtype=float)
+    A = (A - float(sigma) * scipy.sparse.identity(A.shape[0], format="csc")).tocsc()
+    try:
+        lu = scipy.sparse.linalg.splu(A, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                                      options={"SymmetricMode": True})
+    except RuntimeError:  # exactly singular
+        return None
+    if not np.array_equal(lu.perm_r, lu.perm_c):
+        return None
+    u = lu.U.diagonal()
+    if not np.all(np.isfinite(u)):
+        return None
+    return int(np.count_nonzero(u < 0))
+
+
+def _shift_below_spectrum(D, sigma: float, max_doublings: int = 64) -> float | None:
+    """A shift below every eigenvalue of ``D`` (``count_below`` 0), stepping down from ``sigma``
+    by doubling steps; None if the inertia cannot be read."""
+    step = max(abs(float(sigma)), 1e-12 * spectral_scale(D))
+    shift = float(sigma)
+    for _ in range(max_doublings):
+        shift -= step
+        step *= 2.0
+        c = count_below(D, shift)
+        if c is None:
+            return None
+        if c == 0:
+            return shift
+    return None
 
 
 def _finish(D, w, v, exact_translations, dim=2):
