@@ -291,8 +291,8 @@ def count_below(D, sigma: float) -> int | None:
     Sylvester's law of inertia: a congruence ``P^T (D - sigma I) P = L diag(u) L^T`` keeps the
     number of negative eigenvalues, so it is the number of negative pivots ``u``. The factorisation
     is SuperLU's sparse LU (:func:`scipy.sparse.linalg.splu`) in symmetric mode with diagonal
-    pivots only (``diag_pivot_thresh=0``), whose ``U`` is then ``diag(u) L^T``; about a tenth of a
-    shift-invert ``eigsh`` at M = 5000.
+    pivots only (``diag_pivot_thresh=0``), whose ``U`` is then ``diag(u) L^T``: 0.04-0.11 s at
+    M = 5000, a fifth to a third of a shift-invert ``eigsh`` (BENCHMARKS.md, "The inertia check").
 
     Parameters
     ----------
