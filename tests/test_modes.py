@@ -163,7 +163,6 @@ def test_classify_negative_mode_flagged_not_hidden():
         assert j == 0 and w_c == w[0] and abs(abs(e_c @ e) - 1) < 1e-10
 
 
-
 def test_count_below_is_the_inertia():
     """count_below against the dense eigenvalues: shifts between, below and above the eigenvalues of
     stable and unstable dynamical matrices (zero modes included)."""

@@ -54,6 +54,7 @@ __all__ = [
     "normal_modes",
     "participation",
     "spectral_scale",
+    "symmetric_lu",
     "translation_vectors",
 ]
 
@@ -285,6 +286,16 @@ def _sparse_spectrum(D, k, sigma, tol, v0, maxiter):
     return Ds, w, v
 
 
+def symmetric_lu(A):
+    """SuperLU factorisation of a symmetric sparse matrix ``A`` (CSC) that keeps its symmetry:
+    symmetric mode, a fill-reducing ordering of ``A^T + A`` and diagonal pivots only
+    (``diag_pivot_thresh=0``). Used by :func:`count_below` (its pivots give the inertia) and by the
+    sparse vibrality sum rule (:mod:`jampy.physics.sum_rules`, its solves). Raises ``RuntimeError``
+    for an exactly singular ``A`` (scipy's)."""
+    return scipy.sparse.linalg.splu(A, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                                    options={"SymmetricMode": True})
+
+
 def count_below(D, sigma: float) -> int | None:
     """Number of eigenvalues of the symmetric matrix ``D`` below ``sigma``, without an eigensolve.
 
@@ -309,13 +320,13 @@ def count_below(D, sigma: float) -> int | None:
 
     References
     ----------
-    Golub & Van Loan, *Matrix Computations*, 4th ed., section 8.1.2 (inertia) and 4.1 (LDL^T).
+    Golub & Van Loan, *Matrix Computations*, 4th ed., section 8.1 (Sylvester's law of inertia) and
+    chapter 4 (LDL^T).
     """
     A = scipy.sparse.csc_matrix(D, dtype=float)
     A = (A - float(sigma) * scipy.sparse.identity(A.shape[0], format="csc")).tocsc()
     try:
-        lu = scipy.sparse.linalg.splu(A, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                                      options={"SymmetricMode": True})
+        lu = symmetric_lu(A)
     except RuntimeError:  # exactly singular
         return None
     if not np.array_equal(lu.perm_r, lu.perm_c):

@@ -32,13 +32,13 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg
 import scipy.sparse
-import scipy.sparse.linalg
 
 from jampy.physics.controllability import _as_spectrum, _exact_translations, alpha
 from jampy.physics.modes import (
     DEFAULT_REL_TOL,
     classify_modes,
     participation,
+    symmetric_lu,
     translation_vectors,
 )
 
@@ -227,8 +227,7 @@ def _pinned_inverse_dense(A, tr):
 
 def _pinned_inverse_sparse(A, tr, block: int):
     """``diag(A^-1)`` and ``A^-1 tr`` of the sparse pinned matrix ``A`` (CSC) by sparse LU, ``block`` columns a solve."""
-    lu = scipy.sparse.linalg.splu(A, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                                  options={"SymmetricMode": True})
+    lu = symmetric_lu(A)
     Mr = A.shape[0]
     diag = np.empty(Mr)
     for j0 in range(0, Mr, block):
