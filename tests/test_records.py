@@ -354,3 +354,57 @@ def test_analysed_systems_table_is_each_analysis_own_result(tiny_records, tmp_pa
     assert s["stats"]["omega_c"][0] == pytest.approx(np.mean(omega), rel=1e-12)
     assert s["stats"]["omega_c"][2] == len(expected)
     assert f"overlaps most in {s['stats']['critical_mode_overlaps_most']} of {len(expected)}." in text
+
+
+#: ||D||_2 of the synthetic records below (eps/d^2), as the N = 2500 packings' (~4)
+SYNTHETIC_NORM = 4.0
+
+
+def test_frames_not_minima_threshold_nan_padding_and_unconverged():
+    """A frame counts when its lowest eigenvalue is below -rel_tol ||D|| and FIRE converged there: the boundary
+    on both sides, NaN padding (fewer modes than k) ignored, an unconverged frame left out, bad input refused."""
+    tol = rec.NOT_MINIMUM_REL_TOL * SYNTHETIC_NORM
+    w = np.full((6, 3), 1e-3)
+    w[1, 0] = -1.01 * tol  # just below: counts
+    w[2, 0] = -0.99 * tol  # just above: round-off, not counted
+    w[3] = [np.nan, -5e-3, 1e-3]  # padding, the negative in another column
+    w[4, 2] = -1.0  # not converged: left out
+    w[5] = np.nan  # no modes at all
+    conv = np.array([1, 1, 1, 1, 0, 1], bool)
+    assert rec.frames_not_minima(w, conv, SYNTHETIC_NORM).tolist() == [1, 3]
+    assert rec.frames_not_minima(w, conv, SYNTHETIC_NORM, rel_tol=0.0).tolist() == [1, 2, 3]
+    with pytest.raises(ValueError, match="positive number"):
+        rec.frames_not_minima(w, conv, math.nan)
+    with pytest.raises(ValueError, match="against 5 frames"):
+        rec.frames_not_minima(w, conv[:5], SYNTHETIC_NORM)
+
+
+def test_records_count_frames_that_are_not_minima(tmp_path):
+    """Synthetic analysis records with set negative eigenvalues: the records summary names exactly those frames,
+    the event frames t among them (selected or not) and leaves a record without the per-frame modes out."""
+    from _records import N_FRAMES, write_record
+
+    neg = {1: {300: -1e-5, 500: -1e-4, 700: -1e-7}, 2: {100: -2e-3}}  # -1e-7 is above -1e-6 ||D||: not counted
+    for seed, events in ((1, [100, 500]), (2, [100, 600]), (3, [200])):
+        path = tmp_path / f"seed{seed}.nc"
+        write_record(path, seed, events=events, phi=0.84)
+        with netCDF4.Dataset(path, "a") as nc:
+            nc.record_stage = "analysis"
+            if seed == 3:  # an analysis record of an earlier jampy without the per-frame spectrum
+                continue
+            nc.createDimension("lowest", 4)
+            nc.createDimension("mode", 5)
+            low = np.tile([1e-3, 2e-3, 3e-3, 4e-3], (N_FRAMES, 1))
+            for f, v in neg[seed].items():
+                low[f, 1] = v
+            nc.createVariable("lowest_omega2", "f8", ("frame", "lowest"))[:] = low
+            nc.createVariable("omega2_event", "f8", ("mode",))[:] = [1e-3, 0.1, 1.0, 2.0, SYNTHETIC_NORM]
+    s = rec.summarise_records(rec.record_files(tmp_path))
+    rows = {int(r["seed"]): r for r in s["rows"]}
+    assert rows[1]["frames_not_minima"] == [300, 500] and rows[2]["frames_not_minima"] == [100]
+    assert rows[3]["frames_not_minima"] is None
+    assert s["stats"]["not_minima"] == {"systems": 2, "frames": 2 * N_FRAMES, "not_minima": 3, "events": 4,
+                                        "events_not_minima": 2, "selected_not_minima": 1}
+    text = rec.format_records(s)
+    assert "| 2 (t: 500) |" in text and "| 1 (t: 100) |" in text and "| n/a |" in text
+    assert "3 of 2002 in 2 analysed systems; 2 of their 4 non-negligible events" in text

@@ -25,6 +25,7 @@ Units: lj (d, eps, tau), as every jampy file.
 from __future__ import annotations
 
 import hashlib
+import math
 import os
 from pathlib import Path
 
@@ -186,8 +187,11 @@ def _copy_analysis(nc, analysis_path) -> None:
 
 
 def read(path) -> dict:
-    """``{"attrs": ..., "shear": {name: array}, "event_state": (pos, box, diam) or None, "n_snapshots": int}`` of
-    a record; ``n_snapshots``: the analysis window's snapshots (dimension ``dgamma``; 0 in a simulation record)."""
+    """``{"attrs": ..., "shear": {name: array}, "event_state": (pos, box, diam) or None, "n_snapshots": int,
+    "lowest_omega2": (frames, k) array or None, "omega2_max_event": float}`` of a record; ``n_snapshots``: the
+    analysis window's snapshots (dimension ``dgamma``; 0 in a simulation record); ``lowest_omega2``: the k lowest
+    non-translation eigenvalues of every frame (analysis records; None otherwise); ``omega2_max_event``: the
+    largest eigenvalue at the selected event frame, ``||D||_2`` there (NaN without one)."""
     path = Path(path)
     try:
         with netCDF4.Dataset(path) as nc:
@@ -200,9 +204,13 @@ def read(path) -> dict:
                 state = (np.asarray(nc["event_positions"][:], float), tuple(float(x) for x in nc["event_box"][:]),
                          np.asarray(nc["diameter"][:], float))
             n_snapshots = len(nc.dimensions["dgamma"]) if "dgamma" in nc.dimensions else 0
+            low = np.ma.filled(nc["lowest_omega2"][:], np.nan).astype(float) if "lowest_omega2" in nc.variables else None
+            w2 = np.ma.filled(nc["omega2_event"][:], np.nan) if "omega2_event" in nc.variables else np.array([])
+            norm = float(np.nanmax(w2)) if np.isfinite(w2).any() else math.nan
     except OSError as exc:
         raise RecordError(f"{path}: not a readable netCDF file ({exc})") from None
-    return {"attrs": attrs, "shear": shear, "event_state": state, "n_snapshots": n_snapshots}
+    return {"attrs": attrs, "shear": shear, "event_state": state, "n_snapshots": n_snapshots,
+            "lowest_omega2": low, "omega2_max_event": norm}
 
 
 def is_record(path) -> bool:

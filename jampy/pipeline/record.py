@@ -29,6 +29,44 @@ from jampy.pipeline.system import plan_events
 SHEAR_MODULUS_STEPS = 10
 
 
+#: a frame that FIRE reports converged is not a minimum when its lowest eigenvalue omega^2 is below
+#: -NOT_MINIMUM_REL_TOL ||D||_2 (||D||_2 ~ 4 eps/d^2: the largest eigenvalue at the event frame). 1e-6 ||D||
+#: is ~1e7 times the dense eigensolver's round-off on an eigenvalue (~1e-13 ||D||) and 6 times below the
+#: softest stable mode of the N = 2500 records (omega_C^2 = 2.4e-5, seed 8), so it separates the two
+#: (REPRODUCTION.md, "Frames that are not minima"); modes.DEFAULT_REL_TOL (1e-11) is the analysis' own, stricter,
+#: zero test for one spectrum.
+NOT_MINIMUM_REL_TOL = 1e-6
+
+
+def frames_not_minima(lowest_omega2, converged, norm: float, *, rel_tol: float = NOT_MINIMUM_REL_TOL) -> np.ndarray:
+    """The frames whose minimisation met FIRE's criteria although the dynamical matrix there has a negative
+    eigenvalue: saddle points, not minima (the force criterion stopped FIRE past an instability).
+
+    Parameters
+    ----------
+    lowest_omega2 : (frames, k) array_like
+        The k lowest non-translation eigenvalues of every frame (eps / (m d^2); NaN where there are fewer).
+    converged : (frames,) array_like of bool
+        FIRE met both criteria (frames that did not are flagged as such elsewhere and left out here).
+    norm : float
+        ``||D||_2`` (same units): the scale of the tolerance.
+    rel_tol : float, keyword
+        A frame is not a minimum when its lowest eigenvalue is below ``-rel_tol * norm``.
+
+    Returns
+    -------
+    (m,) int array
+        The frame indices, ascending.
+    """
+    w = np.asarray(lowest_omega2, dtype=float)
+    if w.ndim != 2 or len(w) != len(converged):
+        raise ValueError(f"lowest_omega2 of shape {w.shape} against {len(converged)} frames")
+    if not (math.isfinite(norm) and norm > 0):
+        raise ValueError(f"norm must be a positive number (||D||_2), got {norm}")
+    lowest = np.min(np.where(np.isnan(w), np.inf, w), axis=1)
+    return np.flatnonzero((lowest < -float(rel_tol) * float(norm)) & np.asarray(converged, dtype=bool))
+
+
 #: record stage -> file suffix of ``<records.dir>/seed<K><suffix>``
 RECORD_SUFFIX = {"analysis": ".nc", "simulation": ".simulation.nc", "league": ".league.nc"}
 
@@ -294,6 +332,13 @@ def read_summary(path) -> dict:
     row["abs_shear_stress_0"] = abs(float(row["shear_stress_0"]))
     row["strain_at_nonnegative_stress"] = eligible_strain(sh["strain"], sig, sh["converged"].astype(bool))
     row["strain_final"] = float(sh["strain"][-1])
+    # frames that are saddle points although FIRE converged (analysis records: their per-frame lowest modes)
+    row["event_frames_all"] = [int(x) for x in plan["sig_events"]]
+    row["frames_not_minima"] = None
+    if r["lowest_omega2"] is not None and math.isfinite(r["omega2_max_event"]):
+        row["frames_not_minima"] = [int(x) for x in frames_not_minima(r["lowest_omega2"], sh["converged"],
+                                                                       r["omega2_max_event"])]
+        row["frames_checked"] = int(np.count_nonzero(sh["converged"]))
     return row
 
 
@@ -437,10 +482,32 @@ def summarise_records(paths) -> dict:
            for k in rec_io.COST},
         **{k: _mean_sem([r[k] for r in done]) for k in ("omega_c", "spearman", "critical_overlap")},
         "critical_mode_overlaps_most": sum(int(r["max_overlap_mode"]) == 0 for r in done),
+        "not_minima": _not_minima_stats(done),
         "event_rate": eligible_event_rate([r["n_events_qualifying"] for r in rows],
                                           [r["strain_at_nonnegative_stress"] for r in rows]),
     }
     return {"rows": rows, "stats": stats}
+
+
+def _not_minima_stats(done) -> dict:
+    """Totals of :func:`frames_not_minima` over the analysed systems whose records hold every frame's lowest modes:
+    frames checked (FIRE-converged) and not minima; non-negligible events of any sign, those whose frame t is not a
+    minimum, and the selected events among them."""
+    rows = [r for r in done if r["frames_not_minima"] is not None]
+    nm = [set(r["frames_not_minima"]) for r in rows]
+    return {"systems": len(rows), "frames": sum(r["frames_checked"] for r in rows),
+            "not_minima": sum(len(x) for x in nm), "events": sum(len(r["event_frames_all"]) for r in rows),
+            "events_not_minima": sum(len(x & set(r["event_frames_all"])) for x, r in zip(nm, rows)),
+            "selected_not_minima": sum(int(r["event_frame"]) in x for x, r in zip(nm, rows))}
+
+
+def _not_minima_cell(r: dict) -> str:
+    """``3 (t: 937)``: a system's frames that are not minima and the event frames t among them; n/a for a record
+    without every frame's lowest modes."""
+    if r["frames_not_minima"] is None:
+        return "n/a"
+    ev = sorted(set(r["frames_not_minima"]) & set(r["event_frames_all"]))
+    return f"{len(r['frames_not_minima'])}" + (f" (t: {', '.join(map(str, ev))})" if ev else "")
 
 
 def _analysed(rows) -> list[dict]:
@@ -543,13 +610,24 @@ def _analysed_rows(summary: dict) -> list[str]:
     out = ["", f"Analysed systems with a selected event ({len(done)}): omega_C {ms('omega_c')} tau^-1; Spearman "
                f"rho of critical-mode participation and D2min (top D2min fraction) {ms('spearman')}; overlap of the "
                f"critical mode with the event's non-affine displacement {ms('critical_overlap')}; the critical mode "
-               f"is the lowest mode that overlaps most in {st['critical_mode_overlaps_most']} of {len(done)}.", "",
+               f"is the lowest mode that overlaps most in {st['critical_mode_overlaps_most']} of {len(done)}.",
+           *_not_minima_line(st["not_minima"]), "",
            "| seed | event frame | strain | window snapshots | unstable excluded | omega_C (tau^-1) | omega_C^2 | "
-           "Spearman rho | critical-mode overlap | mode overlapping most (0 = critical) | CPU analyse (min) | "
-           "record (MB) |", "| --- " * 12 + "|"]
+           "Spearman rho | critical-mode overlap | mode overlapping most (0 = critical) | frames not minima "
+           "(event frames t) | CPU analyse (min) | record (MB) |", "| --- " * 13 + "|"]
     for r in done:
         out.append(f"| {r['seed']} | {r['event_frame']} | {r['event_strain']:.5g} | {r['n_snapshots']} | "
                    f"{r['n_unstable_excluded']} | {r['omega_c']:.3g} | {r['omega2_c']:.3g} | {r['spearman']:.2f} | "
-                   f"{r['critical_overlap']:.2f} | {r['max_overlap_mode']} | {r['cpu_s_analyse'] / 60:.0f} | "
-                   f"{r['record_mb']:.1f} |")
+                   f"{r['critical_overlap']:.2f} | {r['max_overlap_mode']} | {_not_minima_cell(r)} | "
+                   f"{r['cpu_s_analyse'] / 60:.0f} | {r['record_mb']:.1f} |")
     return out
+
+
+def _not_minima_line(nm: dict) -> list[str]:
+    """The summary sentence of :func:`_not_minima_stats` (none where no record holds every frame's lowest modes)."""
+    if not nm["systems"]:
+        return []
+    return ["", f"Frames that FIRE reports converged but that are not minima (lowest eigenvalue below "
+                f"-{NOT_MINIMUM_REL_TOL:g} ||D||_2): {nm['not_minima']} of {nm['frames']} in {nm['systems']} analysed "
+                f"systems; {nm['events_not_minima']} of their {nm['events']} non-negligible events (any sign of "
+                f"sigma_xy) start from one, {nm['selected_not_minima']} of them selected events."]
