@@ -302,7 +302,8 @@ def cmd_pack(args):
     cfg = _load_cfg(args)
     run_dir = Path(args.run_dir)
     _out(args, *[run_dir / m for m in packing.members(args.seed)])
-    packing.write(args.out, run_dir, args.seed, {"config_hash": jconfig.simulation_hash(cfg), "run_name":
+    packing.write(args.out, run_dir, args.seed, {"config_hash": jconfig.simulation_hash(cfg),
+                                                 "packing_hash": jconfig.packing_hash(cfg), "run_name":
                                                  cfg["run_name"], "jampy_version": __version__})
     print(f"jampy pack: wrote {args.out} (seed {args.seed})")
 
@@ -311,7 +312,8 @@ def cmd_unpack(args):
     from jampy.io import packing
 
     cfg = _load_cfg(args)
-    written = packing.extract(args.archive, args.run_dir, seed=args.seed, simulation_hash=jconfig.simulation_hash(cfg))
+    written = packing.extract(args.archive, args.run_dir, seed=args.seed, simulation_hash=jconfig.simulation_hash(cfg),
+                              packing_hash=jconfig.packing_hash(cfg))
     print(f"jampy unpack: {args.archive} -> " + ", ".join(str(w) for w in written))
 
 

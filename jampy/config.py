@@ -21,6 +21,8 @@ import numpy as np
 import yaml
 
 SIMULATION_SECTIONS = ("system", "compression", "shear", "fire", "table")
+#: the sections that determine a jammed packing (the prepare and jam stages): the simulation ones but the shear
+PACKING_SECTIONS = tuple(s for s in SIMULATION_SECTIONS if s != "shear")
 #: system keys that choose the ensemble, not a system: per-system jobs never see them
 ENSEMBLE_SYSTEM_KEYS = ("n_systems", "seed_start")
 #: keys that may change in an existing run: they do not change any computed system
@@ -474,6 +476,12 @@ def simulation_hash(cfg: dict) -> str:
     """Hash of what determines the simulated systems: the simulation sections
     without the ensemble keys (recorded in every shear.nc as ``config_hash``)."""
     return config_hash(per_system(cfg), sections=SIMULATION_SECTIONS)
+
+
+def packing_hash(cfg: dict) -> str:
+    """Hash of what determines a jammed packing (:data:`PACKING_SECTIONS`, without the ensemble keys): a kept
+    packing (``jampy pack``) serves every run that agrees on it, whatever its shear keys."""
+    return config_hash(per_system(cfg), sections=PACKING_SECTIONS)
 
 
 def analysis_identity(cfg: dict) -> dict:

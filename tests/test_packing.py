@@ -143,3 +143,56 @@ def test_league_in_a_records_run_reshears_a_recorded_seed(tiny_run, tmp_path):
     assert jobs.count("unpack") == 1 and jobs.count("shear") == n and jobs.count("league_system") == n
     assert jobs.count("record_league") == n and jobs.count("league") == 1
     assert jobs.count("record") == n - 1  # seed 1's analysed record is an input, never remade
+
+
+def test_packing_serves_runs_of_other_shear_settings(tiny_run, tmp_path):
+    """`jampy pack` keeps the packing's own configuration hash (system, compression, fire, table): `jampy unpack`
+    of a run with other shear keys restores it, one with another compression is refused naming the two hashes. An
+    archive without the packing hash (written before it was kept) serves only its whole simulation
+    configuration until add_packing_hash gives it one, which leaves every member as it was."""
+    from _tiny import TINY
+
+    from jampy import cli
+
+    cfg = _cfg(tiny_run, tmp_path)
+    other_shear = copy.deepcopy(cfg)
+    other_shear["shear"]["dgamma"] = 2 * cfg["shear"]["dgamma"]
+    other_shear["shear"]["f_tol"] = cfg["shear"]["f_tol"] / 100
+    other_compression = copy.deepcopy(cfg)
+    other_compression["compression"]["dphi"] = 2 * cfg["compression"]["dphi"]
+    assert jconfig.simulation_hash(other_shear) != jconfig.simulation_hash(cfg)
+    assert jconfig.packing_hash(other_shear) == jconfig.packing_hash(cfg) != jconfig.packing_hash(other_compression)
+
+    arch = tmp_path / "seed1.packing.tar.gz"
+    assert cli.main(["pack", "--config-json", json.dumps(cfg), "--seed", "1", "--run-dir", str(TINY),
+                     "--out", str(arch)]) == 0
+    assert packing.read(arch)[0]["packing_hash"] == jconfig.packing_hash(cfg)
+
+    def unpack(c, run):
+        return cli.main(["unpack", "--config-json", json.dumps(c), "--seed", "1", "--run-dir", str(run),
+                         "--archive", str(arch)])
+
+    assert unpack(other_shear, tmp_path / "shear_study") == 0
+    assert filecmp.cmp(tmp_path / "shear_study/seed1/jammed.data", TINY / "seed1/jammed.data", shallow=False)
+    with pytest.raises(packing.PackingError, match="packing configuration .* this run's is "
+                       + jconfig.packing_hash(other_compression)):
+        packing.extract(arch, tmp_path / "r_comp", seed=1, simulation_hash=jconfig.simulation_hash(other_compression),
+                        packing_hash=jconfig.packing_hash(other_compression))
+    assert unpack(other_compression, tmp_path / "r_comp_cli") == 1 and not (tmp_path / "r_comp_cli/seed1").exists()
+
+    old = _pack(cfg, 1, tmp_path / "old.tar.gz")  # identity without packing_hash
+    members_before = packing.read(old)[1]
+    with pytest.raises(packing.PackingError, match="predates its packing_hash"):
+        packing.extract(old, tmp_path / "r_old", seed=1, simulation_hash=jconfig.simulation_hash(other_shear),
+                        packing_hash=jconfig.packing_hash(other_shear))
+    with pytest.raises(packing.PackingError, match="cannot be computed"):
+        packing.add_packing_hash(old, simulation_hash=jconfig.simulation_hash(other_shear),
+                                 packing_hash=jconfig.packing_hash(other_shear))
+    assert packing.add_packing_hash(old, simulation_hash=jconfig.simulation_hash(cfg),
+                                    packing_hash=jconfig.packing_hash(cfg))
+    assert not packing.add_packing_hash(old, simulation_hash=jconfig.simulation_hash(cfg),
+                                        packing_hash=jconfig.packing_hash(cfg))  # already there: nothing written
+    assert packing.read(old)[1] == members_before
+    packing.extract(old, tmp_path / "r_old", seed=1, simulation_hash=jconfig.simulation_hash(other_shear),
+                    packing_hash=jconfig.packing_hash(other_shear))
+    assert filecmp.cmp(tmp_path / "r_old/seed1/jammed.data", TINY / "seed1/jammed.data", shallow=False)

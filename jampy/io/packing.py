@@ -5,7 +5,11 @@ packing on another machine, without the compression (the costliest simulation st
 N = 2500): the LAMMPS data file ``seed<K>/jammed.data``, the per-step record
 ``seed<K>/compress.tsv`` and the Snakemake benchmarks of ``prepare`` and ``jam`` (the cost
 columns of the system's record), each under its path in the run folder, plus
-``identity.json`` (seed, simulation configuration hash, jampy version, SHA-256 of each member).
+``identity.json`` (seed, simulation configuration hash, packing configuration hash, jampy version,
+SHA-256 of each member). The packing configuration (:func:`jampy.config.packing_hash`: the simulation
+sections but the shear) is what a run must agree on to use the packing, so that a study of other shear
+settings (strain step, FIRE tolerances of the shear) goes on from the same packings without compressing
+again.
 
 The archive is reproducible (sorted members, zero mtimes and owners, gzip without a
 timestamp): packing the same files twice gives the same bytes. ``jammed.data`` is LAMMPS'
@@ -53,9 +57,7 @@ def write(out, run_dir, seed: int, identity: dict) -> Path:
     ``identity`` (seed and simulation configuration hash at least) goes into identity.json with
     each member's SHA-256. A benchmark file that is missing (a run outside Snakemake) is left out.
     """
-    from jampy.io.paths import atomic
-
-    out, run_dir = Path(out), Path(run_dir)
+    run_dir = Path(run_dir)
     files = {}
     for name in members(seed):
         path = run_dir / name
@@ -64,6 +66,14 @@ def write(out, run_dir, seed: int, identity: dict) -> Path:
         elif not name.startswith("benchmarks/"):
             raise PackingError(f"{path}: missing; the packing of seed {seed} needs it")
     ident = {**identity, "seed": int(seed), "sha256": {n: _sha256(d) for n, d in files.items()}}
+    return _write_archive(out, ident, files)
+
+
+def _write_archive(out, ident: dict, files: dict[str, bytes]) -> Path:
+    """The archive of ``files`` (name -> bytes) with identity.json ``ident``, reproducibly, atomically."""
+    from jampy.io.paths import atomic
+
+    out = Path(out)
     buf = io.BytesIO()
     with tarfile.open(fileobj=buf, mode="w", format=tarfile.PAX_FORMAT) as tar:
         _add(tar, IDENTITY, json.dumps(ident, indent=1, sort_keys=True).encode())
@@ -74,6 +84,28 @@ def write(out, run_dir, seed: int, identity: dict) -> Path:
                                                   filename="") as gz:
             gz.write(buf.getvalue())
     return out
+
+
+def add_packing_hash(path, *, simulation_hash: str, packing_hash: str) -> bool:
+    """Give an archive written before the packing hash was kept its ``packing_hash``, in place: only where
+    its simulation configuration is ``simulation_hash`` (so that ``packing_hash``, computed from that
+    configuration, is its own). The members are not touched (checked by their SHA-256 before and after).
+    Returns False if the archive already has one (nothing written); raises PackingError for an archive of
+    another simulation configuration."""
+    path = Path(path)
+    ident, data = read(path)
+    if "packing_hash" in ident:
+        if str(ident["packing_hash"]) != str(packing_hash):
+            raise PackingError(f"{path}: has packing_hash {ident['packing_hash']}, not {packing_hash}")
+        return False
+    if str(ident.get("config_hash")) != str(simulation_hash):
+        raise PackingError(f"{path}: a packing of simulation configuration {ident.get('config_hash')}, not "
+                           f"{simulation_hash}: its packing hash cannot be computed from that configuration")
+    _write_archive(path, {**ident, "packing_hash": str(packing_hash)}, data)
+    again, data2 = read(path)
+    if data2 != data or again["packing_hash"] != packing_hash:
+        raise PackingError(f"{path}: rewritten archive differs from the original")
+    return True
 
 
 def read(path) -> tuple[dict, dict[str, bytes]]:
@@ -96,9 +128,11 @@ def read(path) -> tuple[dict, dict[str, bytes]]:
     return ident, data
 
 
-def extract(path, run_dir, *, seed: int, simulation_hash: str) -> list[Path]:
+def extract(path, run_dir, *, seed: int, simulation_hash: str, packing_hash: str | None = None) -> list[Path]:
     """Write an archive's members under ``run_dir`` after checking that it is ``seed``'s packing of
-    the simulation configuration ``simulation_hash``.
+    this run: made under its packing configuration ``packing_hash`` (:func:`jampy.config.packing_hash`),
+    or, for an archive written before that hash was kept, under its whole simulation configuration
+    ``simulation_hash``.
 
     An existing ``jammed.data`` or ``compress.tsv`` is never overwritten (PackingError); an existing
     benchmark file is (it is that of a compression that did not finish, not of the kept packing's).
@@ -108,9 +142,19 @@ def extract(path, run_dir, *, seed: int, simulation_hash: str) -> list[Path]:
     ident, data = read(path)
     if int(ident["seed"]) != int(seed):
         raise PackingError(f"{path}: the packing of seed {ident['seed']}, not {seed}")
-    if str(ident.get("config_hash")) != str(simulation_hash):
+    same_run = str(ident.get("config_hash")) == str(simulation_hash)
+    if not same_run and packing_hash is not None and "packing_hash" in ident:
+        if str(ident["packing_hash"]) != str(packing_hash):
+            raise PackingError(f"{path}: a packing of packing configuration {ident['packing_hash']} (system, "
+                               f"compression, fire, table), this run's is {packing_hash}: give records.dir another "
+                               "folder or restore those sections")
+    elif not same_run:
         raise PackingError(f"{path}: a packing of simulation configuration {ident.get('config_hash')}, this run's "
-                           f"is {simulation_hash}: give records.dir another folder or restore the configuration")
+                           f"is {simulation_hash}"
+                           + ("" if "packing_hash" in ident or packing_hash is None else
+                              " (the archive predates its packing_hash, so a run with other shear keys cannot be "
+                              "checked against it)")
+                           + ": give records.dir another folder or restore the configuration")
     run_dir = Path(run_dir)
     written = []
     for name in members(seed):
