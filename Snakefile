@@ -50,10 +50,12 @@ if CFG["records"]["enabled"]:
     RESHEAR = [s for s in RECORDED if LEAGUE and (not jrecord.record_path(CFG, s, "league").exists()
                                                   or league_nc.needs_shear(jrecord.record_path(CFG, s, "league")))]
     PACKED = [s for s in TO_COMPUTE + RESHEAR if jrecord.packing_path(CFG, s).exists()]
-    UNPACK = [s for s in PACKED if not os.path.exists(f"{RES}/seed{s}/jammed.data")]
+    # a packed seed's jammed.data is restored by rule unpack where it is missing; where it is here (an earlier
+    # invocation's unpack) it is a source file no rule remakes, and one that is not the archive's stops the run
+    UNPACK = jrecord.seeds_to_unpack(CFG, RES, PACKED)
     TO_PACK = [s for s in TO_COMPUTE if s not in PACKED]
 else:
-    UNPACK, TO_PACK = [], []
+    PACKED, UNPACK, TO_PACK = [], [], []
 
 report: "rules/captions/workflow.rst"
 

@@ -23,6 +23,14 @@ def _job_stem(rule, wildcards):
     return f"{rule}/" + "_".join(f"{w}{{{w}}}" for w in wildcards) if wildcards else rule
 
 
+def not_seeds(seeds):
+    """A ``seed`` wildcard constraint matching every seed but ``seeds``."""
+    if not seeds:
+        return r"\d+"
+    # the lookahead ends at the first non-digit, not at the end of the string: the constraint sits inside a path
+    return r"(?!(?:" + "|".join(str(int(s)) for s in seeds) + r")(?!\d))\d+"
+
+
 def log_path(rule, *wildcards):
     """A job's log: ``{RES}/logs/<rule>.log``, or ``{RES}/logs/<rule>/seed{seed}.log`` with wildcards ("seed")."""
     return f"{RES}/logs/{_job_stem(rule, wildcards)}.log"

@@ -59,6 +59,9 @@ rule prepare:
 
 rule jam:
     """Isotropic compression in steps of dphi with FIRE until p > p_target (compress.lmp)."""
+    # never a seed with a kept packing (records.dir/seed<K>.packing.tar.gz): rule unpack restores it
+    wildcard_constraints:
+        seed=not_seeds(PACKED),
     input:
         table=rules.table.output[0],
         data=rules.prepare.output.data,
@@ -121,7 +124,8 @@ if UNPACK:
         """A kept jammed packing (records.dir/seed<K>.packing.tar.gz) instead of the compression: jammed.data,
         compress.tsv and the compression's benchmarks, checked against this run's configuration."""
         input:
-            archive=PACKING_FILE,
+            # ancient: a checkout or an identity upgrade renews the archive's mtime, not its packing
+            archive=ancient(PACKING_FILE),
         output:
             data=f"{RES}/seed{{seed}}/jammed.data",
             record=f"{RES}/seed{{seed}}/compress.tsv",

@@ -105,6 +105,26 @@ def test_workflow_shears_a_kept_packing_without_compressing(tiny_run, tmp_path):
     _, data = packing.read(rec_dir / "seed2.packing.tar.gz")
     assert data["seed2/jammed.data"] == (TINY / "seed2/jammed.data").read_bytes()
 
+    # the next invocation never compresses a restored packing again, even where the table is newer than the
+    # unpacked jammed.data (jobs started in parallel) and the archives were rewritten since (a checkout)
+    import os
+
+    t_data = (new / "seed1/jammed.data").stat().st_mtime
+    os.utime(new / "hertz.table", (t_data + 10, t_data + 10))
+    for arch in rec_dir.glob("*.packing.tar.gz"):
+        os.utime(arch, (t_data + 20, t_data + 20))
+    shears = targets[:2]  # (seed 2's archive is a source file now: no rule writes it again)
+    again = subprocess.run(snakemake("-n", *shears, *base, workdir=work), cwd=ROOT, capture_output=True, text=True)
+    assert again.returncode == 0, again.stdout[-3000:] + again.stderr[-3000:]
+    planned = _planned_jobs(again.stdout)
+    assert not {"prepare", "jam", "unpack", "pack"} & set(planned), again.stdout[-3000:]
+
+    # a jammed.data or compress.tsv that is not the kept packing's stops the run before any job, naming the seed
+    with (new / "seed1/compress.tsv").open("a") as fh:
+        fh.write("# changed\n")
+    bad = subprocess.run(snakemake("-n", *shears, *base, workdir=work), cwd=ROOT, capture_output=True, text=True)
+    assert bad.returncode != 0 and "of seeds [1]: not the kept packing" in bad.stdout + bad.stderr, bad.stderr[-2000:]
+
 
 def _planned_jobs(dry_stdout):
     return [line.split()[1].rstrip(":") for line in dry_stdout.splitlines() if line.startswith("rule ")]
@@ -196,3 +216,27 @@ def test_packing_serves_runs_of_other_shear_settings(tiny_run, tmp_path):
     packing.extract(old, tmp_path / "r_old", seed=1, simulation_hash=jconfig.simulation_hash(other_shear),
                     packing_hash=jconfig.packing_hash(other_shear))
     assert filecmp.cmp(tmp_path / "r_old/seed1/jammed.data", TINY / "seed1/jammed.data", shallow=False)
+
+
+def test_record_refuses_a_system_compressed_again_next_to_its_kept_packing(tiny_run, tmp_path):
+    """`jampy record` of a system whose run folder's compress.tsv is not the one of the kept packing in records.dir
+    (the seed compressed again) is refused, naming the seed; with the kept packing's files it is written."""
+    import shutil
+
+    from _tiny import TINY
+
+    from jampy.io.record import RecordError
+    from jampy.pipeline import record as rec
+
+    rec_dir = tmp_path / "records"
+    cfg = _cfg(tiny_run, rec_dir)
+    run = tmp_path / "run"
+    shutil.copytree(TINY / "seed1", run / "seed1")
+    _pack(cfg, 1, rec_dir / "seed1.packing.tar.gz")
+    ok = rec.make_record(cfg, run / "seed1/shear.nc", tmp_path / "ok.nc", compress_tsv=run / "seed1/compress.tsv")
+    assert ok.exists()
+    with (run / "seed1/compress.tsv").open("a") as fh:
+        fh.write("# compressed again\n")
+    with pytest.raises(RecordError, match=r"of seeds \[1\]: not the kept packing"):
+        rec.make_record(cfg, run / "seed1/shear.nc", tmp_path / "bad.nc", compress_tsv=run / "seed1/compress.tsv")
+    assert not (tmp_path / "bad.nc").exists()

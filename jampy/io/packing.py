@@ -128,6 +128,22 @@ def read(path) -> tuple[dict, dict[str, bytes]]:
     return ident, data
 
 
+def restored(path, run_dir, seed: int) -> bool | None:
+    """Whether ``run_dir`` holds the archive ``path``'s packing of ``seed``: None where its ``jammed.data`` is
+    missing (nothing restored yet), True where ``jammed.data`` and ``compress.tsv`` are the archive's byte for
+    byte (SHA-256 against identity.json, the archive's members checked too), False where either differs or
+    ``compress.tsv`` is missing (the seed was compressed again, or the files were changed)."""
+    run_dir = Path(run_dir)
+    if not (run_dir / f"seed{seed}/jammed.data").exists():
+        return None
+    ident, _ = read(path)
+    for name in members(seed)[:2]:
+        f = run_dir / name
+        if not f.exists() or _sha256(f.read_bytes()) != ident.get("sha256", {}).get(name):
+            return False
+    return True
+
+
 def extract(path, run_dir, *, seed: int, simulation_hash: str, packing_hash: str | None = None) -> list[Path]:
     """Write an archive's members under ``run_dir`` after checking that it is ``seed``'s packing of
     this run: made under its packing configuration ``packing_hash`` (:func:`jampy.config.packing_hash`),
@@ -140,6 +156,26 @@ def extract(path, run_dir, *, seed: int, simulation_hash: str, packing_hash: str
     from jampy.io.paths import atomic
 
     ident, data = read(path)
+    check_identity(path, ident, seed=seed, simulation_hash=simulation_hash, packing_hash=packing_hash)
+    run_dir = Path(run_dir)
+    written = []
+    for name in members(seed):
+        if name not in data:
+            continue
+        dest = run_dir / name
+        if dest.exists() and not name.startswith("benchmarks/"):
+            raise PackingError(f"{dest}: exists; it is not overwritten with the archive's copy ({path})")
+        dest.parent.mkdir(parents=True, exist_ok=True)
+        with atomic(dest) as tmp:
+            Path(tmp).write_bytes(data[name])
+        written.append(dest)
+    return written
+
+
+def check_identity(path, ident: dict, *, seed: int, simulation_hash: str, packing_hash: str | None = None) -> None:
+    """Raise PackingError unless the archive ``path`` (identity.json ``ident``) is ``seed``'s packing of this
+    run: its packing configuration ``packing_hash``, or, for an archive without one, its whole simulation
+    configuration ``simulation_hash``."""
     if int(ident["seed"]) != int(seed):
         raise PackingError(f"{path}: the packing of seed {ident['seed']}, not {seed}")
     same_run = str(ident.get("config_hash")) == str(simulation_hash)
@@ -155,16 +191,3 @@ def extract(path, run_dir, *, seed: int, simulation_hash: str, packing_hash: str
                               " (the archive predates its packing_hash, so a run with other shear keys cannot be "
                               "checked against it)")
                            + ": give records.dir another folder or restore the configuration")
-    run_dir = Path(run_dir)
-    written = []
-    for name in members(seed):
-        if name not in data:
-            continue
-        dest = run_dir / name
-        if dest.exists() and not name.startswith("benchmarks/"):
-            raise PackingError(f"{dest}: exists; it is not overwritten with the archive's copy ({path})")
-        dest.parent.mkdir(parents=True, exist_ok=True)
-        with atomic(dest) as tmp:
-            Path(tmp).write_bytes(data[name])
-        written.append(dest)
-    return written

@@ -83,6 +83,43 @@ def packing_path(cfg: dict, seed: int) -> Path:
     return Path(cfg["records"]["dir"]) / f"seed{int(seed)}.packing.tar.gz"
 
 
+def _kept_packing_of_this_run(cfg: dict, seed: int) -> bool:
+    """Whether records.dir holds a packing of ``seed`` made under this run's packing configuration."""
+    from jampy.io import packing
+
+    path = packing_path(cfg, seed)
+    if not path.exists():
+        return False
+    try:
+        packing.check_identity(path, packing.read(path)[0], seed=seed, simulation_hash=jconfig.simulation_hash(cfg),
+                               packing_hash=jconfig.packing_hash(cfg))
+    except packing.PackingError:
+        return False
+    return True
+
+
+def seeds_to_unpack(cfg: dict, run_dir, packed) -> list[int]:
+    """Of the seeds ``packed`` (whose ``packing_path`` exists), those whose packing must be restored into
+    ``run_dir`` (rule unpack): the ones without a ``jammed.data`` there. A seed whose ``jammed.data`` is here
+    is left to no rule (a source file, so that neither an mtime nor a code change compresses it again); one
+    whose ``jammed.data`` or ``compress.tsv`` is not the archive's raises ``RecordError`` naming the seeds,
+    and an archive of another packing configuration ``PackingError``, before any job runs (a record would not
+    describe the kept packing)."""
+    from jampy.io import packing
+
+    for s in packed:  # an archive of another configuration: refused here, before any job
+        packing.check_identity(packing_path(cfg, s), packing.read(packing_path(cfg, s))[0], seed=int(s),
+                               simulation_hash=jconfig.simulation_hash(cfg), packing_hash=jconfig.packing_hash(cfg))
+    state = {int(s): packing.restored(packing_path(cfg, s), run_dir, int(s)) for s in packed}
+    foreign = [s for s, ok in state.items() if ok is False]
+    if foreign:
+        raise rec_io.RecordError(
+            f"{Path(run_dir)}/seed<K>/jammed.data or compress.tsv of seeds {foreign}: not the kept packing "
+            f"{packing_path(cfg, foreign[0]).parent}/seed<K>.packing.tar.gz (SHA-256 differs: compressed again or "
+            f"changed); move {Path(run_dir)}/seed<K>/ of these seeds aside and the run restores the kept packing")
+    return [s for s, ok in state.items() if ok is None]
+
+
 def record_files(folder) -> list[Path]:
     """The records of a folder, one per seed: the analysed one where it exists, else the simulation one."""
     best = {}
@@ -178,13 +215,16 @@ def make_record(cfg: dict, shear_path, out_path, *, analysis_path=None, compress
     """Write the record of one system; the analysis stage if ``analysis_path`` is given.
 
     Refuses (``RecordError``, before any work) inputs that do not belong together
-    (:func:`check_inputs`).
+    (:func:`check_inputs`), and a system whose run folder holds a ``jammed.data`` or ``compress.tsv`` other
+    than its kept packing's (:func:`seeds_to_unpack`).
     """
     shear_path = Path(shear_path)
     with ShearTrajectory(shear_path) as tr:
         sa = tr.attrs()
         an = check_inputs(cfg, shear_path, sa, analysis_path)
         seed = int(shear_nc.attribute(sa, "seed"))
+        # a system compressed again next to its kept packing would be recorded as the committed one
+        seeds_to_unpack(cfg, shear_path.parent.parent, [seed] if _kept_packing_of_this_run(cfg, seed) else [])
         want = jconfig.simulation_hash(cfg)
         series = _shear_series(tr)
         props = packing_properties(tr, series, compress_tsv, cfg["analysis"]["min_contacts"])
