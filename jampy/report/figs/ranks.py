@@ -16,7 +16,7 @@ HEIGHT = 4.6
 
 #: how each metric is drawn: the vibrality last, dashed with open squares on top, so r_c never hides it
 VIB_STYLE = {"color": style.COLOR_VIB, "ls": "--", "marker": "s", "ms": 5.0, "mfc": "none", "alpha": 0.12,
-             "zorder": 4, "lw": 1.4}
+             "zorder": 4, "lw": 1.4, "marker_phase": 0.5}
 
 
 def metric_style(metric, t_rep):
@@ -58,7 +58,8 @@ def panel_rank(ax, data, title, legend=True):
     for c in sorted(data, key=lambda c: c["style"]["zorder"]):
         st = c["style"]
         style.band(ax, c["x"], c["mean"], c["sem"], c["label"], st["color"], ls=st["ls"], marker=st["marker"],
-                   ms=st["ms"], mfc=st.get("mfc"), alpha=st["alpha"], zorder=st["zorder"], lw=st.get("lw", 1.3))
+                   ms=st["ms"], mfc=st.get("mfc"), alpha=st["alpha"], zorder=st["zorder"], lw=st.get("lw", 1.3),
+                   marker_phase=st.get("marker_phase", 0.0))
         drawn.extend(c["rows"])
     if not drawn:
         style.no_data(ax)

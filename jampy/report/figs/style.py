@@ -216,10 +216,22 @@ def sci_x(ax):
         ax.ticklabel_format(axis="x", style="sci", scilimits=(-2, 3), useMathText=True)
 
 
-def band(ax, x, m, e, label, color, ls="-", marker="o", ms=3.5, mfc=None, alpha=0.25, zorder=2, lw=1.3):
-    """A mean curve with a +-SEM band (the band is left out where the SEM is NaN)."""
+#: a curve of more points than this gets a marker on every len // MARKERS_PER_CURVE-th point only: at the
+#: paper's 201 window snapshots, markers on every point fuse into a band that hides the curves under it
+MARKERS_PER_CURVE = 12
+
+
+def band(ax, x, m, e, label, color, ls="-", marker="o", ms=3.5, mfc=None, alpha=0.25, zorder=2, lw=1.3,
+         marker_phase=0.0):
+    """A mean curve with a +-SEM band (the band is left out where the SEM is NaN). A long curve carries a
+    marker every ``len(x) // MARKERS_PER_CURVE`` points, the first at ``marker_phase`` (a fraction of that
+    step), so that curves drawn on top of each other keep their markers apart."""
     x, m, e = (np.asarray(v, dtype=float) for v in (x, m, e))
-    ax.plot(x, m, ls=ls, marker=marker, ms=ms, color=color, label=label, lw=lw,
+    every = None
+    if len(x) > 2 * MARKERS_PER_CURVE:
+        step = len(x) // MARKERS_PER_CURVE
+        every = (int(round(marker_phase * step)) % step, step)
+    ax.plot(x, m, ls=ls, marker=marker, ms=ms, color=color, label=label, lw=lw, markevery=every,
             mfc=color if mfc is None else mfc, zorder=zorder + 0.5)
     lo, hi = m - e, m + e
     if np.isfinite(lo).any():
