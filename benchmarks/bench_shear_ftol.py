@@ -1,21 +1,25 @@
 """Frames that are not minima against the shear's FIRE force tolerance (REPRODUCTION.md, "Frames that are not
 minima"): what a tighter ``shear.f_tol`` costs and whether it removes them.
 
-At N = 2500, 25 of 11 011 frames that met both of the paper's FIRE criteria (rms force per dof < 1e-8, energy
+At N = 2500, 26 of 13 013 frames that met both of the paper's FIRE criteria (rms force per dof < 1e-8, energy
 change < 1e-10) have a negative eigenvalue, 8 of them the frame t of a non-negligible event: FIRE stopped on the
 force criterion on its way down from an instability. This script shears the kept packings of the given seeds
 (``<records.dir>/seed<K>.packing.tar.gz``, unpacked with ``jampy unpack``, sheared with ``jampy shear``, the
 rules' own commands) at each ``--f-tol``, and per run reports the FIRE iterations (and their ratio to the first
 tolerance's), the frames whose lowest eigenvalue is below ``-1e-6 ||D||_2`` (rattlers removed as in the analysis;
 ``modes.count_below``, ``||D||_2`` of frame 0), the non-negligible events of any sign (``plan_events``, the
-analysis' own) and the selected event. For the first tolerance it also says whether the run repeats the
-committed record's shear (same machine type: bit for bit) and compares its unstable frames with the record's.
+analysis' own), the selected event and, at it, the analysis' critical-mode overlaps and Spearman rho from
+frame t's lowest modes. For the first tolerance it also says whether the run repeats the committed record's
+shear (same machine type: bit for bit) and compares its unstable frames with the record's; with
+``--reference-from-record`` that row is read from the record instead (no shear).
 
     OMP_NUM_THREADS=1 python benchmarks/bench_shear_ftol.py --config config/reproduction.yaml \\
         --seeds 9 15 17 23 --f-tol 1e-8 1e-10 --workdir /tmp/ftol
+    OMP_NUM_THREADS=1 python benchmarks/bench_shear_ftol.py --seeds 6 20 --reference-from-record --workdir /tmp/ftol
 
-Costs per seed and tolerance at N = 2500: one shear (~1.5-3 CPU-min) and one scan of its 1001 frames
-(~0.2-0.3 s each).
+Costs per seed at N = 2500: a shear at 1e-8 of ~1.7 CPU-min, at 1e-10 ~9 (5-6x the FIRE iterations), and a
+scan of its 1001 frames (~0.15 s each); each shear's scan is kept in ``scan.npz`` beside its shear.nc.
+Results: BENCHMARKS.md, "FIRE force tolerance of the shear".
 """
 
 from __future__ import annotations
