@@ -145,8 +145,6 @@ if UNPACK:
             "jampy unpack --config-json {params.cfg} --seed {wildcards.seed} --archive {input.archive} "
             "--run-dir {RES} > {log} 2>&1"
 
-    ruleorder: unpack > jam
-
 
 rule shear:
     """AQS simple shear to gamma_final with FIRE after each step (shear.lmp); dump -> shear.nc."""

@@ -128,15 +128,14 @@ def read(path) -> tuple[dict, dict[str, bytes]]:
     return ident, data
 
 
-def restored(path, run_dir, seed: int) -> bool | None:
-    """Whether ``run_dir`` holds the archive ``path``'s packing of ``seed``: None where its ``jammed.data`` is
-    missing (nothing restored yet), True where ``jammed.data`` and ``compress.tsv`` are the archive's byte for
-    byte (SHA-256 against identity.json, the archive's members checked too), False where either differs or
-    ``compress.tsv`` is missing (the seed was compressed again, or the files were changed)."""
+def restored(ident: dict, run_dir, seed: int) -> bool | None:
+    """Whether ``run_dir`` holds the packing of ``seed`` of an archive with identity.json ``ident`` (from
+    :func:`read`): None where its ``jammed.data`` is missing (nothing restored yet), True where ``jammed.data``
+    and ``compress.tsv`` are the archive's byte for byte (SHA-256 against ``ident``), False where either differs
+    or ``compress.tsv`` is missing (the seed was compressed again, or the files were changed)."""
     run_dir = Path(run_dir)
     if not (run_dir / f"seed{seed}/jammed.data").exists():
         return None
-    ident, _ = read(path)
     for name in members(seed)[:2]:
         f = run_dir / name
         if not f.exists() or _sha256(f.read_bytes()) != ident.get("sha256", {}).get(name):

@@ -83,19 +83,23 @@ def packing_path(cfg: dict, seed: int) -> Path:
     return Path(cfg["records"]["dir"]) / f"seed{int(seed)}.packing.tar.gz"
 
 
-def _kept_packing_of_this_run(cfg: dict, seed: int) -> bool:
-    """Whether records.dir holds a packing of ``seed`` made under this run's packing configuration."""
+def _packing_state(cfg: dict, run_dir, seed: int) -> bool | None:
+    """:func:`jampy.io.packing.restored` for the kept packing of ``seed`` in ``run_dir``, the archive read once
+    and checked to be this run's packing (``PackingError`` otherwise)."""
     from jampy.io import packing
 
     path = packing_path(cfg, seed)
-    if not path.exists():
-        return False
-    try:
-        packing.check_identity(path, packing.read(path)[0], seed=seed, simulation_hash=jconfig.simulation_hash(cfg),
-                               packing_hash=jconfig.packing_hash(cfg))
-    except packing.PackingError:
-        return False
-    return True
+    ident, _ = packing.read(path)
+    packing.check_identity(path, ident, seed=seed, simulation_hash=jconfig.simulation_hash(cfg),
+                           packing_hash=jconfig.packing_hash(cfg))
+    return packing.restored(ident, run_dir, seed)
+
+
+def _not_the_kept_packing(cfg: dict, run_dir, seeds) -> rec_io.RecordError:
+    return rec_io.RecordError(
+        f"{Path(run_dir)}/seed<K>/jammed.data or compress.tsv of seeds {seeds}: not the kept packing "
+        f"{packing_path(cfg, seeds[0]).parent}/seed<K>.packing.tar.gz (SHA-256 differs: compressed again or "
+        f"changed); move {Path(run_dir)}/seed<K>/ of these seeds aside and the run restores the kept packing")
 
 
 def seeds_to_unpack(cfg: dict, run_dir, packed) -> list[int]:
@@ -105,18 +109,10 @@ def seeds_to_unpack(cfg: dict, run_dir, packed) -> list[int]:
     whose ``jammed.data`` or ``compress.tsv`` is not the archive's raises ``RecordError`` naming the seeds,
     and an archive of another packing configuration ``PackingError``, before any job runs (a record would not
     describe the kept packing)."""
-    from jampy.io import packing
-
-    for s in packed:  # an archive of another configuration: refused here, before any job
-        packing.check_identity(packing_path(cfg, s), packing.read(packing_path(cfg, s))[0], seed=int(s),
-                               simulation_hash=jconfig.simulation_hash(cfg), packing_hash=jconfig.packing_hash(cfg))
-    state = {int(s): packing.restored(packing_path(cfg, s), run_dir, int(s)) for s in packed}
+    state = {int(s): _packing_state(cfg, run_dir, int(s)) for s in packed}
     foreign = [s for s, ok in state.items() if ok is False]
     if foreign:
-        raise rec_io.RecordError(
-            f"{Path(run_dir)}/seed<K>/jammed.data or compress.tsv of seeds {foreign}: not the kept packing "
-            f"{packing_path(cfg, foreign[0]).parent}/seed<K>.packing.tar.gz (SHA-256 differs: compressed again or "
-            f"changed); move {Path(run_dir)}/seed<K>/ of these seeds aside and the run restores the kept packing")
+        raise _not_the_kept_packing(cfg, run_dir, foreign)
     return [s for s, ok in state.items() if ok is None]
 
 
@@ -223,8 +219,17 @@ def make_record(cfg: dict, shear_path, out_path, *, analysis_path=None, compress
         sa = tr.attrs()
         an = check_inputs(cfg, shear_path, sa, analysis_path)
         seed = int(shear_nc.attribute(sa, "seed"))
-        # a system compressed again next to its kept packing would be recorded as the committed one
-        seeds_to_unpack(cfg, shear_path.parent.parent, [seed] if _kept_packing_of_this_run(cfg, seed) else [])
+        # a system compressed again next to its kept packing would be recorded as the committed one (a packing of
+        # another configuration in records.dir is not this system's)
+        if packing_path(cfg, seed).exists():
+            from jampy.io.packing import PackingError
+
+            try:
+                state = _packing_state(cfg, shear_path.parent.parent, seed)
+            except PackingError:
+                state = None
+            if state is False:
+                raise _not_the_kept_packing(cfg, shear_path.parent.parent, [seed])
         want = jconfig.simulation_hash(cfg)
         series = _shear_series(tr)
         props = packing_properties(tr, series, compress_tsv, cfg["analysis"]["min_contacts"])
