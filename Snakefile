@@ -27,9 +27,9 @@ from jampy.io.paths import check_output
 check_output(RES, option=f"results folder of run {RUN!r}", directory=True, create=False)
 SEEDS = jconfig.seeds(CFG)
 # records.enabled: a seed whose analysed record exists (committed, REPRODUCTION.md) is not recomputed
-if CFG["records"]["enabled"]:
-    from jampy.pipeline import record as jrecord
+from jampy.pipeline import record as jrecord
 
+if CFG["records"]["enabled"]:
     RECORDED = jrecord.recorded_seeds(CFG)
 else:
     RECORDED = []
@@ -40,8 +40,9 @@ TO_COMPUTE = [s for s in SEEDS if s not in RECORDED]
 LEAGUE = jconfig.builds_league(CFG)
 if CFG["records"]["enabled"] and CFG["analysis"]["league"]["enabled"] and not LEAGUE:
     print("jampy: records.enabled: the league table is built only with records.league: true", file=sys.stderr)
-# records.enabled: a jammed packing kept in records.dir (seed<K>.packing.tar.gz) stands in for the compression
-# of a seed whose jammed.data is not here (rule unpack); the others' packings are written after their jam.
+# records.enabled: a jammed packing kept in records.packings (records.dir unless set; seed<K>.packing.tar.gz)
+# stands in for the compression of a seed whose jammed.data is not here (rule unpack); the others' packings
+# are written after their jam.
 # With the league, a recorded seed whose league file is missing or keeps no window coordinates needs its
 # shear.nc again: it too is unpacked and sheared.
 from jampy.io import league_nc

@@ -4,7 +4,7 @@ minima"): what a tighter ``shear.f_tol`` costs and whether it removes them.
 At N = 2500, 26 of 13 013 frames that met both of the paper's FIRE criteria (rms force per dof < 1e-8, energy
 change < 1e-10) have a negative eigenvalue, 8 of them the frame t of a non-negligible event: FIRE stopped on the
 force criterion on its way down from an instability. This script shears the kept packings of the given seeds
-(``<records.dir>/seed<K>.packing.tar.gz``, unpacked with ``jampy unpack``, sheared with ``jampy shear``, the
+(``<records.packings>/seed<K>.packing.tar.gz``, unpacked with ``jampy unpack``, sheared with ``jampy shear``, the
 rules' own commands) at each ``--f-tol``, and per run reports the FIRE iterations (and their ratio to the first
 tolerance's), the frames whose lowest eigenvalue is below ``-1e-6 ||D||_2`` (rattlers removed as in the analysis;
 ``modes.count_below``, ``||D||_2`` of frame 0), the non-negligible events of any sign (``plan_events``, the
@@ -167,7 +167,7 @@ def main():
           "modes | Spearman rho | note |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for seed in args.seeds:
-        archive = rdir / f"seed{seed}.packing.tar.gz"
+        archive = rec.packing_path(cfg, seed)
         first_its = None
         recp = rdir / f"seed{seed}.nc"
         for f_tol in args.f_tol:

@@ -655,12 +655,12 @@ def _add_records_commands(sub):
     _add_cfg(packing)
     packing.add_argument("--seed", type=int, required=True, help="the system's seed")
     packing.add_argument("--run-dir", required=True, help="the run's folder (results/<run_name>)")
-    _command(sub, "pack", cmd_pack, "a jammed packing kept for later (records.dir/seed<K>.packing.tar.gz): "
+    _command(sub, "pack", cmd_pack, "a jammed packing kept for later (records.packings/seed<K>.packing.tar.gz): "
              "jammed.data, compress.tsv and their benchmarks, to go on without the compression",
              out="archive written (.tar.gz)", parents=[packing])
     q = _command(sub, "unpack", cmd_unpack, "restore a packing archive into the run's folder (checked: seed, "
                  "simulation configuration, SHA-256 of every file; never over an existing file)", parents=[packing])
-    q.add_argument("--archive", required=True, help="records.dir/seed<K>.packing.tar.gz")
+    q.add_argument("--archive", required=True, help="records.packings/seed<K>.packing.tar.gz")
     q = _command(sub, "records", cmd_records, "event and packing statistics of a folder of records "
                  "(REPRODUCTION.md)")
     q.add_argument("dir", nargs="?", default="reproduction", help="folder of seed<K>.nc records (default reproduction)")

@@ -33,8 +33,8 @@ JOB_SECTIONS = ("run_name", *SIMULATION_SECTIONS, "analysis")
 #: keys that never change a computed result, left out of the jobs' params: the ensemble
 #: keys (which systems exist), the MPI rank count (passed to LAMMPS as the rule's threads), the records'
 #: keys and the report's figure formats (the report rule alone redraws its figures when they change)
-NON_RESULT_KEYS = (*ENSEMBLE_KEYS, "lammps.mpi_ranks", "records.enabled", "records.dir", "records.league",
-                   "report.formats")
+NON_RESULT_KEYS = (*ENSEMBLE_KEYS, "lammps.mpi_ranks", "records.enabled", "records.dir", "records.packings",
+                   "records.league", "report.formats")
 
 
 class ConfigError(ValueError):

@@ -59,7 +59,7 @@ rule prepare:
 
 rule jam:
     """Isotropic compression in steps of dphi with FIRE until p > p_target (compress.lmp)."""
-    # never a seed with a kept packing (records.dir/seed<K>.packing.tar.gz): rule unpack restores it
+    # never a seed with a kept packing (records.packings/seed<K>.packing.tar.gz): rule unpack restores it
     wildcard_constraints:
         seed=not_seeds(PACKED),
     input:
@@ -87,13 +87,13 @@ rule jam:
 
 
 # a system's kept jammed packing (jampy.io.packing; jampy.pipeline.record.packing_path)
-PACKING_FILE = f"{CFG['records']['dir']}/seed{{seed}}.packing.tar.gz"
+PACKING_FILE = f"{jrecord.packings_dir(CFG)}/seed{{seed}}.packing.tar.gz"
 
 
 if TO_PACK:
 
     rule pack:
-        """The jammed packing of a system kept for later (records.dir/seed<K>.packing.tar.gz, meant to be
+        """The jammed packing of a system kept for later (records.packings/seed<K>.packing.tar.gz, meant to be
         committed): another machine goes on from it without the compression (rule unpack)."""
         input:
             data=rules.jam.output.data,
@@ -121,7 +121,7 @@ if TO_PACK:
 if UNPACK:
 
     rule unpack:
-        """A kept jammed packing (records.dir/seed<K>.packing.tar.gz) instead of the compression: jammed.data,
+        """A kept jammed packing (records.packings/seed<K>.packing.tar.gz) instead of the compression: jammed.data,
         compress.tsv and the compression's benchmarks, checked against this run's configuration."""
         input:
             # ancient: a checkout or an identity upgrade renews the archive's mtime, not its packing

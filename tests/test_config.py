@@ -72,6 +72,22 @@ def test_affine_comparison_config_is_the_campaign_but_the_compression_start():
     assert alone["records"]["enabled"] and alone["records"]["dir"] != camp["records"]["dir"]
 
 
+def test_ftol_study_config_is_the_campaign_but_the_shear_tolerance():
+    """config/reproduction_ftol.yaml (REPRODUCTION.md, "Not yet" item 6) merged over the campaign differs from it in
+    shear.f_tol alone (and run_name), shares its packing configuration, so it reads the campaign's kept packings
+    (records.packings), and keeps its own records."""
+    from jampy.pipeline import record as rec
+
+    camp = jconfig.load(ROOT / "config.yaml", ROOT / "config/reproduction.yaml")
+    study = jconfig.load(ROOT / "config.yaml", ROOT / "config/reproduction.yaml", ROOT / "config/reproduction_ftol.yaml")
+    diffs = jconfig.leaf_diffs(jconfig.job_config(camp), jconfig.job_config(study), jconfig.JOB_SECTIONS)
+    assert diffs == ["run_name: 'reproduction' -> 'reproduction_ftol'", "shear.f_tol: 1e-08 -> 1e-10"]
+    assert jconfig.packing_hash(study) == jconfig.packing_hash(camp)
+    assert jconfig.simulation_hash(study) != jconfig.simulation_hash(camp)
+    assert rec.packing_path(study, 1) == rec.packing_path(camp, 1) == Path("reproduction/seed1.packing.tar.gz")
+    assert rec.record_path(study, 1) != rec.record_path(camp, 1)
+
+
 def test_defaults_filled(cfg):
     del cfg["fire"]["vdfmax"]
     out = jconfig.validate(cfg)

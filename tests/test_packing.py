@@ -240,3 +240,56 @@ def test_record_refuses_a_system_compressed_again_next_to_its_kept_packing(tiny_
     with pytest.raises(RecordError, match=r"of seeds \[1\]: not the kept packing"):
         rec.make_record(cfg, run / "seed1/shear.nc", tmp_path / "bad.nc", compress_tsv=run / "seed1/compress.tsv")
     assert not (tmp_path / "bad.nc").exists()
+
+
+def test_study_of_other_shear_settings_reads_another_folders_packings(tiny_run, tmp_path):
+    """records.packings: a study with its own run_name and records.dir and another shear.f_tol reads the campaign's
+    packings where they are (no copy): seed 1, packed there, is unpacked, byte for byte the campaign's jammed.data;
+    seed 2, without one, is compressed and its packing written into that folder; the study's own records.dir gets
+    records only. A records.packings holding a packing of another compression stops the run before any job."""
+    from _tiny import ROOT, TINY, snakemake
+
+    camp_dir, study_dir = tmp_path / "campaign", tmp_path / "study"
+    cfg = _cfg(tiny_run, camp_dir)
+    assert cli_pack(cfg, camp_dir / "seed1.packing.tar.gz")  # with its packing_hash, as the workflow writes it
+    over = tmp_path / "study.yaml"
+    over.write_text(yaml.safe_dump({"run_name": "study", "shear": {"f_tol": cfg["shear"]["f_tol"] / 10},
+                                    "records": {"enabled": True, "dir": str(study_dir), "packings": str(camp_dir)},
+                                    "analysis": {"league": {"enabled": False}}}))
+    work = tmp_path / "work"
+    base = ["--cores", "2", "--nolock", "--configfile", ROOT / "tests/config/tiny.yaml", over]
+    dry = subprocess.run(snakemake("-n", *base, workdir=work), cwd=ROOT, capture_output=True, text=True)
+    assert dry.returncode == 0, dry.stdout[-3000:] + dry.stderr[-3000:]
+    jobs = _planned_jobs(dry.stdout)
+    n = len(jconfig.seeds(cfg))
+    assert jobs.count("unpack") == 1 and jobs.count("jam") == n - 1 and jobs.count("pack") == n - 1, dry.stdout[-3000:]
+    assert f"{camp_dir}/seed2.packing.tar.gz" in dry.stdout and f"{study_dir}/seed2.packing" not in dry.stdout
+
+    r = subprocess.run(snakemake("results/study/seed1/jammed.data", *base, workdir=work), cwd=ROOT,
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    assert filecmp.cmp(work / "results/study/seed1/jammed.data", TINY / "seed1/jammed.data", shallow=False)
+    assert not study_dir.exists() or not list(study_dir.glob("*.packing.tar.gz"))
+
+    # the same study over a folder of packings of another compression: refused before any job, naming both hashes
+    other = copy.deepcopy(cfg)
+    other["compression"]["dphi"] = 2 * cfg["compression"]["dphi"]
+    bad_dir = tmp_path / "other_compression"
+    assert cli_pack(other, bad_dir / "seed1.packing.tar.gz")
+    over.write_text(yaml.safe_dump({"run_name": "study2", "records": {"enabled": True, "dir": str(study_dir),
+                                                                      "packings": str(bad_dir)},
+                                    "analysis": {"league": {"enabled": False}}}))
+    bad = subprocess.run(snakemake("-n", *base, workdir=tmp_path / "work2"), cwd=ROOT, capture_output=True, text=True)
+    assert bad.returncode != 0 and "packing configuration" in bad.stdout + bad.stderr, bad.stderr[-2000:]
+    assert jconfig.packing_hash(other) in bad.stdout + bad.stderr
+
+
+def cli_pack(cfg, out):
+    """`jampy pack` of the tiny run's seed 1 under ``cfg`` (the workflow's own packer: identity with packing_hash)."""
+    from _tiny import TINY
+
+    from jampy import cli
+
+    out.parent.mkdir(parents=True, exist_ok=True)
+    return cli.main(["pack", "--config-json", json.dumps(cfg), "--seed", "1", "--run-dir", str(TINY),
+                     "--out", str(out)]) == 0

@@ -43,8 +43,8 @@ def changed_values(value, sub):
     if t == "number" or (isinstance(t, list) and "number" in t):
         v = 0.05 if value is None else value
         return [v * 1.25, v * 0.8, v * 2]
-    if t == "string":
-        return [value + "_x"]
+    if t == "string" or (isinstance(t, list) and "string" in t):  # a nullable string (records.packings): set it
+        return ["changed" if value is None else value + "_x"]
     if t == "array" and sub.get("items", {}).get("type") == "string":  # report.formats: one format more, one fewer
         return [value + ["svg"], value[:-1]]
     if t == "array":

@@ -1,7 +1,7 @@
 """A jammed packing kept for later: one system's compression outputs in a small committed archive.
 
-``records.dir/seed<K>.packing.tar.gz`` holds what the workflow needs to go on from a jammed
-packing on another machine, without the compression (the costliest simulation stage at
+``records.packings/seed<K>.packing.tar.gz`` (``records.dir`` unless set) holds what the workflow needs
+to go on from a jammed packing on another machine, without the compression (the costliest simulation stage at
 N = 2500): the LAMMPS data file ``seed<K>/jammed.data``, the per-step record
 ``seed<K>/compress.tsv`` and the Snakemake benchmarks of ``prepare`` and ``jam`` (the cost
 columns of the system's record), each under its path in the run folder, plus
@@ -181,12 +181,12 @@ def check_identity(path, ident: dict, *, seed: int, simulation_hash: str, packin
     if not same_run and packing_hash is not None and "packing_hash" in ident:
         if str(ident["packing_hash"]) != str(packing_hash):
             raise PackingError(f"{path}: a packing of packing configuration {ident['packing_hash']} (system, "
-                               f"compression, fire, table), this run's is {packing_hash}: give records.dir another "
-                               "folder or restore those sections")
+                               f"compression, fire, table), this run's is {packing_hash}: give records.packings (or "
+                               "records.dir) another folder or restore those sections")
     elif not same_run:
         raise PackingError(f"{path}: a packing of simulation configuration {ident.get('config_hash')}, this run's "
                            f"is {simulation_hash}"
                            + ("" if "packing_hash" in ident or packing_hash is None else
                               " (the archive predates its packing_hash, so a run with other shear keys cannot be "
                               "checked against it)")
-                           + ": give records.dir another folder or restore the configuration")
+                           + ": give records.packings (or records.dir) another folder or restore the configuration")

@@ -78,9 +78,15 @@ def record_path(cfg: dict, seed: int, stage: str = "analysis") -> Path:
     return Path(cfg["records"]["dir"]) / f"seed{int(seed)}{RECORD_SUFFIX[stage]}"
 
 
+def packings_dir(cfg: dict) -> Path:
+    """The folder of the kept packings: ``records.packings``, or ``records.dir`` where that is null (or absent)."""
+    return Path(cfg["records"].get("packings") or cfg["records"]["dir"])
+
+
 def packing_path(cfg: dict, seed: int) -> Path:
-    """Where the jammed packing of ``seed`` is kept (:mod:`jampy.io.packing`): ``<records.dir>/seed<K>.packing.tar.gz``."""
-    return Path(cfg["records"]["dir"]) / f"seed{int(seed)}.packing.tar.gz"
+    """Where the jammed packing of ``seed`` is kept (:mod:`jampy.io.packing`): ``<records.packings>/seed<K>.packing.tar.gz``
+    (:func:`packings_dir`)."""
+    return packings_dir(cfg) / f"seed{int(seed)}.packing.tar.gz"
 
 
 def _packing_state(cfg: dict, run_dir, seed: int) -> bool | None:

@@ -434,6 +434,11 @@ properties:
         minLength: 1
         default: reproduction
         description: "Folder of the records, relative to the working directory (outside results/, so that git can keep them)."
+      packings:
+        type: [string, "null"]
+        minLength: 1
+        default: null
+        description: "Folder of the kept jammed packings (seed<K>.packing.tar.gz: read for a seed that has one, written after the compression of one that has none); null is records.dir. Point it at another records folder (packings: reproduction) to study other shear or analysis settings on that campaign's packings without copying them: each archive's packing_hash (system, compression, fire, table) must be this run's."
       league:
         type: boolean
         default: false
