@@ -167,7 +167,7 @@ def main():
           f"L-BFGS-B gtol {GTOL:g}, gradient flow at {args.flow_step:g} / lambda_max to {FLOW_FMAX:g} (cap {args.flow_cap}), "
           f"OMP_NUM_THREADS={os.environ.get('OMP_NUM_THREADS')}")
     print(f"| seed | frame t | selected t ({names[0]}; {names[1]}) | PE at t ({names[0]}; {names[1]}) | start: frame t-1 of "
-          f"| minimiser | outcome | PE at t | PE drop from t-1 | rms distance to t ({names[0]}; {names[1]}) | reaches | CPU s |")
+          f"| minimiser | outcome | PE at t | PE drop from the start's frame (t-1; t for 'frame t itself') | rms distance to t ({names[0]}; {names[1]}) | reaches | CPU s |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for seed in args.seeds:
         paths = [Path(args.workdir) / f"ftol{f:g}" / f"seed{seed}" / "shear.nc" for f in args.f_tol]
@@ -203,7 +203,8 @@ def main():
                     x, box = at_t[0][0], at_t[0][1]
                 else:
                     x, box = affine_step(start, box0, dgamma)
-                e_prev = energy(pos0 if start is None else start, diam, box0)
+                # the energy the start comes from: frame t - 1's, or frame t's own where the flow starts there
+                e_prev = energy(x, diam, box) if start is None else energy(start, diam, box0)
                 # the flow from the loose trajectory's own frame (what its FIRE started from) and from the tight
                 # one's polished to a minimum (the exact AQS step); L-BFGS from every start
                 runs = ["L-BFGS"] + (["gradient flow"] if (i, how) in ((0, "as stored"), (0, "frame t itself"),
@@ -221,7 +222,7 @@ def main():
                             outcome += ", then L-BFGS"
                     cpu = time.process_time() - t0
                     e = energy(y, diam, box)
-                    drop = e_prev - e  # an event at (t - 1, t) where above the event threshold
+                    drop = e_prev - e  # an event (the rearrangement done in this minimisation) above the threshold
                     d = [rms_distance(y, a[0], box) for a in at_t]
                     de = [abs(e - q[t]) for q in pe]
                     hits = [n for n, x in zip(names, de) if x < SAME_PE]
