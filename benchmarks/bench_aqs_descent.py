@@ -1,5 +1,6 @@
-"""Which frame t does an inertia-free minimiser reach? The AQS step into a selected event frame, redone with
-L-BFGS from each FIRE trajectory's frame t - 1 (REPRODUCTION.md, "Frames that are not minima").
+"""Which frame t does an inertia-free minimiser reach? The AQS step into a selected event frame, redone by the
+gradient flow (and L-BFGS) from each FIRE trajectory's frame t - 1 (REPRODUCTION.md, "Frames that are not
+minima").
 
 `bench_shear_ftol.py` found that the shear's FIRE force tolerance moves some selected events by one frame:
 at ``shear.f_tol`` 1e-8 (the paper's) frame t of seeds 9 and 17 is a saddle and the event is (t, t + 1); at
@@ -31,9 +32,9 @@ The second form needs no trajectory: from every analysed record's selected event
 precision) it runs the gradient flow alone and says whether frame t is a minimum, next to the record's
 lowest eigenvalue there.
 
-At N = 2500: ~3-10 s per L-BFGS minimisation (seven per seed), 1-10 CPU-min per gradient flow (three per seed:
-~4 ms per step, 10^4-10^5 steps). Results: BENCHMARKS.md, "FIRE force tolerance of
-the shear".
+At N = 2500 (measured next to two campaign jobs): 2-10 CPU-s per L-BFGS minimisation (seven per seed),
+14-450 CPU-s per gradient flow (three per seed; ~2.2 ms per step, 5 000 to 200 000 steps). Results:
+BENCHMARKS.md, "Which frame t is a minimum: the gradient flow against FIRE".
 """
 
 from __future__ import annotations
@@ -96,6 +97,25 @@ def gradient_flow(x, diameters, box: Box, *, step: float, fmax_tol: float, pe_fl
     return x, cap, "undecided (step cap)"
 
 
+def largest_eigenvalue(pos, diameters, box: Box) -> float:
+    """lambda_max of the Hessian (unit masses: the dynamical matrix), which sets the flow's stable step."""
+    D = dynamical_matrix(pos, diameters, box).tocsc()
+    return float(scipy.sparse.linalg.eigsh(D, k=1, which="LA", return_eigenvectors=False)[0])
+
+
+def flow_from(x, diameters, box: Box, *, e_from: float, threshold: float, step: float, cap: int):
+    """:func:`gradient_flow` from ``x`` (``step`` in units of 1 / lambda_max at ``x``) until a minimum, a fall of
+    more than ``threshold`` below ``e_from`` (past an event: L-BFGS then finishes, for the minimum the event
+    ends in) or ``cap`` steps. Returns (positions, outcome text)."""
+    y, k, outcome = gradient_flow(x, diameters, box, step=step / largest_eigenvalue(x, diameters, box),
+                                  fmax_tol=FLOW_FMAX, pe_floor=e_from - threshold, cap=cap)
+    outcome = f"{outcome} after {k} steps"
+    if outcome.startswith("past"):
+        y = lbfgs(y, diameters, box, gtol=GTOL)
+        outcome += ", then L-BFGS"
+    return y, outcome
+
+
 def rms_distance(a, b, box: Box) -> float:
     """Root-mean-square particle distance between two configurations in the same cell (minimum image)."""
     s = np.linalg.solve(box.h, (np.asarray(a) - np.asarray(b)).T)
@@ -123,17 +143,10 @@ def scan_records(records_dir, seeds, cfg, cap: int, step: float = FLOW_STEP):
             continue
         pos, cell, diam = r["event_state"]
         box = Box(*cell)
-        lam = float(scipy.sparse.linalg.eigsh(dynamical_matrix(pos, diam, box).tocsc(), k=1, which="LA",
-                                              return_eigenvectors=False)[0])
         e0 = energy(pos, diam, box)
         t0 = time.process_time()
-        y, k, outcome = gradient_flow(pos, diam, box, step=step / lam, fmax_tol=FLOW_FMAX,
-                                      pe_floor=e0 - threshold, cap=cap)
-        fall = e0 - energy(y, diam, box)
-        if outcome.startswith("past"):
-            fall = e0 - energy(lbfgs(y, diam, box, gtol=GTOL), diam, box)
-            outcome += " (then L-BFGS for the fall)"
-        print(f"| {seed} | {t} | {float(r['attrs']['omega2_c']):.2g} | {outcome} after {k} steps | {fall:.2e} | "
+        y, outcome = flow_from(pos, diam, box, e_from=e0, threshold=threshold, step=step, cap=cap)
+        print(f"| {seed} | {t} | {float(r['attrs']['omega2_c']):.2g} | {outcome} | {e0 - energy(y, diam, box):.2e} | "
               f"{time.process_time() - t0:.0f} |", flush=True)
 
 
@@ -189,13 +202,9 @@ def main():
         for p in paths:
             with ShearTrajectory(p) as tr:
                 at_t.append(tr.frame(t))
-        lam = None
         for i, (name, p) in enumerate(zip(names, paths)):
             with ShearTrajectory(p) as tr:
                 pos0, box0 = tr.frame(t - 1)
-            if lam is None:  # the flow's step from the Hessian's largest eigenvalue at frame t - 1
-                lam = float(scipy.sparse.linalg.eigsh(dynamical_matrix(pos0, diam, box0).tocsc(), k=1, which="LA",
-                                                      return_eigenvectors=False)[0])
             polished = lbfgs(pos0, diam, box0, gtol=GTOL)
             starts = [("as stored", pos0), ("polished", polished)] + ([("frame t itself", None)] if i == 0 else [])
             for how, start in starts:
@@ -214,12 +223,8 @@ def main():
                     if how_min == "L-BFGS":
                         y, outcome = lbfgs(x, diam, box, gtol=GTOL), "converged"
                     else:
-                        y, k, outcome = gradient_flow(x, diam, box, step=args.flow_step / lam, fmax_tol=FLOW_FMAX,
-                                                      pe_floor=e_prev - threshold, cap=args.flow_cap)
-                        outcome = f"{outcome} after {k} steps"
-                        if outcome.startswith("past"):
-                            y = lbfgs(y, diam, box, gtol=GTOL)
-                            outcome += ", then L-BFGS"
+                        y, outcome = flow_from(x, diam, box, e_from=e_prev, threshold=threshold,
+                                               step=args.flow_step, cap=args.flow_cap)
                     cpu = time.process_time() - t0
                     e = energy(y, diam, box)
                     drop = e_prev - e  # an event (the rearrangement done in this minimisation) above the threshold
