@@ -33,6 +33,17 @@ def _pack(cfg, seed, out):
     return packing.write(out, TINY, seed, {"config_hash": jconfig.simulation_hash(cfg)})
 
 
+def _cli_pack(cfg, out):
+    """`jampy pack` of the tiny run's seed 1 under ``cfg`` (the workflow's own packer: identity with packing_hash)."""
+    from _tiny import TINY
+
+    from jampy import cli
+
+    out.parent.mkdir(parents=True, exist_ok=True)
+    return cli.main(["pack", "--config-json", json.dumps(cfg), "--seed", "1", "--run-dir", str(TINY),
+                     "--out", str(out)]) == 0
+
+
 def test_archive_is_reproducible_and_checked(tiny_run, tmp_path):
     from _tiny import TINY
 
@@ -184,8 +195,7 @@ def test_packing_serves_runs_of_other_shear_settings(tiny_run, tmp_path):
     assert jconfig.packing_hash(other_shear) == jconfig.packing_hash(cfg) != jconfig.packing_hash(other_compression)
 
     arch = tmp_path / "seed1.packing.tar.gz"
-    assert cli.main(["pack", "--config-json", json.dumps(cfg), "--seed", "1", "--run-dir", str(TINY),
-                     "--out", str(arch)]) == 0
+    assert _cli_pack(cfg, arch)
     assert packing.read(arch)[0]["packing_hash"] == jconfig.packing_hash(cfg)
 
     def unpack(c, run):
@@ -251,7 +261,7 @@ def test_study_of_other_shear_settings_reads_another_folders_packings(tiny_run, 
 
     camp_dir, study_dir = tmp_path / "campaign", tmp_path / "study"
     cfg = _cfg(tiny_run, camp_dir)
-    assert cli_pack(cfg, camp_dir / "seed1.packing.tar.gz")  # with its packing_hash, as the workflow writes it
+    assert _cli_pack(cfg, camp_dir / "seed1.packing.tar.gz")  # with its packing_hash, as the workflow writes it
     over = tmp_path / "study.yaml"
     over.write_text(yaml.safe_dump({"run_name": "study", "shear": {"f_tol": cfg["shear"]["f_tol"] / 10},
                                     "records": {"enabled": True, "dir": str(study_dir), "packings": str(camp_dir)},
@@ -275,21 +285,10 @@ def test_study_of_other_shear_settings_reads_another_folders_packings(tiny_run, 
     other = copy.deepcopy(cfg)
     other["compression"]["dphi"] = 2 * cfg["compression"]["dphi"]
     bad_dir = tmp_path / "other_compression"
-    assert cli_pack(other, bad_dir / "seed1.packing.tar.gz")
+    assert _cli_pack(other, bad_dir / "seed1.packing.tar.gz")
     over.write_text(yaml.safe_dump({"run_name": "study2", "records": {"enabled": True, "dir": str(study_dir),
                                                                       "packings": str(bad_dir)},
                                     "analysis": {"league": {"enabled": False}}}))
     bad = subprocess.run(snakemake("-n", *base, workdir=tmp_path / "work2"), cwd=ROOT, capture_output=True, text=True)
     assert bad.returncode != 0 and "packing configuration" in bad.stdout + bad.stderr, bad.stderr[-2000:]
     assert jconfig.packing_hash(other) in bad.stdout + bad.stderr
-
-
-def cli_pack(cfg, out):
-    """`jampy pack` of the tiny run's seed 1 under ``cfg`` (the workflow's own packer: identity with packing_hash)."""
-    from _tiny import TINY
-
-    from jampy import cli
-
-    out.parent.mkdir(parents=True, exist_ok=True)
-    return cli.main(["pack", "--config-json", json.dumps(cfg), "--seed", "1", "--run-dir", str(TINY),
-                     "--out", str(out)]) == 0
