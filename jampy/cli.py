@@ -365,6 +365,21 @@ def _update_records_markdown(path: Path, summary: dict, folder) -> None:
     print(f"jampy records: {path}: the records tables and the N = {n_particles} size-trend row updated")
 
 
+def cmd_flow_check(args):
+    import sys
+
+    from jampy.pipeline.record import add_frame_t_flow
+
+    paths = [Path(p) for p in args.records]
+    missing = [str(p) for p in paths if not p.is_file()]
+    if missing:
+        raise jconfig.ConfigError(f"no such record: {', '.join(missing)}")
+    if args.max_steps is not None and args.max_steps <= 0:
+        raise jconfig.ConfigError(f"--max-steps must be > 0, got {args.max_steps}")
+    for p in paths:
+        add_frame_t_flow(p, max_steps=args.max_steps, force=args.force, log=sys.stdout)
+
+
 def cmd_stride_study(args):
     from jampy.pipeline.ensemble import load_system, system_files
     from jampy.pipeline.stride import format_stride_errors, stride_errors
@@ -673,6 +688,13 @@ def _add_records_commands(sub):
                    "the row of this N in the table after '<!-- rows: size trend -->'")
     q.add_argument("--frame-tolerance", type=int, help="with --against: two events are the same if their frames "
                    "differ by at most this many AQS steps (default jampy.pipeline.compare.FRAME_TOLERANCE, 2)")
+    q = _command(sub, "flow-check", cmd_flow_check, "add the gradient flow's verdict on the selected frame t (a "
+                 "minimum, or past the instability?) to analysed records written before the analysis computed it "
+                 "(attributes frame_t_flow*; the record is otherwise unchanged)")
+    q.add_argument("records", nargs="+", help="analysed records (records.dir/seed<K>.nc)")
+    q.add_argument("--max-steps", type=int, help="the flow's step cap (default: the record's "
+                   "analysis.flow_check_steps, or its default)")
+    q.add_argument("--force", action="store_true", help="redo a record that has a verdict already")
     q = _command(sub, "stride-study", cmd_stride_study, "what analysis.window_stride k costs: stride-1 analyses "
                  "subsampled, deviations in units of the SEM over systems (REPRODUCTION.md)")
     q.add_argument("path", help="a run folder (seed*/analysis.nc) or a records folder, analysed at stride 1")

@@ -484,11 +484,18 @@ def packing_hash(cfg: dict) -> str:
     return config_hash(per_system(cfg), sections=PACKING_SECTIONS)
 
 
+#: analysis keys outside the analysis hash: how the window is split into jobs, and the step cap of the frame t flow
+#: check (its verdict is an attribute of its own, ``frame_t_flow``, written with the cap it had; every other result
+#: is the same with any cap), so records of earlier analyses stay this configuration's
+ANALYSIS_NON_IDENTITY = ("frames_per_job", "flow_check_steps")
+
+
 def analysis_identity(cfg: dict) -> dict:
-    """The analysis keys that change a result: the job's analysis section without ``frames_per_job``
-    (how the work is split). Recorded in every analysis.nc (``analysis_config``)."""
+    """The analysis keys that change a result: the job's analysis section without :data:`ANALYSIS_NON_IDENTITY`
+    (how the work is split; the frame t flow check, which adds its own attributes and its step cap with them).
+    Recorded in every analysis.nc (``analysis_config``)."""
     a = job_config(cfg, ("analysis",)).get("analysis", {})
-    return {k: v for k, v in a.items() if k != "frames_per_job"}
+    return {k: v for k, v in a.items() if k not in ANALYSIS_NON_IDENTITY}
 
 
 def analysis_hash(cfg: dict) -> str:

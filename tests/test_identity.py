@@ -289,6 +289,9 @@ def test_run_guard_reads_the_files_when_config_yaml_is_gone(run_copy, tmp_path):
         run_guard.check_run_directory(ana, results_root=root)
     split = {**cfg, "analysis": {**cfg["analysis"], "frames_per_job": 5}}
     run_guard.check_run_directory(split, results_root=root)  # how the work is split changes no result
+    capped = {**cfg, "analysis": {**cfg["analysis"], "flow_check_steps": 10}}
+    run_guard.check_run_directory(capped, results_root=root)  # the frame t flow's cap is written with its verdict
+    assert jconfig.analysis_hash(capped) == jconfig.analysis_hash(cfg) != jconfig.analysis_hash(ana)
 
 
 def test_deleted_intermediate_is_remade(run_copy, tmp_path):

@@ -8,6 +8,7 @@ record's event plan), scipy's Wilson interval, an analytic stress-strain line.
 from __future__ import annotations
 
 import json
+import subprocess
 import math
 
 import netCDF4
@@ -349,11 +350,63 @@ def test_analysed_systems_table_is_each_analysis_own_result(tiny_records, tmp_pa
             assert float(r["critical-mode overlap"]) == pytest.approx(a.critical_overlap, abs=5e-3)
             assert int(r["mode overlapping most (0 = critical)"]) == a.max_overlap_mode
             assert int(r["unstable excluded"]) == a.n_unstable_excluded
+            assert r["frame t by the gradient flow"] == f"{a.frame_t_flow} ({a.frame_t_flow_steps:,} steps)".replace(
+                ",", " ")
             omega.append(float(a.omega_c))
     assert expected and set(rows) == expected
     assert s["stats"]["omega_c"][0] == pytest.approx(np.mean(omega), rel=1e-12)
     assert s["stats"]["omega_c"][2] == len(expected)
     assert f"overlaps most in {s['stats']['critical_mode_overlaps_most']} of {len(expected)}." in text
+    assert sum(s["stats"]["frame_t_flow"].values()) == len(expected)
+
+
+def test_flow_check_adds_the_verdict_to_an_older_record(tiny_records, tmp_path):
+    """``jampy flow-check`` on a record without the frame t flow (as written before the analysis computed it):
+    the verdict it adds is the one the analysis wrote for the same frame t; every other attribute and every
+    variable are unchanged; a second run leaves the file alone, --force redoes it, a simulation record or a
+    step cap of 0 is refused or left alone with a message."""
+    from jampy.io import analysis_nc
+
+    _, paths, _ = tiny_records
+    seed = next(s for s in (1, 2, 3) if netCDF4.Dataset(paths[s]["analysis"]).status == "ok")
+    old = tmp_path / f"seed{seed}.nc"
+    old.write_bytes(paths[seed]["analysis"].read_bytes())
+    with netCDF4.Dataset(old, "a") as nc:  # a record of an earlier jampy
+        for k in analysis_nc.FLOW_ATTRS:
+            nc.delncattr(k)
+
+    def content(path):
+        with netCDF4.Dataset(path) as nc:
+            return ({k: str(nc.getncattr(k)) for k in nc.ncattrs()},
+                    {k: np.ma.filled(v[:], -7).tobytes() if v.dtype != str else str(list(v[:]))
+                     for k, v in nc.variables.items()})
+
+    before = content(old)
+    r = subprocess.run(["jampy", "flow-check", str(old)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert "frame t by the gradient flow" in r.stdout
+    after = content(old)
+    assert after[1] == before[1]
+    added = {k: v for k, v in after[0].items() if k not in before[0]}
+    assert set(added) == set(analysis_nc.FLOW_ATTRS)
+    assert {k: v for k, v in after[0].items() if k in before[0]} == before[0]
+    ref = content(paths[seed]["analysis"])[0]
+    for k in ("frame_t_flow", "frame_t_flow_steps", "frame_t_flow_max_steps"):
+        assert added[k] == ref[k], k
+    assert float(added["frame_t_flow_fall"]) == pytest.approx(float(ref["frame_t_flow_fall"]), rel=1e-9, abs=1e-16)
+    stamp = old.stat().st_mtime_ns
+    r = subprocess.run(["jampy", "flow-check", str(old)], capture_output=True, text=True)
+    assert r.returncode == 0 and "already has a verdict" in r.stdout and old.stat().st_mtime_ns == stamp
+    r = subprocess.run(["jampy", "flow-check", str(old), "--force", "--max-steps", "10"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    with netCDF4.Dataset(old) as nc:
+        assert (nc.frame_t_flow_max_steps, nc.frame_t_flow_steps) == (10, min(10, int(ref["frame_t_flow_steps"])))
+    r = subprocess.run(["jampy", "flow-check", str(old), "--max-steps", "0"], capture_output=True, text=True)
+    assert r.returncode != 0 and "--max-steps" in r.stderr
+    sim = tmp_path / "seed9.simulation.nc"
+    sim.write_bytes(paths[seed]["simulation"].read_bytes())
+    r = subprocess.run(["jampy", "flow-check", str(sim)], capture_output=True, text=True)
+    assert r.returncode == 0 and "nothing to test" in r.stdout
 
 
 #: ||D||_2 of the synthetic records below (eps/d^2), as the N = 2500 packings' (~4)

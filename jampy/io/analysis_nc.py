@@ -119,17 +119,30 @@ ATTRIBUTES = {
     "d2min_top_rattler": "1 if the top D2min particle of the event is a rattler (rearrangers exclude it) (event)",
     "n_unstable_excluded": "window snapshots with omega^2 < 0 left out of the ranks (analysis.exclude_unstable) "
                            "(event)",
+    "frame_t_flow": "is frame t a minimum? The gradient flow from it (analysis.flow_check_steps): 'minimum' (it stops "
+                    "at one within event_threshold of frame t's energy), 'not a minimum' (it falls by more: frame t "
+                    "was past the instability, though FIRE met its criteria), 'undecided' (neither within the step "
+                    "cap) or 'not tested' (event)",
+    "frame_t_flow_steps": "steps of that flow (event)",
+    "frame_t_flow_max_steps": "its step cap, analysis.flow_check_steps (0: not tested) (event)",
+    "frame_t_flow_fall": "energy of frame t minus that at the flow's end, eps (event)",
+    "frame_t_flow_rms_move": "root-mean-square displacement from frame t to the flow's end, d (event)",
     "strain_to_previous_event": "strain from the selected event back to the previous non-negligible event, the "
                                 "paper's <dgamma> (NaN if none) (event)",
 }
+#: the gradient flow from the selected frame t (:func:`jampy.physics.gradient_flow.basin_test`)
+FLOW_ATTRS = ("frame_t_flow", "frame_t_flow_steps", "frame_t_flow_max_steps", "frame_t_flow_fall",
+              "frame_t_flow_rms_move")
 _EVENT_ATTRS = ("omega_c", "omega2_c", "spearman", "t_opt_ties", "critical_overlap", "max_overlap_mode",
-                "d2min_top_rattler", "n_unstable_excluded", "strain_to_previous_event")
+                "d2min_top_rattler", "n_unstable_excluded", "strain_to_previous_event", *FLOW_ATTRS)
 #: attributes an analysis.nc may lack, with the value that stands for them (:func:`attribute`)
 ATTRIBUTE_DEFAULTS = {"seed": -1, "n_events_qualifying": 0, "first_event_strain": float("nan"),
                       "n_unconverged_frames": 0, "compression_unconverged_steps": 0, "omega_c": float("nan"),
                       "omega2_c": float("nan"), "spearman": float("nan"), "critical_overlap": float("nan"),
                       "strain_to_previous_event": float("nan"), "max_overlap_mode": -1, "d2min_top_rattler": -1,
-                      "n_unstable_excluded": -1, "t_opt_ties": "first"}
+                      "n_unstable_excluded": -1, "t_opt_ties": "first", "frame_t_flow": "not tested",
+                      "frame_t_flow_steps": -1, "frame_t_flow_max_steps": 0, "frame_t_flow_fall": float("nan"),
+                      "frame_t_flow_rms_move": float("nan")}
 _PROVENANCE = ("seed", "config_hash", "config", "jampy_version", "lammps_version", "analysis_config", "analysis_hash",
                "source_shear")
 

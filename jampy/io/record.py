@@ -27,6 +27,7 @@ from __future__ import annotations
 import hashlib
 import math
 import os
+import shutil
 from pathlib import Path
 
 import netCDF4
@@ -211,6 +212,26 @@ def read(path) -> dict:
         raise RecordError(f"{path}: not a readable netCDF file ({exc})") from None
     return {"attrs": attrs, "shear": shear, "event_state": state, "n_snapshots": n_snapshots,
             "lowest_omega2": low, "omega2_max_event": norm}
+
+
+def add_attributes(path, attrs: dict) -> Path:
+    """Set global attributes of an existing record, atomically (a copy is changed, then renamed over it): an
+    upgrade that adds what a later jampy computes (e.g. :data:`jampy.io.analysis_nc.FLOW_ATTRS`) and changes
+    nothing else in the file."""
+    path = Path(path)
+    if not is_record(path):
+        raise RecordError(f"{path}: not a jampy record")
+    tmp = path.with_name(path.name + ".part")
+    try:
+        shutil.copyfile(path, tmp)
+        with netCDF4.Dataset(tmp, "a") as nc:
+            for k, v in attrs.items():
+                setattr(nc, k, int(v) if isinstance(v, (bool, np.bool_)) else v)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    return path
 
 
 def is_record(path) -> bool:

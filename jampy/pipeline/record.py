@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -18,6 +19,7 @@ import numpy as np
 
 from jampy import config as jconfig
 from jampy.io import analysis_nc, benchmark, shear_nc
+from jampy.geometry.box import Box
 from jampy.io import record as rec_io
 from jampy.io.paths import seed_of
 from jampy.io.shear_nc import ShearTrajectory, read_record
@@ -355,7 +357,7 @@ def read_summary(path) -> dict:
     row["config_hash"] = at.get("config_hash")
     row["record_mb"] = Path(path).stat().st_size / 1e6
     # what the analysis found at the selected event (analysis records; NaN / -1 / 0 otherwise)
-    for k in ANALYSIS_RESULTS:
+    for k in (*ANALYSIS_RESULTS, *analysis_nc.FLOW_ATTRS):
         row[k] = analysis_nc.attribute(at, k)
     row["n_snapshots"] = r["n_snapshots"]
     sig = sh["shear_stress"]
@@ -391,6 +393,54 @@ def read_summary(path) -> dict:
                                                                        r["omega2_max_event"])]
         row["frames_checked"] = int(np.count_nonzero(sh["converged"]))
     return row
+
+
+def add_frame_t_flow(path, *, max_steps: int | None = None, force: bool = False, log=None) -> dict | None:
+    """Add the gradient flow's verdict on the selected frame t (:data:`jampy.io.analysis_nc.FLOW_ATTRS`) to an
+    analysed record written before the analysis computed it, from the record's own frame t (kept at full
+    precision) and its own ``analysis.event_threshold``.
+
+    Parameters
+    ----------
+    path : path-like
+        An analysis record (``records.dir/seed<K>.nc``).
+    max_steps : int, optional
+        The flow's step cap (default: the record's ``analysis.flow_check_steps``, or its schema default).
+    force : bool
+        Redo a record that has a verdict already (otherwise it is left as it is and None returned).
+
+    Returns
+    -------
+    dict or None
+        The attributes written; None for a record left alone (a verdict there, no selected event).
+    """
+    from jampy.pipeline.system import frame_t_flow
+
+    r = rec_io.read(path)
+    at = r["attrs"]
+    what = f"{path}: seed {at.get('seed', '?')}"
+    if at.get("record_stage") != "analysis" or int(at.get("event_frame", -1)) < 0 or r["event_state"] is None:
+        _info(log, f"{what}: no analysed selected event, nothing to test")
+        return None
+    if "frame_t_flow" in at and not force:
+        _info(log, f"{what}: frame t already has a verdict ({at['frame_t_flow']}); --force redoes it")
+        return None
+    cfg = json.loads(at["config"])
+    a = jconfig.settings(cfg).analysis
+    if max_steps is not None:
+        a = dataclasses.replace(a, flow_check_steps=int(max_steps))
+    if a.flow_check_steps <= 0:
+        raise rec_io.RecordError(f"{what}: a step cap of {a.flow_check_steps} tests nothing (give --max-steps > 0)")
+    pos, cell, diam = r["event_state"]
+    t0 = time.perf_counter()
+    attrs = frame_t_flow((pos, Box(*cell)), diam, a, progress=lambda m: _info(log, f"{what}: {m}"))
+    rec_io.add_attributes(path, attrs)
+    _info(log, f"{what}: written ({time.perf_counter() - t0:.0f} s)")
+    return attrs
+
+
+def _info(log, message: str) -> None:
+    print(message, file=log, flush=True)
 
 
 def eligible_strain(strain, sigma, converged) -> float:
@@ -534,10 +584,32 @@ def summarise_records(paths) -> dict:
         **{k: _mean_sem([r[k] for r in done]) for k in ("omega_c", "spearman", "critical_overlap")},
         "critical_mode_overlaps_most": sum(int(r["max_overlap_mode"]) == 0 for r in done),
         "not_minima": _not_minima_stats(done),
+        "frame_t_flow": {v: sum(str(r["frame_t_flow"]) == v for r in done) for v in FLOW_VERDICTS},
         "event_rate": eligible_event_rate([r["n_events_qualifying"] for r in rows],
                                           [r["strain_at_nonnegative_stress"] for r in rows]),
     }
     return {"rows": rows, "stats": stats}
+
+
+#: the verdicts of the gradient flow from frame t (analysis.nc ``frame_t_flow``)
+FLOW_VERDICTS = ("minimum", "not a minimum", "undecided", "not tested")
+
+
+def _flow_cell(r: dict) -> str:
+    """``not a minimum (5 000 steps)``: the gradient flow's verdict on a system's frame t."""
+    v = str(r["frame_t_flow"])
+    return v if v == "not tested" else f"{v} ({int(r['frame_t_flow_steps']):,} steps)".replace(",", " ")
+
+
+def _flow_line(counts: dict, n: int) -> list[str]:
+    """The summary sentence of the gradient flow's verdicts on the selected frames t."""
+    if counts["not tested"] == n:
+        return []
+    return ["", "The selected frame t by the gradient flow from it (analysis.flow_check_steps; jampy flow-check "
+                f"adds it to an older record): a minimum in {counts['minimum']}, not a minimum (it falls by more "
+                f"than event_threshold: past the instability) in {counts['not a minimum']}, undecided within the "
+                f"step cap in {counts['undecided']}" + (f", not tested in {counts['not tested']}"
+                                                         if counts["not tested"] else "") + f" (of {n})."]
 
 
 def _not_minima_stats(done) -> dict:
@@ -662,14 +734,14 @@ def _analysed_rows(summary: dict) -> list[str]:
                f"rho of critical-mode participation and D2min (top D2min fraction) {ms('spearman')}; overlap of the "
                f"critical mode with the event's non-affine displacement {ms('critical_overlap')}; the critical mode "
                f"is the lowest mode that overlaps most in {st['critical_mode_overlaps_most']} of {len(done)}.",
-           *_not_minima_line(st["not_minima"]), "",
+           *_not_minima_line(st["not_minima"]), *_flow_line(st["frame_t_flow"], len(done)), "",
            "| seed | event frame | strain | window snapshots | unstable excluded | omega_C (tau^-1) | omega_C^2 | "
            "Spearman rho | critical-mode overlap | mode overlapping most (0 = critical) | frames not minima "
-           "(event frames t) | CPU analyse (min) | record (MB) |", "| --- " * 13 + "|"]
+           "(event frames t) | frame t by the gradient flow | CPU analyse (min) | record (MB) |", "| --- " * 14 + "|"]
     for r in done:
         out.append(f"| {r['seed']} | {r['event_frame']} | {r['event_strain']:.5g} | {r['n_snapshots']} | "
                    f"{r['n_unstable_excluded']} | {r['omega_c']:.3g} | {r['omega2_c']:.3g} | {r['spearman']:.2f} | "
-                   f"{r['critical_overlap']:.2f} | {r['max_overlap_mode']} | {_not_minima_cell(r)} | "
+                   f"{r['critical_overlap']:.2f} | {r['max_overlap_mode']} | {_not_minima_cell(r)} | {_flow_cell(r)} | "
                    f"{r['cpu_s_analyse'] / 60:.0f} | {r['record_mb']:.1f} |")
     return out
 

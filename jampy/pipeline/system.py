@@ -32,6 +32,7 @@ from jampy.log import Progress, as_logger, eta_text
 from jampy.physics import controllability as ctl
 from jampy.physics import modes, predictors
 from jampy.physics.d2min import d2min
+from jampy.physics.gradient_flow import basin_test
 from jampy.pipeline import events as ev
 from jampy.pipeline import scores
 from jampy.pipeline.frame import analyse_frame, lowest_modes, lowest_omega2
@@ -78,6 +79,7 @@ def analyse_system(nc_path, cfg: dict, out_path, log=None, label: str = "", fram
                  f"({'every non-negligible event' if a.every_event else 'the selected one'})")
         summary.update(result.attrs(), t_opt_ties=a.t_opt_ties,
                        strain_to_previous_event=ev.strain_to_previous_event(plan["t_ev"], plan["sig_events"], strain))
+        summary.update(frame_t_flow(frames[plan["t_ev"]], diam, a, progress))
     low = _lowest_spectra(frames, diam, plan["t_ev"], a, result.window.lowest if result else {}, progress)
     sig = plan["sig_events"]
     ev_rho = _event_spearmans(frames, diam, sig, converged, a, result.every.spearman if result else {})
@@ -91,6 +93,23 @@ def analyse_system(nc_path, cfg: dict, out_path, log=None, label: str = "", fram
                       event=result.as_dict() if result else None, provenance=ident)
     progress(f"wrote {out_path} (status {summary['status']}{': ' + summary['reason'] if summary['reason'] else ''})")
     return summary
+
+
+def frame_t_flow(frame, diam, a, progress=None) -> dict:
+    """The :data:`jampy.io.analysis_nc.FLOW_ATTRS` of frame t: the gradient flow's basin test from it
+    (:func:`jampy.physics.gradient_flow.basin_test`; a fall of ``analysis.event_threshold`` means past the
+    instability) up to ``analysis.flow_check_steps`` steps, or "not tested" where that is 0."""
+    cap = int(a.flow_check_steps)
+    if cap == 0:
+        return {"frame_t_flow": "not tested", "frame_t_flow_steps": -1, "frame_t_flow_max_steps": 0,
+                "frame_t_flow_fall": float("nan"), "frame_t_flow_rms_move": float("nan")}
+    pos, box = frame
+    bt = basin_test(pos, diam, box, fall=float(a.event_threshold), max_steps=cap)
+    if progress:
+        progress(f"frame t by the gradient flow: {bt.verdict} after {bt.steps} steps (cap {cap}), energy fall "
+                 f"{bt.energy_fall:.3g}, rms move {bt.rms_move:.3g} ({bt.cpu_s:.1f} CPU-s)")
+    return {"frame_t_flow": bt.verdict, "frame_t_flow_steps": int(bt.steps), "frame_t_flow_max_steps": cap,
+            "frame_t_flow_fall": float(bt.energy_fall), "frame_t_flow_rms_move": float(bt.rms_move)}
 
 
 def _d2min_series(frames, a) -> np.ndarray:

@@ -356,6 +356,11 @@ properties:
         minimum: 0
         default: 0
         description: "0: each system's window frames are diagonalised in its analyse_system job. n > 0: in analyse_window jobs of n frames each (rule analyse_window; a cluster runs one system's window in parallel), read back by analyse_system; the results are identical."
+      flow_check_steps:
+        type: integer
+        minimum: 0
+        default: 1000000
+        description: "Beyond the paper: is the selected frame t a minimum? The gradient flow (steepest descent at a fixed step below 2/lambda_max, which crosses no barrier) from frame t, up to this many steps: it stops at a minimum, or falls by more than event_threshold (frame t was past the instability, the rearrangement under way, though FIRE met its force criterion), or is undecided at the cap (analysis.nc: frame_t_flow*; jampy.physics.gradient_flow). ~0.3 ms per step at N = 2500; 0: not tested. Adds its own attributes and changes no other result, so it is not part of the analysis hash."
       every_event:
         type: boolean
         default: false
