@@ -13,7 +13,7 @@ step (the affine shear by ``shear.dgamma``, as ``change_box ... remap``) and min
 Hertzian energy (its energies equal LAMMPS' tabulated ones to 1e-10 on these frames) in two ways: scipy's
 L-BFGS-B from every start (:func:`jampy.physics.minimise.lbfgs`; fast, but its line search may step past a
 small barrier too), and the gradient flow (steepest descent at a fixed step below 2 / lambda_max:
-:func:`gradient_flow`), which defines the basin of attraction, from the loose trajectory's own frame (what
+:func:`jampy.physics.gradient_flow.gradient_flow`), which defines the basin of attraction, from the loose trajectory's own frame (what
 its FIRE started from), from the tight one's polished frame (the exact AQS step) and from the loose
 trajectory's frame t itself (is it a minimum, whatever its lowest eigenvalue says?). The flow stops at a
 minimum or once the energy has fallen by more than ``analysis.event_threshold`` below frame t - 1's (past an
@@ -29,11 +29,12 @@ The trajectories are those `bench_shear_ftol.py` leaves in its work folder
     OMP_NUM_THREADS=1 python benchmarks/bench_aqs_descent.py --records reproduction
 
 The second form needs no trajectory: from every analysed record's selected event frame t (kept at full
-precision) it runs the gradient flow alone and says whether frame t is a minimum, next to the record's
-lowest eigenvalue there.
+precision) it runs the analysis' basin test (what analysis.nc's ``frame_t_flow`` and ``jampy flow-check`` hold)
+and says whether frame t is a minimum, next to the record's lowest eigenvalue there.
 
 At N = 2500 (measured next to two campaign jobs): 2-10 CPU-s per L-BFGS minimisation (seven per seed),
-14-450 CPU-s per gradient flow (three per seed; ~2.2 ms per step, 5 000 to 200 000 steps). Results:
+14-450 CPU-s per gradient flow (three per seed; ~2.2 ms per step on the tree-searched forces of the fifteenth
+session, 5 000 to 200 000 steps; ~0.3 ms on the pair list of jampy.physics.gradient_flow since). Results:
 BENCHMARKS.md, "Which frame t is a minimum: the gradient flow against FIRE".
 """
 
@@ -46,7 +47,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-import scipy.sparse.linalg
 
 sys.path.insert(0, os.path.abspath(os.path.join(os.path.dirname(__file__), "..")))
 sys.path.insert(0, os.path.abspath(os.path.dirname(__file__)))
@@ -56,7 +56,8 @@ from bench_shear_ftol import events  # the analysis' own event plan, as that ben
 from jampy import config as jconfig
 from jampy.geometry.box import Box
 from jampy.io.shear_nc import ShearTrajectory
-from jampy.physics.hessian import dynamical_matrix, energy, forces
+from jampy.physics import gradient_flow as gf
+from jampy.physics.hessian import energy
 from jampy.physics.minimise import lbfgs
 
 #: L-BFGS-B's projected-gradient tolerance (largest force component, eps/d): 100x below the largest force
@@ -66,9 +67,10 @@ GTOL = 1e-12
 #: f_tol 1e-8 and 1e-10 differs by <= 1e-9 on these frames, two sides of an event by more than the event
 #: threshold 1.1e-5
 SAME_PE = 1e-7
-#: the gradient flow's step in units of 1 / lambda_max (stable below 2) and its largest force component at a
-#: minimum (eps/d; FIRE's 1e-10 rms criterion allows a few times that)
-FLOW_STEP = 1.5
+#: the gradient flow's step in units of 1 / lambda_max (stable below 2; the analysis' own) and, in the trajectory
+#: mode, its largest force component at a minimum (eps/d; FIRE's 1e-10 rms criterion allows a few times that; the
+#: records mode is the analysis' basin test, whose minimum criterion is gradient_flow.FMAX_MINIMUM, 1e-12)
+FLOW_STEP = gf.STEP_FACTOR
 FLOW_FMAX = 1e-10
 
 
@@ -80,37 +82,16 @@ def affine_step(pos, box: Box, dgamma: float):
     return p, Box(box.lx, box.ly, box.xy + dgamma * box.ly)
 
 
-def gradient_flow(x, diameters, box: Box, *, step: float, fmax_tol: float, pe_floor: float, cap: int):
-    """Steepest descent at a fixed step (explicit Euler of dx/ds = F(x)): the gradient flow that defines a
-    minimum's basin of attraction, without inertia or line search, so that no barrier is crossed that the flow
-    does not cross. ``step`` below 2 / lambda_max of the Hessian keeps it stable. Stops at a minimum (largest
-    force component below ``fmax_tol``), once the energy has fallen below ``pe_floor`` (past an event: the
-    rest of the way is any minimiser's) or after ``cap`` steps. Returns (positions, steps, outcome)."""
-    x = np.array(x, dtype=float)
-    for k in range(cap):
-        f = forces(x, diameters, box)
-        if np.abs(f).max() < fmax_tol:
-            return x, k, "a minimum"
-        if k % 500 == 0 and energy(x, diameters, box) < pe_floor:
-            return x, k, "past an event"
-        x += step * f
-    return x, cap, "undecided (step cap)"
-
-
-def largest_eigenvalue(pos, diameters, box: Box) -> float:
-    """lambda_max of the Hessian (unit masses: the dynamical matrix), which sets the flow's stable step."""
-    D = dynamical_matrix(pos, diameters, box).tocsc()
-    return float(scipy.sparse.linalg.eigsh(D, k=1, which="LA", return_eigenvectors=False)[0])
-
-
 def flow_from(x, diameters, box: Box, *, e_from: float, threshold: float, step: float, cap: int):
-    """:func:`gradient_flow` from ``x`` (``step`` in units of 1 / lambda_max at ``x``) until a minimum, a fall of
-    more than ``threshold`` below ``e_from`` (past an event: L-BFGS then finishes, for the minimum the event
-    ends in) or ``cap`` steps. Returns (positions, outcome text)."""
-    y, k, outcome = gradient_flow(x, diameters, box, step=step / largest_eigenvalue(x, diameters, box),
-                                  fmax_tol=FLOW_FMAX, pe_floor=e_from - threshold, cap=cap)
-    outcome = f"{outcome} after {k} steps"
-    if outcome.startswith("past"):
+    """:func:`jampy.physics.gradient_flow.gradient_flow` from ``x`` (``step`` in units of 1 / lambda_max at ``x``)
+    until a minimum (largest force component below :data:`FLOW_FMAX`), a fall of more than ``threshold`` below
+    ``e_from`` (past an event: L-BFGS then finishes, for the minimum the event ends in) or ``cap`` steps.
+    Returns (positions, outcome text)."""
+    r = gf.gradient_flow(x, diameters, box, fmax_tol=FLOW_FMAX, pe_floor=e_from - threshold, max_steps=cap,
+                         step_factor=step)
+    words = {"minimum": "a minimum", "fell": "past an event", "undecided": "undecided (step cap)"}[r.outcome]
+    outcome, y = f"{words} after {r.steps} steps", r.positions
+    if r.outcome == "fell":
         y = lbfgs(y, diameters, box, gtol=GTOL)
         outcome += ", then L-BFGS"
     return y, outcome
@@ -124,15 +105,16 @@ def rms_distance(a, b, box: Box) -> float:
 
 
 def scan_records(records_dir, seeds, cfg, cap: int, step: float = FLOW_STEP):
-    """The gradient flow from each analysed record's selected event frame t (its stored positions, full
-    precision): is frame t a minimum (the flow stops there) or past the instability (the flow falls by more
-    than the event threshold: the rearrangement was already under way at t)? Next to it the record's lowest
-    eigenvalue at t, which is what `frames_not_minima` counts."""
+    """The basin test (:func:`jampy.physics.gradient_flow.basin_test`, what the analysis writes as
+    ``frame_t_flow`` and ``jampy flow-check`` adds to older records) from each analysed record's selected event
+    frame t (its stored positions, full precision): is frame t a minimum (the flow stops there) or past the
+    instability (the flow falls by more than the event threshold: the rearrangement was already under way at
+    t)? Next to it the record's lowest eigenvalue at t, which is what `frames_not_minima` counts."""
     from jampy.io import record as rec_io
 
     threshold = float(cfg["analysis"]["event_threshold"])
-    print("| seed | frame t | omega_C^2 at t (record) | outcome of the flow from t | PE fall (eps) | CPU s |")
-    print("|---|---|---|---|---|---|")
+    print("| seed | frame t | omega_C^2 at t (record) | the flow from t | steps | PE fall (eps) | CPU s |")
+    print("|---|---|---|---|---|---|---|")
     for path in sorted(Path(records_dir).glob("seed*[0-9].nc"), key=lambda p: int(p.stem[4:])):
         seed = int(path.stem[4:])
         if seeds and seed not in seeds:
@@ -142,12 +124,9 @@ def scan_records(records_dir, seeds, cfg, cap: int, step: float = FLOW_STEP):
         if t < 0 or r["event_state"] is None:
             continue
         pos, cell, diam = r["event_state"]
-        box = Box(*cell)
-        e0 = energy(pos, diam, box)
-        t0 = time.process_time()
-        y, outcome = flow_from(pos, diam, box, e_from=e0, threshold=threshold, step=step, cap=cap)
-        print(f"| {seed} | {t} | {float(r['attrs']['omega2_c']):.2g} | {outcome} | {e0 - energy(y, diam, box):.2e} | "
-              f"{time.process_time() - t0:.0f} |", flush=True)
+        bt = gf.basin_test(pos, diam, Box(*cell), fall=threshold, max_steps=cap, step_factor=step)
+        print(f"| {seed} | {t} | {float(r['attrs']['omega2_c']):.2g} | {bt.verdict} | {bt.steps} | "
+              f"{bt.energy_fall:.2e} | {bt.cpu_s:.0f} |", flush=True)
 
 
 def main():
