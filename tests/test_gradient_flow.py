@@ -128,6 +128,24 @@ def test_unstable_step_is_taken_back(saddle_node, monkeypatch):
     np.testing.assert_allclose(res.positions, stable.positions, rtol=0, atol=1e-9)
 
 
+def test_no_contact_is_a_minimum_and_a_diagonal_move_rebuilds_the_list():
+    """Disks apart (no force, lambda_max = 0) are a minimum without a step; a move of 0.045 d along both axes
+    (0.064 d, past half the 0.1 skin, though each component is below it) rebuilds the list, so that two disks
+    1.12 d apart (not listed) closing the gap by such moves are seen in contact."""
+    box = Box(10.0, 10.0, 0.0)
+    d = np.ones(2)
+    x = np.array([[2.0, 2.0], [2.0 + 1.12 / np.sqrt(2), 2.0 + 1.12 / np.sqrt(2)]])
+    res = gf.gradient_flow(x, d, box, max_steps=10)
+    assert (res.outcome, res.steps, res.energy) == ("minimum", 0, 0.0)
+    bt = gf.basin_test(x, d, box, fall=1e-6, max_steps=10)
+    assert bt.verdict == "minimum" and bt.energy_fall == 0.0
+    pl = gf.PairList(x, d, box, skin=0.1)
+    assert len(pl.i) == 0
+    moved = x + np.array([[0.045, 0.045], [-0.045, -0.045]])  # 1.12 - 0.127 < 1: they overlap
+    np.testing.assert_allclose(pl.forces(moved), forces(moved, d, box), rtol=0, atol=1e-15)
+    assert np.abs(pl.forces(moved)).max() > 0 and pl.builds == 2
+
+
 def test_rejects_bad_parameters(saddle_node):
     z = saddle_node
     box = Box(float(z["lx"]), float(z["ly"]), float(z["xy_min"]))

@@ -25,6 +25,7 @@ flow).
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 
@@ -92,8 +93,8 @@ class PairList:
         self.builds += 1
 
     def _contacts(self, x):
-        if np.abs(x - self.x0).max() > 0.5 * self.skin:
-            self.build(x)
+        if np.einsum("ij,ij->i", x - self.x0, x - self.x0).max(initial=0.0) > (0.5 * self.skin) ** 2:
+            self.build(x)  # two particles moving up to skin / 2 each cannot close a gap of skin unseen
         dr = x[self.i] - x[self.j] + self.shift
         r = np.sqrt(np.einsum("ij,ij->i", dr, dr))
         on = r < self.s
@@ -140,7 +141,7 @@ class FlowResult:
     fmax : float
         Largest force component at the end point (eps/d).
     step : float
-        The last step size (d^2/eps).
+        The last step size (d^2/eps; NaN where the start was a minimum already).
     """
 
     positions: np.ndarray
@@ -182,13 +183,16 @@ def gradient_flow(positions, diameters, box: Box, *, fmax_tol: float = FMAX_MINI
         raise ValueError(f"max_steps must be >= 0, got {max_steps}")
     x = np.array(positions, dtype=float)
     pl = PairList(x, diameters, box, skin=skin)
+    f = pl.forces(x)
+    if np.abs(f).max(initial=0.0) < fmax_tol:  # e.g. no contact at all, where lambda_max is 0
+        return FlowResult(x, "minimum", 0, pl.energy(x), float(np.abs(f).max(initial=0.0)), math.nan)
     h = step_factor / largest_eigenvalue(x, diameters, box)
     e_last = pl.energy(x)
     x_last = x.copy()
     k = 0
     while True:
         f = pl.forces(x)
-        fmax = float(np.abs(f).max())
+        fmax = float(np.abs(f).max(initial=0.0))
         if fmax < fmax_tol:
             return FlowResult(x, "minimum", k, pl.energy(x), fmax, h)
         if k and k % CHECK_EVERY == 0:
@@ -263,7 +267,7 @@ def basin_test(positions, diameters, box: Box, *, fall: float, max_steps: int, f
     t0 = time.process_time()
     x0 = np.asarray(positions, dtype=float)
     pl = PairList(x0, diameters, box, skin=skin)
-    e0, fmax0 = pl.energy(x0), float(np.abs(pl.forces(x0)).max())
+    e0, fmax0 = pl.energy(x0), float(np.abs(pl.forces(x0)).max(initial=0.0))
     res = gradient_flow(x0, diameters, box, fmax_tol=fmax_tol, pe_floor=e0 - fall, max_steps=max_steps,
                         step_factor=step_factor, skin=skin)
     verdict = {"minimum": "minimum", "fell": "not a minimum", "undecided": "undecided"}[res.outcome]
