@@ -79,6 +79,8 @@ def load_system(path) -> SystemResult:
         for k in ("max_overlap_mode", "d2min_top_rattler", "n_unstable_excluded"):
             r.data[k] = int(attr(at, k))
         r.data["t_opt_ties"] = str(attr(at, "t_opt_ties"))
+        r.data["frame_t_flow"] = str(attr(at, "frame_t_flow"))
+        r.data["frame_t_flow_steps"] = int(attr(at, "frame_t_flow_steps"))
     return r
 
 
@@ -291,6 +293,9 @@ def system_rows(systems):
             "max_overlap_mode": s.data.get("max_overlap_mode", -1),
             "d2min_top_rattler": s.data.get("d2min_top_rattler", ""),
             "unstable_snapshots_excluded": s.data.get("n_unstable_excluded", 0),
+            # is frame t a minimum? The gradient flow's verdict (analysis.nc frame_t_flow)
+            "frame_t_flow": s.data.get("frame_t_flow", ""),
+            "frame_t_flow_steps": s.data.get("frame_t_flow_steps", -1),
             "unconverged_shear_frames": s.n_unconverged_frames,
             "unconverged_compression_steps": s.compression_unconverged_steps,
             "mean_strain_between_events": ds.mean() if len(ds) else np.nan,
