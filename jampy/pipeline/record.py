@@ -18,8 +18,8 @@ from pathlib import Path
 import numpy as np
 
 from jampy import config as jconfig
-from jampy.io import analysis_nc, benchmark, shear_nc
 from jampy.geometry.box import Box
+from jampy.io import analysis_nc, benchmark, shear_nc
 from jampy.io import record as rec_io
 from jampy.io.paths import seed_of
 from jampy.io.shear_nc import ShearTrajectory, read_record

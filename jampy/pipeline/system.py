@@ -101,8 +101,7 @@ def frame_t_flow(frame, diam, a, progress=None) -> dict:
     instability) up to ``analysis.flow_check_steps`` steps, or "not tested" where that is 0."""
     cap = int(a.flow_check_steps)
     if cap == 0:
-        return {"frame_t_flow": "not tested", "frame_t_flow_steps": -1, "frame_t_flow_max_steps": 0,
-                "frame_t_flow_fall": float("nan"), "frame_t_flow_rms_move": float("nan")}
+        return {k: analysis_nc.ATTRIBUTE_DEFAULTS[k] for k in analysis_nc.FLOW_ATTRS}  # "not tested"
     pos, box = frame
     bt = basin_test(pos, diam, box, fall=float(a.event_threshold), max_steps=cap)
     if progress:
