@@ -183,3 +183,22 @@ def test_workflow_records_the_flow_from_frame_t(tiny_run):
         assert (attrs["frame_t_flow"] == "not a minimum") == (fall > a["event_threshold"]), (path, fall)
         verdicts.append(attrs["frame_t_flow"])
     assert verdicts
+
+
+def test_a_cap_of_zero_tests_nothing(saddle_node):
+    """``analysis.flow_check_steps: 0`` writes "not tested" (the attributes' defaults), and a positive cap the
+    basin test's verdict, with the cap."""
+    import dataclasses
+
+    from jampy import config as jconfig
+    from jampy.io import analysis_nc
+    from jampy.pipeline.system import frame_t_flow
+
+    z = saddle_node
+    frame = (z["x_ghost"], Box(float(z["lx"]), float(z["ly"]), float(z["xy_past"])))
+    a = jconfig.settings(jconfig.load(os.path.join(os.path.dirname(__file__), "..", "config.yaml"))).analysis
+    off = frame_t_flow(frame, z["diameters"], dataclasses.replace(a, flow_check_steps=0))
+    assert off["frame_t_flow"] == "not tested" and off["frame_t_flow_max_steps"] == 0
+    assert set(off) == set(analysis_nc.FLOW_ATTRS)
+    on = frame_t_flow(frame, z["diameters"], dataclasses.replace(a, flow_check_steps=10**6, event_threshold=1e-6))
+    assert (on["frame_t_flow"], on["frame_t_flow_max_steps"]) == ("not a minimum", 10**6)
