@@ -84,10 +84,11 @@ def test_minimum_below_the_instability(saddle_node):
     assert bt.verdict == "minimum" and bt.energy_fall < 1e-12 and bt.rms_move < 1e-9
 
 
-def test_past_the_instability_is_not_a_minimum(saddle_node):
+def test_past_the_instability_is_not_a_minimum(saddle_node, monkeypatch):
     """The hard case: just past the saddle-node the flow lingers where the force is at FIRE's tolerance and
     the Hessian is positive definite (what an eigenvalue check would call a minimum), yet L-BFGS falls from
     there by the event's drop; the basin test says "not a minimum" and falls past the threshold."""
+    monkeypatch.setattr(gf, "PROGRESS_EVERY", 2000)  # a line every 2 000 steps of the ~13 000
     z = saddle_node
     box = Box(float(z["lx"]), float(z["ly"]), float(z["xy_past"]))
     x, d = z["x_ghost"], z["diameters"]
@@ -96,8 +97,10 @@ def test_past_the_instability_is_not_a_minimum(saddle_node):
     assert w[2] > 0  # invisible to a negative-eigenvalue count
     drop = energy(x, d, box) - energy(lbfgs(x, d, box, gtol=1e-12), d, box)
     assert drop > 1e-4  # the independent minimiser: an event, not a relaxation
-    bt = gf.basin_test(x, d, box, fall=1e-6, max_steps=1_000_000)
+    lines = []
+    bt = gf.basin_test(x, d, box, fall=1e-6, max_steps=1_000_000, progress=lines.append)
     assert bt.verdict == "not a minimum"
+    assert len(lines) == bt.steps // gf.PROGRESS_EVERY
     assert 1e-6 < bt.energy_fall <= drop
     undecided = gf.basin_test(x, d, box, fall=1e-6, max_steps=10)
     assert undecided.verdict == "undecided" and undecided.steps == 10

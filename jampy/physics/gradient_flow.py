@@ -53,6 +53,8 @@ FMAX_MINIMUM = 1e-12
 SKIN = 0.1
 #: steps between energy checks (the energy costs about as much as a force evaluation)
 CHECK_EVERY = 200
+#: steps between two progress lines (~30 CPU-s at N = 2500)
+PROGRESS_EVERY = 100_000
 #: a rise of the energy between two checks by more than this fraction of it is an unstable step (explicit Euler
 #: past its bound grows the energy exponentially); smaller rises are round-off of the sum over ~7 000 pair
 #: energies (~1e-16 relative each), which near a minimum is all that changes
@@ -153,7 +155,7 @@ class FlowResult:
 
 
 def gradient_flow(positions, diameters, box: Box, *, fmax_tol: float = FMAX_MINIMUM, pe_floor: float = -np.inf,
-                  max_steps: int, step_factor: float = STEP_FACTOR, skin: float = SKIN) -> FlowResult:
+                  max_steps: int, step_factor: float = STEP_FACTOR, skin: float = SKIN, progress=None) -> FlowResult:
     """Explicit Euler of ``dx/ds = F(x)`` at a fixed step ``step_factor / lambda_max`` (lambda_max at the start).
 
     Parameters
@@ -172,6 +174,9 @@ def gradient_flow(positions, diameters, box: Box, *, fmax_tol: float = FMAX_MINI
         is computed again there and the step lowered to ``step_factor`` over it, so the flow stays stable.
     skin : float, keyword
         Pair-list skin (d), :class:`PairList`.
+    progress : callable, optional
+        Called with a line (steps, energy below the start, largest force, CPU time) every
+        :data:`PROGRESS_EVERY` steps.
 
     Returns
     -------
@@ -187,9 +192,9 @@ def gradient_flow(positions, diameters, box: Box, *, fmax_tol: float = FMAX_MINI
     if np.abs(f).max(initial=0.0) < fmax_tol:  # e.g. no contact at all, where lambda_max is 0
         return FlowResult(x, "minimum", 0, pl.energy(x), float(np.abs(f).max(initial=0.0)), math.nan)
     h = step_factor / largest_eigenvalue(x, diameters, box)
-    e_last = pl.energy(x)
+    e_last = e_start = pl.energy(x)
     x_last = x.copy()
-    k = 0
+    k, t0 = 0, time.process_time()
     while True:
         f = pl.forces(x)
         fmax = float(np.abs(f).max(initial=0.0))
@@ -204,6 +209,9 @@ def gradient_flow(positions, diameters, box: Box, *, fmax_tol: float = FMAX_MINI
             if e < pe_floor:
                 return FlowResult(x, "fell", k, e, fmax, h)
             e_last, x_last = e, x.copy()
+            if progress and k % PROGRESS_EVERY == 0:
+                progress(f"gradient flow: {k} of at most {max_steps} steps, energy {e_start - e:.3g} below the start, "
+                         f"largest force {fmax:.3g} ({time.process_time() - t0:.0f} CPU-s)")
         if k >= max_steps:
             return FlowResult(x, "undecided", k, pl.energy(x), fmax, h)
         x += h * f
@@ -242,7 +250,7 @@ class BasinTest:
 
 
 def basin_test(positions, diameters, box: Box, *, fall: float, max_steps: int, fmax_tol: float = FMAX_MINIMUM,
-               step_factor: float = STEP_FACTOR, skin: float = SKIN) -> BasinTest:
+               step_factor: float = STEP_FACTOR, skin: float = SKIN, progress=None) -> BasinTest:
     """The gradient flow from a minimiser's end point: a minimum, or past an instability?
 
     Parameters
@@ -255,7 +263,7 @@ def basin_test(positions, diameters, box: Box, *, fall: float, max_steps: int, f
         tolerance), a start past an instability by the event's drop.
     max_steps : int, keyword
         The flow's step cap. Soft starts (lowest eigenvalue ~1e-5) may need 10^6 steps.
-    fmax_tol, step_factor, skin : float, keyword
+    fmax_tol, step_factor, skin, progress
         As in :func:`gradient_flow`.
 
     Returns
@@ -269,7 +277,7 @@ def basin_test(positions, diameters, box: Box, *, fall: float, max_steps: int, f
     pl = PairList(x0, diameters, box, skin=skin)
     e0, fmax0 = pl.energy(x0), float(np.abs(pl.forces(x0)).max(initial=0.0))
     res = gradient_flow(x0, diameters, box, fmax_tol=fmax_tol, pe_floor=e0 - fall, max_steps=max_steps,
-                        step_factor=step_factor, skin=skin)
+                        step_factor=step_factor, skin=skin, progress=progress)
     verdict = {"minimum": "minimum", "fell": "not a minimum", "undecided": "undecided"}[res.outcome]
     if res.outcome == "minimum" and e0 - res.energy > fall:  # reached between two energy checks
         verdict = "not a minimum"

@@ -103,7 +103,7 @@ def frame_t_flow(frame, diam, a, progress=None) -> dict:
     if cap == 0:
         return {k: analysis_nc.ATTRIBUTE_DEFAULTS[k] for k in analysis_nc.FLOW_ATTRS}  # "not tested"
     pos, box = frame
-    bt = basin_test(pos, diam, box, fall=float(a.event_threshold), max_steps=cap)
+    bt = basin_test(pos, diam, box, fall=float(a.event_threshold), max_steps=cap, progress=progress)
     if progress:
         progress(f"frame t by the gradient flow: {bt.verdict} after {bt.steps} steps (cap {cap}), energy fall "
                  f"{bt.energy_fall:.3g}, rms move {bt.rms_move:.3g} ({bt.cpu_s:.1f} CPU-s)")
