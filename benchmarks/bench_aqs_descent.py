@@ -129,6 +129,52 @@ def scan_records(records_dir, seeds, cfg, cap: int, step: float = FLOW_STEP):
               f"{bt.energy_fall:.2e} | {bt.cpu_s:.0f} |", flush=True)
 
 
+def scan_events(shear_paths, cfg, cap: int, step: float = FLOW_STEP):
+    """The basin test from the frame t of every non-negligible event (PE drop > event_threshold, any sign of
+    sigma_xy; the analysis' own event plan) of each shear.nc: how many events start from a minimum, not only the
+    selected one? One row per event, then the totals with their 95 % Wilson intervals."""
+    from jampy.pipeline.record import wilson_interval
+
+    threshold = float(cfg["analysis"]["event_threshold"])
+    print("| shear.nc | seed | event frame t | selected | PE drop (eps) | lowest omega^2 at t | the flow from t | steps | "
+          "CPU s |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    counts = {}
+    for path in shear_paths:
+        with ShearTrajectory(path) as tr:
+            series = {k: tr.series(k) for k in ("strain", "shear_stress", "potential_energy")}
+            series["converged"] = tr.converged()
+            diam = np.asarray(tr.diameters)
+            sel, evs = events(series, tr.box(0).area, cfg)
+            seed = tr.attrs().get("seed", "?")
+            frames = {t: tr.frame(t) for t in evs}
+        dpe = np.diff(series["potential_energy"])
+        for t in evs:
+            pos, box = frames[t]
+            w2 = lowest_eigenvalue(pos, diam, box)
+            bt = gf.basin_test(pos, diam, box, fall=threshold, max_steps=cap, step_factor=step)
+            key = ("selected" if t == sel else "other", bt.verdict)
+            counts[key] = counts.get(key, 0) + 1
+            print(f"| {path} | {seed} | {t} | {'yes' if t == sel else ''} | {-dpe[t]:.2g} | {w2:.2g} | {bt.verdict} | "
+                  f"{bt.steps} | {bt.cpu_s:.0f} |", flush=True)
+    print()
+    for group in ("selected", "other"):
+        n = sum(v for (g, _), v in counts.items() if g == group)
+        k = counts.get((group, "not a minimum"), 0)
+        if n:
+            lo, hi = wilson_interval(k, n)
+            print(f"- {group} events: not a minimum {k} of {n} ({k / n:.2f}, 95 % CI [{lo:.2f}, {hi:.2f}]); minimum "
+                  f"{counts.get((group, 'minimum'), 0)}; undecided {counts.get((group, 'undecided'), 0)}")
+
+
+def lowest_eigenvalue(pos, diameters, box: Box) -> float:
+    """The lowest eigenvalue of the rattler-free dynamical matrix above the two translations (eps/d^2), as the
+    analysis' frames_not_minima reads it."""
+    from jampy.pipeline.frame import lowest_omega2
+
+    return float(lowest_omega2(pos, diameters, box, k=1)[0])
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--config", nargs="+", default=["config/reproduction.yaml"],
@@ -136,6 +182,8 @@ def main():
     ap.add_argument("--seeds", type=int, nargs="+", help="seeds (required without --records; all with it)")
     ap.add_argument("--records", metavar="DIR", help="instead: the flow from every analysed record's selected "
                     "event frame t in DIR (no trajectories needed)")
+    ap.add_argument("--shear", nargs="+", metavar="SHEAR_NC", help="instead: the basin test from the frame t of "
+                    "every non-negligible event of these shear.nc files")
     ap.add_argument("--f-tol", type=float, nargs=2, default=[1e-8, 1e-10], metavar=("LOOSE", "TIGHT"),
                     help="the two shear.f_tol of bench_shear_ftol.py's trajectories; frame t is LOOSE's selected one")
     ap.add_argument("--workdir", help="bench_shear_ftol.py's work folder (without --records)")
@@ -150,6 +198,10 @@ def main():
               f"gradient flow at a step of {args.flow_step:g} / lambda_max to a largest force of {FLOW_FMAX:g} (cap "
               f"{args.flow_cap} steps)")
         return scan_records(args.records, args.seeds, cfg, args.flow_cap, args.flow_step)
+    if args.shear:
+        print(f"# bench_aqs_descent --shear {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, the analysis' basin "
+              f"test (cap {args.flow_cap} steps, step {args.flow_step:g} / lambda_max)")
+        return scan_events(args.shear, cfg, args.flow_cap, args.flow_step)
     if not (args.seeds and args.workdir):
         ap.error("--seeds and --workdir are required without --records")
     dgamma = float(cfg["shear"]["dgamma"])
