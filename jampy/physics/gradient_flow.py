@@ -34,7 +34,8 @@ import scipy.sparse.linalg
 
 from jampy.geometry.box import Box
 from jampy.geometry.neighbors import contact_distance, pairs
-from jampy.physics.hessian import dynamical_matrix
+from jampy.physics import potential
+from jampy.physics.hessian import dynamical_matrix, pair_forces
 
 __all__ = ["BasinTest", "FlowResult", "PairList", "basin_test", "gradient_flow", "largest_eigenvalue"]
 
@@ -105,8 +106,7 @@ class PairList:
     def forces(self, x) -> np.ndarray:
         """Forces ``-dE/dx`` (N, 2) at ``x`` (eps/d), equal to :func:`jampy.physics.hessian.forces`."""
         i, j, dr, r, s = self._contacts(x)
-        fmag = 2.5 / s * (1.0 - r / s) ** 1.5
-        f = (fmag / r)[:, None] * dr
+        f = pair_forces(dr, r, s, 1.0)
         n = len(x)
         out = np.empty((n, 2))
         for c in range(2):
@@ -116,7 +116,7 @@ class PairList:
     def energy(self, x) -> float:
         """Total energy ``sum eps (1 - r/s)^(5/2)`` (eps), equal to :func:`jampy.physics.hessian.energy`."""
         _, _, _, r, s = self._contacts(x)
-        return float(np.sum((1.0 - r / s) ** 2.5))
+        return float(np.sum(potential.energy(r, s)))
 
 
 def largest_eigenvalue(positions, diameters, box: Box) -> float:
