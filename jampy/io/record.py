@@ -100,6 +100,12 @@ def _put(nc, name, dims, values, units="1", long_name="", dtype=None):
     return v
 
 
+def _set_attributes(nc, attrs: dict) -> None:
+    """Global attributes of an open dataset (booleans as 0/1: netCDF has no boolean attribute)."""
+    for k, v in attrs.items():
+        setattr(nc, k, int(v) if isinstance(v, (bool, np.bool_)) else v)
+
+
 def write(path, *, attrs: dict, shear: dict, event_frame_state=None, analysis_path=None) -> Path:
     """Write a record atomically (``.part`` renamed at the end).
 
@@ -125,8 +131,7 @@ def write(path, *, attrs: dict, shear: dict, event_frame_state=None, analysis_pa
             nc.program = PROGRAM
             nc.Conventions = "CF-1.8"
             nc.title = f"jampy record (seed {attrs.get('seed', '?')}, stage {attrs.get('record_stage', '?')})"
-            for k, v in attrs.items():
-                setattr(nc, k, int(v) if isinstance(v, (bool, np.bool_)) else v)
+            _set_attributes(nc, attrs)
             nf = len(shear["strain"])
             if "frame" not in nc.dimensions:
                 nc.createDimension("frame", nf)
@@ -225,8 +230,7 @@ def add_attributes(path, attrs: dict) -> Path:
     try:
         shutil.copyfile(path, tmp)
         with netCDF4.Dataset(tmp, "a") as nc:
-            for k, v in attrs.items():
-                setattr(nc, k, int(v) if isinstance(v, (bool, np.bool_)) else v)
+            _set_attributes(nc, attrs)
         os.replace(tmp, path)
     except BaseException:
         tmp.unlink(missing_ok=True)

@@ -11,7 +11,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -23,6 +22,7 @@ from jampy.io import analysis_nc, benchmark, shear_nc
 from jampy.io import record as rec_io
 from jampy.io.paths import seed_of
 from jampy.io.shear_nc import ShearTrajectory, read_record
+from jampy.log import as_logger
 from jampy.physics.rattlers import find_rattlers
 from jampy.pipeline import inputs
 from jampy.pipeline.system import plan_events
@@ -418,29 +418,24 @@ def add_frame_t_flow(path, *, max_steps: int | None = None, force: bool = False,
 
     r = rec_io.read(path)
     at = r["attrs"]
-    what = f"{path}: seed {at.get('seed', '?')}"
+    lg = as_logger(log, f"{path}: seed {at.get('seed', '?')}")
     if at.get("record_stage") != "analysis" or int(at.get("event_frame", -1)) < 0 or r["event_state"] is None:
-        _info(log, f"{what}: no analysed selected event, nothing to test")
+        lg.info("no analysed selected event, nothing to test")
         return None
     if "frame_t_flow" in at and not force:
-        _info(log, f"{what}: frame t already has a verdict ({at['frame_t_flow']}); --force redoes it")
+        lg.info(f"frame t already has a verdict ({at['frame_t_flow']}); --force redoes it")
         return None
     cfg = json.loads(at["config"])
     a = jconfig.settings(cfg).analysis
     if max_steps is not None:
         a = dataclasses.replace(a, flow_check_steps=int(max_steps))
     if a.flow_check_steps <= 0:
-        raise rec_io.RecordError(f"{what}: a step cap of {a.flow_check_steps} tests nothing (give --max-steps > 0)")
+        raise rec_io.RecordError(f"{path}: a step cap of {a.flow_check_steps} tests nothing (give --max-steps > 0)")
     pos, cell, diam = r["event_state"]
-    t0 = time.perf_counter()
-    attrs = frame_t_flow((pos, Box(*cell)), diam, a, progress=lambda m: _info(log, f"{what}: {m}"))
+    attrs = frame_t_flow((pos, Box(*cell)), diam, a, progress=lg.info)
     rec_io.add_attributes(path, attrs)
-    _info(log, f"{what}: written ({time.perf_counter() - t0:.0f} s)")
+    lg.info("written")
     return attrs
-
-
-def _info(log, message: str) -> None:
-    print(message, file=log, flush=True)
 
 
 def eligible_strain(strain, sigma, converged) -> float:
