@@ -133,3 +133,38 @@ def test_cost_model_reproduces_its_anchors():
         est.EXTRAPOLATE_FACTOR["shear"], rel=1e-9)
     big = jconfig.validate({**cfg, "system": {**cfg["system"], "n_particles": 1024}}, ensemble=True)
     assert est.estimate(big)["per_system_s"]["analysis"] > 10 * e["per_system_s"]["analysis"]  # ~N^3 eigensolve
+
+
+def test_cost_model_counts_the_frame_t_flow():
+    """jampy estimate counts analysis.flow_check_steps: its step counts are the committed N = 2500 records'
+    own (each one a record's frame_t_flow_steps), a cap of 0 removes it, and a cap clips the slow flows."""
+    import collections
+
+    import yaml
+    from _tiny import ROOT
+
+    from jampy import config as jconfig
+    import netCDF4
+
+    from jampy.pipeline import estimate as est
+
+    measured = collections.Counter()
+    for path in sorted((ROOT / "reproduction").glob("seed*[0-9].nc")):
+        with netCDF4.Dataset(path) as nc:
+            if "frame_t_flow_steps" in nc.ncattrs():
+                measured[int(nc.getncattr("frame_t_flow_steps"))] += 1
+    assert not collections.Counter(est.FLOW_STEPS_2500) - measured  # every anchor is a measured record
+    cfg = jconfig.validate(yaml.safe_load((ROOT / "config.yaml").read_text()), ensemble=True)
+    cfg["system"]["n_particles"] = 2500
+    on = est.estimate(cfg)["per_system_s"]["analysis"]
+    off = est.estimate(jconfig.validate({**cfg, "analysis": {**cfg["analysis"], "flow_check_steps": 0}},
+                                        ensemble=True))["per_system_s"]["analysis"]
+    cap = cfg["analysis"]["flow_check_steps"]
+    assert on - off == pytest.approx(est.flow_seconds(2500, cap), rel=1e-9)
+    # by hand: 2.9e-4 s per step times the mean of the twenty counts clipped at the cap
+    clipped = [min(s, cap) for s in est.FLOW_STEPS_2500]
+    assert est.flow_seconds(2500, cap) == pytest.approx(est.FLOW_STEP_S_2500 * sum(clipped) / len(clipped), rel=1e-12)
+    # at N = 1250 and a cap of 10^4: three flows end below it (1 400, 5 400, 5 000 steps), seventeen at it,
+    # (11 800 + 170 000) / 20 = 9 090 steps of half the N = 2500 cost
+    assert est.flow_seconds(1250, 10_000) == pytest.approx(9_090 * est.FLOW_STEP_S_2500 / 2, rel=1e-12)
+    assert est.flow_seconds(2500, 0) == 0.0

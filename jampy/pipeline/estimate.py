@@ -3,7 +3,7 @@
 A power-law model fitted to runs measured on the project's 2-core machine (BENCHMARKS.md,
 "Cost model"): per system, compression CPU = a_c (N / 256)^b_c x (steps / 3400) x f_dt,
 shear CPU = a_s (N / 256)^b_s x (frames / 1001) x f_dt, analysis = window snapshots x t_eigh(N)
-+ frames x t_frame(N). The FIRE-step factors f_dt are the measured iteration ratios of the
++ frames x t_frame(N) + the gradient flow from frame t (:func:`flow_seconds`). The FIRE-step factors f_dt are the measured iteration ratios of the
 paper's step 0.005 to 0.05 (compression 17x, shear 32x), interpolated in log(dt). Compression
 steps below jamming (phi < 0.84) and above it are counted apart, so that larger steps below jamming
 (``compression.dphi_unjammed``) and the extrapolated starts (``*.extrapolate``) take their measured
@@ -51,6 +51,13 @@ LEAGUE_SNAPSHOT_S_512 = 0.024
 #: analysis.every_event: windows per analysed system (10 events in 6 systems of the default N = 512
 #: ensemble; the windows hardly overlap), a measured factor on the window work
 EVERY_EVENT_WINDOWS = 1.67
+#: analysis.flow_check_steps: the gradient flow from the selected frame t (jampy.physics.gradient_flow), CPU
+#: seconds per step at N = 2500 (pair list; linear in N), and the steps it took on the twenty analysed
+#: N = 2500 records with an event (sixteenth session; 10**6 is the one undecided at that cap): the model
+#: takes the mean of min(steps, cap) over them, at every N (step counts at other N are not measured)
+FLOW_STEP_S_2500 = 2.9e-4
+FLOW_STEPS_2500 = (66_799, 13_000, 632_141, 274_334, 148_600, 1_400, 49_000, 5_400, 110_788, 13_200, 293_600,
+                   71_200, 40_200, 115_077, 63_806, 84_711, 19_400, 157_800, 1_000_000, 5_000)
 #: bytes per atom and frame of shear.nc (3 float64 coordinates); shear.dump (text, %.17g, ~75 B) is a
 #: temp() output, deleted once shear.nc is written
 NC_BYTES = 24
@@ -78,6 +85,13 @@ def _eigh_seconds(n: int) -> float:
     if n >= ns[-1]:
         return float(ts[-1] * (n / ns[-1]) ** 3)
     return float(np.exp(np.interp(np.log(n), np.log(ns), np.log(ts))))
+
+
+def flow_seconds(n: int, cap: int) -> float:
+    """CPU seconds of the frame-t basin test at N = ``n`` with a step cap ``cap`` (0: not run)."""
+    if cap <= 0:
+        return 0.0
+    return FLOW_STEP_S_2500 * n / 2500 * float(np.mean(np.minimum(FLOW_STEPS_2500, cap)))
 
 
 def estimate(cfg: dict) -> dict:
@@ -110,7 +124,7 @@ def estimate(cfg: dict) -> dict:
     frames_spec = frames / a["spectrum_stride"]
     windows = EVERY_EVENT_WINDOWS if S.analysis.every_event else 1.0
     analysis = (windows * window * _eigh_seconds(n) + (frames + frames_spec) / 2 * PER_FRAME_S_256 * n / 256
-                + OVERHEAD_S / 4)
+                + flow_seconds(n, int(a["flow_check_steps"])) + OVERHEAD_S / 4)
     per = {"compression": comp, "shear": shear, "analysis": analysis}
     if jconfig.builds_league(cfg):
         per["league"] = window * LEAGUE_SNAPSHOT_S_512 * n / 512 + OVERHEAD_S / 4
