@@ -173,7 +173,7 @@ def test_analysis_nc_layout_is_documented():
     from jampy.io import analysis_nc
 
     doc = (ROOT / "docs/outputs.md").read_text()
-    for name in [*analysis_nc.SERIES, *analysis_nc.EVENT, *analysis_nc.ATTRIBUTES]:
+    for name in [*analysis_nc.SERIES, *analysis_nc.EVENT, *analysis_nc.EVENT_OPTIONAL, *analysis_nc.ATTRIBUTES]:
         assert f"`{name}`" in doc, f"docs/outputs.md does not document analysis.nc's {name}"
 
 

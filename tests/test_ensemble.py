@@ -156,11 +156,17 @@ def test_cost_model_counts_the_frame_t_flow():
     assert not collections.Counter(est.FLOW_STEPS_2500) - measured  # every anchor is a measured record
     cfg = jconfig.validate(yaml.safe_load((ROOT / "config.yaml").read_text()), ensemble=True)
     cfg["system"]["n_particles"] = 2500
-    on = est.estimate(cfg)["per_system_s"]["analysis"]
-    off = est.estimate(jconfig.validate({**cfg, "analysis": {**cfg["analysis"], "flow_check_steps": 0}},
-                                        ensemble=True))["per_system_s"]["analysis"]
+
+    def analysis_s(**over):
+        c = jconfig.validate({**cfg, "analysis": {**cfg["analysis"], **over}}, ensemble=True)
+        return est.estimate(c)["per_system_s"]["analysis"]
+
     cap = cfg["analysis"]["flow_check_steps"]
-    assert on - off == pytest.approx(est.flow_seconds(2500, cap), rel=1e-9)
+    assert analysis_s(every_event=False) - analysis_s(every_event=False, flow_check_steps=0) == pytest.approx(
+        est.flow_seconds(2500, cap), rel=1e-9)
+    # every analysed event's frame t is tested (EVERY_EVENT_WINDOWS events per system)
+    assert analysis_s(every_event=True) - analysis_s(every_event=True, flow_check_steps=0) == pytest.approx(
+        est.EVERY_EVENT_WINDOWS * est.flow_seconds(2500, cap), rel=1e-9)
     # by hand: 2.9e-4 s per step times the mean of the twenty counts clipped at the cap
     clipped = [min(s, cap) for s in est.FLOW_STEPS_2500]
     assert est.flow_seconds(2500, cap) == pytest.approx(est.FLOW_STEP_S_2500 * sum(clipped) / len(clipped), rel=1e-12)

@@ -6,6 +6,8 @@ two sides are told apart by the Hessian (a strict minimum) and by L-BFGS (the ev
 from __future__ import annotations
 
 import os
+import shutil
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -186,6 +188,65 @@ def test_workflow_records_the_flow_from_frame_t(tiny_run):
         assert (attrs["frame_t_flow"] == "not a minimum") == (fall > a["event_threshold"]), (path, fall)
         verdicts.append(attrs["frame_t_flow"])
     assert verdicts
+
+
+def test_workflow_records_the_flow_from_every_analysed_event(tiny_run):
+    """Under ``analysis.every_event`` (the tiny run) each analysed event's frame t has its verdict
+    (``all_event_flow``): the selected one's is ``frame_t_flow``, the others' the basin test's from shear.nc,
+    and L-BFGS falls by more than event_threshold from exactly the events coded "not a minimum"."""
+    from _tiny import TINY, tiny_config
+
+    from jampy.io import analysis_nc
+    from jampy.io.shear_nc import ShearTrajectory
+
+    a = tiny_config()["analysis"]
+    assert a["every_event"]
+    code = analysis_nc.FLOW_CODES
+    others = 0
+    for path in sorted(TINY.glob("seed*/analysis.nc")):
+        f = analysis_nc.read(path)
+        if f["attrs"]["status"] != "ok":
+            continue
+        ev, at = f["event"], f["attrs"]
+        sel = int(np.flatnonzero(ev["all_event_selected"])[0])
+        assert ev["all_event_flow"][sel] == code[at["frame_t_flow"]]
+        assert ev["all_event_flow_steps"][sel] == at["frame_t_flow_steps"]
+        with ShearTrajectory(path.parent / "shear.nc") as tr:
+            diam = np.asarray(tr.diameters)
+            for e in np.flatnonzero(ev["all_event_selected"] == 0):
+                pos, box = tr.frame(int(ev["all_event_frame"][e]))
+                bt = gf.basin_test(pos, diam, box, fall=a["event_threshold"], max_steps=a["flow_check_steps"])
+                assert (ev["all_event_flow"][e], ev["all_event_flow_steps"][e]) == (code[bt.verdict], bt.steps)
+                assert ev["all_event_flow_fall"][e] == pytest.approx(bt.energy_fall, rel=1e-12, abs=1e-18)
+                fall = energy(pos, diam, box) - energy(lbfgs(pos, diam, box, gtol=1e-12), diam, box)
+                assert bt.verdict != "undecided"
+                assert (bt.verdict == "not a minimum") == (fall > a["event_threshold"]), (path, e, fall)
+                others += 1
+    assert others, "the tiny run has no second analysed event"
+
+
+def test_files_without_the_per_event_verdicts_stay_readable(tmp_path):
+    """analysis.nc files and records written before the per-event verdicts (all_event_flow*) read as before,
+    without those keys; a file with them gives them back."""
+    from jampy.io import analysis_nc
+
+    old = sorted(Path(__file__).resolve().parents[1].glob("reproduction/seed*[0-9].nc"))
+    f = analysis_nc.read(old[0])
+    assert f["attrs"]["status"] == "ok" and "all_event_frame" in f["event"]
+    assert not set(analysis_nc.EVENT_OPTIONAL) & set(f["event"])
+    import netCDF4
+
+    new = shutil.copy(old[0], tmp_path / "with_verdicts.nc")
+    n_ev = len(f["event"]["all_event_frame"])
+    values = {"all_event_flow": np.arange(n_ev) % 2, "all_event_flow_steps": np.arange(n_ev) + 7,
+              "all_event_flow_fall": np.linspace(0.5, 1.5, n_ev)}
+    with netCDF4.Dataset(new, "a") as nc:
+        for name, (dtype, dims, _units, _desc) in analysis_nc.EVENT_OPTIONAL.items():
+            nc.createVariable(name, dtype, dims)[:] = values[name]
+    g = analysis_nc.read(new)
+    for name, v in values.items():
+        np.testing.assert_array_equal(g["event"][name], v)
+    np.testing.assert_array_equal(g["event"]["rank_v"], f["event"]["rank_v"])
 
 
 def test_a_cap_of_zero_tests_nothing(saddle_node):

@@ -97,6 +97,21 @@ EVENT = {
                         "non-rattlers by D2min over the event"),
 }
 
+#: the gradient flow's verdicts (:func:`jampy.physics.gradient_flow.basin_test`) as the codes of ``all_event_flow``
+FLOW_CODES = {"minimum": 1, "not a minimum": 0, "undecided": -1, "not tested": -2}
+
+#: present when ``status == "ok"`` in files written since the seventeenth session; :func:`read` leaves
+#: them out of ``event`` where a file lacks them, so that earlier files and records stay readable
+EVENT_OPTIONAL = {
+    "all_event_flow": ("i1", ("all_event",), "1",
+                       "is each analysed event's frame t a minimum? The gradient flow from it (analysis.flow_check_steps"
+                       "): 1 minimum, 0 not a minimum (it falls by more than event_threshold), -1 undecided at the step "
+                       "cap, -2 not tested"),
+    "all_event_flow_steps": ("i8", ("all_event",), "1", "steps of that flow (-1 where not tested)"),
+    "all_event_flow_fall": ("f8", ("all_event",), "eps", "energy of frame t minus that at the flow's end (NaN where "
+                            "not tested)"),
+}
+
 #: global attributes: name -> description ("event" ones only when status == "ok")
 ATTRIBUTES = {
     "status": "ok, or skipped",
@@ -159,7 +174,8 @@ def write(path, *, summary: dict, series: dict, event: dict | None = None, prove
     series : dict
         Every :data:`SERIES` variable.
     event : dict, optional
-        Every :data:`EVENT` variable (required when ``summary["status"] == "ok"``).
+        Every :data:`EVENT` variable (required when ``summary["status"] == "ok"``), and those of
+        :data:`EVENT_OPTIONAL` it has.
     provenance : dict, optional
         Attributes copied from ``shear.nc`` (seed, hashes, versions).
     """
@@ -190,7 +206,7 @@ def write(path, *, summary: dict, series: dict, event: dict | None = None, prove
                          mode=len(event["omega2_event"]), group=2, tie_rule=len(TIE_RULES), metric=len(METRICS),
                          all_event=len(event["all_event_frame"]), all_dgamma=np.shape(event["all_event_dgamma"])[1],
                          overlap_mode=len(event["mode_overlap"]))
-            tables.append(EVENT)
+            tables += [EVENT, {k: v for k, v in EVENT_OPTIONAL.items() if k in event}]
         nc.Conventions = "CF-1.8"
         nc.title = f"jampy per-system analysis (seed {summary.get('seed', '?')})"
         for dim, n in sizes.items():
@@ -249,7 +265,8 @@ def read(path) -> dict:
     """Read ``analysis.nc``: ``{"attrs": {...}, "series": {...}, "event": {...} or {}}``.
 
     Float variables come back with masked values as NaN; an attribute the file lacks is absent
-    from ``attrs`` (:func:`attribute` gives its :data:`ATTRIBUTE_DEFAULTS` value).
+    from ``attrs`` (:func:`attribute` gives its :data:`ATTRIBUTE_DEFAULTS` value), and so is an
+    :data:`EVENT_OPTIONAL` variable from ``event``.
     """
     path = Path(path)
     try:
@@ -274,5 +291,8 @@ def _read(path: Path) -> dict:
                 f"{', '.join(missing[:5])}{' ...' if len(missing) > 5 else ''}; delete it and rerun the analysis "
                 "(rule analyse_system) to re-analyse the kept simulation")
         series = {k: get(k) for k in SERIES}
-        event = {k: get(k) for k in EVENT} if attrs.get("status") == "ok" else {}
+        event = {}
+        if attrs.get("status") == "ok":
+            event = {k: get(k) for k in EVENT}
+            event.update({k: get(k) for k in EVENT_OPTIONAL if k in nc.variables})
     return {"attrs": attrs, "series": series, "event": event}

@@ -301,8 +301,21 @@ def system_rows(systems):
             "mean_strain_between_events": ds.mean() if len(ds) else np.nan,
             "n_snapshots": len(s.data["snapshot_frame"]) if s.ok else 0,
             "n_events_analysed": len(s.data.get("all_event_frame", ())) if s.ok else 0,
+            # of those, how many frames t the gradient flow calls a minimum and not a minimum (-1: a file
+            # written before the per-event verdicts, analysis.nc all_event_flow)
+            **_event_flow_counts(s),
         })
     return rows
+
+
+def _event_flow_counts(s) -> dict:
+    """``events_analysed_minima`` and ``events_analysed_not_minima`` of a system (-1 where not recorded)."""
+    codes = s.data.get("all_event_flow") if s.ok else np.zeros(0)
+    if codes is None:
+        return {"events_analysed_minima": -1, "events_analysed_not_minima": -1}
+    codes = np.asarray(codes)
+    return {"events_analysed_minima": int((codes == analysis_nc.FLOW_CODES["minimum"]).sum()),
+            "events_analysed_not_minima": int((codes == analysis_nc.FLOW_CODES["not a minimum"]).sum())}
 
 
 RANKS_COLUMNS = ["definition", "rearranger", "metric", "dgamma", "mean", "sem", "n_systems"]

@@ -124,7 +124,7 @@ def estimate(cfg: dict) -> dict:
     frames_spec = frames / a["spectrum_stride"]
     windows = EVERY_EVENT_WINDOWS if S.analysis.every_event else 1.0
     analysis = (windows * window * _eigh_seconds(n) + (frames + frames_spec) / 2 * PER_FRAME_S_256 * n / 256
-                + flow_seconds(n, int(a["flow_check_steps"])) + OVERHEAD_S / 4)
+                + windows * flow_seconds(n, int(a["flow_check_steps"])) + OVERHEAD_S / 4)
     per = {"compression": comp, "shear": shear, "analysis": analysis}
     if jconfig.builds_league(cfg):
         per["league"] = window * LEAGUE_SNAPSHOT_S_512 * n / 512 + OVERHEAD_S / 4

@@ -80,6 +80,7 @@ def analyse_system(nc_path, cfg: dict, out_path, log=None, label: str = "", fram
         summary.update(result.attrs(), t_opt_ties=a.t_opt_ties,
                        strain_to_previous_event=ev.strain_to_previous_event(plan["t_ev"], plan["sig_events"], strain))
         summary.update(frame_t_flow(frames[plan["t_ev"]], diam, a, progress))
+        flows = every_event_flows(frames, diam, result.every, summary, a, progress)
     low = _lowest_spectra(frames, diam, plan["t_ev"], a, result.window.lowest if result else {}, progress)
     sig = plan["sig_events"]
     ev_rho = _event_spearmans(frames, diam, sig, converged, a, result.every.spearman if result else {})
@@ -90,12 +91,12 @@ def analyse_system(nc_path, cfg: dict, out_path, log=None, label: str = "", fram
     ident = {**attrs, "analysis_config": json.dumps(jconfig.analysis_identity(cfg), sort_keys=True),
              "analysis_hash": jconfig.analysis_hash(cfg), "source_shear": file_identity(nc_path)}
     analysis_nc.write(out_path, summary={**summary, "n_atoms": n}, series=series,
-                      event=result.as_dict() if result else None, provenance=ident)
+                      event={**result.as_dict(), **flows} if result else None, provenance=ident)
     progress(f"wrote {out_path} (status {summary['status']}{': ' + summary['reason'] if summary['reason'] else ''})")
     return summary
 
 
-def frame_t_flow(frame, diam, a, progress=None) -> dict:
+def frame_t_flow(frame, diam, a, progress=None, what: str = "frame t") -> dict:
     """The :data:`jampy.io.analysis_nc.FLOW_ATTRS` of frame t: the gradient flow's basin test from it
     (:func:`jampy.physics.gradient_flow.basin_test`; a fall of ``analysis.event_threshold`` means past the
     instability) up to ``analysis.flow_check_steps`` steps, or "not tested" where that is 0."""
@@ -105,10 +106,28 @@ def frame_t_flow(frame, diam, a, progress=None) -> dict:
     pos, box = frame
     bt = basin_test(pos, diam, box, fall=float(a.event_threshold), max_steps=cap, progress=progress)
     if progress:
-        progress(f"frame t by the gradient flow: {bt.verdict} after {bt.steps} steps (cap {cap}), energy fall "
+        progress(f"{what} by the gradient flow: {bt.verdict} after {bt.steps} steps (cap {cap}), energy fall "
                  f"{bt.energy_fall:.3g}, rms move {bt.rms_move:.3g} ({bt.cpu_s:.1f} CPU-s)")
     return {"frame_t_flow": bt.verdict, "frame_t_flow_steps": int(bt.steps), "frame_t_flow_max_steps": cap,
             "frame_t_flow_fall": float(bt.energy_fall), "frame_t_flow_rms_move": float(bt.rms_move)}
+
+
+def every_event_flows(frames, diam, every: EveryEventResult, selected: dict, a, progress=None) -> dict:
+    """The :data:`jampy.io.analysis_nc.EVENT_OPTIONAL` flow variables: the basin test from each analysed event's
+    frame t, the selected one's from ``selected`` (its :data:`~jampy.io.analysis_nc.FLOW_ATTRS`), the others'
+    computed here (``analysis.every_event``; codes :data:`~jampy.io.analysis_nc.FLOW_CODES`)."""
+    n_ev = len(every.frame)
+    code, steps, fall = np.full(n_ev, analysis_nc.FLOW_CODES["not tested"], dtype=np.int8), np.full(n_ev, -1), \
+        np.full(n_ev, np.nan)
+    for e, t in enumerate(every.frame):
+        if every.selected[e]:
+            r = selected
+        else:
+            r = frame_t_flow(frames[int(t)], diam, a, progress, what=f"event {e + 1} of {n_ev} (frame t = {int(t)})")
+        code[e] = analysis_nc.FLOW_CODES[r["frame_t_flow"]]
+        if r["frame_t_flow"] != "not tested":
+            steps[e], fall[e] = int(r["frame_t_flow_steps"]), float(r["frame_t_flow_fall"])
+    return {"all_event_flow": code, "all_event_flow_steps": steps, "all_event_flow_fall": fall}
 
 
 def _d2min_series(frames, a) -> np.ndarray:
