@@ -332,6 +332,11 @@ def cmd_records(args):
         out.mkdir(parents=True, exist_ok=True)
         figS1.draw(curves, thr, out, name="records_stress_strain", labels=("event selected", "skipped"))
         print(f"jampy records: {out}/records_stress_strain.png: {len(curves)} systems of {args.dir}")
+    if args.by_flow:
+        from jampy.pipeline.compare import compare_by_flow, format_by_flow
+
+        print(format_by_flow(compare_by_flow(paths)))
+        return
     if args.against is None:
         summary = summarise_records(paths)
         print(format_records(summary))
@@ -686,6 +691,9 @@ def _add_records_commands(sub):
     q.add_argument("--update", metavar="FILE", help="also rewrite the generated parts of a Markdown file (e.g. "
                    "REPRODUCTION.md): the lines between '<!-- begin: records -->' and '<!-- end: records -->', and "
                    "the row of this N in the table after '<!-- rows: size trend -->'")
+    q.add_argument("--by-flow", action="store_true", help="compare the records whose frame t is a minimum with "
+                   "those whose frame t is not (frame_t_flow): the event-frame numbers and every rank-curve cell, in "
+                   "units of the combined SEM")
     q.add_argument("--frame-tolerance", type=int, help="with --against: two events are the same if their frames "
                    "differ by at most this many AQS steps (default jampy.pipeline.compare.FRAME_TOLERANCE, 2)")
     q = _command(sub, "flow-check", cmd_flow_check, "add the gradient flow's verdict on the selected frame t (a "

@@ -461,3 +461,50 @@ def test_records_count_frames_that_are_not_minima(tmp_path):
     text = rec.format_records(s)
     assert "| 2 (t: 500) |" in text and "| 1 (t: 100) |" in text and "| n/a |" in text
     assert "3 of 2002 in 2 analysed systems; 2 of their 4 non-negligible events" in text
+
+
+def test_records_by_flow_against_the_records_themselves():
+    """jampy records --by-flow: the groups are the records' frame_t_flow verdicts, the group means of omega_C and
+    of the top critical-mode particle's vibrality rank at the window's far end equal those computed straight from
+    the files (netCDF4), and the cell statistics cover every rank-curve cell but the held-out T*."""
+    import math
+
+    import netCDF4
+
+    from jampy.pipeline import compare
+    from jampy.pipeline.record import record_files
+
+    from _tiny import ROOT
+
+    paths = record_files(ROOT / "reproduction")
+    cmp = compare.compare_by_flow(paths)
+    verdict, omega, far = {}, {}, {}
+    for p in paths:
+        with netCDF4.Dataset(p) as nc:
+            if nc.getncattr("record_stage") != "analysis" or int(nc.getncattr("event_frame")) < 0:
+                continue
+            seed = int(nc.getncattr("seed"))
+            verdict[seed] = nc.getncattr("frame_t_flow") if "frame_t_flow" in nc.ncattrs() else "not tested"
+            omega[seed] = float(nc.getncattr("omega_c"))
+            dg = np.round(np.asarray(nc["snapshot_dgamma"][:]), 12)
+            far[seed] = dict(zip(dg, np.ma.filled(nc["rank_v"][0, 0, :], np.nan)))  # critical_mode, top 1
+    assert cmp["groups"]["a"] == sorted(s for s, v in verdict.items() if v == "minimum")
+    assert cmp["groups"]["b"] == sorted(s for s, v in verdict.items() if v == "not a minimum")
+    assert set(cmp["groups"]["neither"]) == {s for s, v in verdict.items() if v not in ("minimum", "not a minimum")}
+    for g in ("a", "b"):
+        x = np.array([omega[s] for s in cmp["groups"][g]])
+        q = cmp["quantities"]["omega_c"][g]
+        # tolerance: the same float64 numbers summed in another order
+        assert q["mean"] == pytest.approx(x.mean(), rel=1e-12)
+        assert q["sem"] == pytest.approx(x.std(ddof=1) / math.sqrt(len(x)), rel=1e-12)
+        head = {k: c for k, *cs in cmp["headline"] for c in [cs[0 if g == "a" else 1]]}
+        key = next(k for k in head if k[0] == "vibrality" and k[1] == "critical_mode" and k[3] > 0)
+        # a system whose window is shorter (an event early in the shear) has no snapshot there
+        v = np.array([far[s].get(key[3], np.nan) for s in cmp["groups"][g]])
+        assert head[key]["mean"] == pytest.approx(np.nanmean(v), rel=1e-12)
+    z = cmp["quantities"]["omega_c"]
+    assert z["z"] == pytest.approx((z["a"]["mean"] - z["b"]["mean"]) / math.hypot(z["a"]["sem"], z["b"]["sem"]))
+    assert cmp["cells"]["n"] > 1000 and 0 <= cmp["cells"]["fraction_beyond"] <= 1
+    assert "c_Topt_heldout" not in {k[0] for k, *_ in cmp["headline"]}
+    out = compare.format_by_flow(cmp)
+    assert "| omega_C (tau^-1) |" in out and "nan" not in out

@@ -174,8 +174,7 @@ def write(path, *, summary: dict, series: dict, event: dict | None = None, prove
     series : dict
         Every :data:`SERIES` variable.
     event : dict, optional
-        Every :data:`EVENT` variable (required when ``summary["status"] == "ok"``), and those of
-        :data:`EVENT_OPTIONAL` it has.
+        Every :data:`EVENT` variable (for ``status == "ok"``) and any of :data:`EVENT_OPTIONAL`.
     provenance : dict, optional
         Attributes copied from ``shear.nc`` (seed, hashes, versions).
     """

@@ -182,3 +182,120 @@ def format_comparison(cmp: dict, label_a: str = "A", label_b: str = "B") -> str:
                    f"{a['contact_number']:.4f}, {b['contact_number']:.4f} | {a['shear_modulus']:.4g}, "
                    f"{b['shear_modulus']:.4g} | {a['shear_stress_0']:.3g}, {b['shear_stress_0']:.3g} |")
     return "\n".join(out)
+
+
+#: per-system event-frame quantities compared between the two kinds of frame t (read_summary key -> label)
+FLOW_GROUP_QUANTITIES = {"omega_c": "omega_C (tau^-1)", "spearman": "Spearman rho (participation, D2min; top fraction)",
+                         "critical_overlap": "critical-mode overlap with the non-affine displacement",
+                         "event_drop": "PE drop of the event (eps)", "n_events_qualifying": "non-negligible events"}
+#: rank-curve cells left out of the cell-by-cell comparison: the held-out T* is trained within each group
+FLOW_GROUP_SKIP_METRICS = ("c_Topt_heldout",)
+#: a cell whose two groups differ by more than this many combined SEMs counts as "beyond"
+FLOW_GROUP_Z = 2.0
+
+
+def _group_stat(x) -> dict:
+    x = np.asarray([v for v in x if np.isfinite(v)], float)
+    n = len(x)
+    return {"mean": float(x.mean()) if n else math.nan,
+            "sem": float(x.std(ddof=1) / math.sqrt(n)) if n > 1 else math.nan, "n": n, "values": x}
+
+
+def _z(a: dict, b: dict) -> float:
+    """(mean A - mean B) / sqrt(SEM A^2 + SEM B^2); NaN where either SEM is not finite or both are 0."""
+    den = math.hypot(a["sem"], b["sem"])
+    return (a["mean"] - b["mean"]) / den if np.isfinite(den) and den > 0 else math.nan
+
+
+def compare_by_flow(paths, *, z_beyond: float = FLOW_GROUP_Z) -> dict:
+    """The analysed records split by the gradient flow's verdict on their frame t (``frame_t_flow``):
+    "minimum" (A) against "not a minimum" (B); "undecided" and "not tested" are in neither group.
+
+    For each of :data:`FLOW_GROUP_QUANTITIES`: both groups' mean and SEM over systems, the difference in
+    units of their combined SEM and Welch's two-sided p. For the rank curves of figures 3-4 (every cell
+    of ranks.csv: predictor, definition, rearranger, dgamma; :data:`FLOW_GROUP_SKIP_METRICS` left out), the
+    same difference per cell and its distribution: median |z|, the fraction beyond ``z_beyond`` (about 5 %
+    for z_beyond = 2 if the groups do not differ, the cells being correlated) and the largest.
+
+    Returns ``{"groups": {"a": seeds, "b": seeds, "neither": {seed: verdict}}, "quantities": {...},
+    "cells": {...}, "headline": [...]}``.
+    """
+    from jampy.pipeline import ensemble
+
+    rows = [_row(p) for p in paths]
+    rec.check_same_run(rows)
+    analysed = [r for r in rows if r["record_stage"] == "analysis" and int(r["event_frame"]) >= 0]
+    by = {"a": [r for r in analysed if r["frame_t_flow"] == "minimum"],
+          "b": [r for r in analysed if r["frame_t_flow"] == "not a minimum"]}
+    if min(len(by["a"]), len(by["b"])) < 2:
+        raise rec_io.RecordError(f"{len(by['a'])} records whose frame t is a minimum and {len(by['b'])} whose frame t "
+                                 "is not: each group needs at least two (records without frame_t_flow: "
+                                 "jampy flow-check)")
+    quantities = {}
+    for q in FLOW_GROUP_QUANTITIES:
+        a, b = (_group_stat([float(r[q]) for r in by[g]]) for g in ("a", "b"))
+        p = (float(scipy.stats.ttest_ind(a["values"], b["values"], equal_var=False).pvalue)
+             if min(a["n"], b["n"]) > 1 else math.nan)
+        quantities[q] = {"a": a, "b": b, "z": _z(a, b), "p": p}
+    curves = {}
+    for g in ("a", "b"):
+        systems = [ensemble.load_system(r["path"]) for r in by[g]]
+        curves[g] = {(c["metric"], c["definition"], c["rearranger"], round(float(c["dgamma"]), 12)): c
+                     for c in ensemble.rank_curves(systems)[0] if c["metric"] not in FLOW_GROUP_SKIP_METRICS}
+    zs = []
+    for key in sorted(curves["a"].keys() & curves["b"].keys()):
+        ca, cb = curves["a"][key], curves["b"][key]
+        z = _z({"mean": ca["mean"], "sem": ca["sem"]}, {"mean": cb["mean"], "sem": cb["sem"]})
+        if np.isfinite(z):
+            zs.append((abs(z), key, ca, cb))
+    absz = np.array([z for z, *_ in zs])
+    worst = max(zs, key=lambda x: x[0]) if zs else None
+    cells = {"n": len(zs), "median_abs_z": float(np.median(absz)) if len(zs) else math.nan,
+             "fraction_beyond": float(np.mean(absz > z_beyond)) if len(zs) else math.nan, "z_beyond": z_beyond,
+             "worst": worst}
+    # the headline cells: the top rearranger of both definitions at the event frame and at the window's far end
+    grid = sorted({k[3] for k in curves["a"]})
+    ends = (grid[0], grid[-1]) if grid else ()
+    headline = [(key, curves["a"][key], curves["b"][key]) for key in sorted(curves["a"].keys() & curves["b"].keys())
+                if key[2] == 1 and key[3] in ends and (key[0] == "vibrality" or key[0] == f"c_T{_t_head(curves)}")]
+    return {"groups": {"a": [int(r["seed"]) for r in by["a"]], "b": [int(r["seed"]) for r in by["b"]],
+                       "neither": {int(r["seed"]): str(r["frame_t_flow"]) for r in analysed
+                                   if r["frame_t_flow"] not in ("minimum", "not a minimum")}},
+            "quantities": quantities, "cells": cells, "headline": headline}
+
+
+def _t_head(curves) -> int:
+    """The largest reported horizon T of the rank curves (the paper's figure 3 horizon where reported)."""
+    return max(int(k[0][3:]) for k in curves["a"] if k[0].startswith("c_T") and k[0][3:].isdigit())
+
+
+def _zcell(z: float) -> str:
+    return f"{z:+.1f}" if np.isfinite(z) else "n/a"
+
+
+def format_by_flow(cmp: dict) -> str:
+    """The Markdown of :func:`compare_by_flow`."""
+    g = cmp["groups"]
+    na, nb = len(g["a"]), len(g["b"])
+    lines = [f"Frame t a minimum (A: seeds {', '.join(map(str, g['a']))}) against not a minimum (B: seeds "
+             f"{', '.join(map(str, g['b']))}), by the gradient flow from it (frame_t_flow)"
+             + (f"; in neither: {', '.join(f'{s} ({v})' for s, v in g['neither'].items())}" if g["neither"] else "")
+             + ". Differences in units of the combined SEM over systems (A - B).", "",
+             f"| quantity | A (n = {na}) | B (n = {nb}) | (A - B) / SEM | Welch p |", "|---|---|---|---|---|"]
+    for q, v in cmp["quantities"].items():
+        lines.append(f"| {FLOW_GROUP_QUANTITIES[q]} | {v['a']['mean']:.4g} ± {v['a']['sem']:.2g} | "
+                     f"{v['b']['mean']:.4g} ± {v['b']['sem']:.2g} | {_zcell(v['z'])} | {v['p']:.2g} |")
+    for (metric, d, _r, dg), ca, cb in cmp["headline"]:
+        z = _z(ca, cb)
+        lines.append(f"| rank of the top {d} particle by {metric} at dgamma = {dg:g} | {ca['mean']:.4g} ± "
+                     f"{ca['sem']:.2g} | {cb['mean']:.4g} ± {cb['sem']:.2g} | {_zcell(z)} | |")
+    c = cmp["cells"]
+    lines += ["", f"Rank curves, cell by cell ({c['n']} cells of ranks.csv: predictor, definition, rearranger, "
+              f"dgamma; {', '.join(FLOW_GROUP_SKIP_METRICS)} left out, its T* being trained within each group): "
+              f"median |A - B| {c['median_abs_z']:.2f} SEM, {100 * c['fraction_beyond']:.1f} % beyond "
+              f"{c['z_beyond']:g} SEM"]
+    if c["worst"] is not None:
+        z, (metric, d, r, dg), ca, cb = c["worst"]
+        lines[-1] += (f", the largest {z:.1f} SEM ({metric}, {d} rearranger {r}, dgamma = {dg:g}: {ca['mean']:.4f} "
+                      f"against {cb['mean']:.4f}).")
+    return "\n".join(lines)
