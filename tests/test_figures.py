@@ -617,6 +617,13 @@ def test_tiny_report(tiny_run):
         assert f"| {r['seed']} |" in text and r["reason"] in text
     for name in names:
         assert f"({name}.png)" in text
+    # the gradient flow's verdicts on frame t, counted from systems.csv (and every analysed event's there)
+    ok = [r for r in sysrows if r["status"] == "ok"]
+    minima = sum(r["frame_t_flow"] == "minimum" for r in ok)
+    assert f"minimum {minima}" in text and f"(of {len(ok)} analysed systems" in text
+    n_events = sum(int(r["n_events_analysed"]) for r in ok)
+    if n_events > len(ok):
+        assert f"of the {n_events} analysed events: minimum {sum(int(r['events_analysed_minima']) for r in ok)}" in text
     # the workflow builds the league here, and report.md links it where it lies
     from jampy import config as jconfig
 

@@ -176,6 +176,25 @@ def _provenance(systems, cfg):
             "- Units: small diameter d, energy eps, mass m, time tau = sqrt(m d^2 / eps).", ""]
 
 
+def _flow_line(ok) -> list[str]:
+    """The gradient flow's verdicts on the analysed systems' frames t (and every analysed event's), one line."""
+    from jampy.io.analysis_nc import FLOW_CODES
+
+    verdicts = [str(s.data.get("frame_t_flow", "not tested")) for s in ok]
+    if not ok or all(v == "not tested" for v in verdicts):
+        return []
+    counts = ", ".join(f"{v} {verdicts.count(v)}" for v in FLOW_CODES if verdicts.count(v))
+    line = (f"- Is frame t a minimum? The gradient flow from it (analysis.flow_check_steps; 'not a minimum': it "
+            f"falls by more than event_threshold, frame t was past the instability though FIRE met its criteria): "
+            f"{counts} (of {len(ok)} analysed systems; systems.csv frame_t_flow)")
+    codes = [np.asarray(s.data["all_event_flow"]) for s in ok if s.data.get("all_event_flow") is not None]
+    if codes and sum(len(c) for c in codes) > len(codes):  # more events than the selected ones
+        allc = np.concatenate(codes)
+        line += "; of the " + str(len(allc)) + " analysed events: " + ", ".join(
+            f"{v} {int((allc == k).sum())}" for v, k in FLOW_CODES.items() if (allc == k).any())
+    return [line + "."]
+
+
 def _results(summary, S):
     """The headline statistics of the analysed systems, one line each."""
     st, a = summary.get("stats", {}), S.analysis
@@ -210,6 +229,7 @@ def _results(summary, S):
             f"{_msn(*mean_sem(tied), 3)} of the horizons share the highest rank; <T_opt> under every rule is in the "
             "table below and in t_opt.csv (r_c(T_opt) does not depend on the rule). r_c(T_opt held out) takes T_opt "
             "from the other half of the systems (split by seed parity) at the same dgamma.",
+            *_flow_line(ok),
             f"- Spearman correlation of critical-mode participation and D2min (top "
             f"{100 * a.spearman_top_fraction:g} % by D2min) = {_msn(*st.get('spearman', none), 3)} (analysed "
             "systems).",
