@@ -335,6 +335,12 @@ def cmd_records(args):
     if args.by_flow:
         from jampy.pipeline.compare import compare_by_flow, format_by_flow
 
+        given = [o for o, v in (("--against", args.against), ("--update", args.update),
+                                ("--frame-tolerance", args.frame_tolerance)) if v is not None]
+        if given:
+            raise jconfig.ConfigError(f"--by-flow compares the records of {args.dir} among themselves: it takes no "
+                                      f"{', '.join(given)}")
+
         print(format_by_flow(compare_by_flow(paths)))
         return
     if args.against is None:

@@ -618,12 +618,16 @@ def test_tiny_report(tiny_run):
     for name in names:
         assert f"({name}.png)" in text
     # the gradient flow's verdicts on frame t, counted from systems.csv (and every analysed event's there)
+    from jampy.io.analysis_nc import FLOW_CODES
+
     ok = [r for r in sysrows if r["status"] == "ok"]
-    minima = sum(r["frame_t_flow"] == "minimum" for r in ok)
-    assert f"minimum {minima}" in text and f"(of {len(ok)} analysed systems" in text
+    counts = ", ".join(f"{v} {n}" for v in FLOW_CODES if (n := sum(r["frame_t_flow"] == v for r in ok)))
+    assert f"criteria): {counts} (of {len(ok)} analysed systems" in text
     n_events = sum(int(r["n_events_analysed"]) for r in ok)
     if n_events > len(ok):
-        assert f"of the {n_events} analysed events: minimum {sum(int(r['events_analysed_minima']) for r in ok)}" in text
+        ev = {"minimum": sum(int(r["events_analysed_minima"]) for r in ok),
+              "not a minimum": sum(int(r["events_analysed_not_minima"]) for r in ok)}
+        assert f"of the {n_events} analysed events: " + ", ".join(f"{v} {n}" for v, n in ev.items() if n) in text
     # the workflow builds the league here, and report.md links it where it lies
     from jampy import config as jconfig
 

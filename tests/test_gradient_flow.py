@@ -226,17 +226,26 @@ def test_workflow_records_the_flow_from_every_analysed_event(tiny_run):
 
 
 def test_files_without_the_per_event_verdicts_stay_readable(tmp_path):
-    """analysis.nc files and records written before the per-event verdicts (all_event_flow*) read as before,
-    without those keys; a file with them gives them back."""
-    from jampy.io import analysis_nc
-
-    old = sorted(Path(__file__).resolve().parents[1].glob("reproduction/seed*[0-9].nc"))
-    f = analysis_nc.read(old[0])
-    assert f["attrs"]["status"] == "ok" and "all_event_frame" in f["event"]
-    assert not set(analysis_nc.EVENT_OPTIONAL) & set(f["event"])
+    """An analysis.nc or record written before the per-event verdicts (all_event_flow*) reads as before, without
+    those keys; the same file with them gives them back."""
     import netCDF4
 
-    new = shutil.copy(old[0], tmp_path / "with_verdicts.nc")
+    from jampy.io import analysis_nc
+
+    src = sorted(Path(__file__).resolve().parents[1].glob("reproduction/seed*[0-9].nc"))
+    src = next(p for p in src if analysis_nc.read_attrs(p)["status"] == "ok")
+    old = tmp_path / "old.nc"
+    with netCDF4.Dataset(src) as a, netCDF4.Dataset(old, "w") as b:  # a copy without the optional variables
+        b.setncatts({k: a.getncattr(k) for k in a.ncattrs()})
+        for name, dim in a.dimensions.items():
+            b.createDimension(name, len(dim))
+        for name, v in a.variables.items():
+            if name not in analysis_nc.EVENT_OPTIONAL:
+                b.createVariable(name, v.dtype, v.dimensions)[:] = v[:]
+    f = analysis_nc.read(old)
+    assert f["attrs"]["status"] == "ok" and "all_event_frame" in f["event"]
+    assert not set(analysis_nc.EVENT_OPTIONAL) & set(f["event"])
+    new = shutil.copy(old, tmp_path / "with_verdicts.nc")
     n_ev = len(f["event"]["all_event_frame"])
     values = {"all_event_flow": np.arange(n_ev) % 2, "all_event_flow_steps": np.arange(n_ev) + 7,
               "all_event_flow_fall": np.linspace(0.5, 1.5, n_ev)}
@@ -247,6 +256,14 @@ def test_files_without_the_per_event_verdicts_stay_readable(tmp_path):
     for name, v in values.items():
         np.testing.assert_array_equal(g["event"][name], v)
     np.testing.assert_array_equal(g["event"]["rank_v"], f["event"]["rank_v"])
+    # and the ensemble tables: -1 (not recorded) for the old file, the counts for the new one
+    from jampy.pipeline import ensemble
+
+    rows = ensemble.system_rows([ensemble.load_system(old), ensemble.load_system(new)])
+    assert (rows[0]["events_analysed_minima"], rows[0]["events_analysed_not_minima"]) == (-1, -1)
+    codes = values["all_event_flow"]
+    assert (rows[1]["events_analysed_minima"], rows[1]["events_analysed_not_minima"]) == (
+        int((codes == 1).sum()), int((codes == 0).sum()))
 
 
 def test_a_cap_of_zero_tests_nothing(saddle_node):

@@ -401,6 +401,10 @@ def test_flow_check_adds_the_verdict_to_an_older_record(tiny_records, tmp_path):
     assert r.returncode == 0, r.stderr
     with netCDF4.Dataset(old) as nc:
         assert (nc.frame_t_flow_max_steps, nc.frame_t_flow_steps) == (10, min(10, int(ref["frame_t_flow_steps"])))
+        # the selected event's per-event verdict follows its attributes (the record has them: the tiny run's)
+        sel = int(np.flatnonzero(nc["all_event_selected"][:])[0])
+        assert int(nc["all_event_flow_steps"][sel]) == nc.frame_t_flow_steps
+        assert int(nc["all_event_flow"][sel]) == analysis_nc.FLOW_CODES[nc.frame_t_flow]
     r = subprocess.run(["jampy", "flow-check", str(old), "--max-steps", "0"], capture_output=True, text=True)
     assert r.returncode != 0 and "--max-steps" in r.stderr
     sim = tmp_path / "seed9.simulation.nc"
@@ -504,7 +508,22 @@ def test_records_by_flow_against_the_records_themselves():
         assert head[key]["mean"] == pytest.approx(np.nanmean(v), rel=1e-12)
     z = cmp["quantities"]["omega_c"]
     assert z["z"] == pytest.approx((z["a"]["mean"] - z["b"]["mean"]) / math.hypot(z["a"]["sem"], z["b"]["sem"]))
-    assert cmp["cells"]["n"] > 1000 and 0 <= cmp["cells"]["fraction_beyond"] <= 1
+    c = cmp["cells"]
+    assert c["n"] > 1000 and 0 <= c["fraction_beyond"] <= 1 and 0 < c["p_median"] <= 1 and 0 < c["p_beyond"] <= 1
     assert "c_Topt_heldout" not in {k[0] for k, *_ in cmp["headline"]}
+    # the cells are ranks.csv's of each group alone (ensemble.rank_curves on that group's records)
+    by_seed = {int(netCDF4.Dataset(p).getncattr("seed")): p for p in paths}
+    for g, col in (("a", 1), ("b", 2)):
+        rows = ensemble.rank_curves([ensemble.load_system(by_seed[s]) for s in cmp["groups"][g]])[0]
+        ref = {(r["metric"], r["definition"], r["rearranger"], round(float(r["dgamma"]), 12)): r for r in rows}
+        for entry in cmp["headline"]:
+            r = ref[entry[0]]
+            assert entry[col]["mean"] == pytest.approx(r["mean"], rel=1e-12)
+            assert entry[col]["n"] == r["n_systems"]
+            if np.isfinite(r["sem"]):
+                assert entry[col]["sem"] == pytest.approx(r["sem"], rel=1e-9, abs=1e-15)
     out = compare.format_by_flow(cmp)
     assert "| omega_C (tau^-1) |" in out and "nan" not in out
+    r = subprocess.run(["jampy", "records", str(ROOT / "reproduction"), "--by-flow", "--update", "X.md"],
+                       capture_output=True, text=True)
+    assert r.returncode != 0 and "--update" in r.stderr

@@ -219,10 +219,11 @@ def read(path) -> dict:
             "lowest_omega2": low, "omega2_max_event": norm}
 
 
-def add_attributes(path, attrs: dict) -> Path:
+def add_attributes(path, attrs: dict, entries: dict | None = None) -> Path:
     """Set global attributes of an existing record, atomically (a copy is changed, then renamed over it): an
     upgrade that adds what a later jampy computes (e.g. :data:`jampy.io.analysis_nc.FLOW_ATTRS`) and changes
-    nothing else in the file."""
+    nothing else in the file; ``entries`` (``{variable: (index, value)}``) also sets single entries of variables
+    the record has (a name it lacks is left out)."""
     path = Path(path)
     if not is_record(path):
         raise RecordError(f"{path}: not a jampy record")
@@ -231,11 +232,25 @@ def add_attributes(path, attrs: dict) -> Path:
         shutil.copyfile(path, tmp)
         with netCDF4.Dataset(tmp, "a") as nc:
             _set_attributes(nc, attrs)
+            for name, (index, value) in (entries or {}).items():
+                if name in nc.variables:
+                    nc[name][index] = value
         os.replace(tmp, path)
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
     return path
+
+
+def selected_event_entries(path, values: dict) -> dict:
+    """``{variable: (index, value)}`` for :func:`add_attributes`: each of ``values``' per-event variables (dimension
+    ``all_event``) at the selected event's index (``all_event_selected``); the variables the record lacks left out."""
+    with netCDF4.Dataset(path) as nc:
+        have = [k for k in values if k in nc.variables]
+        if not have:
+            return {}
+        sel = int(np.flatnonzero(np.asarray(nc["all_event_selected"][:]))[0])
+    return {k: (sel, values[k]) for k in have}
 
 
 def is_record(path) -> bool:

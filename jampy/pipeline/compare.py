@@ -192,6 +192,8 @@ FLOW_GROUP_QUANTITIES = {"omega_c": "omega_C (tau^-1)", "spearman": "Spearman rh
 FLOW_GROUP_SKIP_METRICS = ("c_Topt_heldout",)
 #: a cell whose two groups differ by more than this many combined SEMs counts as "beyond"
 FLOW_GROUP_Z = 2.0
+#: label permutations of the null distribution of the cell statistics (seeded: the same p on every run)
+FLOW_GROUP_PERMUTATIONS = 1000
 
 
 def _group_stat(x) -> dict:
@@ -207,21 +209,62 @@ def _z(a: dict, b: dict) -> float:
     return (a["mean"] - b["mean"]) / den if np.isfinite(den) and den > 0 else math.nan
 
 
-def compare_by_flow(paths, *, z_beyond: float = FLOW_GROUP_Z) -> dict:
+def _rank_cells(systems):
+    """Every rank-curve cell of ranks.csv (:func:`jampy.pipeline.ensemble.rank_metrics`, the held-out T* left
+    out) as one ``(system, cell)`` array, with the cells' keys (metric, definition, rearranger, dgamma)."""
+    from jampy.pipeline import ensemble
+    from jampy.vocabulary import DEFINITIONS
+
+    metrics, n_r = ensemble.rank_metrics(systems)
+    blocks, keys = [], []
+    for name, fn in metrics.items():
+        if name in FLOW_GROUP_SKIP_METRICS:
+            continue
+        grid, st = ensemble.stack_by_dgamma(systems, name, lambda s, fn=fn: fn(s)[:, :n_r])  # (sys, def, r, dgamma)
+        blocks.append(st.reshape(len(systems), -1))
+        keys += [(name, DEFINITIONS[d], r + 1, round(float(g), 12)) for d in range(st.shape[1])
+                 for r in range(n_r) for g in grid]
+    return np.concatenate(blocks, axis=1), keys
+
+
+def _cell_stats(x, mask):
+    """Mean, SEM and count over the systems of ``mask`` for every column of ``x`` (NaN-aware)."""
+    sub = x[mask]
+    n = np.isfinite(sub).sum(0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean = np.nansum(sub, 0) / n
+        var = np.nansum((sub - mean) ** 2, 0) / (n - 1)
+        sem = np.sqrt(var / n)
+    return mean, np.where(n > 1, sem, np.nan), n
+
+
+def _cell_z(x, mask):
+    """Per-cell (A - B) / combined SEM; NaN where a group has fewer than two systems or an SEM of 0 (a cell at the
+    rank's ceiling of 1 in every system of a group, where the ratio means nothing)."""
+    ma, sa, _ = _cell_stats(x, mask)
+    mb, sb, _ = _cell_stats(x, ~mask)
+    ok = (sa > 0) & (sb > 0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(ok, (ma - mb) / np.hypot(sa, sb), np.nan)
+
+
+def compare_by_flow(paths, *, z_beyond: float = FLOW_GROUP_Z, permutations: int = FLOW_GROUP_PERMUTATIONS,
+                    seed: int = 0) -> dict:
     """The analysed records split by the gradient flow's verdict on their frame t (``frame_t_flow``):
     "minimum" (A) against "not a minimum" (B); "undecided" and "not tested" are in neither group.
 
     For each of :data:`FLOW_GROUP_QUANTITIES`: both groups' mean and SEM over systems, the difference in
     units of their combined SEM and Welch's two-sided p. For the rank curves of figures 3-4 (every cell
     of ranks.csv: predictor, definition, rearranger, dgamma; :data:`FLOW_GROUP_SKIP_METRICS` left out), the
-    same difference per cell and its distribution: median |z|, the fraction beyond ``z_beyond`` (about 5 %
-    for z_beyond = 2 if the groups do not differ, the cells being correlated) and the largest.
+    same difference per cell (cells where a group's SEM is 0, at the rank's ceiling, left out) and two
+    statistics of it, the median |z| and the fraction beyond ``z_beyond``, each with its permutation p: the
+    fraction of ``permutations`` random relabellings of the same systems (group sizes kept) whose statistic
+    is at least as large. The cells are correlated and few systems make each SEM, so no fixed fraction
+    (such as 5 % beyond 2) is the null; the permutations are.
 
     Returns ``{"groups": {"a": seeds, "b": seeds, "neither": {seed: verdict}}, "quantities": {...},
-    "cells": {...}, "headline": [...]}``.
+    "cells": {...}, "headline": [...]}``; a headline entry is ``(key, A's {mean, sem, n}, B's)``.
     """
-    from jampy.pipeline import ensemble
-
     rows = [_row(p) for p in paths]
     rec.check_same_run(rows)
     analysed = [r for r in rows if r["record_stage"] == "analysis" and int(r["event_frame"]) >= 0]
@@ -237,36 +280,42 @@ def compare_by_flow(paths, *, z_beyond: float = FLOW_GROUP_Z) -> dict:
         p = (float(scipy.stats.ttest_ind(a["values"], b["values"], equal_var=False).pvalue)
              if min(a["n"], b["n"]) > 1 else math.nan)
         quantities[q] = {"a": a, "b": b, "z": _z(a, b), "p": p}
-    curves = {}
-    for g in ("a", "b"):
-        systems = [ensemble.load_system(r["path"]) for r in by[g]]
-        curves[g] = {(c["metric"], c["definition"], c["rearranger"], round(float(c["dgamma"]), 12)): c
-                     for c in ensemble.rank_curves(systems)[0] if c["metric"] not in FLOW_GROUP_SKIP_METRICS}
-    zs = []
-    for key in sorted(curves["a"].keys() & curves["b"].keys()):
-        ca, cb = curves["a"][key], curves["b"][key]
-        z = _z({"mean": ca["mean"], "sem": ca["sem"]}, {"mean": cb["mean"], "sem": cb["sem"]})
-        if np.isfinite(z):
-            zs.append((abs(z), key, ca, cb))
-    absz = np.array([z for z, *_ in zs])
-    worst = max(zs, key=lambda x: x[0]) if zs else None
-    cells = {"n": len(zs), "median_abs_z": float(np.median(absz)) if len(zs) else math.nan,
-             "fraction_beyond": float(np.mean(absz > z_beyond)) if len(zs) else math.nan, "z_beyond": z_beyond,
-             "worst": worst}
+    from jampy.pipeline import ensemble
+
+    x, keys = _rank_cells([ensemble.load_system(r["path"]) for r in by["a"] + by["b"]])
+    mask = np.arange(len(x)) < len(by["a"])
+
+    def stats(m):
+        z = np.abs(_cell_z(x, m))
+        z = z[np.isfinite(z)]
+        return (float(np.median(z)), float(np.mean(z > z_beyond))) if len(z) else (math.nan, math.nan)
+
+    z = _cell_z(x, mask)
+    valid = np.flatnonzero(np.isfinite(z))
+    observed = stats(mask)
+    rng = np.random.default_rng(seed)
+    null = np.array([stats(rng.permutation(mask)) for _ in range(permutations)]).reshape(-1, 2)
+    p_perm = [float((1 + np.sum(null[:, k] >= observed[k])) / (1 + len(null))) for k in range(2)]
+    (ma, sa, na), (mb, sb, nb) = _cell_stats(x, mask), _cell_stats(x, ~mask)
+
+    def cell(i, m, s, n):
+        return {"mean": float(m[i]), "sem": float(s[i]), "n": int(n[i])}
+
+    worst = int(valid[np.argmax(np.abs(z[valid]))]) if len(valid) else None
+    cells = {"n": len(valid), "median_abs_z": observed[0], "fraction_beyond": observed[1], "z_beyond": z_beyond,
+             "p_median": p_perm[0], "p_beyond": p_perm[1], "permutations": permutations,
+             "left_out": len(keys) - len(valid),
+             "worst": None if worst is None else (float(abs(z[worst])), keys[worst], cell(worst, ma, sa, na),
+                                                  cell(worst, mb, sb, nb))}
     # the headline cells: the top rearranger of both definitions at the event frame and at the window's far end
-    grid = sorted({k[3] for k in curves["a"]})
-    ends = (grid[0], grid[-1]) if grid else ()
-    headline = [(key, curves["a"][key], curves["b"][key]) for key in sorted(curves["a"].keys() & curves["b"].keys())
-                if key[2] == 1 and key[3] in ends and (key[0] == "vibrality" or key[0] == f"c_T{_t_head(curves)}")]
+    grid = sorted({k[3] for k in keys})
+    t_head = max(int(k[0][3:]) for k in keys if k[0].startswith("c_T") and k[0][3:].isdigit())
+    headline = [(k, cell(i, ma, sa, na), cell(i, mb, sb, nb)) for i, k in enumerate(keys)
+                if k[2] == 1 and k[3] in (grid[0], grid[-1]) and k[0] in ("vibrality", f"c_T{t_head}")]
     return {"groups": {"a": [int(r["seed"]) for r in by["a"]], "b": [int(r["seed"]) for r in by["b"]],
                        "neither": {int(r["seed"]): str(r["frame_t_flow"]) for r in analysed
                                    if r["frame_t_flow"] not in ("minimum", "not a minimum")}},
             "quantities": quantities, "cells": cells, "headline": headline}
-
-
-def _t_head(curves) -> int:
-    """The largest reported horizon T of the rank curves (the paper's figure 3 horizon where reported)."""
-    return max(int(k[0][3:]) for k in curves["a"] if k[0].startswith("c_T") and k[0][3:].isdigit())
 
 
 def _zcell(z: float) -> str:
@@ -276,26 +325,28 @@ def _zcell(z: float) -> str:
 def format_by_flow(cmp: dict) -> str:
     """The Markdown of :func:`compare_by_flow`."""
     g = cmp["groups"]
-    na, nb = len(g["a"]), len(g["b"])
     lines = [f"Frame t a minimum (A: seeds {', '.join(map(str, g['a']))}) against not a minimum (B: seeds "
              f"{', '.join(map(str, g['b']))}), by the gradient flow from it (frame_t_flow)"
              + (f"; in neither: {', '.join(f'{s} ({v})' for s, v in g['neither'].items())}" if g["neither"] else "")
-             + ". Differences in units of the combined SEM over systems (A - B).", "",
-             f"| quantity | A (n = {na}) | B (n = {nb}) | (A - B) / SEM | Welch p |", "|---|---|---|---|---|"]
+             + ". Mean ± SEM over systems (n systems); differences in units of the combined SEM (A - B).", "",
+             "| quantity | A | B | (A - B) / SEM | Welch p |", "|---|---|---|---|---|"]
     for q, v in cmp["quantities"].items():
-        lines.append(f"| {FLOW_GROUP_QUANTITIES[q]} | {v['a']['mean']:.4g} ± {v['a']['sem']:.2g} | "
-                     f"{v['b']['mean']:.4g} ± {v['b']['sem']:.2g} | {_zcell(v['z'])} | {v['p']:.2g} |")
+        lines.append(f"| {FLOW_GROUP_QUANTITIES[q]} | {v['a']['mean']:.4g} ± {v['a']['sem']:.2g} ({v['a']['n']}) | "
+                     f"{v['b']['mean']:.4g} ± {v['b']['sem']:.2g} ({v['b']['n']}) | {_zcell(v['z'])} | {v['p']:.2g} |")
     for (metric, d, _r, dg), ca, cb in cmp["headline"]:
-        z = _z(ca, cb)
         lines.append(f"| rank of the top {d} particle by {metric} at dgamma = {dg:g} | {ca['mean']:.4g} ± "
-                     f"{ca['sem']:.2g} | {cb['mean']:.4g} ± {cb['sem']:.2g} | {_zcell(z)} | |")
+                     f"{ca['sem']:.2g} ({ca['n']}) | {cb['mean']:.4g} ± {cb['sem']:.2g} ({cb['n']}) | "
+                     f"{_zcell(_z(ca, cb))} | |")
     c = cmp["cells"]
     lines += ["", f"Rank curves, cell by cell ({c['n']} cells of ranks.csv: predictor, definition, rearranger, "
-              f"dgamma; {', '.join(FLOW_GROUP_SKIP_METRICS)} left out, its T* being trained within each group): "
-              f"median |A - B| {c['median_abs_z']:.2f} SEM, {100 * c['fraction_beyond']:.1f} % beyond "
-              f"{c['z_beyond']:g} SEM"]
+              f"dgamma; {', '.join(FLOW_GROUP_SKIP_METRICS)} left out, its T* being trained within each group, and "
+              f"{c['left_out']} cells where a group's SEM is 0 or undefined): median |A - B| "
+              f"{c['median_abs_z']:.2f} SEM (permutation p = {c['p_median']:.2g}), {100 * c['fraction_beyond']:.1f} % "
+              f"beyond {c['z_beyond']:g} SEM (p = {c['p_beyond']:.2g}; {c['permutations']} relabellings of the same "
+              "systems)"]
     if c["worst"] is not None:
         z, (metric, d, r, dg), ca, cb = c["worst"]
-        lines[-1] += (f", the largest {z:.1f} SEM ({metric}, {d} rearranger {r}, dgamma = {dg:g}: {ca['mean']:.4f} "
-                      f"against {cb['mean']:.4f}).")
+        lines[-1] += (f"; the largest {z:.1f} SEM ({metric}, {d} rearranger {r}, dgamma = {dg:g}: {ca['mean']:.4f} "
+                      f"against {cb['mean']:.4f})")
+    lines[-1] += "."
     return "\n".join(lines)

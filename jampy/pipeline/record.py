@@ -433,9 +433,17 @@ def add_frame_t_flow(path, *, max_steps: int | None = None, force: bool = False,
         raise rec_io.RecordError(f"{path}: a step cap of {a.flow_check_steps} tests nothing (give --max-steps > 0)")
     pos, cell, diam = r["event_state"]
     attrs = frame_t_flow((pos, Box(*cell)), diam, a, progress=lg.info)
-    rec_io.add_attributes(path, attrs)
+    rec_io.add_attributes(path, attrs, entries=_selected_flow_entries(path, attrs))
     lg.info("written")
     return attrs
+
+
+def _selected_flow_entries(path, attrs: dict) -> dict:
+    """The selected event's entries of the per-event verdicts (analysis.nc ``all_event_flow*``), kept equal to its
+    ``frame_t_flow`` attributes; empty for a record without them."""
+    return rec_io.selected_event_entries(path, {"all_event_flow": analysis_nc.FLOW_CODES[attrs["frame_t_flow"]],
+                                                "all_event_flow_steps": int(attrs["frame_t_flow_steps"]),
+                                                "all_event_flow_fall": float(attrs["frame_t_flow_fall"])})
 
 
 def eligible_strain(strain, sigma, converged) -> float:

@@ -360,7 +360,7 @@ properties:
         type: integer
         minimum: 0
         default: 1000000
-        description: "Beyond the paper: is the selected frame t a minimum? The gradient flow (steepest descent at a fixed step below 2/lambda_max, which crosses no barrier) from frame t, up to this many steps: it stops at a minimum, or falls by more than event_threshold (frame t was past the instability, the rearrangement under way, though FIRE met its force criterion), or is undecided at the cap (analysis.nc: frame_t_flow*; with analysis.every_event, every analysed event's frame t too: all_event_flow*; jampy.physics.gradient_flow). ~0.3 ms per step at N = 2500; 0: not tested. Adds its own attributes and changes no other result, so it is not part of the analysis hash."
+        description: "Beyond the paper: is the selected frame t a minimum? The gradient flow (steepest descent at a fixed step below 2/lambda_max, which crosses no barrier) from frame t, up to this many steps: it stops at a minimum, or falls by more than event_threshold (frame t was past the instability, the rearrangement under way, though FIRE met its force criterion), or is undecided at the cap (analysis.nc: frame_t_flow*; per analysed event in all_event_flow*, i.e. every non-negligible one's with analysis.every_event; jampy.physics.gradient_flow). ~0.3 ms per step at N = 2500; 0: not tested. Adds its own attributes and changes no other result, so it is not part of the analysis hash."
       every_event:
         type: boolean
         default: false
