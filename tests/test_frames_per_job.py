@@ -113,3 +113,27 @@ def test_a_chunk_of_another_system_or_configuration_is_refused(tmp_path):
     cfg3 = copy.deepcopy(cfg)
     cfg3["analysis"]["frames_per_job"] = 99
     assert chunk_provenance({"seed": 1, "config_hash": "abc"}, cfg3) == mine
+    # nor the frame t flow's cap, which changes no chunk ...
+    cfg3["analysis"]["flow_check_steps"] = 7
+    assert chunk_provenance({"seed": 1, "config_hash": "abc"}, cfg3) == mine
+    # ... and a chunk written while it (or frames_per_job) was part of the provenance (the sixteenth session's
+    # code), or before the key existed, is read as one of this configuration; a changed result key still is not
+    import json
+
+    from jampy.pipeline.system import canonical_chunk_provenance
+
+    def written(analysis):
+        q = tmp_path / "old.npz"
+        text = json.dumps({"seed": 1, "config_hash": "abc", "analysis": analysis}, sort_keys=True)
+        np.savez(q, frames=np.zeros(0, np.int64), provenance=np.asarray(text))
+        return q
+
+    with_keys = {**cfg["analysis"], "flow_check_steps": 123, "frames_per_job": 5}
+    without = {k: v for k, v in cfg["analysis"].items() if k not in ("flow_check_steps", "frames_per_job")}
+    for analysis in (with_keys, without):
+        assert window_chunk.read(written(analysis), expect=mine, canonical=canonical_chunk_provenance) == {}
+    with pytest.raises(ValueError, match="another system or analysis configuration"):
+        window_chunk.read(written({**without, "min_contacts": 4}), expect=mine, canonical=canonical_chunk_provenance)
+    with pytest.raises(ValueError, match="another system or analysis configuration"):  # not JSON: refused, named
+        np.savez(tmp_path / "bad.npz", frames=np.zeros(0, np.int64), provenance=np.asarray("not json"))
+        window_chunk.read(tmp_path / "bad.npz", expect=mine, canonical=canonical_chunk_provenance)

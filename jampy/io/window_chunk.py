@@ -76,10 +76,17 @@ def write(path, frames: dict, provenance: str) -> Path:
     return Path(path)
 
 
-def read(path, expect: str | None = None) -> dict:
-    """frame -> :class:`StoredFrame` of one chunk; ``expect``: the provenance it must have (else ``ValueError``)."""
+def read(path, expect: str | None = None, canonical=None) -> dict:
+    """frame -> :class:`StoredFrame` of one chunk; ``expect``: the provenance it must have (else ``ValueError``),
+    compared with the chunk's own after ``canonical`` (a function of the stored text, if given)."""
     with np.load(path) as z:
-        if expect is not None and str(z["provenance"]) != expect:
+        stored = str(z["provenance"])
+        if expect is not None and canonical is not None:
+            try:
+                stored = canonical(stored)
+            except ValueError:
+                pass  # not comparable: refused below with the stored text
+        if expect is not None and stored != expect:
             raise ValueError(f"{path}: window chunk of another system or analysis configuration "
                              f"({str(z['provenance'])[:120]}...); delete it to recompute")
         return {int(f): StoredFrame(z[f"lowest_{f}"], z[f"c_{f}"], z[f"rattlers_{f}"], int(z[f"n_unstable_{f}"]),

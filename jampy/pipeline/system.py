@@ -154,7 +154,7 @@ def _read_chunks(frame_files, expect: str, progress) -> dict:
     """frame -> :class:`StoredFrame` of every window chunk (``jampy analyse-window`` jobs)."""
     stored = {}
     for path in frame_files:
-        stored.update(window_chunk.read(path, expect))
+        stored.update(window_chunk.read(path, expect, canonical=canonical_chunk_provenance))
     if frame_files:
         progress(f"{len(stored)} window frames read from {len(frame_files)} analyse-window chunks")
     return stored
@@ -715,11 +715,24 @@ def stored_frame(fa, n: int, a) -> StoredFrame:
 
 def chunk_provenance(shear_attrs: dict, cfg: dict) -> str:
     """What a window chunk was computed from: the system's seed and simulation hash and the analysis
-    configuration (without frames_per_job); the system job refuses chunks of another."""
-    an = {k: v for k, v in cfg["analysis"].items() if k != "frames_per_job"}
-    return json.dumps({"seed": int(shear_nc.attribute(shear_attrs, "seed")),
-                       "config_hash": str(shear_nc.attribute(shear_attrs, "config_hash")), "analysis": an},
-                      sort_keys=True)
+    configuration without :data:`jampy.config.ANALYSIS_NON_IDENTITY` (how the work is split, the frame t flow
+    check: neither changes a chunk); the system job refuses chunks of another."""
+    return canonical_chunk_provenance(json.dumps({"seed": int(shear_nc.attribute(shear_attrs, "seed")),
+                                                  "config_hash": str(shear_nc.attribute(shear_attrs, "config_hash")),
+                                                  "analysis": cfg["analysis"]}))
+
+
+def canonical_chunk_provenance(text: str) -> str:
+    """A chunk provenance (JSON) with :data:`jampy.config.ANALYSIS_NON_IDENTITY` left out of its analysis
+    configuration, keys sorted: what :func:`window_chunk.read <jampy.io.window_chunk.read>` compares, so that a
+    chunk written while such a key was part of it (``flow_check_steps``, sixteenth session) still counts.
+    ``ValueError`` for text that is not such JSON."""
+    try:
+        d = json.loads(text)
+        d["analysis"] = {k: v for k, v in d["analysis"].items() if k not in jconfig.ANALYSIS_NON_IDENTITY}
+    except (json.JSONDecodeError, KeyError, TypeError, AttributeError):
+        raise ValueError(f"not a window chunk provenance: {text[:120]}") from None
+    return json.dumps(d, sort_keys=True)
 
 
 def any_sign_events(pe, sigma, strain, box_area, a) -> np.ndarray:
