@@ -20,6 +20,7 @@ import scipy.stats
 
 from jampy import config as jconfig
 from jampy.io import record as rec_io
+from jampy.pipeline import ensemble
 from jampy.pipeline import record as rec
 
 #: two events of the same system are the same event if their frames differ by at most this many
@@ -197,10 +198,10 @@ FLOW_GROUP_PERMUTATIONS = 1000
 
 
 def _group_stat(x) -> dict:
+    """Mean, SEM and count of a group's finite values (:func:`jampy.pipeline.ensemble.mean_sem`), and the values."""
     x = np.asarray([v for v in x if np.isfinite(v)], float)
-    n = len(x)
-    return {"mean": float(x.mean()) if n else math.nan,
-            "sem": float(x.std(ddof=1) / math.sqrt(n)) if n > 1 else math.nan, "n": n, "values": x}
+    m, e, n = ensemble.mean_sem(x)
+    return {"mean": float(m), "sem": float(e), "n": int(n), "values": x}
 
 
 def _z(a: dict, b: dict) -> float:
@@ -212,7 +213,6 @@ def _z(a: dict, b: dict) -> float:
 def _rank_cells(systems):
     """Every rank-curve cell of ranks.csv (:func:`jampy.pipeline.ensemble.rank_metrics`, the held-out T* left
     out) as one ``(system, cell)`` array, with the cells' keys (metric, definition, rearranger, dgamma)."""
-    from jampy.pipeline import ensemble
     from jampy.vocabulary import DEFINITIONS
 
     metrics, n_r = ensemble.rank_metrics(systems)
@@ -227,22 +227,11 @@ def _rank_cells(systems):
     return np.concatenate(blocks, axis=1), keys
 
 
-def _cell_stats(x, mask):
-    """Mean, SEM and count over the systems of ``mask`` for every column of ``x`` (NaN-aware)."""
-    sub = x[mask]
-    n = np.isfinite(sub).sum(0)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        mean = np.nansum(sub, 0) / n
-        var = np.nansum((sub - mean) ** 2, 0) / (n - 1)
-        sem = np.sqrt(var / n)
-    return mean, np.where(n > 1, sem, np.nan), n
-
-
 def _cell_z(x, mask):
     """Per-cell (A - B) / combined SEM; NaN where a group has fewer than two systems or an SEM of 0 (a cell at the
     rank's ceiling of 1 in every system of a group, where the ratio means nothing)."""
-    ma, sa, _ = _cell_stats(x, mask)
-    mb, sb, _ = _cell_stats(x, ~mask)
+    ma, sa, _ = ensemble.mean_sem(x[mask], axis=0)
+    mb, sb, _ = ensemble.mean_sem(x[~mask], axis=0)
     ok = (sa > 0) & (sb > 0)
     with np.errstate(invalid="ignore", divide="ignore"):
         return np.where(ok, (ma - mb) / np.hypot(sa, sb), np.nan)
@@ -280,23 +269,20 @@ def compare_by_flow(paths, *, z_beyond: float = FLOW_GROUP_Z, permutations: int 
         p = (float(scipy.stats.ttest_ind(a["values"], b["values"], equal_var=False).pvalue)
              if min(a["n"], b["n"]) > 1 else math.nan)
         quantities[q] = {"a": a, "b": b, "z": _z(a, b), "p": p}
-    from jampy.pipeline import ensemble
-
     x, keys = _rank_cells([ensemble.load_system(r["path"]) for r in by["a"] + by["b"]])
     mask = np.arange(len(x)) < len(by["a"])
 
-    def stats(m):
-        z = np.abs(_cell_z(x, m))
-        z = z[np.isfinite(z)]
+    def stats(z):
+        z = np.abs(z[np.isfinite(z)])
         return (float(np.median(z)), float(np.mean(z > z_beyond))) if len(z) else (math.nan, math.nan)
 
     z = _cell_z(x, mask)
     valid = np.flatnonzero(np.isfinite(z))
-    observed = stats(mask)
+    observed = stats(z)
     rng = np.random.default_rng(seed)
-    null = np.array([stats(rng.permutation(mask)) for _ in range(permutations)]).reshape(-1, 2)
+    null = np.array([stats(_cell_z(x, rng.permutation(mask))) for _ in range(permutations)]).reshape(-1, 2)
     p_perm = [float((1 + np.sum(null[:, k] >= observed[k])) / (1 + len(null))) for k in range(2)]
-    (ma, sa, na), (mb, sb, nb) = _cell_stats(x, mask), _cell_stats(x, ~mask)
+    (ma, sa, na), (mb, sb, nb) = ensemble.mean_sem(x[mask], axis=0), ensemble.mean_sem(x[~mask], axis=0)
 
     def cell(i, m, s, n):
         return {"mean": float(m[i]), "sem": float(s[i]), "n": int(n[i])}
