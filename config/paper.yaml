@@ -43,3 +43,4 @@ analysis:
   frames_per_job: 20
   # the paper's analysis: the largest event per system (true adds one window per further event)
   every_event: false
+  minima: fire       # FIRE's frames as they stop at shear.f_tol (the paper's)

@@ -22,6 +22,8 @@ analysis:
   window_stride: 1   # the paper's; 5 moves figures 3-4 per point by up to 1.2 SEM (REPRODUCTION.md, "Window stride")
   frames_per_job: 10  # each system's 201 window frames in ~20 chunk jobs that outlive a session (no result changes)
   every_event: false
+  minima: fire       # FIRE's frames as they stop at shear.f_tol (the paper's); the certified analysis of the same
+                     # systems: config/reproduction_certified.yaml
   league:
     enabled: false   # part of the records' analysis hash, kept as it was; a records run builds the league with records.league
 records:

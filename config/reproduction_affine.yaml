@@ -24,6 +24,7 @@ analysis:
   window_stride: 1
   frames_per_job: 10
   every_event: false
+  minima: fire       # FIRE's frames as they stop at shear.f_tol (the paper's)
   league:
     enabled: false
 records:

@@ -235,6 +235,17 @@ def cmd_analyse(args):
         print(json.dumps(s), file=log, flush=True)
 
 
+def cmd_certify(args):
+    from jampy.pipeline.certify import certify_trajectory
+
+    cfg = _load_cfg(args)
+    _out(args, args.nc)
+    _check_trajectory(args.nc, cfg)
+    with _open_log(args.log) as log:
+        s = certify_trajectory(args.nc, cfg, args.out, log=log, label=Path(args.nc).parent.name)
+        print(json.dumps(s), file=log, flush=True)
+
+
 def cmd_analyse_window(args):
     from jampy.pipeline.system import analyse_window_chunk
 
@@ -653,6 +664,9 @@ def _add_analysis_commands(sub):
     q = _command(sub, "analyse", cmd_analyse, "per-system analysis of shear.nc -> analysis.nc", cfg=True, nc=True,
                  out="analysis.nc written", log=True, force=True)
     q.add_argument("--frames", nargs="*", help="window chunks from `jampy analyse-window` (analysis.frames_per_job)")
+    _command(sub, "certify", cmd_certify, "every frame the analysis of shear.nc uses taken to a certified local "
+             "minimum (or shown past an instability) -> minima.nc (analysis.minima: certified)", cfg=True, nc=True,
+             out="minima.nc written", log=True, force=True)
     q = _command(sub, "analyse-window", cmd_analyse_window, "diagonalise one chunk of a system's window frames "
                  "(analysis.frames_per_job) -> .npz read by `jampy analyse --frames`", cfg=True, nc=True,
                  out=".npz written", log=True, force=True)

@@ -421,12 +421,25 @@ def omitted_at_default() -> dict:
     """Keys marked ``x-omit-at-default`` in the schema (added after runs existed, whose default is the
     behaviour before them): dotted key -> default. At their default they are left out of the jobs'
     params and of the saved-configuration comparison, so upgrading jampy reruns nothing."""
+    return _marked("x-omit-at-default")
+
+
+@cache
+def implicit_in_identity() -> dict:
+    """Keys marked ``x-omit-at: VALUE`` in the schema (added after runs existed, with a default other than the
+    behaviour before them, which is VALUE): dotted key -> VALUE. At VALUE they are left out of the analysis
+    identity (:func:`analysis_identity`), so that an analysis without the key and one with it at VALUE have the
+    same hash; jobs are given them (their default is not VALUE)."""
+    return _marked("x-omit-at")
+
+
+def _marked(mark: str) -> dict:
     out = {}
 
     def walk(sch, prefix):
         for name, sub in sch.get("properties", {}).items():
-            if sub.get("x-omit-at-default"):
-                out[prefix + name] = sub.get("default")
+            if mark in sub:
+                out[prefix + name] = sub.get("default") if mark == "x-omit-at-default" else sub[mark]
             if sub.get("type") == "object":
                 walk(sub, prefix + name + ".")
 
@@ -492,10 +505,13 @@ ANALYSIS_NON_IDENTITY = ("frames_per_job", "flow_check_steps")
 
 def analysis_identity(cfg: dict) -> dict:
     """The analysis keys that change a result: the job's analysis section without :data:`ANALYSIS_NON_IDENTITY`
-    (how the work is split; the frame t flow check, which adds its own attributes and its step cap with them).
+    (how the work is split; the frame t flow check, which adds its own attributes and its step cap with them)
+    and without the :func:`implicit_in_identity` keys at their implicit value.
     Recorded in every analysis.nc (``analysis_config``)."""
     a = job_config(cfg, ("analysis",)).get("analysis", {})
-    return {k: v for k, v in a.items() if k not in ANALYSIS_NON_IDENTITY}
+    implicit = {k.split(".", 1)[1]: v for k, v in implicit_in_identity().items() if k.startswith("analysis.")}
+    return {k: v for k, v in a.items()
+            if k not in ANALYSIS_NON_IDENTITY and not (k in implicit and v == implicit[k])}
 
 
 def analysis_hash(cfg: dict) -> str:

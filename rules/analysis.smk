@@ -3,10 +3,37 @@
 from jampy.report.figures import FIGURES
 
 
+rule certify:
+    """Every frame the analysis uses taken to a certified local minimum, or shown past an instability -> minima.nc
+    (analysis.minima: certified)."""
+    input:
+        nc=rules.shear.output.nc,
+    output:
+        f"{RES}/seed{{seed}}/minima.nc",
+    params:
+        cfg=cfg_json(),
+    log:
+        log_path("certify", "seed"),
+    benchmark:
+        benchmark_path("certify", "seed")
+    priority: 20
+    resources:
+        analysis_jobs=1,
+    threads: 1
+    conda:
+        CONDA_ENV
+    shell:
+        with_blas_threads("jampy certify --config-json {params.cfg} --nc {input.nc} --out {output} --log {log}")
+
+
+# the trajectory the analysis reads: the certified minima, or FIRE's frames as they stop (analysis.minima: fire)
+ANALYSED_NC = rules.certify.output[0] if CFG["analysis"]["minima"] == "certified" else rules.shear.output.nc
+
+
 rule analyse_window:
     """One chunk of a system's window frames diagonalised (analysis.frames_per_job > 0) -> .npz."""
     input:
-        nc=rules.shear.output.nc,
+        nc=ANALYSED_NC,
     output:
         temp(f"{RES}/seed{{seed}}/window/chunk{{chunk}}.npz"),
     params:
@@ -31,7 +58,7 @@ rule analyse_window:
 rule analyse_system:
     """Events, critical mode, D2min, window snapshots with vibrality and c_i(T) -> analysis.nc."""
     input:
-        nc=rules.shear.output.nc,
+        nc=ANALYSED_NC,
         chunks=expand(f"{RES}/seed{{{{seed}}}}/window/chunk{{chunk}}.npz", chunk=range(N_CHUNKS)),
     output:
         f"{RES}/seed{{seed}}/analysis.nc",
@@ -187,7 +214,7 @@ rule report:
 rule league_system:
     """League table, one system: every predictor scored on the window snapshots -> league.nc."""
     input:
-        nc=rules.shear.output.nc,
+        nc=ANALYSED_NC,
         analysis=rules.analyse_system.output,
     output:
         f"{RES}/seed{{seed}}/league.nc",

@@ -106,7 +106,8 @@ def _set_attributes(nc, attrs: dict) -> None:
         setattr(nc, k, int(v) if isinstance(v, (bool, np.bool_)) else v)
 
 
-def write(path, *, attrs: dict, shear: dict, event_frame_state=None, analysis_path=None) -> Path:
+def write(path, *, attrs: dict, shear: dict, event_frame_state=None, analysis_path=None,
+          certificates: dict | None = None) -> Path:
     """Write a record atomically (``.part`` renamed at the end).
 
     Parameters
@@ -120,6 +121,10 @@ def write(path, *, attrs: dict, shear: dict, event_frame_state=None, analysis_pa
         (positions (N, 2), (lx, ly, xy), diameters (N,)) at the event frame t (analysis stage).
     analysis_path : path-like, optional
         ``analysis.nc`` whose every variable and attribute is copied (analysis stage).
+    certificates : dict, optional
+        The per-frame certificates of a certified trajectory (``minima.nc``,
+        :data:`jampy.pipeline.certify.CERTIFICATE_VARIABLES`: name -> (array, units, long name)), kept under
+        their own names.
     """
     path = Path(path)
     tmp = path.with_name(path.name + ".part")
@@ -140,6 +145,8 @@ def write(path, *, attrs: dict, shear: dict, event_frame_state=None, analysis_pa
             for name, units in SHEAR_SERIES.items():
                 out = f"shear_{name}"
                 _put(nc, out, ("frame",), shear[name], units, f"{name} of every AQS frame (shear.nc)")
+            for name, (values, units, long_name) in (certificates or {}).items():
+                _put(nc, name, ("frame",), values, units, long_name)
             if event_frame_state is not None:
                 pos, box, diam = event_frame_state
                 if "atom" not in nc.dimensions:

@@ -141,6 +141,16 @@ def _shear_series(tr) -> dict:
     return {k: tr.series_or_missing(k) for k in rec_io.SHEAR_SERIES}
 
 
+def _certificates(tr) -> dict:
+    """The per-frame certificates of a certified trajectory (``minima.nc``), name -> (array, units, long name);
+    empty for FIRE's ``shear.nc``."""
+    from jampy.pipeline.certify import CERTIFICATE_VARIABLES
+
+    if "certificate" not in tr.variables:
+        return {}
+    return {k: (tr.series(k), units, long_name) for k, (_, units, long_name) in CERTIFICATE_VARIABLES.items()}
+
+
 def shear_modulus(strain, stress, converged, steps: int = SHEAR_MODULUS_STEPS) -> float:
     """G = d sigma_xy / d gamma: least-squares slope over the first ``steps`` AQS steps (NaN if an
     unconverged frame or a PE-drop-sized stress drop falls inside; eps/d^2)."""
@@ -240,6 +250,7 @@ def make_record(cfg: dict, shear_path, out_path, *, analysis_path=None, compress
                 raise _not_the_kept_packing(cfg, shear_path.parent.parent, [seed])
         want = jconfig.simulation_hash(cfg)
         series = _shear_series(tr)
+        certificates = _certificates(tr)
         props = packing_properties(tr, series, compress_tsv, cfg["analysis"]["min_contacts"])
         n = len(tr.diameters)
         attrs = {
@@ -252,6 +263,7 @@ def make_record(cfg: dict, shear_path, out_path, *, analysis_path=None, compress
             "cpu_model": str(sa.get("cpu_model", "")),  # the shear's machine ("" before jampy recorded it)
             "source_shear": rec_io.file_identity(shear_path),
             "shear_modulus_steps": SHEAR_MODULUS_STEPS,
+            "minima": "certified" if certificates else "fire",
             **props, **with_earlier_runs(benchmark_cost(benchmarks or {}), compress_tsv, sa),
         }
         from jampy import __version__
@@ -276,7 +288,8 @@ def make_record(cfg: dict, shear_path, out_path, *, analysis_path=None, compress
                          n_unconverged_frames=int((series["converged"] == 0).sum()),
                          event_dpe=float(plan["dpe"][plan["t_ev"]]) if plan["t_ev"] is not None else math.nan,
                          qualifying_event_frames=np.asarray(q, dtype="i4"))
-    out = rec_io.write(out_path, attrs=attrs, shear=series, event_frame_state=state, analysis_path=analysis_path)
+    out = rec_io.write(out_path, attrs=attrs, shear=series, event_frame_state=state, analysis_path=analysis_path,
+                       certificates=certificates)
     if log is not None:
         log.info("wrote %s (stage %s, %.2f MB)", out, attrs["record_stage"], Path(out).stat().st_size / 1e6)
     return out

@@ -356,6 +356,11 @@ properties:
         minimum: 0
         default: 0
         description: "0: each system's window frames are diagonalised in its analyse_system job. n > 0: in analyse_window jobs of n frames each (rule analyse_window; a cluster runs one system's window in parallel), read back by analyse_system; the results are identical."
+      minima:
+        enum: [certified, fire]
+        default: certified
+        x-omit-at: fire
+        description: "Which states of the AQS frames the analysis uses. certified (beyond the paper): every frame of the windows, each event's frame t + 1 and a margin before every non-negligible PE drop is taken from FIRE's end point to a certified local minimum (Newton on the exact sparse Hessian, the gradient flow where Newton is refused; every force component below 1e-12 eps/d, no negative pivot of the pinned Hessian), or shown to have left its basin (past an instability: the event then starts one frame earlier); rule certify writes minima.nc with a certificate per frame (jampy.pipeline.certify). fire: FIRE's frames as they stop at shear.f_tol (the paper's). The flow's step cap is flow_check_steps."
       flow_check_steps:
         type: integer
         minimum: 0

@@ -20,5 +20,7 @@ analysis:
   league:
     softness_mu_max: 2.5  # the tiny box (N = 48) is too small for the default 3.5
   every_event: true       # exercised by the tests (tests/test_every_event.py)
+  minima: fire            # FIRE's frames, the analysis the fingerprint fixture holds; tests/test_certify.py runs
+                          # the certified minima (the default) on the same systems
 report:
   formats: [png]          # CI time: the PDFs double the report's drawing; tests/test_figures.py writes them
