@@ -387,6 +387,18 @@ def _update_records_markdown(path: Path, summary: dict, folder) -> None:
     print(f"jampy records: {path}: the records tables and the N = {n_particles} size-trend row updated")
 
 
+def cmd_claims(args):
+    from jampy.pipeline.paired import claims, format_claims
+
+    print(format_claims(claims(args.dir), args.format))
+
+
+def cmd_paired(args):
+    from jampy.pipeline.paired import compare_minima, format_minima
+
+    print(format_minima(compare_minima(args.a, args.b), args.format, label_a=args.a, label_b=args.b))
+
+
 def cmd_flow_check(args):
     import sys
 
@@ -701,6 +713,15 @@ def _add_records_commands(sub):
     q = _command(sub, "unpack", cmd_unpack, "restore a packing archive into the run's folder (checked: seed, "
                  "simulation configuration, SHA-256 of every file; never over an existing file)", parents=[packing])
     q.add_argument("--archive", required=True, help="records.packings/seed<K>.packing.tar.gz")
+    q = _command(sub, "claims", cmd_claims, "the paper's main-text claims tested on a folder of analysed records, "
+                 "each by a stated rule with paired statistics over systems")
+    q.add_argument("dir", nargs="?", default="reproduction", help="folder of seed<K>.nc records (default reproduction)")
+    q.add_argument("--format", choices=("text", "markdown"), default="text", help="output format (default text)")
+    q = _command(sub, "paired", cmd_paired, "two analyses of the same systems paired by seed (e.g. FIRE's frames and "
+                 "certified minima): event-frame numbers and rank curves as paired differences with paired SEMs")
+    q.add_argument("a", help="folder of the first analysis' records (the difference is b - a)")
+    q.add_argument("b", help="folder of the second analysis' records")
+    q.add_argument("--format", choices=("text", "markdown"), default="text", help="output format (default text)")
     q = _command(sub, "records", cmd_records, "event and packing statistics of a folder of records "
                  "(REPRODUCTION.md)")
     q.add_argument("dir", nargs="?", default="reproduction", help="folder of seed<K>.nc records (default reproduction)")

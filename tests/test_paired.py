@@ -1,0 +1,113 @@
+"""Paired statistics (jampy.pipeline.paired) against independent references: the mean and SEM by hand, the
+exact sign-flip distribution by enumeration, the binomial sign test by hand, and the committed records read
+with netCDF4."""
+
+from __future__ import annotations
+
+import itertools
+import math
+import shutil
+from pathlib import Path
+
+import netCDF4
+import numpy as np
+import pytest
+
+from jampy.pipeline import paired
+
+ROOT = Path(__file__).resolve().parent.parent
+#: the permutation p value of n <= 13 systems is exact (all 2^n sign patterns); the float mean of a pattern
+#: equal to the observed one may differ by round-off, so patterns within this of it count as "as extreme"
+P_EXACT = 1e-12
+
+
+def _exact_sign_flip_p(d) -> float:
+    d = np.asarray(d, float)
+    obs = abs(d.mean())
+    hits = total = 0
+    for signs in itertools.product((1, -1), repeat=len(d)):
+        total += 1
+        hits += abs((d * signs).mean()) >= obs - 1e-12
+    return hits / total
+
+
+def _sign_test_p(k: int, n: int) -> float:
+    """Two-sided binomial test at 1/2 by the doubling rule, computed from math.comb."""
+    tail = sum(math.comb(n, i) for i in range(0, min(k, n - k) + 1)) / 2 ** n
+    return min(1.0, 2 * tail)
+
+
+def test_paired_matches_references():
+    d = np.array([0.3, -0.1, 0.25, 0.4, 0.05, -0.02, 0.18, 0.22, np.nan])
+    st = paired.paired(d)
+    f = d[np.isfinite(d)]
+    assert st.n == 8 and (st.n_pos, st.n_neg) == (6, 2)
+    assert st.mean == pytest.approx(f.mean(), rel=1e-15)
+    assert st.sem == pytest.approx(math.sqrt(((f - f.mean()) ** 2).sum() / 7 / 8), rel=1e-12)
+    assert st.p_perm == pytest.approx(_exact_sign_flip_p(f), abs=P_EXACT)
+    assert st.p_sign == pytest.approx(_sign_test_p(2, 8), rel=1e-12)
+
+
+def test_paired_degenerate_inputs():
+    assert paired.paired([]).n == 0 and math.isnan(paired.paired([]).mean)
+    one = paired.paired([0.5])
+    assert one.n == 1 and one.mean == 0.5 and math.isnan(one.sem) and math.isnan(one.p_perm)
+    zero = paired.paired([0.0, 0.0, 0.0])
+    assert zero.mean == 0 and zero.p_perm == 1.0 and zero.p_sign == 1.0
+
+
+def test_paired_beats_unpaired_on_correlated_systems():
+    """Two predictors that share each system's luck: the paired SEM is far below hypot(SEM_a, SEM_b)."""
+    rng = np.random.default_rng(5)
+    luck = rng.normal(0, 0.1, 23)
+    a, b = 0.8 + luck + rng.normal(0, 0.005, 23), 0.79 + luck + rng.normal(0, 0.005, 23)
+    st = paired.paired(a - b)
+    unpaired = math.hypot(a.std(ddof=1), b.std(ddof=1)) / math.sqrt(23)
+    assert st.sem < unpaired / 5
+    assert st.p_perm < 0.01 < paired.ALPHA * 2
+
+
+def test_claims_numbers_are_the_records(tmp_path):
+    """The claims' numbers are those the committed records hold: the window mean of the top critical-mode
+    particle's rank by c_i(T = 50), read with netCDF4, and the count of systems with a selected event."""
+    rows = paired.claims(ROOT / "reproduction")
+    by = {r.claim: r for r in rows}
+    ok, total, wm = 0, 0, []
+    for f in sorted((ROOT / "reproduction").glob("seed*.nc")):
+        if not f.name[4:-3].isdigit():
+            continue
+        with netCDF4.Dataset(f) as nc:
+            total += 1
+            if nc.status != "ok":
+                continue
+            ok += 1
+            T = list(np.asarray(nc["T"][:]))
+            r = np.ma.filled(nc["rank_c"][0, 0, :, T.index(50)], np.nan)
+            wm.append(np.nanmean(r))
+    assert by["a selected event in 100 of 100 systems"].result.startswith(f"{ok} of {total}")
+    top = by["the top critical-mode particle ranks > 0.875 by c_i(T = 50) for every dgamma <= 0.002"]
+    assert f"window mean {np.mean(wm):.3f}" in top.result
+    assert all(r.verdict in ("supported", "not supported", "consistent") for r in rows)
+    assert len(rows) == 8
+
+
+def test_compare_minima_pairs_by_seed(tmp_path):
+    """The same records against themselves: every paired difference is 0; a copy with omega_C raised by
+    1e-3 in one of three systems: the event-frame difference is 1e-3 / 3, the others stay 0."""
+    src = sorted(f for f in (ROOT / "reproduction").glob("seed*.nc") if f.name[4:-3] in ("1", "2", "4"))
+    a, b = tmp_path / "a", tmp_path / "b"
+    a.mkdir(), b.mkdir()
+    for f in src:
+        shutil.copy(f, a / f.name)
+        shutil.copy(f, b / f.name)
+    same = paired.compare_minima(a, a)
+    assert same["seeds"] == [1, 2, 4]
+    assert all(st.mean == 0 for st in same["event"].values())
+    assert all(c["window"].mean == 0 for m in same["curves"].values() for d in m.values() for c in d.values())
+    with netCDF4.Dataset(b / "seed2.nc", "a") as nc:
+        nc.omega_c = float(nc.omega_c) + 1e-3
+    cmp = paired.compare_minima(a, b)
+    assert cmp["event"]["omega_C"].mean == pytest.approx(1e-3 / 3, rel=1e-9)
+    assert cmp["event"]["Spearman rho"].mean == 0
+    text = paired.format_minima(cmp, "markdown")
+    assert "| omega_C |" in text and "| 2 |" in text
