@@ -122,7 +122,7 @@ ATTRIBUTES = {
     "n_unconverged_frames": "shear frames that missed the FIRE criteria (fire.on_unconverged: flag); never an "
                             "event or a window snapshot",
     "compression_unconverged_steps": "compression steps that missed the FIRE criteria (the jammed packing never)",
-    "omega_c": "critical-mode frequency (event)",
+    "omega_c": "critical-mode frequency (event), sign(omega2_c) sqrt(|omega2_c|): negative where frame t is unstable",
     "omega2_c": "critical-mode eigenvalue (event)",
     "spearman": "Spearman correlation of participation and D2min over the top fraction by D2min (event)",
     "definitions": "names along the definition dimension (event)",

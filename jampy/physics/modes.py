@@ -696,3 +696,13 @@ def lowest_nontrivial_values(omega2, evecs, k: int) -> np.ndarray:
     out = np.full(k, np.nan)
     out[: len(idx)] = np.asarray(omega2, dtype=np.float64).ravel()[idx]
     return out
+
+
+def signed_frequency(omega2):
+    """``sign(omega^2) sqrt(|omega^2|)`` (1/tau): the frequency of a mode, negative for an unstable one (an
+    imaginary frequency ``i sqrt(-omega^2)``, written as its negative magnitude as phonon codes do), so that an
+    unstable critical mode does not read as a zero mode."""
+    w2 = np.asarray(omega2, dtype=float)
+    out = np.sign(w2) * np.sqrt(np.abs(w2))
+    return float(out) if out.ndim == 0 else out
+

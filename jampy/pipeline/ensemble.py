@@ -18,6 +18,7 @@ import numpy as np
 from jampy.io import analysis_nc, shear_nc
 from jampy.io.paths import seed_of_folder
 from jampy.io.tables import write_csv
+from jampy.physics import modes
 from jampy.vocabulary import DEFINITIONS, TIE_RULES
 
 
@@ -74,8 +75,11 @@ def load_system(path) -> SystemResult:
     )
     if r.ok:
         r.data = dict(f["event"])
-        for k in ("omega_c", "omega2_c", "spearman", "critical_overlap", "strain_to_previous_event"):
+        for k in ("omega2_c", "spearman", "critical_overlap", "strain_to_previous_event"):
             r.data[k] = float(attr(at, k))
+        # the frequency from its square, negative for an unstable frame t (the stored omega_c of such a frame may
+        # be its clipped value 0)
+        r.data["omega_c"] = modes.signed_frequency(r.data["omega2_c"])
         for k in ("max_overlap_mode", "d2min_top_rattler", "n_unstable_excluded"):
             r.data[k] = int(attr(at, k))
         r.data["t_opt_ties"] = str(attr(at, "t_opt_ties"))

@@ -21,7 +21,7 @@ import numpy as np
 import scipy.stats
 
 from jampy.pipeline.ensemble import load_system, mean_sem, rank_metrics, stack_by_dgamma, system_files
-from jampy.vocabulary import DEFINITIONS
+from jampy.vocabulary import DEFINITIONS, TIE_RULES
 
 __all__ = ["PairedStat", "claims", "compare_minima", "format_claims", "format_minima", "paired"]
 
@@ -124,6 +124,8 @@ def _curves(good):
     metrics, n_r = rank_metrics(good)
     out = {name: stack_by_dgamma(good, name, lambda s, fn=fn: fn(s)[:, :n_r]) for name, fn in metrics.items()}
     out["t_opt"] = stack_by_dgamma(good, "t_opt", lambda s: s.data["t_opt"][:, :n_r])
+    for q, rule in enumerate(TIE_RULES):
+        out[f"t_opt_{rule}"] = stack_by_dgamma(good, "t_opt", lambda s, q=q: s.data["t_opt_rules"][q][:, :n_r])
     return out, n_r
 
 
@@ -197,15 +199,19 @@ def claims(paths_or_folder) -> list[Claim]:
                      "paired c_i(T = 10) - vibrality: window mean below 0.0015 significantly < 0, beyond not "
                      "significantly < 0",
                      f"below: {below.text()}; beyond: {beyond.text()}", "supported" if ok else "not supported"))
-    gt, tt = cur["t_opt"]
+    rule_of = good[0].data["t_opt_ties"]
     parts, ok = [], True
-    for d, name in enumerate(DEFINITIONS):
-        sl = paired(_slopes(gt, tt[:, d, 0]))
-        parts.append(f"{name}: slope {sl.text('.3g')}")
-        ok &= sl.mean < 0 and sl.p_perm < ALPHA
+    for rule in (rule_of, *(r for r in TIE_RULES if r != rule_of)):
+        gt, tt = cur[f"t_opt_{rule}"]
+        for d, name in enumerate(DEFINITIONS):
+            sl = paired(_slopes(gt, tt[:, d, 0]))
+            parts.append(f"{name}, ties {rule}: slope {sl.text('.3g')}")
+            if rule == rule_of:
+                ok &= sl.mean < 0 and sl.p_perm < ALPHA
     out.append(Claim("<T_opt> falls with dgamma for both definitions",
-                     "per system, the least-squares slope of T_opt (top particle) against dgamma; mean slope "
-                     "significantly < 0 for each definition", "; ".join(parts),
+                     f"per system, the least-squares slope of T_opt (top particle) against dgamma; mean slope "
+                     f"significantly < 0 for each definition, ties in T_opt broken by analysis.t_opt_ties "
+                     f"({rule_of}; the other rules reported)", "; ".join(parts),
                      "supported" if ok else "not supported"))
     parts, ok = [], True
     for d, name in enumerate(DEFINITIONS):

@@ -268,8 +268,8 @@ class EventResult:
 
     @property
     def omega_c(self) -> float:
-        """Critical-mode frequency sqrt(max(omega2_c, 0)) (1/tau)."""
-        return float(np.sqrt(max(self.omega2_c, 0.0)))
+        """Critical-mode frequency (1/tau), negative for an unstable frame t (:func:`jampy.physics.modes.signed_frequency`)."""
+        return modes.signed_frequency(self.omega2_c)
 
     @property
     def max_overlap_mode(self) -> int:
