@@ -247,7 +247,9 @@ def compare_minima(paths_a, paths_b) -> dict:
     """Two analyses of the same systems paired by seed (e.g. A = FIRE's frames, B = certified minima).
 
     Returns ``seeds`` (those analysed ok in both), ``event`` (label -> :class:`PairedStat` of B - A), ``per_system``
-    (seed -> label -> (A, B)) and ``curves`` (metric -> definition -> rearranger -> dict of the window-mean
+    (seed -> label -> (A, B); for the rearranger sets (NaN, the fraction of A's top 5 that B shares)),
+    ``rearrangers`` (definition -> mean, SEM and n of that fraction: B's event is A's rearrangement where it is 1)
+    and ``curves`` (metric -> definition -> rearranger -> dict of the window-mean
     :class:`PairedStat`, the median and largest |mean difference| / SEM over the dgamma cells and the fraction of
     cells beyond 2 SEM).
     """
@@ -255,7 +257,7 @@ def compare_minima(paths_a, paths_b) -> dict:
     b = {s.seed: s for s in _load(paths_b) if s.ok}
     seeds = sorted(set(a) & set(b))
     out = {"seeds": seeds, "only_a": sorted(set(a) - set(b)), "only_b": sorted(set(b) - set(a)), "event": {},
-           "per_system": {}, "curves": {}}
+           "per_system": {}, "curves": {}, "rearrangers": {}}
     if not seeds:
         return out
     for key, label in EVENT_NUMBERS.items():
@@ -264,6 +266,15 @@ def compare_minima(paths_a, paths_b) -> dict:
         out["event"][label] = paired(vb - va)
         for s, x, y in zip(seeds, va, vb):
             out["per_system"].setdefault(s, {})[label] = (x, y)
+    for di, dname in enumerate(DEFINITIONS):
+        label = f"same top-5 {dname} particles"
+        frac = []
+        for s in seeds:
+            ra, rb = a[s].data["rearrangers"][di], b[s].data["rearrangers"][di]
+            k = min(len(ra), len(rb))
+            frac.append(len(set(ra[:k].tolist()) & set(rb[:k].tolist())) / k if k else math.nan)
+            out["per_system"][s][label] = (math.nan, frac[-1])
+        out["rearrangers"][dname] = mean_sem(np.array(frac))
     ca, n_ra = _curves([a[s] for s in seeds])
     cb, n_rb = _curves([b[s] for s in seeds])
     for name in ca:
@@ -301,6 +312,9 @@ def format_minima(cmp: dict, fmt: str = "text", label_a: str = "A", label_b: str
     lines += ["| Event-frame number | Mean difference +- paired SEM (tests) |", "|---|---|"] if md else []
     for label, st in cmp["event"].items():
         lines.append(f"| {label} | {st.text('.4g')} |" if md else f"{label}: {st.text('.4g')}")
+    for dname, (m, e, n) in cmp["rearrangers"].items():
+        row = f"fraction of the top-5 {dname} particles shared | {float(m):.2f} +- {float(e):.2f} (n {int(n)})"
+        lines.append(f"| {row} |" if md else row.replace(" | ", ": "))
     lines += ["", "| Metric | Definition | Rearranger | Window-mean difference | median / max cell z | "
                   "cells beyond 2 SEM |", "|---|---|---|---|---|---|"] if md else [""]
     for name, by_def in cmp["curves"].items():
@@ -309,9 +323,10 @@ def format_minima(cmp: dict, fmt: str = "text", label_a: str = "A", label_b: str
                 row = (f"{name} | {dname} | {r} | {c['window'].text()} | {c['median_z']:.2f} / {c['max_z']:.2f} | "
                        f"{100 * c['beyond_2sem']:.0f} % of {c['cells']}")
                 lines.append(f"| {row} |" if md else row.replace(" | ", "  "))
-    lines += ["", "| Seed | " + " | ".join(f"{label} {label_a} -> {label_b}" for label in EVENT_NUMBERS.values())
-              + " |", "|---" * (1 + len(EVENT_NUMBERS)) + "|"] if md else [""]
+    heads = [*(f"{label} {label_a} -> {label_b}" for label in EVENT_NUMBERS.values()),
+             *(f"top-5 {d} shared" for d in DEFINITIONS)]
+    lines += ["", "| Seed | " + " | ".join(heads) + " |", "|---" * (1 + len(heads)) + "|"] if md else [""]
     for s, row in cmp["per_system"].items():
-        cells = [f"{x:.4g} -> {y:.4g}" for x, y in row.values()]
+        cells = [f"{y:.2f}" if math.isnan(x) else f"{x:.4g} -> {y:.4g}" for x, y in row.values()]
         lines.append(f"| {s} | " + " | ".join(cells) + " |" if md else f"seed {s}: " + "; ".join(cells))
     return "\n".join(lines)
