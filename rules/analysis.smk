@@ -246,6 +246,8 @@ rule league:
         table=report(f"{RES}/league/league.csv", caption="captions/league_table.rst", category="League table"),
         curves=f"{RES}/league/league_curves.csv",
         by_T=f"{RES}/league/league_by_T.csv",
+        per_system=f"{RES}/league/league_systems.csv",
+        paired=f"{RES}/league/league_paired.csv",
         figure=report(f"{RES}/league/league.png", caption="captions/league.rst", category="League table"),
         md=f"{RES}/league/league.md",
     params:

@@ -41,6 +41,7 @@ from jampy.log import as_logger, eta_text
 from jampy.physics import predictors as pr
 from jampy.physics.structure import CUT_WIDTHS, radial_structure_functions, species_of
 from jampy.pipeline import scores
+from jampy.pipeline.paired import paired
 from jampy.pipeline.ensemble import (
     MismatchError,
     best_index,
@@ -471,7 +472,7 @@ def league_table(analysis_paths, league_paths, shear_paths, cfg: dict, out_dir, 
         for p, name in enumerate(LOCAL):
             per[name] = {s.seed: leagues[s.seed]["scores"][p] for s in good}
         per["softness"], note = _softness(good, leagues, shear, lg, progress)
-    curves, table = [], []
+    curves, table, per_system, windows = [], [], [], {}
     order = [k for k in per if k.startswith("c_T") and k[3:].isdigit()] + \
         ["c_Tbest_heldout", "c_Tbest_insample", "c_Topt", *(p.name for p in pr.REGISTRY)]
     chance = {m: (0.5 if m != "precision" else lg["top_fraction"]) for m in METRICS}
@@ -485,6 +486,9 @@ def league_table(analysis_paths, league_paths, shear_paths, cfg: dict, out_dir, 
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", RuntimeWarning)
                 win = np.nanmean(st[:, q, :], axis=1)  # per system: mean over its window
+            windows[(name, met)] = dict(zip((s.seed for s in good), win))
+            per_system += [{"seed": s.seed, "predictor": name, "metric": met, "window_mean": float(v)}
+                           for s, v in zip(good, win)]
             wm, we, wn = mean_sem(win)
             j0 = int(np.argmin(grid)) if len(grid) else 0
             em, ee, _ = mean_sem(st[:, q, j0]) if len(grid) else (np.nan, np.nan, 0)
@@ -492,12 +496,44 @@ def league_table(analysis_paths, league_paths, shear_paths, cfg: dict, out_dir, 
                           "event_mean": float(em), "event_sem": float(ee), "n_systems": int(wn),
                           "chance": chance[met]})
     by_T = c_by_horizon(good)
+    versus = paired_against_leader(table, windows)
     write_csv(out_dir / "league_curves.csv", curves, CURVE_COLUMNS)
     write_csv(out_dir / "league.csv", table, TABLE_COLUMNS)
+    write_csv(out_dir / "league_systems.csv", per_system, SYSTEM_COLUMNS)
+    write_csv(out_dir / "league_paired.csv", versus, PAIRED_COLUMNS)
     write_csv(out_dir / "league_by_T.csv", by_T, BY_T_COLUMNS)
     progress(f"league table of {len(order)} predictors over {len(good)} systems -> {out_dir / 'league.csv'}")
     return {"curves": curves, "table": table, "by_T": by_T, "n_systems": len(good), "softness": note,
-            "predictors": [k for k in order if k in per]}
+            "predictors": [k for k in order if k in per], "per_system": per_system, "paired": versus}
+
+
+#: league_systems.csv: every system's window mean of every predictor and metric (the league's per-system values)
+SYSTEM_COLUMNS = ["seed", "predictor", "metric", "window_mean"]
+#: league_paired.csv: every predictor against the metric's leader on the same systems (paired difference)
+PAIRED_COLUMNS = ["metric", "leader", "predictor", "difference", "paired_sem", "n_systems", "n_pos", "n_neg",
+                  "p_sign", "p_permutation"]
+
+
+def paired_against_leader(table, windows) -> list:
+    """Rows of league_paired.csv: per metric, each predictor's window mean minus that of the predictor with the
+    highest window mean (the leader), system by system (:func:`jampy.pipeline.paired.paired`): two predictors
+    scored on the same systems are compared by their paired difference, not by their separate SEMs."""
+    rows = []
+    for met in METRICS:
+        ranked = [r for r in table if r["metric"] == met and np.isfinite(r["window_mean"])]
+        if not ranked:
+            continue
+        lead = max(ranked, key=lambda r: r["window_mean"])["predictor"]
+        wl = windows[(lead, met)]
+        for r in ranked:
+            if r["predictor"] == lead:
+                continue
+            wp = windows[(r["predictor"], met)]
+            st = paired([wp[k] - wl[k] for k in wl if k in wp])
+            rows.append({"metric": met, "leader": lead, "predictor": r["predictor"], "difference": st.mean,
+                         "paired_sem": st.sem, "n_systems": st.n, "n_pos": st.n_pos, "n_neg": st.n_neg,
+                         "p_sign": st.p_sign, "p_permutation": st.p_perm})
+    return rows
 
 
 BY_T_COLUMNS = ["T", "metric", "window_mean", "window_sem", "n_systems"]
