@@ -56,6 +56,12 @@ EVERY_EVENT_WINDOWS = 1.67
 #: N = 2500 records with an event (sixteenth session; 10**6 is the one undecided at that cap): the model
 #: takes the mean of min(steps, cap) over them, at every N (step counts at other N are not measured)
 FLOW_STEP_S_2500 = 2.9e-4
+#: analysis.minima: certified: CPU seconds to certify one frame at N = 2500 (two Newton iterations on the sparse
+#: Hessian; 217 frames of seed 1 of the committed ensemble, 2026-12-24), scaled as N^1.5 (the sparse factorisation
+#: of a 2D contact network by nested dissection; measured at N = 2500 only), for every AQS frame of each window
+#: plus CERTIFY_MARGIN_FRAMES per system (three before each of ~4 PE drops and their frames t + 1)
+CERTIFY_FRAME_S_2500 = 0.2
+CERTIFY_MARGIN_FRAMES = 16
 FLOW_STEPS_2500 = (66_799, 13_000, 632_141, 274_334, 148_600, 1_400, 49_000, 5_400, 110_788, 13_200, 293_600,
                    71_200, 40_200, 115_077, 63_806, 84_711, 19_400, 157_800, 1_000_000, 5_000)
 #: bytes per atom and frame of shear.nc (3 float64 coordinates); shear.dump (text, %.17g, ~75 B) is a
@@ -123,9 +129,18 @@ def estimate(cfg: dict) -> dict:
              / (EXTRAPOLATE_FACTOR["shear"] if cfg["shear"]["extrapolate"] else 1.0) + OVERHEAD_S / 4)
     frames_spec = frames / a["spectrum_stride"]
     windows = EVERY_EVENT_WINDOWS if S.analysis.every_event else 1.0
+    # the gradient flow runs where a frame t may be past its instability: from FIRE's frame t in the analysis
+    # (minima: fire), or in the certification, from the frames Newton refuses (then the analysis' frame t is a
+    # certified minimum, which the flow confirms in no step)
+    flow = windows * flow_seconds(n, int(a["flow_check_steps"]))
+    certified = a["minima"] == "certified"
     analysis = (windows * window * _eigh_seconds(n) + (frames + frames_spec) / 2 * PER_FRAME_S_256 * n / 256
-                + windows * flow_seconds(n, int(a["flow_check_steps"])) + OVERHEAD_S / 4)
+                + (0.0 if certified else flow) + OVERHEAD_S / 4)
     per = {"compression": comp, "shear": shear, "analysis": analysis}
+    if certified:
+        full_window = int(a["window"] / cfg["shear"]["dgamma"]) + 1
+        per["certify"] = ((windows * full_window + CERTIFY_MARGIN_FRAMES) * CERTIFY_FRAME_S_2500 * (n / 2500) ** 1.5
+                          + flow + OVERHEAD_S / 4)
     if jconfig.builds_league(cfg):
         per["league"] = window * LEAGUE_SNAPSHOT_S_512 * n / 512 + OVERHEAD_S / 4
     files = disk_per_system(cfg, n, frames, steps, window)
@@ -153,6 +168,7 @@ def disk_per_system(cfg: dict, n: int, frames: int, steps: float, window: int) -
     ranks = window * (2 * a["n_rearrangers"] * T * 4 * (1 + windows) + 6 * T * 8 + 2 * a["n_rearrangers"] * 60)
     out = {
         "shear.nc": frames * (n * NC_BYTES + 120) + n * 40 + 10_000,
+        **({"minima.nc": frames * (n * NC_BYTES + 200) + n * 40 + 10_000} if a["minima"] == "certified" else {}),
         "analysis.nc": frames * 120 + per_snap_atoms + ranks + n * 60 + 2 * n * 8 + 30_000,
         "LAMMPS logs (.gz + head/tail)": steps * LOG_GZ_STEP + frames * LOG_GZ_FRAME + 2_700 + LOG_PLAIN,
         "compress.tsv, shear.tsv": (steps + frames) * TSV_ROW,
