@@ -514,16 +514,22 @@ PAIRED_COLUMNS = ["metric", "leader", "predictor", "difference", "paired_sem", "
                   "p_sign", "p_permutation"]
 
 
+#: league rows that are not predictions: horizons chosen knowing the rearranger (per snapshot, c_Topt, or per
+#: ensemble on the same systems, c_Tbest_insample); they are compared with the leader, never the leader
+IN_SAMPLE = ("c_Topt", "c_Tbest_insample")
+
+
 def paired_against_leader(table, windows) -> list:
-    """Rows of league_paired.csv: per metric, each predictor's window mean minus that of the predictor with the
-    highest window mean (the leader), system by system (:func:`jampy.pipeline.paired.paired`): two predictors
-    scored on the same systems are compared by their paired difference, not by their separate SEMs."""
+    """Rows of league_paired.csv: per metric, each predictor's window mean minus that of the prediction with the
+    highest window mean (the leader; :data:`IN_SAMPLE` rows are not predictions), system by system
+    (:func:`jampy.pipeline.paired.paired`): two predictors scored on the same systems are compared by their
+    paired difference, not by their separate SEMs."""
     rows = []
     for met in METRICS:
         ranked = [r for r in table if r["metric"] == met and np.isfinite(r["window_mean"])]
-        if not ranked:
+        if not [r for r in ranked if r["predictor"] not in IN_SAMPLE]:
             continue
-        lead = max(ranked, key=lambda r: r["window_mean"])["predictor"]
+        lead = max((r for r in ranked if r["predictor"] not in IN_SAMPLE), key=lambda r: r["window_mean"])["predictor"]
         wl = windows[(lead, met)]
         for r in ranked:
             if r["predictor"] == lead:
