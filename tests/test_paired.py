@@ -111,3 +111,24 @@ def test_compare_minima_pairs_by_seed(tmp_path):
     assert cmp["event"]["Spearman rho"].mean == 0
     text = paired.format_minima(cmp, "markdown")
     assert "| omega_C |" in text and "| 2 |" in text
+
+
+def test_league_compares_every_predictor_with_the_leading_prediction():
+    """league_paired.csv: per metric the leader is the best prediction (an in-sample horizon is never the leader)
+    and each row is the paired difference of the per-system window means (by hand here)."""
+    from jampy.pipeline.league import IN_SAMPLE, paired_against_leader
+    from jampy.vocabulary import METRICS
+
+    met = METRICS[0]
+    seeds = [1, 2, 3, 4, 5]
+    win = {("c_Topt", met): dict(zip(seeds, [0.99, 0.98, 0.97, 0.99, 0.98])),
+           ("vibrality", met): dict(zip(seeds, [0.90, 0.85, 0.95, 0.80, 0.92])),
+           ("c_T50", met): dict(zip(seeds, [0.91, 0.86, 0.97, 0.82, 0.91]))}
+    table = [{"predictor": p, "metric": m, "window_mean": float(np.mean(list(v.values())))} for (p, m), v in win.items()]
+    rows = paired_against_leader(table, win)
+    assert {r["leader"] for r in rows} == {"c_T50"} and "c_Topt" in IN_SAMPLE
+    by = {r["predictor"]: r for r in rows}
+    d = np.array([win[("vibrality", met)][s] - win[("c_T50", met)][s] for s in seeds])
+    assert by["vibrality"]["difference"] == pytest.approx(d.mean(), rel=1e-12)
+    assert by["vibrality"]["paired_sem"] == pytest.approx(d.std(ddof=1) / math.sqrt(5), rel=1e-12)
+    assert by["c_Topt"]["difference"] > 0
