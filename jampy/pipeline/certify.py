@@ -113,7 +113,8 @@ def certify_trajectory(nc_path, cfg: dict, out_path, log=None, label: str = "") 
     certs: dict[int, tuple] = {}
     with ShearTrajectory(nc_path) as tr:
         diam, strain = tr.diameters, tr.series("strain").astype(float)
-        fire_plan = _plan(tr, strain, _certified_series(tr, diam, {}), a)
+        series = _certified_series(tr, diam, {})
+        plan = fire_plan = _plan(tr, strain, series, a)
         need = frames_to_certify(fire_plan, strain, float(a.window))
         while True:
             todo = sorted(need - set(certs))
