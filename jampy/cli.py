@@ -17,6 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from jampy import config as jconfig
+from jampy.io.outputs import CommandFiles
+from jampy.io.paths import atomic, write_text
 from jampy.log import job_logger
 
 
@@ -32,16 +34,6 @@ def _add_cfg(p):
     g = p.add_mutually_exclusive_group(required=True)
     g.add_argument("--config", help="YAML configuration file")
     g.add_argument("--config-json", help="configuration as a JSON string (what the Snakemake rules pass)")
-
-
-def _out(args, *inputs, attr="out", option="--out", directory=False, replace=False):
-    """Check an output before any work (:func:`jampy.io.paths.check_output`): not an input, not an existing
-    file without --force (``replace``: the LAMMPS stages, which resume from or replace their own partial
-    outputs by design), writable."""
-    from jampy.io.paths import check_output
-
-    return check_output(getattr(args, attr), [p for p in inputs if p], force=replace or getattr(args, "force", False),
-                        option=option, directory=directory)
 
 
 def _check_trajectory(nc, cfg=None) -> dict:
@@ -93,7 +85,8 @@ def cmd_validate(args):
     print(f"{files}: valid (hash {jconfig.config_hash(cfg)}); {cfg['system']['n_systems']} systems of "
           f"N = {cfg['system']['n_particles']}, seeds {jconfig.seeds(cfg)[0]}..{jconfig.seeds(cfg)[-1]}")
     if args.resolved:
-        jconfig.write_resolved(cfg, args.resolved)
+        with atomic(args.resolved) as tmp:
+            jconfig.write_resolved(cfg, tmp)
 
 
 def _merged(files, base_arg, no_base):
@@ -140,8 +133,8 @@ def cmd_status(args):
 
 def cmd_resolve_config(args):
     cfg = _load_cfg(args)
-    _out(args, getattr(args, "config", None))
-    jconfig.write_resolved(cfg, args.out)
+    with atomic(args.out) as tmp:
+        jconfig.write_resolved(cfg, tmp)
 
 
 def cmd_lammps_command(args):
@@ -173,15 +166,14 @@ def cmd_table(args):
     from jampy.simulate.runner import make_table
 
     cfg = _load_cfg(args)
-    _out(args, getattr(args, "config", None))
-    make_table(cfg, args.out)
+    with atomic(args.out) as tmp:
+        make_table(cfg, tmp)
 
 
 def cmd_create(args):
     from jampy.simulate import runner as sim
 
     cfg = _load_cfg(args)
-    _out(args, args.table, replace=True)
     with _open_log(args.log) as log:
         sim.create(cfg, args.seed, args.table, args.out, args.lammps_log, log)
 
@@ -190,8 +182,6 @@ def cmd_compress(args):
     from jampy.simulate import runner as sim
 
     cfg = _load_cfg(args)
-    _out(args, args.table, args.data_in, replace=True)
-    _out(args, args.table, args.data_in, args.out, attr="record", option="--record", replace=True)
     with _open_log(args.log) as log:
         sim.compress(cfg, args.seed, args.table, args.data_in, args.out, args.record, args.lammps_log, log,
                      ranks=args.ranks)
@@ -203,9 +193,6 @@ def cmd_shear(args):
 
     cfg = _load_cfg(args)
     ins = (args.table, args.data_in, args.compress_record)
-    _out(args, *ins, attr="dump", option="--dump", replace=True)
-    _out(args, *ins, args.dump, attr="record", option="--record", replace=True)
-    _out(args, *ins, args.dump, args.record, attr="nc", option="--nc", replace=True)
     with _open_log(args.log) as log:
         sim.shear(cfg, args.seed, args.table, args.data_in, args.dump, args.record, args.lammps_log, log,
                   ranks=args.ranks)
@@ -227,7 +214,6 @@ def cmd_analyse(args):
     from jampy.pipeline.system import analyse_system
 
     cfg = _load_cfg(args)
-    _out(args, args.nc, *(args.frames or ()))
     _check_trajectory(args.nc, cfg)
     with _open_log(args.log) as log:
         s = analyse_system(args.nc, cfg, args.out, log=log, label=Path(args.nc).parent.name,
@@ -241,7 +227,6 @@ def cmd_analyse_window(args):
     cfg = _load_cfg(args)
     if not cfg["analysis"]["frames_per_job"]:
         raise jconfig.ConfigError("config key 'analysis.frames_per_job' is 0: the window is not split into jobs")
-    _out(args, args.nc)
     _check_trajectory(args.nc, cfg)
     with _open_log(args.log) as log:
         analyse_window_chunk(args.nc, cfg, args.chunk, args.out, log=log, label=Path(args.nc).parent.name)
@@ -268,7 +253,7 @@ def cmd_report(args):
         raise SystemExit(f"jampy report: --formats: {exc}") from None
     cfg = _load_cfg(args)
     formats = formats or style.check_formats(jconfig.settings(cfg).report.formats)  # validated with the configuration
-    out = _out(args, attr="out_dir", option="--out-dir", directory=True)
+    out = Path(args.out_dir)
     with _open_log(args.log) as log:
         t0 = time.perf_counter()
         summary = ensemble.summarise(args.analysis, out, cfg=cfg, shear_paths=args.shear or ())
@@ -288,7 +273,6 @@ def cmd_record(args):
     from jampy.pipeline.record import make_record
 
     cfg = _load_cfg(args)
-    _out(args, args.nc, args.analysis, args.compress_record)  # make_record checks that its inputs belong together
     bench = dict(b.split("=", 1) for b in (args.benchmark or []))
     with _open_log(args.log) as log:
         make_record(cfg, args.nc, args.out, analysis_path=args.analysis, compress_tsv=args.compress_record,
@@ -301,7 +285,6 @@ def cmd_pack(args):
 
     cfg = _load_cfg(args)
     run_dir = Path(args.run_dir)
-    _out(args, *[run_dir / m for m in packing.members(args.seed)])
     packing.write(args.out, run_dir, args.seed, {"config_hash": jconfig.simulation_hash(cfg),
                                                  "packing_hash": jconfig.packing_hash(cfg), "run_name":
                                                  cfg["run_name"], "jampy_version": __version__})
@@ -370,9 +353,7 @@ def _update_records_markdown(path: Path, summary: dict, folder) -> None:
     text = replace_block(path.read_text(), "records", f"`jampy records {folder}` on the committed records gives:\n\n"
                          + format_records(summary), source=str(path))
     text = replace_table_row(text, "size trend", n_particles, row, source=str(path))
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    tmp.replace(path)
+    write_text(path, text)
     print(f"jampy records: {path}: the records tables and the N = {n_particles} size-trend row updated")
 
 
@@ -405,7 +386,6 @@ def cmd_league_system(args):
     from jampy.pipeline.league import evaluate_system
 
     cfg = _load_cfg(args)
-    _out(args, args.nc, args.analysis)
     from jampy.io import analysis_nc
 
     analysis_nc.read(args.analysis)  # readable, of this jampy version (the message names the file)
@@ -419,7 +399,6 @@ def cmd_league_window(args):
     from jampy.pipeline.league import add_window
 
     cfg = _load_cfg(args)
-    _out(args, args.nc, args.league)
     _check_trajectory(args.nc, cfg)
     with _open_log(args.log) as log:
         add_window(args.league, args.nc, cfg, args.out, log=log)
@@ -430,7 +409,7 @@ def cmd_league(args):
     from jampy.report.figs import league as league_figure
 
     cfg = _load_cfg(args)
-    out = _out(args, attr="out_dir", option="--out-dir", directory=True)
+    out = Path(args.out_dir)
     with _open_log(args.log) as log:
         t0 = time.perf_counter()
         res = league.league_table(args.analysis, args.league, args.shear, cfg, out, log=log)
@@ -454,7 +433,6 @@ def cmd_export(args):
     at = _check_trajectory(args.nc)
     if args.analysis:
         _check_analysis(args.analysis, at, args.nc)
-    _out(args, args.nc, args.analysis, directory=Path(args.out).suffix not in (".extxyz", ".xyz"))
     with ShearTrajectory(args.nc) as tr:
         nf, diam, types = tr.n_frames, tr.diameters, tr.types
         strain = tr.series("strain")
@@ -597,7 +575,7 @@ def _command(sub, name, func, help, *, cfg=False, nc=False, out=None, log=False,
 def _add_config_commands(sub):
     """validate, estimate, status, config-doc, resolve-config: configurations and runs."""
     q = _command(sub, "validate", cmd_validate, "validate config files merged as Snakemake merges them (errors name "
-                 "the key)")
+                 "the key)", force=True)
     q.add_argument("config", nargs="*", help="YAML files, merged in order over the base (like --configfile); "
                    "none: ./config.yaml alone")
     q.add_argument("--base", help="file merged under them (default: ./config.yaml if it exists)")
@@ -634,6 +612,7 @@ def _add_simulation_commands(sub):
     stage.add_argument("--lammps-log", required=True, help="LAMMPS log file")
     stage.add_argument("--log", help="progress log (default: stderr)")
     stage.add_argument("--ranks", type=int, default=1, help="MPI ranks")
+    stage.add_argument("--force", action="store_true", help="replace existing output files")
     _command(sub, "create", cmd_create, "random initial packing (LAMMPS create.lmp)", out="LAMMPS data file",
              parents=[stage])
     q = _command(sub, "compress", cmd_compress, "compress to p_target (LAMMPS compress.lmp)", parents=[stage])
@@ -658,7 +637,7 @@ def _add_analysis_commands(sub):
                  out=".npz written", log=True, force=True)
     q.add_argument("--chunk", type=int, required=True, help="chunk index 0 .. n_chunks - 1")
     q = _command(sub, "report", cmd_report, "ensemble statistics, figures and report from analysis.nc files",
-                 cfg=True, log=True)
+                 cfg=True, log=True, force=True)
     q.add_argument("--analysis", nargs="+", required=True, help="analysis.nc (or analysed record, records.dir/seed<K>.nc) of every system")
     q.add_argument("--shear", nargs="*", help="shear.nc files (for snapshot figures)")
     q.add_argument("--out-dir", required=True, help="directory of report.md, the figures and the tables")
@@ -683,12 +662,12 @@ def _add_records_commands(sub):
     packing.add_argument("--run-dir", required=True, help="the run's folder (results/<run_name>)")
     _command(sub, "pack", cmd_pack, "a jammed packing kept for later (records.packings/seed<K>.packing.tar.gz): "
              "jammed.data, compress.tsv and their benchmarks, to go on without the compression",
-             out="archive written (.tar.gz)", parents=[packing])
+             out="archive written (.tar.gz)", force=True, parents=[packing])
     q = _command(sub, "unpack", cmd_unpack, "restore a packing archive into the run's folder (checked: seed, "
                  "simulation configuration, SHA-256 of every file; never over an existing file)", parents=[packing])
     q.add_argument("--archive", required=True, help="records.packings/seed<K>.packing.tar.gz")
     q = _command(sub, "records", cmd_records, "event and packing statistics of a folder of records "
-                 "(REPRODUCTION.md)")
+                 "(REPRODUCTION.md)", force=True)
     q.add_argument("dir", nargs="?", default="reproduction", help="folder of seed<K>.nc records (default reproduction)")
     q.add_argument("--figure", metavar="OUT_DIR", help="also draw figure S1 of every record (stress-strain curves "
                    "with their events, the sigma_xy(0) histogram) to OUT_DIR/records_stress_strain.{png,pdf} and CSVs")
@@ -721,7 +700,7 @@ def _add_league_commands(sub):
                  "window snapshots -> league.nc", cfg=True, nc=True, out="league.nc written", log=True, force=True)
     q.add_argument("--analysis", required=True, help="its analysis.nc")
     q = _command(sub, "league", cmd_league, "league table of rearrangement predictors over the ensemble (trains "
-                 "the softness) -> league.csv, league_curves.csv, league.png, league.md", cfg=True, log=True)
+                 "the softness) -> league.csv, league_curves.csv, league.png, league.md", cfg=True, log=True, force=True)
     q.add_argument("--analysis", nargs="+", required=True, help="analysis.nc (or analysed record, records.dir/seed<K>.nc) of every system")
     q.add_argument("--league", nargs="+", required=True, help="league.nc of every system")
     q.add_argument("--shear", nargs="*", default=[], help="shear.nc of the systems whose league file keeps no window "
@@ -772,6 +751,82 @@ def build_parser() -> argparse.ArgumentParser:
 USER_COMMANDS = ("validate", "estimate", "status", "records", "stride-study", "config-doc", "lammps-command", "report", "export", "frame")
 
 
+def _base_config(args):
+    """./config.yaml, read by validate and estimate as the base of the files given (unless --no-base)."""
+    return [] if getattr(args, "no_base", False) or getattr(args, "base", None) else [Path("config.yaml")]
+
+
+def _packing_members(args):
+    from jampy.io import packing
+
+    return [Path(args.run_dir) / m for m in packing.members(args.seed)]
+
+
+def _benchmark_files(args):
+    return [f for b in (args.benchmark or []) for f in b.split("=", 1)[-1].split(",") if f]
+
+
+#: what every subcommand reads and writes, by the names of its arguments: the write rule
+#: (:func:`jampy.io.outputs.enforce`) is applied from this table before any command runs, and
+#: tests/test_write_rule.py checks that it classifies every argument of every subcommand
+COMMAND_FILES = {
+    "validate": CommandFiles(inputs=("config", "base"), outputs=("resolved",), other=("no_base", "force"),
+                             implicit_inputs=_base_config),
+    "estimate": CommandFiles(inputs=("config", "base"), other=("cores",), implicit_inputs=_base_config),
+    "status": CommandFiles(inputs=("run",), other=("summary",)),
+    "config-doc": CommandFiles(),
+    "resolve-config": CommandFiles(inputs=("config",), outputs=("out",), other=("config_json", "force")),
+    "lammps-command": CommandFiles(inputs=("config", "table"), other=("config_json", "stage", "seed", "ranks")),
+    "table": CommandFiles(inputs=("config",), outputs=("out",), other=("config_json", "force")),
+    "create": CommandFiles(inputs=("config", "table"), outputs=("out",), logs=("lammps_log", "log"),
+                           other=("config_json", "seed", "ranks", "force")),
+    "compress": CommandFiles(inputs=("config", "table", "data_in"), outputs=("out", "record"),
+                             logs=("lammps_log", "log"), other=("config_json", "seed", "ranks", "force")),
+    "shear": CommandFiles(inputs=("config", "table", "data_in", "compress_record"), outputs=("dump", "record", "nc"),
+                          logs=("lammps_log", "log"), other=("config_json", "seed", "ranks", "force")),
+    "analyse": CommandFiles(inputs=("config", "nc", "frames"), outputs=("out",), logs=("log",),
+                            other=("config_json", "force")),
+    "analyse-window": CommandFiles(inputs=("config", "nc"), outputs=("out",), logs=("log",),
+                                   other=("config_json", "chunk", "force")),
+    "report": CommandFiles(inputs=("config", "analysis", "shear", "league_md"), folders={"out_dir": ("report.md",)},
+                           logs=("log",), other=("config_json", "formats", "force")),
+    "record": CommandFiles(inputs=("config", "nc", "analysis", "compress_record"), outputs=("out",), logs=("log",),
+                           other=("config_json", "benchmark", "force"), implicit_inputs=_benchmark_files),
+    "pack": CommandFiles(inputs=("config", "run_dir"), outputs=("out",), other=("config_json", "seed", "force"),
+                         implicit_inputs=_packing_members),
+    # never over an existing jammed.data or compress.tsv (no --force)
+    "unpack": CommandFiles(inputs=("config", "archive"),
+                           folders={"run_dir": ("seed{seed}/jammed.data", "seed{seed}/compress.tsv")},
+                           other=("config_json", "seed")),
+    "records": CommandFiles(inputs=("dir", "against"), folders={"figure": ("records_stress_strain.*",)},
+                            edits=("update",), other=("by_flow", "frame_tolerance", "force")),
+    "flow-check": CommandFiles(edits=("records",), other=("max_steps", "force")),
+    "stride-study": CommandFiles(inputs=("path",), other=("strides",)),
+    "league-system": CommandFiles(inputs=("config", "nc", "analysis"), outputs=("out",), logs=("log",),
+                                  other=("config_json", "force")),
+    "league": CommandFiles(inputs=("config", "analysis", "league", "shear"),
+                           folders={"out_dir": ("league.md", "league.csv")}, logs=("log",),
+                           other=("config_json", "force")),
+    "league-window": CommandFiles(inputs=("config", "nc", "league"), outputs=("out",), logs=("log",),
+                                  other=("config_json", "force")),
+    "export": CommandFiles(inputs=("nc", "analysis"), outputs=("out",), folders={"out": ("frame*.extxyz",)},
+                           other=("frame", "snapshots", "T", "force"),
+                           folder_if=lambda a, d: Path(a.out).suffix not in (".extxyz", ".xyz")),
+    "frame": CommandFiles(inputs=("input",), outputs=("out",), other=("frame", "diameters", "T_max", "force")),
+}
+
+
+def subcommands(parser: argparse.ArgumentParser) -> dict:
+    """name -> parser of every subcommand of ``parser`` (:func:`build_parser`): the CLI's registry."""
+    action = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    return dict(action.choices)
+
+
+def option_names(parser: argparse.ArgumentParser) -> dict:
+    """dest -> the option that sets it (``"data_in" -> "--data-in"``; a positional: its name)."""
+    return {a.dest: (a.option_strings[-1] if a.option_strings else a.dest) for a in parser._actions}
+
+
 def _group_help(p, sub) -> None:
     """``jampy --help``: the user commands first, the commands the rules call apart."""
     helps = {a.dest: a.help for a in sub._choices_actions}
@@ -788,8 +843,12 @@ def _group_help(p, sub) -> None:
 
 
 def main(argv=None):
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args = parser.parse_args(argv)
     try:
+        from jampy.io.outputs import enforce
+
+        enforce(args, COMMAND_FILES[args.command], option_names(subcommands(parser)[args.command]))
         args.func(args)
     except jconfig.ConfigError as exc:
         if args.debug:

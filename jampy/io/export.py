@@ -31,9 +31,9 @@ def write_extxyz(path, positions, box: Box, columns: dict, info: dict | None = N
     cell vectors), ``Properties`` (species, pos and every column: integer columns as I, the rest
     as R) and ``pbc="T T F"``; ``info`` entries become further key=value pairs.
     """
-    path = Path(path)
-    path.write_text("\n".join(_frame_lines(positions, box, columns, info)) + "\n")
-    return path
+    from jampy.io.paths import write_text
+
+    return write_text(path, "\n".join(_frame_lines(positions, box, columns, info)) + "\n")
 
 
 def _frame_lines(positions, box: Box, columns: dict, info: dict | None = None) -> list[str]:

@@ -47,11 +47,20 @@ def write(path, data: dict, title: str = "jampy frame analysis") -> Path:
     Path
         The file written.
     """
+    from jampy.io.paths import atomic
+
     path = Path(path)
     arrays = {k: np.asarray(data[k]) for k in VARIABLES}
-    if not is_netcdf(path):
-        np.savez_compressed(path, **arrays)
-        return path
+    with atomic(path) as tmp:
+        if not is_netcdf(path):
+            with open(tmp, "wb") as fh:  # a file object: np.savez would add .npz to a name without it
+                np.savez_compressed(fh, **arrays)
+        else:
+            _write_netcdf(tmp, arrays, title)
+    return path
+
+
+def _write_netcdf(path, arrays: dict, title: str) -> None:
     import netCDF4
 
     sizes = {"atom": len(arrays["positions"]), "mode": len(arrays["omega2"]), "T": len(arrays["T"]), "xy": 2,
@@ -65,7 +74,6 @@ def write(path, data: dict, title: str = "jampy frame analysis") -> Path:
             v = nc.createVariable(k, arrays[k].dtype if arrays[k].dtype != bool else "i1", dims)
             v.units, v.long_name = units, long_name
             v[:] = arrays[k]
-    return path
 
 
 def read(path) -> dict:

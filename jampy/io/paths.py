@@ -95,6 +95,14 @@ def check_output(out, inputs=(), *, force: bool = False, option: str = "--out", 
     return out
 
 
+def write_text(path, text: str) -> Path:
+    """Write ``text`` to ``path`` whole or not at all (:func:`atomic`)."""
+    path = Path(path)
+    with atomic(path) as tmp:
+        tmp.write_text(text)
+    return path
+
+
 @contextlib.contextmanager
 def atomic(out):
     """Yield a temporary path next to ``out``; rename it to ``out`` only if the block succeeds.

@@ -96,6 +96,7 @@ matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt
 
+from jampy.io.paths import write_text
 from jampy.report.figs import every_event, fig1, fig2, fig3, fig4, figS1, figS2, figS3, style
 from jampy.report.figs.select import best_worst, fig2_T, t_report
 
@@ -229,7 +230,7 @@ def make_all(summary, cfg, shear_paths, out_dir, strict: bool = False, formats=s
                 _placeholder(out_dir, name, f"{type(exc).__name__}: {exc}")
     err = out_dir / ERRORS_FILE
     if errors:
-        err.write_text("\n".join(errors) + "\n")
+        write_text(err, "\n".join(errors) + "\n")
     elif err.exists():
         err.unlink()
     return [f.name for f in REGISTRY]

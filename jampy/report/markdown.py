@@ -20,6 +20,7 @@ import numpy as np
 
 from jampy.config import config_hash, settings, simulation_hash
 from jampy.io.analysis_nc import read_attrs
+from jampy.io.paths import write_text
 from jampy.pipeline.ensemble import mean_sem
 from jampy.report import figures as jfig
 from jampy.report.figs import style
@@ -303,8 +304,7 @@ def write_report(summary, cfg, figures, out_dir, league_md=None):
     L += ["## Figures", "", SI_NOTE, "", *_figures(summary, cfg, figures, out_dir, "paper")]
     L += _beyond(summary, cfg, figures, out_dir, league_md)
     path = out_dir / "report.md"
-    path.write_text("\n".join(L))
-    return path
+    return write_text(path, "\n".join(L))
 
 
 def replace_block(text: str, name: str, content: str, source: str = "the document") -> str:

@@ -9,6 +9,7 @@ naming the system, step and force reached.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import os
 import subprocess
@@ -381,10 +382,24 @@ def create_variables(cfg: dict, seed: int, table_file, out) -> dict:
     return v
 
 
+@contextlib.contextmanager
+def _written_whole(out):
+    """Yield the temporary name ``.<name>.part`` beside ``out`` for LAMMPS to write; renamed onto ``out`` when the
+    block succeeds, removed when it fails (a data file is then either whole or absent)."""
+    out = Path(out)
+    part = out.with_name(f".{out.name}.part")
+    try:
+        yield part
+        os.replace(part, out)
+    finally:
+        part.unlink(missing_ok=True)
+
+
 def create(cfg: dict, seed: int, table_file, out, lammps_log, log=None) -> float:
-    """Random initial packing at phi_initial (LAMMPS data file ``out``)."""
-    v = create_variables(cfg, seed, table_file, out)
-    return run_lammps("create.lmp", v, lammps_log, log, ranks=1, label=f"{system_name(seed)} create")
+    """Random initial packing at phi_initial (LAMMPS data file ``out``, written whole or not at all)."""
+    with _written_whole(out) as part:
+        v = create_variables(cfg, seed, table_file, part)
+        return run_lammps("create.lmp", v, lammps_log, log, ranks=1, label=f"{system_name(seed)} create")
 
 
 def compress_variables(cfg: dict, seed: int, table_file, data_in, data_out, record) -> dict:
@@ -425,10 +440,12 @@ def compress(cfg: dict, seed: int, table_file, data_in, data_out, record, lammps
         return True  # compress.lmp writes data_out, also when the checkpoint already reached p_target
 
     label = f"{system_name(seed)} compress"
-    wall = run_checkpointed(
-        CheckpointedStage("compress.lmp", "step", outputs=("data_out", "record"), in_checkpoint={"record": "record.tsv"},
-                          fresh={"finish": 0}, resume=resume),
-        v, data_out.with_suffix(".partial"), {"record": record}, lammps_log, log, ranks, label)
+    with _written_whole(data_out) as part:  # data_out is not part of the checkpoint's identity
+        v["data_out"] = str(part)
+        wall = run_checkpointed(
+            CheckpointedStage("compress.lmp", "step", outputs=("data_out", "record"),
+                              in_checkpoint={"record": "record.tsv"}, fresh={"finish": 0}, resume=resume),
+            v, data_out.with_suffix(".partial"), {"record": record}, lammps_log, log, ranks, label)
     report_overshoot(record, p_target, as_logger(log, label))
     return wall
 

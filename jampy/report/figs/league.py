@@ -179,5 +179,6 @@ def markdown(res: dict, cfg: dict, out_dir) -> Path:
           "systems, band = SEM over systems, chance 0.5 dotted. The leading predictor of each column (above) is "
           "red in its own row and dashed red in every other row, for reference. PDF: [league.pdf](league.pdf)."]
     path = out_dir / "league.md"
-    path.write_text("\n".join(L) + "\n")
-    return path
+    from jampy.io.paths import write_text
+
+    return write_text(path, "\n".join(L) + "\n")

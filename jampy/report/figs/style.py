@@ -15,6 +15,7 @@ import functools
 import textwrap
 from contextlib import contextmanager
 from contextvars import ContextVar
+from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -23,6 +24,7 @@ from matplotlib import ticker
 from matplotlib.backend_bases import FigureCanvasBase
 from matplotlib.transforms import ScaledTranslation
 
+from jampy.io.paths import atomic
 from jampy.io.tables import write_csv
 
 NO_EVENT = "no system with a selected event"
@@ -159,7 +161,8 @@ def save(fig, out_dir, name):
     """``NAME.<format>`` for every format of :func:`formats` (default :data:`FORMATS`: PNG and PDF) at the
     figure's own size and :data:`DPI`, then close it."""
     for ext in _FORMATS.get():
-        fig.savefig(out_dir / f"{name}.{ext}", dpi=DPI)
+        with atomic(Path(out_dir) / f"{name}.{ext}") as tmp:  # written whole or not at all
+            fig.savefig(tmp, dpi=DPI, format=ext)
     plt.close(fig)
 
 
