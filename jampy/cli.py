@@ -366,8 +366,6 @@ def cmd_flow_check(args):
     missing = [str(p) for p in paths if not p.is_file()]
     if missing:
         raise jconfig.ConfigError(f"no such record: {', '.join(missing)}")
-    if args.max_steps is not None and args.max_steps <= 0:
-        raise jconfig.ConfigError(f"--max-steps must be > 0, got {args.max_steps}")
     for p in paths:
         add_frame_t_flow(p, max_steps=args.max_steps, force=args.force, log=sys.stdout)
 
@@ -584,7 +582,7 @@ def _add_config_commands(sub):
     q = _command(sub, "estimate", cmd_estimate, "expected CPU-hours per stage and disk use of a configuration")
     q.add_argument("config", nargs="*", help="override files merged over the base (like --configfile)")
     q.add_argument("--base", help="base file (default: ./config.yaml)")
-    q.add_argument("--cores", type=int, default=2, help="cores for the wall-time estimate (default 2)")
+    q.add_argument("--cores", type=jconfig.positive_int, default=2, help="cores for the wall-time estimate (default 2)")
     q = _command(sub, "status", cmd_status, "how far a run is: stage per system, running jobs with rate and ETA, "
                  "skipped and failed systems")
     q.add_argument("run", nargs="?", help="results/<run_name> (default: the run of ./config.yaml)")
@@ -600,18 +598,18 @@ def _add_simulation_commands(sub):
     q = _command(sub, "lammps-command", cmd_lammps_command, "print the lmp command line of one stage (to run it by "
                  "hand)", cfg=True)
     q.add_argument("stage", choices=["create", "compress", "shear"], help="which LAMMPS script")
-    q.add_argument("--seed", type=int, default=1, help="system seed (default 1)")
+    q.add_argument("--seed", type=jconfig.positive_int, default=1, help="system seed (default 1)")
     q.add_argument("--table", default="hertz.table", help="table file written by 'jampy table'")
-    q.add_argument("--ranks", type=int, default=1, help="MPI ranks")
+    q.add_argument("--ranks", type=jconfig.positive_int, default=1, help="MPI ranks")
     _command(sub, "table", cmd_table, "write the Hertzian pair_style table file", cfg=True,
              out="table file written (sections HERTZ_11, HERTZ_12, HERTZ_22)", force=True)
     stage = argparse.ArgumentParser(add_help=False)
     _add_cfg(stage)
-    stage.add_argument("--seed", type=int, required=True, help="system seed")
+    stage.add_argument("--seed", type=jconfig.positive_int, required=True, help="system seed")
     stage.add_argument("--table", required=True, help="table file written by 'jampy table'")
     stage.add_argument("--lammps-log", required=True, help="LAMMPS log file")
     stage.add_argument("--log", help="progress log (default: stderr)")
-    stage.add_argument("--ranks", type=int, default=1, help="MPI ranks")
+    stage.add_argument("--ranks", type=jconfig.positive_int, default=1, help="MPI ranks")
     stage.add_argument("--force", action="store_true", help="replace existing output files")
     _command(sub, "create", cmd_create, "random initial packing (LAMMPS create.lmp)", out="LAMMPS data file",
              parents=[stage])
@@ -635,7 +633,7 @@ def _add_analysis_commands(sub):
     q = _command(sub, "analyse-window", cmd_analyse_window, "diagonalise one chunk of a system's window frames "
                  "(analysis.frames_per_job) -> .npz read by `jampy analyse --frames`", cfg=True, nc=True,
                  out=".npz written", log=True, force=True)
-    q.add_argument("--chunk", type=int, required=True, help="chunk index 0 .. n_chunks - 1")
+    q.add_argument("--chunk", type=jconfig.non_negative_int, required=True, help="chunk index 0 .. n_chunks - 1")
     q = _command(sub, "report", cmd_report, "ensemble statistics, figures and report from analysis.nc files",
                  cfg=True, log=True, force=True)
     q.add_argument("--analysis", nargs="+", required=True, help="analysis.nc (or analysed record, records.dir/seed<K>.nc) of every system")
@@ -658,7 +656,7 @@ def _add_records_commands(sub):
     """pack, unpack, records, stride-study: kept packings and records."""
     packing = argparse.ArgumentParser(add_help=False)
     _add_cfg(packing)
-    packing.add_argument("--seed", type=int, required=True, help="the system's seed")
+    packing.add_argument("--seed", type=jconfig.positive_int, required=True, help="the system's seed")
     packing.add_argument("--run-dir", required=True, help="the run's folder (results/<run_name>)")
     _command(sub, "pack", cmd_pack, "a jammed packing kept for later (records.packings/seed<K>.packing.tar.gz): "
              "jammed.data, compress.tsv and their benchmarks, to go on without the compression",
@@ -679,19 +677,19 @@ def _add_records_commands(sub):
     q.add_argument("--by-flow", action="store_true", help="compare the records whose frame t is a minimum with "
                    "those whose frame t is not (frame_t_flow): the event-frame numbers and every rank-curve cell, in "
                    "units of the combined SEM")
-    q.add_argument("--frame-tolerance", type=int, help="with --against: two events are the same if their frames "
+    q.add_argument("--frame-tolerance", type=jconfig.non_negative_int, help="with --against: two events are the same if their frames "
                    "differ by at most this many AQS steps (default jampy.pipeline.compare.FRAME_TOLERANCE, 2)")
     q = _command(sub, "flow-check", cmd_flow_check, "add the gradient flow's verdict on the selected frame t (a "
                  "minimum, or past the instability?) to analysed records written before the analysis computed it "
                  "(attributes frame_t_flow*; the record is otherwise unchanged)")
     q.add_argument("records", nargs="+", help="analysed records (records.dir/seed<K>.nc)")
-    q.add_argument("--max-steps", type=int, help="the flow's step cap (default: the record's "
+    q.add_argument("--max-steps", type=jconfig.positive_int, help="the flow's step cap (default: the record's "
                    "analysis.flow_check_steps, or its default)")
     q.add_argument("--force", action="store_true", help="redo a record that has a verdict already")
     q = _command(sub, "stride-study", cmd_stride_study, "what analysis.window_stride k costs: stride-1 analyses "
                  "subsampled, deviations in units of the SEM over systems (REPRODUCTION.md)")
     q.add_argument("path", help="a run folder (seed*/analysis.nc) or a records folder, analysed at stride 1")
-    q.add_argument("--strides", type=int, nargs="+", default=[2, 5, 10, 20], help="strides to test")
+    q.add_argument("--strides", type=jconfig.positive_int, nargs="+", default=[2, 5, 10, 20], help="strides to test")
 
 
 def _add_league_commands(sub):
@@ -721,14 +719,14 @@ def _add_file_commands(sub):
     g = q.add_mutually_exclusive_group()
     g.add_argument("--frame", type=int, nargs="+", help="frames to export (default: the event frame t, else 0)")
     g.add_argument("--snapshots", action="store_true", help="every window snapshot of the analysis")
-    q.add_argument("--T", type=int, nargs="+", default=[10, 50], help="horizons of the c_T<T> columns (tau)")
+    q.add_argument("--T", type=jconfig.positive_int, nargs="+", default=[10, 50], help="horizons of the c_T<T> columns (tau)")
     q = _command(sub, "frame", cmd_frame, "analyse one frame (rattlers, Hessian, modes, vibrality, c_i(T))",
                  out="file written: .npz (numpy) or .nc (netCDF4)", force=True)
     q.add_argument("input", help="shear.nc or a LAMMPS text dump")
     q.add_argument("--frame", type=int, default=0, help="frame index (negative counts from the end; default 0)")
-    q.add_argument("--diameters", type=float, nargs="+",
+    q.add_argument("--diameters", type=jconfig.positive_float, nargs="+",
                    help="diameter per LAMMPS type, required for a dump (a shear.nc holds its own)")
-    q.add_argument("--T-max", type=int, default=100, help="horizons T = 1..T_max for c_i(T) (default 100)")
+    q.add_argument("--T-max", type=jconfig.positive_int, default=100, help="horizons T = 1..T_max for c_i(T) (default 100)")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -559,3 +559,36 @@ def markdown_table() -> str:
 
     walk(schema(), "")
     return "\n".join(rows)
+
+
+# --- numbers given on the command line, checked as the schema checks the configuration's -------------------
+
+
+def _cli_number(kind: type, bound, strict: bool, name: str):
+    """An argparse ``type=``: ``kind`` (int or float), finite, ``> bound`` (``strict``) or ``>= bound``."""
+    import argparse
+    import math
+
+    what = "an integer" if kind is int else "a number"
+    relation = ">" if strict else ">="
+
+    def check(text):
+        try:
+            value = kind(text)
+        except (TypeError, ValueError):
+            raise argparse.ArgumentTypeError(f"{text!r} is not {what}") from None
+        if not math.isfinite(value):
+            raise argparse.ArgumentTypeError(f"{text} is not finite")
+        if value < bound or (strict and value == bound):
+            raise argparse.ArgumentTypeError(f"{text} must be {relation} {bound}")
+        return value
+
+    check.__name__ = name
+    check.__doc__ = f"{what} {relation} {bound}, for argparse (``type=``)"
+    return check
+
+
+#: argparse ``type=`` validators shared by every subcommand: counts, indices and sizes
+positive_int = _cli_number(int, 0, True, "positive_int")
+non_negative_int = _cli_number(int, 0, False, "non_negative_int")
+positive_float = _cli_number(float, 0, True, "positive_float")
