@@ -26,15 +26,39 @@ def shear_series(events, stress_0=1e-4):
             "converged": np.ones(N_FRAMES, dtype="i1")}
 
 
-def write_record(path, seed, *, events, phi, n_atoms=64, extrapolate=True, iterations=1000, config_hash="h1",
-                 stress_0=1e-4):
+def record_config(extrapolate=True) -> dict:
+    """The job configuration of a synthetic record: the repository's config.yaml with compression.extrapolate
+    set (``None``: left out, as :func:`jampy.config.job_config` does at its default)."""
+    import yaml
+    from _tiny import ROOT
+
+    from jampy import config as jconfig
+
+    cfg = yaml.safe_load((ROOT / "config.yaml").read_text())
+    cfg["compression"]["extrapolate"] = bool(extrapolate)
+    cfg = jconfig.per_system(jconfig.validate(cfg))
+    if extrapolate is None:
+        del cfg["compression"]["extrapolate"]
+    return cfg
+
+
+def record_identity(cfg: dict) -> dict:
+    """The identity attributes of a record of the job configuration ``cfg`` (its hashes computed from it)."""
+    from jampy import config as jconfig
+
+    full = jconfig.validate(cfg)
+    return {"config": json.dumps(cfg), "config_hash": jconfig.simulation_hash(full),
+            "analysis_hash": jconfig.analysis_hash(full)}
+
+
+def write_record(path, seed, *, events, phi, n_atoms=64, extrapolate=True, iterations=1000, stress_0=1e-4):
     """A simulation-stage record of seed ``seed``: PE drops of DROP after the frames ``events`` (the last one
     selected; none and status "skipped" without events), area fraction ``phi`` and z = 5 + phi, sigma_xy =
-    stress_0 + 0.05 gamma. ``extrapolate=None`` leaves the key out of the configuration, as
-    :func:`jampy.config.job_config` does at its default."""
+    stress_0 + 0.05 gamma. Its configuration is :func:`record_config` (records of different ``extrapolate`` are
+    of different simulations)."""
     sel = max(events) if events else -1
     attrs = {"record_stage": "simulation", "seed": seed, "n_atoms": n_atoms, "run_name": "synthetic",
-             "config": json.dumps({"compression": {} if extrapolate is None else {"extrapolate": extrapolate}}), "config_hash": config_hash,
+             **record_identity(record_config(extrapolate)),
              "status": "ok" if events else "skipped", "reason": "" if events else "no PE drop", "event_frame": sel, "n_events_qualifying": len(events),
              "first_event_strain": 1e-5 * min(events) if events else math.nan,
              "phi": phi, "pressure_0": 0.02, "shear_stress_0": stress_0, "contact_number": 5.0 + phi,

@@ -51,8 +51,8 @@ def _folders(tmp_path):
     for s in (1, 2, 3):
         write_record(a / f"seed{s}.simulation.nc", s, events=ev_a[s], phi=phi_a[s], iterations=2000)
         write_record(b / f"seed{s}.simulation.nc", s, events=ev_b[s], phi=phi_a[s] + shift[s], extrapolate=False,
-                iterations=2000 * (2 + s), config_hash="h2")
-    write_record(b / "seed4.simulation.nc", 4, events=[500], phi=0.94, extrapolate=False, config_hash="h2")
+                iterations=2000 * (2 + s))
+    write_record(b / "seed4.simulation.nc", 4, events=[500], phi=0.94, extrapolate=False)
     return a, b, phi_a, shift
 
 

@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 import scipy.stats
 
+from jampy import config as jconfig
 from jampy.io import record as rec_io
 from jampy.pipeline import ensemble
 from jampy.pipeline import record as rec
@@ -436,17 +437,28 @@ def test_frames_not_minima_threshold_nan_padding_and_unconverged():
         rec.frames_not_minima(w, conv[:5], SYNTHETIC_NORM)
 
 
+def _analysis_config() -> str:
+    """The ``analysis_config`` attribute of an analysis record of the synthetic records' configuration."""
+    import json
+
+    from _records import record_config
+
+    return json.dumps(jconfig.analysis_identity(jconfig.validate(record_config())), sort_keys=True)
+
+
 def test_records_count_frames_that_are_not_minima(tmp_path):
     """Synthetic analysis records with set negative eigenvalues: the records summary names exactly those frames,
     the event frames t among them (selected or not) and leaves a record without the per-frame modes out."""
     from _records import N_FRAMES, write_record
 
     neg = {1: {300: -1e-5, 500: -1e-4, 700: -1e-7}, 2: {100: -2e-3}}  # -1e-7 is above -1e-6 ||D||: not counted
+    analysis_config = _analysis_config()
     for seed, events in ((1, [100, 500]), (2, [100, 600]), (3, [200])):
         path = tmp_path / f"seed{seed}.nc"
         write_record(path, seed, events=events, phi=0.84)
         with netCDF4.Dataset(path, "a") as nc:
             nc.record_stage = "analysis"
+            nc.analysis_config = analysis_config
             if seed == 3:  # an analysis record of an earlier jampy without the per-frame spectrum
                 continue
             nc.createDimension("lowest", 4)

@@ -14,6 +14,7 @@ from pathlib import Path
 import netCDF4
 import numpy as np
 
+from jampy.io import identity
 from jampy.physics import predictors
 from jampy.vocabulary import DEFINITIONS, METRICS, TIE_RULES
 
@@ -151,7 +152,7 @@ FLOW_ATTRS = ("frame_t_flow", "frame_t_flow_steps", "frame_t_flow_max_steps", "f
 _EVENT_ATTRS = ("omega_c", "omega2_c", "spearman", "t_opt_ties", "critical_overlap", "max_overlap_mode",
                 "d2min_top_rattler", "n_unstable_excluded", "strain_to_previous_event", *FLOW_ATTRS)
 #: attributes an analysis.nc may lack, with the value that stands for them (:func:`attribute`)
-ATTRIBUTE_DEFAULTS = {"seed": -1, "n_events_qualifying": 0, "first_event_strain": float("nan"),
+ATTRIBUTE_DEFAULTS = {"first_event_strain": float("nan"),
                       "n_unconverged_frames": 0, "compression_unconverged_steps": 0, "omega_c": float("nan"),
                       "omega2_c": float("nan"), "spearman": float("nan"), "critical_overlap": float("nan"),
                       "strain_to_previous_event": float("nan"), "max_overlap_mode": -1, "d2min_top_rattler": -1,
@@ -263,9 +264,10 @@ def read_attrs(path) -> dict:
 def read(path) -> dict:
     """Read ``analysis.nc``: ``{"attrs": {...}, "series": {...}, "event": {...} or {}}``.
 
-    Float variables come back with masked values as NaN; an attribute the file lacks is absent
-    from ``attrs`` (:func:`attribute` gives its :data:`ATTRIBUTE_DEFAULTS` value), and so is an
-    :data:`EVENT_OPTIONAL` variable from ``event``.
+    Float variables come back with masked values as NaN. The file's identity and outcome are required and
+    checked (:func:`jampy.io.identity.check_analysis`: seed, hashes, status, event_frame, ...); any other
+    attribute the file lacks is absent from ``attrs`` (:func:`attribute` gives its :data:`ATTRIBUTE_DEFAULTS`
+    value), and so is an :data:`EVENT_OPTIONAL` variable from ``event``.
     """
     path = Path(path)
     try:
@@ -290,8 +292,37 @@ def _read(path: Path) -> dict:
                 f"{', '.join(missing[:5])}{' ...' if len(missing) > 5 else ''}; delete it and rerun the analysis "
                 "(rule analyse_system) to re-analyse the kept simulation")
         series = {k: get(k) for k in SERIES}
+        identity.check_analysis(path, attrs, len(series["strain"]))
         event = {}
         if attrs.get("status") == "ok":
             event = {k: get(k) for k in EVENT}
             event.update({k: get(k) for k in EVENT_OPTIONAL if k in nc.variables})
+    check_finite(path, attrs, series, event)
     return {"attrs": attrs, "series": series, "event": event}
+
+
+#: the series of every analysis.nc that are finite at every entry
+FINITE_SERIES = ("strain", "shear_stress", "potential_energy", "dpe")
+#: the attributes of an analysed event (status ok) that are finite
+FINITE_EVENT_ATTRS = ("omega_c", "omega2_c")
+#: the rank arrays of an analysed event that hold at least one finite entry (NaN marks a left-out snapshot)
+RANKS = ("rank_c", "rank_v")
+
+
+def check_finite(path, attrs: dict, series: dict, event: dict) -> None:
+    """Refuse (``ValueError`` naming file, variable and index) an analysis whose :data:`FINITE_SERIES` hold a NaN or
+    an infinity, or, with ``status == "ok"``, whose :data:`FINITE_EVENT_ATTRS` are not finite or whose
+    :data:`RANKS` are NaN everywhere."""
+    for k in FINITE_SERIES:
+        if k in series:
+            identity.check_finite(path, k, series[k])
+    if attrs.get("status") != "ok":
+        return
+    for k in FINITE_EVENT_ATTRS:
+        if k in attrs and not np.isfinite(float(attrs[k])):
+            raise identity.IdentityError(f"{path}: global attribute {k!r} is {attrs[k]} (an analysed event has a "
+                                         f"finite critical mode); {identity.REMEDY}")
+    for k in RANKS:
+        if k in event and not np.isfinite(np.asarray(event[k], dtype=float)).any():
+            raise identity.IdentityError(f"{path}: variable {k!r} is NaN everywhere (an analysed event ranks its "
+                                         f"rearrangers); {identity.REMEDY}")

@@ -213,14 +213,42 @@ class TrajectoryError(ValueError):
     the frame and the atom."""
 
 
-#: global attributes a shear.nc may lack, with the value that stands for them
-ATTRIBUTE_DEFAULTS = {"seed": -1, "config_hash": "", "compression_unconverged_steps": 0}
+#: the per-frame series every reader uses, finite at every frame (:meth:`ShearTrajectory.series`)
+FINITE_SERIES = ("strain", "shear_stress", "potential_energy", "pressure")
 
 
-def attribute(attrs: dict, name: str):
+#: global attributes a shear.nc may lack, with the value that stands for them (never its identity, ``seed`` and
+#: ``config_hash``: :func:`jampy.io.identity.check_shear`)
+ATTRIBUTE_DEFAULTS = {"compression_unconverged_steps": 0}
+
+
+def attribute(attrs: dict, name: str, path="shear.nc"):
     """Global attribute ``name`` of ``attrs`` (:meth:`ShearTrajectory.attrs`), or its :data:`ATTRIBUTE_DEFAULTS`
-    value where the file has none."""
-    return attrs[name] if name in attrs else ATTRIBUTE_DEFAULTS[name]
+    value where the file has none; a missing identity attribute raises :class:`jampy.io.identity.IdentityError`."""
+    if name in attrs:
+        return attrs[name]
+    if name not in ATTRIBUTE_DEFAULTS:
+        from jampy.io.identity import require
+
+        require(path, attrs, (name,))
+    return ATTRIBUTE_DEFAULTS[name]
+
+
+def _whole(path) -> bool:
+    """Whether a classic-format netCDF file holds every byte its header declares (netCDF4 reads the missing
+    part of a truncated file as zeros; scipy's reader, which maps the file, refuses it)."""
+    import warnings
+
+    from scipy.io import netcdf_file
+
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            f = netcdf_file(path, "r", mmap=True)
+            f.close()
+    except (ValueError, TypeError, OSError, IndexError):
+        return False
+    return True
 
 
 class ShearTrajectory:
@@ -248,6 +276,11 @@ class ShearTrajectory:
         if len(bad):
             self._nc.close()
             raise TrajectoryError(f"{self.path}: atom {bad[0]} has diameter {self.diameters[bad[0]]}")
+        if self._nc.data_model.startswith("NETCDF3") and not _whole(self.path):
+            self._nc.close()
+            raise TrajectoryError(f"{self.path}: truncated (shorter than the {self.n_frames} frames its header "
+                                  "declares: a copy or a write that did not finish); delete it and rerun the shear "
+                                  "rule, or copy it again")
 
     def __len__(self):
         return self.n_frames
@@ -258,8 +291,19 @@ class ShearTrajectory:
         return list(self._nc.variables)
 
     def series(self, name) -> np.ndarray:
-        """The per-frame variable ``name`` as an array."""
-        return np.asarray(self._nc[name][:])
+        """The per-frame variable ``name`` as an array; one of :data:`FINITE_SERIES` with a NaN or an infinity
+        raises :class:`TrajectoryError` naming the variable and the frame."""
+        values = np.ma.filled(self._nc[name][:], np.nan) if self._nc[name].dtype.kind == "f" else self._nc[name][:]
+        values = np.asarray(values)
+        if name in FINITE_SERIES:
+            from jampy.io.identity import IdentityError, check_finite
+
+            try:
+                check_finite(self.path, name, values, index="frame")
+            except IdentityError as exc:
+                raise TrajectoryError(str(exc).replace("delete it and rerun the rule that writes it",
+                                                       "delete it and rerun the shear rule")) from None
+        return values
 
     def series_or_missing(self, name) -> np.ndarray:
         """The per-frame variable ``name``; for a file without it, what stands for it: every frame
@@ -302,6 +346,14 @@ class ShearTrajectory:
 
     def attrs(self) -> dict:
         return {a: self._nc.getncattr(a) for a in self._nc.ncattrs()}
+
+    def identity(self) -> dict:
+        """:meth:`attrs`, after checking that they hold the file's identity (:func:`jampy.io.identity.check_shear`)."""
+        from jampy.io.identity import check_shear
+
+        at = self.attrs()
+        check_shear(self.path, at)
+        return at
 
     def close(self):
         self._nc.close()

@@ -371,8 +371,8 @@ def check_ensemble(systems, cfg: dict | None = None, shear_paths=()) -> None:
         if p is None or not p.exists():
             continue
         with shear_nc.ShearTrajectory(p) as tr:
-            at = tr.attrs()
-        if int(shear_nc.attribute(at, "seed")) != s.seed or str(at.get("config_hash")) != s.provenance.get("config_hash",
+            at = tr.identity()
+        if int(at["seed"]) != s.seed or str(at.get("config_hash")) != s.provenance.get("config_hash",
                                                                                                  at.get("config_hash")):
             raise MismatchError(f"{p} (seed {at.get('seed')}, configuration {at.get('config_hash')}) is not the "
                                 f"trajectory of {s.path} (seed {s.seed}, {s.provenance.get('config_hash')})")

@@ -354,7 +354,7 @@ def read_summary(path) -> dict:
     row = {k: at.get(k) for k in ("seed", "n_atoms", "record_stage", "status", "reason", "event_frame",
                                   "n_events_qualifying", "first_event_strain", *rec_io.PACKING, *rec_io.COST)}
     row["path"] = str(path)
-    row["config_hash"] = at.get("config_hash")
+    row["config_hash"], row["analysis_hash"] = at["config_hash"], at["analysis_hash"]
     row["record_mb"] = Path(path).stat().st_size / 1e6
     # what the analysis found at the selected event (analysis records; NaN / -1 / 0 otherwise)
     for k in (*ANALYSIS_RESULTS, *analysis_nc.FLOW_ATTRS):
@@ -532,16 +532,23 @@ def wilson_interval(k: int, n: int, z: float = 1.959964) -> tuple[float, float]:
 
 
 def check_same_run(rows) -> None:
-    """Refuse records of different simulation configurations or duplicated seeds (one line, both files)."""
-    by_seed, hashes = {}, {}
+    """Refuse records of different simulation or analysis configurations (``config_hash``, ``analysis_hash``,
+    where the rows have it) or duplicated seeds (one line, both files)."""
+    by_seed, hashes, analyses = {}, {}, {}
     for r in rows:
         if r["seed"] in by_seed:
             raise rec_io.RecordError(f"{by_seed[r['seed']]} and {r['path']} are both seed {r['seed']}")
         by_seed[r["seed"]] = r["path"]
         hashes.setdefault(r["config_hash"], r["path"])
+        if "analysis_hash" in r:
+            analyses.setdefault(r["analysis_hash"], r["path"])
     if len(hashes) > 1:
         (h1, p1), (h2, p2) = list(hashes.items())[:2]
         raise rec_io.RecordError(f"{p1} (configuration hash {h1}) and {p2} ({h2}) are of different simulations")
+    if len(analyses) > 1:
+        (h1, p1), (h2, p2) = list(analyses.items())[:2]
+        raise rec_io.RecordError(f"{p1} (analysis hash {h1}) and {p2} ({h2}) are of different analysis "
+                                 "configurations: one folder of records holds one analysis")
 
 
 def _mean_sem(x) -> tuple[float, float, int]:

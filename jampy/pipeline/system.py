@@ -59,8 +59,8 @@ def analyse_system(nc_path, cfg: dict, out_path, log=None, label: str = "", fram
     with ShearTrajectory(nc_path) as tr:
         diam = tr.diameters
         strain, sigma, pe, converged, box_area = _series(tr)
+        attrs = tr.identity()
         frames = [tr.frame(k) for k in range(tr.n_frames)]
-        attrs = tr.attrs()
     n, nf = len(diam), len(frames)
     progress(f"{nf} frames of N = {n}")
     d2m_mean = _d2min_series(frames, a)
@@ -686,7 +686,7 @@ def analyse_window_chunk(nc_path, cfg: dict, chunk: int, out_path, log=None, lab
         diam = tr.diameters
         plan = plan_events(*_series(tr), a)
         mine = chunk_frames(plan, cfg["analysis"]["frames_per_job"], chunk) if plan["status"] == "ok" else []
-        provenance = chunk_provenance(tr.attrs(), cfg)
+        provenance = chunk_provenance(tr.identity(), cfg)
         done = {}
         pr = Progress(len(mine), parts=5)
         for j, f in enumerate(mine):
