@@ -10,7 +10,10 @@ from jampy import config as jconfig
 # config.yaml next to this Snakefile, so that `snakemake -s <repo>/Snakefile -d <elsewhere>` works.
 # Parsed by jampy first: a YAML error then names the file, line and column (Snakemake's does not).
 # (A broken --configfile is read by Snakemake before this file; `jampy validate FILE` names its line.)
+# Each --configfile is read again by jampy: a key given twice there stops the run (Snakemake keeps the last).
 jconfig.read_yaml(os.path.join(workflow.basedir, "config.yaml"))
+for _overlay in getattr(workflow, "overwrite_configfiles", None) or ():
+    jconfig.read_yaml(_overlay)
 configfile: os.path.join(workflow.basedir, "config.yaml")
 
 # Validate before anything runs: every error names its key.

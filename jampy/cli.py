@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import errno
 import json
 import sys
 import time
@@ -847,21 +848,62 @@ def main(argv=None):
         from jampy.io.outputs import enforce
 
         enforce(args, COMMAND_FILES[args.command], option_names(subcommands(parser)[args.command]))
+        args.write_rule_passed = True  # its --log is then no input: a failure may be noted there
         args.func(args)
     except jconfig.ConfigError as exc:
+        _note_failure(args, f"jampy: error: {' '.join(str(exc).split())}")
         if args.debug:
             raise
         print(f"jampy: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
+        _note_failure(args, "jampy: error: interrupted")
         print("jampy: interrupted", file=sys.stderr)
         return 130
     except Exception as exc:  # LammpsError, I/O, HDF, bad files: one clear line, non-zero status
+        text = _disk_full(args, exc) or _one_line(exc)
+        _note_failure(args, f"jampy: error: {text}")
         if args.debug:
             raise
-        print(f"jampy: error: {_one_line(exc)}", file=sys.stderr)
+        print(f"jampy: error: {text}", file=sys.stderr)
         return 1
     return 0
+
+
+def _disk_full(args, exc) -> str | None:
+    """For an error of a full disk, the line naming what the command was writing (an error of netCDF or HDF5
+    does not name the file), else None."""
+    from jampy.io.outputs import written_paths
+
+    outs = written_paths(args, COMMAND_FILES.get(getattr(args, "command", ""), CommandFiles()))
+    if getattr(exc, "errno", None) != errno.ENOSPC and "No space left" not in str(exc):
+        import shutil
+
+        try:  # netCDF/HDF5 report a full disk as their own error: look at the free space where the outputs go
+            if not outs or shutil.disk_usage(outs[0].parent if outs[0].parent.exists() else ".").free > DISK_FULL_BYTES:
+                return None
+        except OSError:
+            return None
+    names = ", ".join(str(p) for p in outs) or "its output"
+    return (f"{names}: disk full (no space left on the device; {' '.join(str(exc).split())[:120]}): free space "
+            "and rerun (a file written under a temporary name is not left behind)")
+
+
+#: free bytes below which an error while writing is reported as a full disk
+DISK_FULL_BYTES = 1 << 20
+
+
+def _note_failure(args, line: str) -> None:
+    """The error line, also appended to the command's progress log (``--log``): the job's log then ends with it,
+    and ``jampy status`` reports the system as failed (not running)."""
+    log = getattr(args, "log", None)
+    if not log or not getattr(args, "write_rule_passed", False):
+        return
+    try:
+        with open(log, "a") as fh:
+            fh.write(f"[{time.strftime('%H:%M:%S')}] {line}\n")
+    except OSError:
+        pass  # the log cannot be written: stderr still has the line
 
 
 def _one_line(exc) -> str:

@@ -116,6 +116,9 @@ def _schema_errors(cfg: dict) -> list[str]:
             msgs.append(f"config key '{_key(path)}': {_type_message(err)}")
         elif err.validator == "uniqueItems":
             msgs.append(f"config key '{_key(path)}': {err.instance} lists an entry twice")
+        elif err.validator == "maxLength" and path == ["run_name"]:
+            msgs.append(f"config key 'run_name': {len(err.instance)} characters, at most {err.validator_value} (it "
+                        "names the folder results/<run_name>, and file systems limit a name's length)")
         elif err.validator == "pattern" and path == ["run_name"]:
             msgs.append(f"config key 'run_name': {err.instance!r} must start with a letter or digit and contain only "
                         "letters, digits, '_', '.' and '-' (it names the folder results/<run_name>)")
@@ -166,6 +169,23 @@ def _semantic_errors(cfg: dict) -> list[str]:
     fire = cfg["fire"]
     if fire["tmin"] >= 1:
         msgs.append(f"config key 'fire.tmin': {fire['tmin']} must be < 1 (a fraction of the initial time step)")
+    msgs += _records_dir_errors(cfg.get("records", {}))
+    return msgs
+
+
+def _records_dir_errors(rec: dict) -> list[str]:
+    """records.dir and records.packings outside results/ (git ignores results/; the records are committed)."""
+    results = Path("results").resolve()
+    msgs = []
+    for key in ("dir", "packings"):
+        value = rec.get(key)
+        if not value:
+            continue
+        where = Path(value).resolve()
+        if where == results or results in where.parents:
+            msgs.append(f"config key 'records.{key}': {value} is inside results/, which git ignores; the records "
+                        "and kept packings are meant to be committed: give a folder outside results/ (e.g. "
+                        "reproduction)")
     return msgs
 
 
@@ -320,13 +340,43 @@ def settings(cfg: dict):
     return _build(settings_class(), schema(), cfg)
 
 
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """yaml.SafeLoader that refuses a mapping with a key given twice (PyYAML keeps the last one silently)."""
+
+    def construct_mapping(self, node, deep=False):
+        if isinstance(node, yaml.MappingNode):
+            seen = {}
+            for key_node, _ in node.value:
+                key = self.construct_object(key_node, deep=True)
+                try:
+                    hash(key)
+                except TypeError:
+                    continue  # an unhashable key: PyYAML's own error names it
+                if key in seen:
+                    raise yaml.constructor.ConstructorError(
+                        None, None, f"duplicate key {key!r} (first given on line {seen[key] + 1}; YAML would keep "
+                        "the last silently)", key_node.start_mark)
+                seen[key] = key_node.start_mark.line
+        return super().construct_mapping(node, deep=deep)
+
+
+def load_yaml_text(text: str):
+    """Parse YAML text as every jampy configuration is parsed: safely, a key given twice refused."""
+    return yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 (a SafeLoader subclass)
+
+
 def read_yaml(path) -> dict:
-    """Parse one YAML configuration file; errors name the file, line and column."""
+    """Parse one YAML configuration file; errors name the file, line and column (a key given twice is one)."""
     path = Path(path)
     try:
-        raw = yaml.safe_load(path.read_text())
+        raw = load_yaml_text(path.read_text())
     except FileNotFoundError:
         raise ConfigError(f"configuration file {path} does not exist") from None
+    except IsADirectoryError:
+        raise ConfigError(f"configuration file {path} is a folder") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{path}: not a text file (byte {exc.start} is not UTF-8): give a YAML configuration "
+                          "file") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"{path}:{mark.line + 1}:{mark.column + 1}" if mark else str(path)

@@ -187,3 +187,8 @@ def _matches(folder: Path, patterns: Iterable[str]) -> list[Path]:
     for pat in patterns:
         out += sorted(q for q in folder.glob(pat) if q.is_file() or q.is_symlink())
     return out
+
+
+def written_paths(args, files: CommandFiles) -> list[Path]:
+    """The output files and folders this call of the command writes (logs left out), for messages."""
+    return list(dict.fromkeys(p for d in (*files.outputs, *files.folders) for p in _paths(args, d)))

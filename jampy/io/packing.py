@@ -113,7 +113,14 @@ def read(path) -> tuple[dict, dict[str, bytes]]:
     path = Path(path)
     try:
         with tarfile.open(path, mode="r:gz") as tar:
-            data = {m.name: tar.extractfile(m).read() for m in tar.getmembers() if m.isfile()}
+            odd = [m for m in tar.getmembers() if not m.isfile()]
+            if odd:
+                kind = "a symbolic link" if odd[0].issym() else "a hard link" if odd[0].islnk() else \
+                    "a folder" if odd[0].isdir() else "not a regular file"
+                raise PackingError(f"{path}: member {odd[0].name} is {kind}; a jampy packing archive holds regular "
+                                   "files only (it is not one jampy wrote): delete it, or restore the committed one "
+                                   "(git checkout)")
+            data = {m.name: tar.extractfile(m).read() for m in tar.getmembers()}
     except (OSError, tarfile.TarError, EOFError) as e:
         raise PackingError(f"{path}: cannot be read as a packing archive ({e})") from None
     if IDENTITY not in data:
@@ -125,6 +132,9 @@ def read(path) -> tuple[dict, dict[str, bytes]]:
     unknown = set(data) - set(members(int(ident["seed"])))
     if unknown:
         raise PackingError(f"{path}: unexpected members {sorted(unknown)}")
+    absent = [m for m in members(int(ident["seed"]))[:2] if m not in data]
+    if absent:
+        raise PackingError(f"{path}: no member {absent[0]}; a packing archive holds jammed.data and compress.tsv")
     return ident, data
 
 

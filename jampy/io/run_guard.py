@@ -77,3 +77,32 @@ def _check_run_files(cfg: dict, run_dir: Path) -> None:
                     f"{path} was computed with {what} configuration {have}, this configuration's is {want} "
                     f"({run_dir / 'config.yaml'} is missing, so the keys that differ cannot be named). Give the "
                     f"new configuration its own run_name, or delete {run_dir} to recompute.")
+    _check_kept_packings(cfg, run_dir)
+
+
+def _check_kept_packings(cfg: dict, run_dir: Path) -> None:
+    """Without ``results/<run>/config.yaml``: refuse a configuration of another packing protocol than that of a
+    kept packing (``records.packings/seed<K>.packing.tar.gz``) the run folder holds, restored byte for byte; its
+    compression would rerun and replace the restored packing."""
+    from jampy.io import packing
+    from jampy.io.paths import seed_of
+
+    rec = cfg.get("records", {})
+    folder = Path(rec.get("packings") or rec.get("dir") or "reproduction")
+    mine = config.packing_hash(cfg)
+    for data in sorted(run_dir.glob("seed*/jammed.data")):
+        seed = seed_of(data.parent.name)
+        archive = folder / f"seed{seed}.packing.tar.gz"
+        if seed is None or not archive.exists():
+            continue
+        try:
+            ident, _ = packing.read(archive)
+        except packing.PackingError:
+            continue  # a damaged archive is named by the rule that reads it
+        have = ident.get("packing_hash")
+        if have is not None and str(have) != mine and packing.restored(ident, run_dir, seed):
+            raise config.ConfigError(
+                f"{data} is the kept packing {archive} (packing configuration {have}), this configuration's is "
+                f"{mine} ({run_dir / 'config.yaml'} is missing, so the keys that differ cannot be named): the "
+                "compression would run again over it. Restore the system, compression, fire and table sections, or "
+                "give the new configuration its own run_name.")

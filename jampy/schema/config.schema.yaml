@@ -10,6 +10,7 @@ properties:
   run_name:
     type: string
     pattern: "^[A-Za-z0-9][A-Za-z0-9_.-]*$"
+    maxLength: 100
     description: Name of the run; every output goes under results/<run_name>/.
   system:
     type: object

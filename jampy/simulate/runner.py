@@ -296,7 +296,11 @@ def run_checkpointed(stage: CheckpointedStage, v: dict, directory, final: dict, 
         except LammpsError as err:
             k = err.predictor_step
             if k is None or k == v["predict_skip"] or ck.last_step() != k - 1:
-                raise
+                if m is None:
+                    raise
+                raise LammpsError(f"{err} (this run resumed from the checkpoint of {stage.unit} {m} in {ck.dir}: if "
+                                  f"that checkpoint is damaged, e.g. by a full disk or a killed copy, delete {ck.dir} "
+                                  "and rerun; the stage then starts afresh)", predictor_step=k) from None
             ck.note_affine_start(record, k)
             failed_log = Path(lammps_log).with_name(f"{Path(lammps_log).name}.{stage.unit}{k}.failed")
             if Path(lammps_log).exists():
