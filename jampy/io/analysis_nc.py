@@ -101,7 +101,7 @@ EVENT = {
 #: the gradient flow's verdicts (:func:`jampy.physics.gradient_flow.basin_test`) as the codes of ``all_event_flow``
 FLOW_CODES = {"minimum": 1, "not a minimum": 0, "undecided": -1, "not tested": -2}
 
-#: present when ``status == "ok"`` in files written since the seventeenth session; :func:`read` leaves
+#: present when ``status == "ok"`` in files written with the gradient flow check; :func:`read` leaves
 #: them out of ``event`` where a file lacks them, so that earlier files and records stay readable
 EVENT_OPTIONAL = {
     "all_event_flow": ("i1", ("all_event",), "1",

@@ -137,6 +137,8 @@ def enforce(args, files: CommandFiles, names: Mapping[str, str] | None = None) -
         return names.get(dest, "--" + dest.replace("_", "-"))
 
     force = bool(getattr(args, "force", False))
+    remedy = ("pass --force to replace it, or give another path" if hasattr(args, "force") else
+              "this command never replaces it: move it aside, or give another path")
     inputs = [(opt(d), p) for d in (*files.inputs, *files.edits) for p in _paths(args, d)]
     if files.implicit_inputs is not None:
         inputs += [("(read)", Path(p)) for p in files.implicit_inputs(args) if p is not None]
@@ -158,7 +160,7 @@ def enforce(args, files: CommandFiles, names: Mapping[str, str] | None = None) -
         if p.is_dir():
             raise OutputError(f"{opt(d)} {p} is a folder: give a file name")
         if (p.exists() or p.is_symlink()) and not force:
-            raise OutputError(f"{opt(d)} {p} exists: pass --force to replace it, or give another path")
+            raise OutputError(f"{opt(d)} {p} exists: {remedy}")
         _writable(p, opt(d))
     for d, p in logs:
         if p.is_dir():
@@ -175,8 +177,10 @@ def enforce(args, files: CommandFiles, names: Mapping[str, str] | None = None) -
                 raise OutputError(f"{opt(d)} {p} exists and is not a folder")
             old = _matches(p, names_here)
             if old and not force:
-                raise OutputError(f"{opt(d)} {p} holds {old[0].name}{f' and {len(old) - 1} more' if len(old) > 1 else ''}"
-                                  " of an earlier run: pass --force to replace them, or give another folder")
+                more = f" and {len(old) - 1} more" if len(old) > 1 else ""
+                raise OutputError(f"{opt(d)} {p} holds {old[0].relative_to(p)}{more} of an earlier run: "
+                                  + remedy.replace("replace it", "replace them").replace("another path",
+                                                                                         "another folder"))
             _writable(p / "x", opt(d))
 
 
