@@ -797,7 +797,7 @@ COMMAND_FILES = {
     "unpack": CommandFiles(inputs=("config", "archive"),
                            folders={"run_dir": ("seed{seed}/jammed.data", "seed{seed}/compress.tsv")},
                            other=("config_json", "seed")),
-    "records": CommandFiles(inputs=("dir", "against"), folders={"figure": ("records_stress_strain.*",)},
+    "records": CommandFiles(inputs=("dir", "against"), folders={"figure": ("records_stress_strain*",)},
                             edits=("update",), other=("by_flow", "frame_tolerance", "force")),
     "flow-check": CommandFiles(edits=("records",), other=("max_steps", "force")),
     "stride-study": CommandFiles(inputs=("path",), other=("strides",)),

@@ -240,3 +240,27 @@ def test_a_copied_record_file_is_refused(tmp_path, capsys):
     rc, err = _run(["records", d], capsys)
     assert rc == 1 and "seed4.simulation.nc: the record of seed 1 under the name of seed 4" in err
     json.dumps(err)
+
+
+# ---------------------------------------------------------------- league.nc
+
+
+@pytest.mark.parametrize("missing", ["seed", "analysis_hash", "status"])
+def test_a_league_file_without_its_identity_is_refused(missing, tmp_path):
+    from jampy.io import league_nc
+
+    attrs = {"status": "skipped", "reason": "no event", "seed": 1, "config_hash": "a", "analysis_hash": "b"}
+    del attrs[missing]
+    p = league_nc.write(tmp_path / "league.nc", attrs, None)
+    with pytest.raises(identity.IdentityError, match=f"league.nc: no global attribute '{missing}'"):
+        league_nc.read(p)
+
+
+@pytest.mark.parametrize("folder", ["reproduction"])
+def test_the_committed_league_files_carry_their_identity(folder):
+    from _tiny import ROOT
+
+    from jampy.io import league_nc
+
+    paths = sorted((ROOT / folder).glob("seed*.league.nc"))
+    assert paths and all(league_nc.read(p)["seed"] >= 1 for p in paths)

@@ -467,7 +467,7 @@ def test_league_nc_keeps_the_window(tmp_path):
     fill = netCDF4.default_fillvals["i4"]
     x[0, 5] = boxes[0].to_cartesian(np.array([(fill % 2**32) / 2**32, 0.25]))  # code[0, 5, 0] == fill
     assert league_nc.encode_positions(x, boxes)[0, 5, 0] == fill
-    path = league_nc.write(tmp_path / "w.nc", {"status": "ok", "reason": "", "seed": 4}, data, league.LOCAL)
+    path = league_nc.write(tmp_path / "w.nc", {"status": "ok", "reason": "", "seed": 4, "config_hash": "h", "analysis_hash": "a"}, data, league.LOCAL)
     lr = league_nc.read(path)
     assert league_nc.keeps_window(lr) and not league_nc.needs_shear(path)
     np.testing.assert_array_equal(lr["window_position_code"], league_nc.encode_positions(x, boxes))
@@ -477,7 +477,7 @@ def test_league_nc_keeps_the_window(tmp_path):
         assert box == bk
         assert np.abs(bk.minimum_image(pos - xk)).max() <= _position_atol(bk)
     old = {k: v for k, v in data.items() if k not in ("window_positions", "window_boxes", "diameter")}
-    league_nc.write(tmp_path / "old.nc", {"status": "ok", "reason": "", "seed": 4}, old, league.LOCAL)
+    league_nc.write(tmp_path / "old.nc", {"status": "ok", "reason": "", "seed": 4, "config_hash": "h", "analysis_hash": "a"}, old, league.LOCAL)
     assert league_nc.needs_shear(tmp_path / "old.nc") and not league_nc.keeps_window(league_nc.read(tmp_path / "old.nc"))
     assert not league_nc.needs_shear(tmp_path / "missing.nc")
 

@@ -51,7 +51,8 @@ def require(path, attrs: dict, names) -> None:
                             + f"; {REMEDY}")
 
 
-def _integer(path, attrs: dict, name: str, lowest: int, highest: int | None = None) -> int:
+def integer(path, attrs: dict, name: str, lowest: int, highest: int | None = None) -> int:
+    """The integer attribute ``name`` of ``attrs``, refused unless it is an integer in ``lowest .. highest``."""
     value = attrs[name]
     if isinstance(value, (bool,)) or not isinstance(value, (numbers.Integral, numbers.Real)) or \
             not math.isfinite(float(value)) or float(value) != int(value):
@@ -63,7 +64,9 @@ def _integer(path, attrs: dict, name: str, lowest: int, highest: int | None = No
     return value
 
 
-def _text(path, attrs: dict, name: str, allowed=None, nonempty: bool = True) -> str:
+def text(path, attrs: dict, name: str, allowed=None, nonempty: bool = True) -> str:
+    """The text attribute ``name`` of ``attrs``, refused unless it is text (non-empty with ``nonempty``) and,
+    with ``allowed``, one of those values."""
     value = attrs[name]
     if not isinstance(value, str) or (nonempty and not value.strip()):
         raise IdentityError(f"{path}: global attribute {name!r} is {value!r}, not a {'non-empty ' if nonempty else ''}"
@@ -77,24 +80,24 @@ def _text(path, attrs: dict, name: str, allowed=None, nonempty: bool = True) -> 
 def check_shear(path, attrs: dict) -> None:
     """A ``shear.nc``'s identity: ``seed`` (integer >= 1) and ``config_hash`` present and well formed."""
     require(path, attrs, ("seed", "config_hash"))
-    _integer(path, attrs, "seed", 1)
-    _text(path, attrs, "config_hash")
+    integer(path, attrs, "seed", 1)
+    text(path, attrs, "config_hash")
 
 
 def check_analysis(path, attrs: dict, n_frames: int | None = None) -> None:
     """An ``analysis.nc``'s identity and outcome (module docstring); ``n_frames``: its series' frames."""
     require(path, attrs, ("seed", "config_hash", "analysis_hash", "status", "reason", "event_frame",
                           "n_events_qualifying"))
-    _integer(path, attrs, "seed", 1)
-    _text(path, attrs, "config_hash")
-    _text(path, attrs, "analysis_hash")
-    status = _text(path, attrs, "status", STATUSES)
-    _text(path, attrs, "reason", nonempty=False)
-    _integer(path, attrs, "n_events_qualifying", 0)
+    integer(path, attrs, "seed", 1)
+    text(path, attrs, "config_hash")
+    text(path, attrs, "analysis_hash")
+    status = text(path, attrs, "status", STATUSES)
+    text(path, attrs, "reason", nonempty=False)
+    integer(path, attrs, "n_events_qualifying", 0)
     if status == "skipped":
-        _integer(path, attrs, "event_frame", -1, -1)
+        integer(path, attrs, "event_frame", -1, -1)
     else:
-        _integer(path, attrs, "event_frame", 0, None if n_frames is None else n_frames - 2)
+        integer(path, attrs, "event_frame", 0, None if n_frames is None else n_frames - 2)
     if "analysis_config" in attrs:
         from jampy import config as jconfig
 
@@ -114,9 +117,9 @@ def check_record(path, attrs: dict, n_frames: int) -> None:
 
     require(path, attrs, ("record_stage", "seed", "config_hash", "analysis_hash", "config", "status", "reason",
                           "event_frame", "n_events_qualifying", "n_atoms"))
-    stage = _text(path, attrs, "record_stage", RECORD_STAGES)
-    seed = _integer(path, attrs, "seed", 1)
-    _integer(path, attrs, "n_atoms", 1)
+    stage = text(path, attrs, "record_stage", RECORD_STAGES)
+    seed = integer(path, attrs, "seed", 1)
+    integer(path, attrs, "n_atoms", 1)
     name = Path(path).name
     named = seed_of(name, ".nc") if stage == "analysis" else seed_of(name, ".simulation.nc")
     if named is None and name.startswith("seed"):

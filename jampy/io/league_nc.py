@@ -184,10 +184,16 @@ def read(path) -> dict:
     Raises ``ValueError`` (one line, with the remedy) for a file that cannot be read.
     """
     try:
-        return _read(path)
+        out = _read(path)
     except (OSError, RuntimeError, KeyError, IndexError) as exc:
         raise ValueError(f"{path}: cannot be read ({' '.join(str(exc).split())}); it may be truncated: delete it "
                          "and rerun the rule league_system") from None
+    from jampy.io import identity
+
+    identity.require(path, out, ("seed", "config_hash", "analysis_hash", "status", "reason"))
+    identity.integer(path, out, "seed", 1)
+    identity.text(path, out, "status", identity.STATUSES)
+    return out
 
 
 def _read(path) -> dict:

@@ -401,7 +401,7 @@ def _read_leagues(league_paths, systems) -> dict:
             raise MismatchError(f"{leagues[seed]['_path']} and {path} are both the league file of seed {seed}")
         s = by_seed.get(seed)
         for key in ("config_hash", "analysis_hash"):
-            if s is not None and key in lr and key in s.provenance and str(lr[key]) != s.provenance[key]:
+            if s is not None and str(lr[key]) != s.provenance[key]:
                 raise MismatchError(f"{path} was scored from another analysis than {s.path} ({key} {lr[key]} "
                                     f"and {s.provenance[key]}): delete it and rerun the rule league_system")
         lr["_path"] = str(path)
