@@ -87,8 +87,7 @@ def _check_kept_packings(cfg: dict, run_dir: Path) -> None:
     from jampy.io import packing
     from jampy.io.paths import seed_of
 
-    rec = cfg.get("records", {})
-    folder = Path(rec.get("packings") or rec.get("dir") or "reproduction")
+    folder = Path(cfg["records"]["packings"] or cfg["records"]["dir"])
     mine = config.packing_hash(cfg)
     for data in sorted(run_dir.glob("seed*/jammed.data")):
         seed = seed_of(data.parent.name)
