@@ -483,6 +483,23 @@ def implicit_in_identity() -> dict:
     return _marked("x-omit-at")
 
 
+def with_implicit(stored: dict) -> dict:
+    """A configuration stored in a file (a record's or analysis.nc's ``config``) with every
+    :func:`implicit_in_identity` key it lacks set to its implicit value: the file was written by a jampy without
+    that key, which computed that value. Validate the result, not ``stored``, where its hashes are checked."""
+    out = copy.deepcopy(stored)
+    for key, value in implicit_in_identity().items():
+        *head, last = key.split(".")
+        d = out
+        for part in head:
+            d = d.setdefault(part, {}) if isinstance(d, dict) else None
+            if d is None:
+                break
+        if isinstance(d, dict) and last not in d:
+            d[last] = value
+    return out
+
+
 def _marked(mark: str) -> dict:
     out = {}
 

@@ -211,3 +211,20 @@ def test_builds_league_of_a_partial_configuration():
     """A job's or a test's configuration may leave sections out: the schema defaults answer."""
     assert jconfig.builds_league({}) is True  # analysis.league.enabled defaults to true, records to off
     assert jconfig.builds_league({"records": {"enabled": True}}) is False  # records.league defaults to false
+
+
+def test_a_stored_configuration_without_minima_is_the_paper_protocol():
+    """A configuration stored by a jampy without ``analysis.minima`` analysed FIRE's frames: read back it has
+    ``minima: fire`` and the analysis hash the record was written with; a current default configuration is
+    certified and hashes otherwise."""
+    import json
+
+    import netCDF4
+
+    with netCDF4.Dataset(ROOT / "reproduction" / "seed1.nc") as nc:
+        stored, want = json.loads(nc.config), nc.analysis_hash
+    assert "minima" not in stored.get("analysis", {})
+    cfg = jconfig.validate(jconfig.with_implicit(stored))
+    assert cfg["analysis"]["minima"] == "fire" and jconfig.analysis_hash(cfg) == want
+    assert jconfig.validate(stored)["analysis"]["minima"] == "certified"
+    assert jconfig.analysis_hash(jconfig.validate(stored)) != want

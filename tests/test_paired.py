@@ -92,7 +92,7 @@ def test_claims_numbers_are_the_records(tmp_path):
 
 
 def test_compare_minima_pairs_by_seed(tmp_path):
-    """The same records against themselves: every paired difference is 0; a copy with omega_C raised by
+    """The same records against themselves: every paired difference is 0; a copy with the Spearman rho raised by
     1e-3 in one of three systems: the event-frame difference is 1e-3 / 3, the others stay 0."""
     src = sorted(f for f in (ROOT / "reproduction").glob("seed*.nc") if f.name[4:-3] in ("1", "2", "4"))
     a, b = tmp_path / "a", tmp_path / "b"
@@ -105,10 +105,10 @@ def test_compare_minima_pairs_by_seed(tmp_path):
     assert all(st.mean == 0 for st in same["event"].values())
     assert all(c["window"].mean == 0 for m in same["curves"].values() for d in m.values() for c in d.values())
     with netCDF4.Dataset(b / "seed2.nc", "a") as nc:
-        nc.omega_c = float(nc.omega_c) + 1e-3
+        nc.spearman = float(nc.spearman) + 1e-3
     cmp = paired.compare_minima(a, b)
-    assert cmp["event"]["omega_C"].mean == pytest.approx(1e-3 / 3, rel=1e-9)
-    assert cmp["event"]["Spearman rho"].mean == 0
+    assert cmp["event"]["Spearman rho"].mean == pytest.approx(1e-3 / 3, rel=1e-9)
+    assert cmp["event"]["omega_C"].mean == 0
     text = paired.format_minima(cmp, "markdown")
     assert "| omega_C |" in text and "| 2 |" in text
 

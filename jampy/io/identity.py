@@ -131,7 +131,8 @@ def check_record(path, attrs: dict, n_frames: int) -> None:
         require(path, attrs, ("analysis_config",))
     check_analysis(path, attrs, n_frames)
     try:
-        cfg = jconfig.validate(json.loads(attrs["config"]))  # the hashes are of the configuration with its defaults
+        # the hashes are of the configuration with its defaults (and the implicit values of keys it predates)
+        cfg = jconfig.validate(jconfig.with_implicit(json.loads(attrs["config"])))
     except (TypeError, ValueError) as exc:
         raise IdentityError(f"{path}: global attribute 'config' is not a valid configuration "
                             f"({' '.join(str(exc).split())[:200]}); {REMEDY}") from None

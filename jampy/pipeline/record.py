@@ -382,7 +382,7 @@ def read_summary(path) -> dict:
     row["event_dpe"] = float(dpe[ef]) if has_event else math.nan
     row["event_strain"] = float(sh["strain"][ef]) if has_event else math.nan
     row["max_drop"] = float(-dpe.min()) if len(dpe) else math.nan
-    row["config"] = json.loads(at["config"])
+    row["config"] = jconfig.with_implicit(json.loads(at["config"]))
     a = jconfig.settings(row["config"]).analysis
     area = row["box_area"] = box_area(at, row["config"])
     # the frames the analysis decomposes (the union of the analysed events' windows), for the selected
@@ -438,7 +438,7 @@ def add_frame_t_flow(path, *, max_steps: int | None = None, force: bool = False,
     if "frame_t_flow" in at and not force:
         lg.info(f"frame t already has a verdict ({at['frame_t_flow']}); --force redoes it")
         return None
-    cfg = json.loads(at["config"])
+    cfg = jconfig.with_implicit(json.loads(at["config"]))
     a = jconfig.settings(cfg).analysis
     if max_steps is not None:
         a = dataclasses.replace(a, flow_check_steps=int(max_steps))
