@@ -88,7 +88,7 @@ def test_claims_numbers_are_the_records(tmp_path):
     top = by["the top critical-mode particle ranks > 0.875 by c_i(T = 50) for every dgamma <= 0.002"]
     assert f"window mean {np.mean(wm):.3f}" in top.result
     assert all(r.verdict in ("supported", "not supported", "consistent") for r in rows)
-    assert len(rows) == 8
+    assert len(rows) == 9
 
 
 def test_compare_minima_pairs_by_seed(tmp_path):

@@ -200,19 +200,25 @@ def claims(paths_or_folder) -> list[Claim]:
                      "significantly < 0",
                      f"below: {below.text()}; beyond: {beyond.text()}", "supported" if ok else "not supported"))
     rule_of = good[0].data["t_opt_ties"]
-    parts, ok = [], True
-    for rule in (rule_of, *(r for r in TIE_RULES if r != rule_of)):
+
+    def trend(rule):
         gt, tt = cur[f"t_opt_{rule}"]
-        for d, name in enumerate(DEFINITIONS):
-            sl = paired(_slopes(gt, tt[:, d, 0]))
-            parts.append(f"{name}, ties {rule}: slope {sl.text('.3g')}")
-            if rule == rule_of:
-                ok &= sl.mean < 0 and sl.p_perm < ALPHA
+        st = [paired(_slopes(gt, tt[:, d, 0])) for d in range(len(DEFINITIONS))]
+        return st, all(x.mean < 0 and x.p_perm < ALPHA for x in st)
+
+    st, ok = trend(rule_of)
     out.append(Claim("<T_opt> falls with dgamma for both definitions",
                      f"per system, the least-squares slope of T_opt (top particle) against dgamma; mean slope "
-                     f"significantly < 0 for each definition, ties in T_opt broken by analysis.t_opt_ties "
-                     f"({rule_of}; the other rules reported)", "; ".join(parts),
+                     f"significantly < 0 for each definition (ties in T_opt: {rule_of})",
+                     "; ".join(f"{name}: {x.text('.3g')}" for name, x in zip(DEFINITIONS, st)),
                      "supported" if ok else "not supported"))
+    others = {rule: trend(rule) for rule in TIE_RULES if rule != rule_of}
+    out.append(Claim("<T_opt> falls with dgamma, whatever rule breaks ties in T_opt",
+                     f"the same test with T_opt the {', '.join(others)} of the tied horizons",
+                     "; ".join(f"{rule}: " + ", ".join(f"{x.mean:.3g} (p {x.p_perm:.2g})" for x in st_r)
+                               for rule, (st_r, _) in others.items()),
+                     "supported" if all(o for _, o in others.values()) else
+                     "not under " + ", ".join(r for r, (_, o) in others.items() if not o)))
     parts, ok = [], True
     for d, name in enumerate(DEFINITIONS):
         h = paired(window_mean(held[:, d, 0] - vib[:, d, 0], grid))
