@@ -85,7 +85,8 @@ rule all:
         # ... and its jammed packing, written right after the compression
         expand(PACKING_FILE, seed=TO_PACK),
         f"{RES}/report/report.md",
-        [f"{RES}/league/league.md"] if LEAGUE else [],
+        f"{RES}/report/report.html",  # with the filled captions: what snakemake --report shows
+        [f"{RES}/league/league.md", f"{RES}/league/league.html"] if LEAGUE else [],
         LEAGUE_FILES if LEAGUE else [],
 
 

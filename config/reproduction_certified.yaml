@@ -5,13 +5,13 @@
 # each system are paired by seed (`jampy paired reproduction reproduction_certified`). Merged over config.yaml
 # and config/reproduction.yaml:
 #   snakemake --cores 2 --configfile config/reproduction.yaml config/reproduction_certified.yaml
-# The window is analysed at every 10th AQS step (window_stride 10: 21 snapshots, dense eigensolves a tenth of
+# The window is analysed at every 20th AQS step (window_stride 20: 11 snapshots, dense eigensolves a 20th of
 # the stride-1 cost) and the lowest eigenfrequencies only where the analysis needs them (spectrum_stride 1000);
 # the paired comparison is made at the dgamma both analyses share.
 run_name: reproduction_certified
 analysis:
   minima: certified
-  window_stride: 10
+  window_stride: 20
   spectrum_stride: 1000
   frames_per_job: 0
 records:

@@ -92,6 +92,9 @@ def cmd_validate(args):
 
 def _merged(files, base_arg, no_base):
     base = _base_file(files, base_arg, no_base)
+    if not files and base is None:
+        raise jconfig.ConfigError(f"{base_arg or 'config.yaml'}: no such file here: give the configuration files "
+                                  f"(e.g. jampy estimate <repo>/config.yaml) or run it in the repository")
     return jconfig.load(*files, base=base, ensemble=True) if files else jconfig.load(base, ensemble=True)
 
 
@@ -142,25 +145,9 @@ def cmd_lammps_command(args):
     """Print the full ``lmp`` command line of one stage of one system, for running it by hand."""
     import shlex
 
-    from jampy.simulate import runner as sim
+    from jampy.simulate.runner import by_hand_command
 
-    cfg = _load_cfg(args)
-    if args.stage == "create":
-        v, script = sim.create_variables(cfg, args.seed, args.table, "initial.data"), "create.lmp"
-    elif args.stage == "compress":
-        v, script = sim.compress_variables(cfg, args.seed, args.table, "initial.data", "jammed.data",
-                                           "compress.tsv"), "compress.lmp"
-    else:
-        v, script = sim.shear_variables(cfg, args.seed, args.table, "jammed.data", "shear.dump",
-                                        "shear.tsv"), "shear.lmp"
-    import os
-
-    from jampy.simulate import lammps_env
-
-    env = lammps_env.lmp_environment()
-    extra = [f"{k}={env[k]}" for k in sorted(env) if os.environ.get(k) != env[k]]  # what the wheel's lmp needs
-    cmd = sim.lammps_command(script, v, f"{args.stage}.lammps.log", args.ranks)
-    print(shlex.join((["env", *extra] if extra else []) + cmd))
+    print(shlex.join(by_hand_command(args.stage, _load_cfg(args), args.seed, args.table, args.ranks)))
 
 
 def cmd_table(args):
@@ -579,7 +566,7 @@ def _command(sub, name, func, help, *, cfg=False, nc=False, out=None, log=False,
     argparse.ArgumentParser
         The command's parser, for its own arguments.
     """
-    q = sub.add_parser(name, help=help, parents=list(parents))
+    q = sub.add_parser(name, help=help, parents=list(parents), prog=f"jampy {name}")
     if cfg:
         _add_cfg(q)
     if nc:
@@ -619,8 +606,9 @@ def _add_config_commands(sub):
 
 def _add_simulation_commands(sub):
     """lammps-command, table, create, compress, shear: the LAMMPS stages."""
-    q = _command(sub, "lammps-command", cmd_lammps_command, "print the lmp command line of one stage (to run it by "
-                 "hand)", cfg=True)
+    q = _command(sub, "lammps-command", cmd_lammps_command, "print the lmp command line of one stage, to run it by "
+                 "hand in one folder: create -> initial.data, compress -> jammed.data + compress.tsv, shear -> "
+                 "shear.dump + shear.tsv (docs/howto/lammps_by_hand.md)", cfg=True)
     q.add_argument("stage", choices=["create", "compress", "shear"], help="which LAMMPS script")
     q.add_argument("--seed", type=jconfig.positive_int, default=1, help="system seed (default 1)")
     q.add_argument("--table", default="hertz.table", help="table file written by 'jampy table'")
@@ -631,7 +619,8 @@ def _add_simulation_commands(sub):
     _add_cfg(stage)
     stage.add_argument("--seed", type=jconfig.positive_int, required=True, help="system seed")
     stage.add_argument("--table", required=True, help="table file written by 'jampy table'")
-    stage.add_argument("--lammps-log", required=True, help="LAMMPS log file")
+    stage.add_argument("--lammps-log", required=True, help="LAMMPS log: written plain while LAMMPS runs, left "
+                       "gzipped (FILE.gz) when it finishes; FILE.gz given: FILE while it runs")
     stage.add_argument("--log", help="progress log (default: stderr)")
     stage.add_argument("--ranks", type=jconfig.positive_int, default=1, help="MPI ranks")
     stage.add_argument("--force", action="store_true", help="replace existing output files")
@@ -880,6 +869,24 @@ def _group_help(p, sub) -> None:
 
 
 def main(argv=None):
+    try:
+        return _main(argv)
+    except BrokenPipeError:  # `jampy ... | head`: the reader has gone; stop quietly, as cat and ls do
+        return _stdout_gone()
+
+
+def _stdout_gone() -> int:
+    """Point stdout at /dev/null (its flush at exit would fail again) and return 141, a shell's status after
+    SIGPIPE (128 + 13)."""
+    import os
+
+    with contextlib.suppress(OSError, ValueError):
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    return 141
+
+
+def _main(argv=None):
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
@@ -888,6 +895,8 @@ def main(argv=None):
         enforce(args, COMMAND_FILES[args.command], option_names(subcommands(parser)[args.command]))
         args.write_rule_passed = True  # its --log is then no input: a failure may be noted there
         args.func(args)
+    except BrokenPipeError:
+        raise
     except jconfig.ConfigError as exc:
         _note_failure(args, f"jampy: error: {' '.join(str(exc).split())}")
         if args.debug:

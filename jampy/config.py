@@ -411,6 +411,11 @@ def load(path, *more, base=None, ensemble: bool = False) -> dict:
     raw = {}
     for f in files:
         raw = merge(raw, read_yaml(f))
+    missing = [k for k in schema().get("required", []) if k not in raw]
+    if missing:  # an overlay (tests/config/tiny.yaml, config/paper.yaml) read without the configuration under it
+        raise ConfigError(f"{' + '.join(str(f) for f in files)}: no section {', '.join(missing)}: a file that sets "
+                          f"only some keys is an overlay, merged over a full configuration: give config.yaml first "
+                          f"(jampy validate config.yaml FILE; snakemake --configfile FILE merges it over ./config.yaml)")
     try:
         return validate(raw, ensemble=ensemble)
     except ConfigError as exc:

@@ -1,6 +1,6 @@
 # Analysis rules: per-system analysis (events, modes, controllability) -> ensemble report.
 
-from jampy.report.figures import FIGURES
+from jampy.report.figures import BY_NAME, FIGURES, REGISTRY
 
 
 rule certify:
@@ -187,12 +187,20 @@ rule report:
         ranks=report(f"{RES}/report/ranks.csv", caption="captions/table.rst", category="Tables"),
         t_opt=report(f"{RES}/report/t_opt.csv", caption="captions/table.rst", category="Tables"),
         systems=report(f"{RES}/report/systems.csv", caption="captions/table.rst", category="Tables"),
-        figures=[report(f"{RES}/report/{fig}.png", caption=f"../jampy/report/captions/{fig}.rst", category="Figures")
-                 for fig in FIGURES],
-        every_event=report(f"{RES}/report/every_event.png", caption="../jampy/report/captions/every_event.rst",
+        # each figure's caption with the run's values filled in (jampy.report.html), in the registry's order
+        # (labels: the report sorts by the first label, so S2 comes before S10)
+        figures=[report(f"{RES}/report/{fig}.png", caption=os.path.abspath(f"{RES}/report/captions/{fig}.rst"),
+                        category="Figures", labels={"no.": f"{i + 1:02d}", "figure": BY_NAME[fig].title})
+                 for i, fig in enumerate(FIGURES)],
+        every_event=report(f"{RES}/report/every_event.png",
+                           caption=os.path.abspath(f"{RES}/report/captions/every_event.rst"),
                            category="Beyond the paper"),
         ranks_all_events=report(f"{RES}/report/ranks_all_events.csv", caption="captions/table.rst",
                                 category="Tables"),
+        # report.md as a page of the HTML report (the headline numbers), and the captions above
+        page=report(f"{RES}/report/report.html", caption="captions/report_page.rst", category="Summary",
+                    labels={"no.": "1", "page": "report.md: ensemble, results, rank table, configuration"}),
+        captions=[f"{RES}/report/captions/{fig.name}.rst" for fig in REGISTRY],
     params:
         cfg=cfg_json(),
         out_dir=lambda wildcards, output: os.path.dirname(output.report),
@@ -250,6 +258,8 @@ rule league:
         paired=f"{RES}/league/league_paired.csv",
         figure=report(f"{RES}/league/league.png", caption="captions/league.rst", category="League table"),
         md=f"{RES}/league/league.md",
+        page=report(f"{RES}/league/league.html", caption="captions/league_page.rst", category="Summary",
+                    labels={"no.": "2", "page": "league.md: the league table of predictors"}),
     params:
         cfg=cfg_json(),
         out_dir=lambda wildcards, output: os.path.dirname(output.table),

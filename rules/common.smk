@@ -66,7 +66,9 @@ def run_summary():
     """The end-of-run line (Snakemake's onsuccess / onerror): systems analysed, skipped, failed; job time."""
     from jampy.pipeline import status
 
-    print(status.summary_line(RES, status.run_status(RES, SEEDS)) + f" (details: jampy status {RES})")
+    line = status.end_of_run_line(RES, SEEDS)
+    if line:
+        print(line)
 
 
 def record_benchmarks(seed, analysed):

@@ -46,7 +46,7 @@ rule prepare:
     log:
         # log: files survive a failed job (outputs do not): LAMMPS' own log is kept for the error message
         main=log_path("prepare", "seed"),
-        lammps=f"{RES}/seed{{seed}}/create.lammps.log",
+        lammps=f"{RES}/seed{{seed}}/create.lammps.log.gz",  # the whole log, gzipped when LAMMPS finishes
     benchmark:
         benchmark_path("prepare", "seed")
     threads: 1
@@ -73,7 +73,7 @@ rule jam:
     log:
         # log: files survive a failed job (outputs do not): LAMMPS' own log is kept for the error message
         main=log_path("jam", "seed"),
-        lammps=f"{RES}/seed{{seed}}/compress.lammps.log",
+        lammps=f"{RES}/seed{{seed}}/compress.lammps.log.gz",  # the whole log, gzipped when LAMMPS finishes
     benchmark:
         benchmark_path("jam", "seed")
     priority: 10
@@ -162,7 +162,7 @@ rule shear:
     log:
         # log: files survive a failed job (outputs do not): LAMMPS' own log is kept for the error message
         main=log_path("shear", "seed"),
-        lammps=f"{RES}/seed{{seed}}/shear.lammps.log",
+        lammps=f"{RES}/seed{{seed}}/shear.lammps.log.gz",  # the whole log, gzipped when LAMMPS finishes
     benchmark:
         benchmark_path("shear", "seed")
     # finish a system before starting the next (depth first): a campaign's records then come one by one

@@ -148,24 +148,54 @@ def test_export_extxyz_reads_in_ase_and_ovito(tiny_run, tmp_path):
 
 
 def test_snakemake_html_report_embeds_every_figure_and_caption(tiny_run, tmp_path):
-    """`snakemake --report report.html` holds every figure (base64 PNG) and every caption."""
+    """`snakemake --report report.html` (the documented form, with the tiny run's --configfile) holds every
+    figure (base64 PNG) with its caption filled for the run (no slot's default text, no key names in place of
+    values), in the registry's order, and report.md and league.md as pages (their headline tables)."""
+    import base64
+    import json
     import subprocess
 
     from _tiny import ROOT, WORK, snakemake
 
-    from jampy.report.figures import FIGURES, REGISTRY, caption
+    from jampy.report.figures import FIGURES, REGISTRY, SLOT, caption
+    from jampy.report.html import caption_rst
 
+    # the command docs/howto/html_report.md shows, with the repository's paths and a scratch output
+    page = (ROOT / "docs/howto/html_report.md").read_text()
+    words = re.search(r"```bash\n(snakemake .*)\n```", page).group(1).split()
+    assert words[0] == "snakemake" and "--report" in words
     html = tmp_path / "report.html"
-    r = subprocess.run(snakemake("--configfile", ROOT / "tests/config/tiny.yaml", "--report", html, workdir=WORK),
-                       cwd=ROOT, capture_output=True, text=True)
+    args = [str(html) if w == "report.html" else str(ROOT / w) if w.startswith("tests/") else w for w in words[1:]]
+    r = subprocess.run(snakemake(*args, workdir=WORK), cwd=ROOT, capture_output=True, text=True)
     assert r.returncode == 0 and "ERROR" not in r.stderr, r.stderr[-3000:]
     text = html.read_text()
     assert text.count("iVBORw0KGgo") >= len(FIGURES)  # the PNG signature, base64: one per embedded figure
     for fig in FIGURES:
         assert f"{fig}.png" in text
-    for fig in REGISTRY:  # each caption file, the one report.md reads too, its slots at their defaults
-        words = max(re.findall(r"[A-Za-z0-9][A-Za-z0-9 ,-]{24,}", caption(fig.name)), key=len)
+    for fig in REGISTRY:  # the filled caption that jampy report wrote for the run
+        filled = (TINY / "report/captions" / f"{fig.name}.rst").read_text()
+        assert not SLOT.search(filled) and "{{" not in filled, fig.name
+        words = max(re.findall(r"[A-Za-z0-9][A-Za-z0-9 ,-]{24,}", filled), key=len)
         assert words in text, (fig.name, words)
+        if SLOT.search(fig.caption_file.read_text()):  # not the caption with every slot at its default text
+            assert filled.strip() != caption_rst(caption(fig.name)).strip(), fig.name
+    assert "system-message" not in text  # docutils' mark of a caption that is not clean reStructuredText
+    for template in ("analysis.n_lowest", "analysis.n_rearrangers", "Which seeds, frames and Spearman values"):
+        assert template not in text, template
+    # the figures carry their registry position as first label: the report sorts by it (S2 before S10)
+    results = json.loads(re.search(r"var results = (\{.*?\});\n", text).group(1))
+    order = sorted((v["labels"]["no."], k.rsplit("/", 1)[-1]) for k, v in results.items()
+                   if v.get("labels") and "figure" in v["labels"])
+    assert [name for _, name in order] == [f"{f}.png" for f in FIGURES]
+    # report.md's and league.md's tables, as HTML pages inside the report
+    pages = {k.rsplit("/", 1)[-1]: base64.b64decode(v["data_uri"].split(",", 1)[1]).decode()
+             for k, v in results.items() if k.endswith(".html")}
+    assert set(pages) == {"report.html", "league.html"}
+    md = (TINY / "report/report.md").read_text()
+    omega = re.search(r"<omega_C> = (\S+ ± \S+)", md).group(1)
+    assert omega in pages["report.html"] and "<table>" in pages["report.html"]
+    assert "<code>run_name</code>" in pages["report.html"]  # the configuration, one key a row
+    assert "<td>softness</td>" in pages["league.html"]
 
 
 def test_analysis_nc_is_self_describing_for_xarray(tiny_run):

@@ -261,7 +261,8 @@ def test_synthetic_files(synthetic):
 
 def test_every_figure_has_one_caption_file_that_both_reports_read():
     """Every registry figure has a title and one caption file; with its slots at their defaults (Snakemake's
-    Jinja2 rendering) it is clean reStructuredText, and the rule report points its caption= at that file."""
+    Jinja2 rendering) it is clean reStructuredText, and so is it filled in (jampy.report.html.caption_rst), the
+    file rule report points its caption= at (written by jampy report into the run's report folder)."""
     import io
 
     from _tiny import ROOT
@@ -269,8 +270,9 @@ def test_every_figure_has_one_caption_file_that_both_reports_read():
     from jinja2 import Environment
 
     rules = (ROOT / "rules" / "analysis.smk").read_text()
-    assert 'caption=f"../jampy/report/captions/{fig}.rst"' in rules
-    assert 'caption="../jampy/report/captions/every_event.rst"' in rules
+    # rule report hands Snakemake the caption that jampy report filled for the run (jampy.report.html)
+    assert 'caption=os.path.abspath(f"{RES}/report/captions/{fig}.rst")' in rules
+    assert 'caption=os.path.abspath(f"{RES}/report/captions/every_event.rst")' in rules
     assert not list((ROOT / "rules" / "captions").glob("fig*.rst"))  # written once, in the package
     for fig in figures.REGISTRY:
         assert fig.title and fig.caption_file.exists(), fig.name
@@ -284,6 +286,12 @@ def test_every_figure_has_one_caption_file_that_both_reports_read():
     caps = {f.name: figures.caption(f.name, {"systems": [], "ranks": [], "t_opt": [], "stats": {"n_ok": 0}}, CFG)
             for f in figures.REGISTRY}
     assert all(caps.values()) and not any("{{" in c for c in caps.values())
+    from jampy.report.html import caption_rst
+
+    for name, c in caps.items():  # the filled caption, as rule report hands it to Snakemake: clean too
+        warnings = io.StringIO()
+        publish_parts(caption_rst(c), writer="html", settings_overrides={"warning_stream": warnings})
+        assert not warnings.getvalue(), (name, warnings.getvalue())
     paper = [f.name for f in figures.REGISTRY if f.section == "paper"]
     beyond = [f.name for f in figures.REGISTRY if f.section == "beyond"]
     assert figures.FIGURES == paper and paper[:16] == ["fig1", "fig2", "fig3", "fig4", *(f"figS{k}" for k in range(1, 13))]

@@ -65,8 +65,10 @@ def systems(cfg):
 def test_outputs_exist(tiny_run):
     for d in systems(tiny_run):
         for name in ["initial.data", "jammed.data", "compress.tsv", "shear.dump", "shear.tsv", "shear.nc",
-                     "create.lammps.log", "compress.lammps.log", "shear.lammps.log"]:
+                     "create.lammps.log.gz", "compress.lammps.log.gz", "shear.lammps.log.gz"]:
             assert (d / name).exists(), d / name
+        # one LAMMPS log per finished stage: the whole log, gzipped
+        assert not list(d.glob("*.lammps.log")), sorted(d.glob("*.lammps.log"))
     assert (TINY / "config.yaml").exists()
     for rule in ["prepare", "jam", "shear"]:
         assert (TINY / "benchmarks" / rule / "seed1.tsv").exists()

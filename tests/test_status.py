@@ -105,3 +105,13 @@ def test_chunked_analysis_shows_its_window_chunks(tmp_path):
                              "4/10 (90 s; ETA 135 s))")
     assert sts[6].state == "waiting" and sts[6].detail == "analyse_window: window chunks: 3 of 21 done"
     assert sts[7].state == "waiting" and sts[7].stage == "not started"
+
+
+def test_end_of_run_line_says_nothing_of_a_run_that_has_no_folder(tmp_path):
+    """`snakemake test` (a target outside the run) ends without "run default: 10 systems: 10 waiting"."""
+    from jampy.pipeline.status import end_of_run_line
+
+    assert end_of_run_line(tmp_path / "results/default", list(range(1, 11))) is None
+    (tmp_path / "results/default").mkdir(parents=True)
+    line = end_of_run_line(tmp_path / "results/default", [1, 2])
+    assert line.startswith("run default: 2 systems: 2 waiting") and "jampy status" in line

@@ -5,8 +5,8 @@ dummy thickness along z and ``pbc="T T F"``, and the per-particle columns a user
 ``radius``, ``type``, ``rattler``, ``c_T<T>`` (average controllability at horizon T),
 ``vibrality``, and at the event frame t ``participation`` (critical mode) and ``d2min``
 (over t, t+1). Values a frame does not have (rattlers, or no event) are NaN. Species are
-placeholder elements, H for the small and He for the large disks (ASE needs element symbols);
-the sizes are in ``radius``.
+placeholder elements, H for the small and He for the large disks (ASE needs element symbols),
+as every frame's header says (``species_map``); the sizes are in ``radius``.
 """
 
 from __future__ import annotations
@@ -16,6 +16,12 @@ from pathlib import Path
 import numpy as np
 
 from jampy.geometry.box import Box
+
+
+#: the placeholder element of each LAMMPS type, written into every frame's header as ``species_map``: a reader
+#: (OVITO, ASE) maps them back by it, or by the ``type`` and ``radius`` columns
+SPECIES = {1: "H", 2: "He"}
+SPECIES_MAP = "H=type 1 (small disk), He=type 2 (large disk); sizes in radius"
 
 
 def cell_matrix(box: Box) -> np.ndarray:
@@ -41,11 +47,12 @@ def _frame_lines(positions, box: Box, columns: dict, info: dict | None = None) -
     pos[:, :2] = box.wrap(np.asarray(positions, dtype=float))
     n = len(pos)
     types = np.asarray(columns.get("type", np.ones(n, int)), dtype=int)
-    species = np.where(types == 1, "H", "He")  # placeholder elements (ASE needs real symbols): H small, He large
+    species = np.where(types == 1, SPECIES[1], SPECIES[2])  # placeholder elements (ASE needs real symbols)
     cols = {k: np.asarray(v) for k, v in columns.items()}
     props = ["species:S:1", "pos:R:3"] + [f"{k}:{'I' if v.dtype.kind in 'iub' else 'R'}:1" for k, v in cols.items()]
     lattice = " ".join(f"{x:.17g}" for x in cell_matrix(box).ravel())
-    extra = " ".join(f"{k}={v:.17g}" if isinstance(v, float) else f'{k}="{v}"' for k, v in (info or {}).items())
+    info = {"species_map": SPECIES_MAP, **(info or {})}  # the file says what its placeholder elements stand for
+    extra = " ".join(f"{k}={v:.17g}" if isinstance(v, float) else f'{k}="{v}"' for k, v in info.items())
     lines = [str(n), f'Lattice="{lattice}" Properties={":".join(props)} pbc="T T F" {extra}'.rstrip()]
     for i in range(n):
         vals = [species[i], *(f"{x:.17g}" for x in pos[i])]
@@ -75,7 +82,7 @@ def frames_to_atoms(frames):
         pos = np.zeros((n, 3))
         pos[:, :2] = box.wrap(np.asarray(fr["positions"], dtype=float))
         types = np.asarray(fr["columns"].get("type", np.ones(n, int)), dtype=int)
-        at = Atoms(symbols=np.where(types == 1, "H", "He"), positions=pos, cell=cell_matrix(box),
+        at = Atoms(symbols=np.where(types == 1, SPECIES[1], SPECIES[2]), positions=pos, cell=cell_matrix(box),
                    pbc=(True, True, False))
         at.set_masses(np.ones(n))
         at.new_array("type", types)

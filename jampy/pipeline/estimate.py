@@ -71,9 +71,19 @@ NC_BYTES = 24
 #: N = 2500 windows of the reproduction (1.4 MB for 201 snapshots x 2500 atoms x 2)
 WINDOW_CODE_BYTES = 1.4
 #: measured on the tiny run (N = 48): the gzipped LAMMPS logs (run with -echo none) per compression step
-#: and per shear frame (390 and 320 B, independent of N: minimisation summaries), the plain head and
-#: tail kept next to them, the per-step records (.tsv)
-LOG_GZ_STEP, LOG_GZ_FRAME, LOG_PLAIN, TSV_ROW = 390, 320, 3 * 7_500, 150
+#: and per shear frame (390 and 320 B, independent of N: minimisation summaries), the per-step records (.tsv)
+LOG_GZ_STEP, LOG_GZ_FRAME, TSV_ROW = 390, 320, 150
+#: bytes per line of hertz.table (index, r, U, F as %.17g): 19,952,993 B for 3 x 100,000 lines (tiny run,
+#: 2026-12-24); plus its header
+TABLE_LINE_BYTES, TABLE_HEADER_BYTES = 66.5, 600
+#: the report folder: its PNGs (17 figures, 4.28 MB at N = 48, tiny run 2026-12-24; raster, so nearly independent of
+#: N), its PDFs (0.62 MB at N = 48, `jampy report --formats png pdf` on the tiny run; vector snapshots grow with
+#: N: not measured at N = 2500), the CSVs on fixed grids (0.83 MB) and per system and frame (figure S1, ~45 B)
+REPORT_PNG_BYTES, REPORT_PDF_BYTES, REPORT_CSV_BYTES, REPORT_CSV_FRAME_BYTES = 4.28e6, 0.62e6, 0.83e6, 45
+#: the league folder (league.png 0.27 MB, league.pdf 0.04 MB, CSVs 0.08 MB, league.md/.html; tiny run)
+LEAGUE_DIR_BYTES, LEAGUE_PDF_BYTES = 0.38e6, 0.04e6
+#: job logs and Snakemake benchmark files per system (14 KB at N = 48, tiny run: progress lines, not N-dependent)
+JOB_LOG_BYTES = 14e3
 #: bytes per atom of a LAMMPS data file (initial.data, jammed.data)
 DATA_ATOM = 100
 
@@ -144,10 +154,11 @@ def estimate(cfg: dict) -> dict:
     if jconfig.builds_league(cfg):
         per["league"] = window * LEAGUE_SNAPSHOT_S_512 * n / 512 + OVERHEAD_S / 4
     files = disk_per_system(cfg, n, frames, steps, window)
-    disk = n_sys * sum(files.values())
+    run_files = disk_per_run(cfg, frames)
+    disk = n_sys * sum(files.values()) + sum(run_files.values())
     return {"per_system_s": per, "total_cpu_h": {k: v * n_sys / 3600 for k, v in per.items()},
             "all_cpu_h": (sum(per.values()) * n_sys + REPORT_S) / 3600, "disk_bytes": disk, "n_systems": n_sys,
-            "disk_per_system": files,
+            "disk_per_system": files, "disk_per_run": run_files,
             "window_snapshots": window, "frames": frames, "compression_steps": steps}
 
 
@@ -158,8 +169,8 @@ def disk_per_system(cfg: dict, n: int, frames: int, steps: float, window: int) -
     window's per-particle arrays (c_i at T_report, vibrality, soft spots; float64, zlib level 1 saves
     ~10 %) and ranks/scores; league.nc: the event frame's structure functions, the scores and the window
     snapshots' coordinates (:data:`WINDOW_CODE_BYTES`); the gzipped LAMMPS
-    logs and their plain head and tail; records, data files. Checked against the tiny run
-    (tests/test_estimate.py).
+    logs; records, data files; the system's job logs and benchmarks. Checked against the tiny run
+    (tests/test_disk.py).
     """
     a = cfg["analysis"]
     n_rep, T = len(a["T_report"]), a["T_max"]
@@ -170,7 +181,8 @@ def disk_per_system(cfg: dict, n: int, frames: int, steps: float, window: int) -
         "shear.nc": frames * (n * NC_BYTES + 120) + n * 40 + 10_000,
         **({"minima.nc": frames * (n * NC_BYTES + 200) + n * 40 + 10_000} if a["minima"] == "certified" else {}),
         "analysis.nc": frames * 120 + per_snap_atoms + ranks + n * 60 + 2 * n * 8 + 30_000,
-        "LAMMPS logs (.gz + head/tail)": steps * LOG_GZ_STEP + frames * LOG_GZ_FRAME + 2_700 + LOG_PLAIN,
+        "LAMMPS logs (.gz)": steps * LOG_GZ_STEP + frames * LOG_GZ_FRAME + 2_700,
+        "job logs, benchmarks": JOB_LOG_BYTES,
         "compress.tsv, shear.tsv": (steps + frames) * TSV_ROW,
         "initial.data, jammed.data": 2 * n * DATA_ATOM,
     }
@@ -179,6 +191,23 @@ def disk_per_system(cfg: dict, n: int, frames: int, steps: float, window: int) -
         n_mu = int(round((lg["softness_mu_max"] - 0.5) / lg["softness_dmu"])) + 1
         out["league.nc"] = (n * (2 * n_mu * 4 + 20) + window * (7 * 6 * 8 + 24) + window * n * 2 * WINDOW_CODE_BYTES
                             + 10_000)
+    return out
+
+
+def disk_per_run(cfg: dict, frames: int) -> dict:
+    """Bytes of the files a run writes once, beside its system folders: hertz.table, report/ (figures in
+    report.formats, CSVs) and league/ (when the workflow builds the league table). Measured on the tiny run
+    (the constants above); checked against it in tests/test_disk.py."""
+    S = jconfig.settings(cfg)
+    n_sys = S.system.n_systems or 1
+    pdf = "pdf" in S.report.formats
+    out = {
+        "hertz.table": 3 * cfg["table"]["n_points"] * TABLE_LINE_BYTES + TABLE_HEADER_BYTES,
+        "report/": (REPORT_PNG_BYTES + (REPORT_PDF_BYTES if pdf else 0.0) + REPORT_CSV_BYTES
+                    + n_sys * frames * REPORT_CSV_FRAME_BYTES),
+    }
+    if jconfig.builds_league(cfg):
+        out["league/"] = LEAGUE_DIR_BYTES + LEAGUE_PDF_BYTES
     return out
 
 
@@ -199,6 +228,7 @@ def format_estimate(cfg: dict, est: dict, cores: int = 2) -> str:
              f"(~{_wall(est['all_cpu_h'] / cores)} wall on {cores} cores; analysis assumes every system "
              "has an event" + (f"; analysis.every_event: {EVERY_EVENT_WINDOWS} windows per system, as measured "
                                "at N = 512" if jconfig.settings(cfg).analysis.every_event else "") + ")",
-             f"disk: {est['disk_bytes'] / 1e9:.3f} GB, {sum(est['disk_per_system'].values()) / 1e6:.2f} MB per system ("
-             + ", ".join(f"{k} {v / 1e6:.2f}" for k, v in est["disk_per_system"].items()) + " MB)"]
+             f"disk: {est['disk_bytes'] / 1e9:.3f} GB: {sum(est['disk_per_system'].values()) / 1e6:.2f} MB per system ("
+             + ", ".join(f"{k} {v / 1e6:.2f}" for k, v in est["disk_per_system"].items()) + " MB) and once per run "
+             + ", ".join(f"{k} {v / 1e6:.2f}" for k, v in est["disk_per_run"].items()) + " MB"]
     return "\n".join(lines)

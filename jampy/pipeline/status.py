@@ -157,6 +157,15 @@ def summary_line(run_dir, statuses) -> str:
             + f"; job time {wall / 3600:.2f} h summed over jobs")
 
 
+def end_of_run_line(run_dir, seeds) -> str | None:
+    """The line Snakemake's onsuccess / onerror print (:func:`summary_line` with a pointer to ``jampy status``),
+    or None where the run's folder does not exist: an invocation for another target (``snakemake test``) that
+    touched no system of the run has nothing to say about it."""
+    if not Path(run_dir).is_dir():
+        return None
+    return summary_line(run_dir, run_status(run_dir, seeds)) + f" (details: jampy status {run_dir})"
+
+
 def format_status(run_dir, statuses) -> str:
     """The table printed by ``jampy status``."""
     lines = [f"{'seed':>5}  {'stage':<12} {'state':<8} detail"]

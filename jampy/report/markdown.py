@@ -273,7 +273,8 @@ def _beyond(summary, cfg, names, out_dir, league_md):
 
 
 def write_report(summary, cfg, figures, out_dir, league_md=None):
-    """Write ``out_dir/report.md``.
+    """Write ``out_dir/report.md``, its HTML page ``report.html`` and the filled captions ``captions/NAME.rst``
+    (:mod:`jampy.report.html`, what ``snakemake --report`` shows).
 
     Parameters
     ----------
@@ -304,7 +305,14 @@ def write_report(summary, cfg, figures, out_dir, league_md=None):
     L += ["## Figures", "", SI_NOTE, "", *_figures(summary, cfg, figures, out_dir, "paper")]
     L += _beyond(summary, cfg, figures, out_dir, league_md)
     path = out_dir / "report.md"
-    return write_text(path, "\n".join(L))
+    write_text(path, "\n".join(L))
+    from jampy.report import html as jhtml
+
+    # what snakemake --report shows: report.md as HTML (each figure is an item of its own there, with its caption
+    # filled in from captions/NAME.rst)
+    jhtml.write_html(path, f"jampy report: run {S.run_name}", drop="## Figures", cfg=cfg)
+    jhtml.write_captions(summary, cfg, [f.name for f in jfig.REGISTRY], out_dir)
+    return path
 
 
 def replace_block(text: str, name: str, content: str, source: str = "the document") -> str:

@@ -148,6 +148,7 @@ def run_lammps(script: str, variables: dict, lammps_log, log=None, ranks: int = 
     """
     from jampy.simulate.checkpoint import COST_INTERVAL_S
 
+    lammps_log = plain_log(lammps_log)
     lg = as_logger(log, label)
     cmd = lammps_command(script, variables, lammps_log, ranks)
     t0 = time.perf_counter()
@@ -193,15 +194,19 @@ def run_lammps(script: str, variables: dict, lammps_log, log=None, ranks: int = 
     return wall
 
 
-#: lines of a LAMMPS log kept in plain text after a successful run (head and tail); the whole log is gzipped
-LOG_HEAD, LOG_TAIL = 40, 120
+def plain_log(path) -> Path:
+    """The file LAMMPS writes its log to while it runs: ``path`` itself, or ``path`` without ``.gz`` where the
+    caller names the gzipped log a finished run leaves (:func:`compress_log`; the rules declare that one)."""
+    path = Path(path)
+    return path.with_name(path.name[:-3]) if path.name.endswith(".gz") else path
 
 
 def compress_log(path) -> Path | None:
-    """Gzip a finished LAMMPS log to ``<log>.gz`` and keep only its head and tail in ``<log>``.
+    """Gzip a finished LAMMPS log to ``<log>.gz`` and remove the plain one: one log per stage.
 
-    A compression or shear echoes every command of every step (tens of MB at N = 2500); the
-    per-step numbers are in the stage's record (.tsv) anyway. A failed run keeps its log whole.
+    A compression or shear at N = 2500 writes about 90 lines per minimisation (tens of MB of text); read it
+    with ``zcat <log>.gz | less``. The per-step numbers are in the stage's record (.tsv) and the progress in
+    the job log anyway. A failed run keeps its log whole and plain, where the error message points.
     """
     import gzip
     import shutil
@@ -210,14 +215,11 @@ def compress_log(path) -> Path | None:
     if not path.exists():
         return None
     gz = path.with_name(path.name + ".gz")
-    with path.open("rb") as src, gzip.open(gz, "wb", compresslevel=6) as dst:
+    tmp = gz.with_name(gz.name + ".tmp")
+    with path.open("rb") as src, gzip.open(tmp, "wb", compresslevel=6) as dst:
         shutil.copyfileobj(src, dst)
-    lines = path.read_text(errors="replace").splitlines()
-    if len(lines) > LOG_HEAD + LOG_TAIL:
-        cut = len(lines) - LOG_HEAD - LOG_TAIL
-        lines = (lines[:LOG_HEAD] + [f"... {cut} lines left out here: the whole log is {gz.name} "
-                                     f"(zcat {gz.name} | less) ..."] + lines[-LOG_TAIL:])
-    path.write_text("\n".join(lines) + "\n")
+    tmp.replace(gz)
+    path.unlink()
     return gz
 
 
@@ -271,6 +273,7 @@ def run_checkpointed(stage: CheckpointedStage, v: dict, directory, final: dict, 
     warning; a run that never fails this way is unchanged, bit for bit. A second failure at the
     same step, or one with no checkpoint of step k - 1, is raised.
     """
+    lammps_log = plain_log(lammps_log)
     ck = Checkpoint(directory, {**v, "ranks": ranks}, inputs=("data_in", "table_file"), outputs=stage.outputs)
     lg = as_logger(log, label)
     record = stage.in_checkpoint["record"]
@@ -507,6 +510,54 @@ def shear(cfg: dict, seed: int, table_file, data_in, dump, record, lammps_log, l
                           in_checkpoint={"dump": "shear.dump", "record": "record.tsv"}, resume=resume),
         v, dump.with_suffix(".partial"), {"dump": dump, "record": record}, lammps_log, log, ranks,
         f"{system_name(seed)} shear")
+
+
+#: the file names of a stage run by hand in one folder (:func:`by_hand_command`): what each stage reads comes
+#: from the stage before, so the three commands run one after the other in the folder of the table
+BY_HAND_FILES = {
+    "create": {"out": "initial.data"},
+    "compress": {"data_in": "initial.data", "data_out": "jammed.data", "record": "compress.tsv",
+                 "restart": "compress.restart"},
+    "shear": {"data_in": "jammed.data", "dump": "shear.dump", "record": "shear.tsv", "restart": "shear.restart"},
+}
+#: the stage scripts of :func:`by_hand_command`
+BY_HAND_SCRIPTS = {"create": "create.lmp", "compress": "compress.lmp", "shear": "shear.lmp"}
+
+
+def by_hand_variables(stage: str, cfg: dict, seed: int, table_file) -> dict:
+    """Every ``-var`` variable of one stage's script for a run from the start, by hand, with the file names
+    of :data:`BY_HAND_FILES`.
+
+    What a job adds beyond the configuration's variables is set for a fresh run: ``resume = 0``, ``k0 = 0``,
+    ``predict_skip = 0``, ``finish = 0`` (compress.lmp) and the checkpoint prefix ``restart`` (LAMMPS writes
+    ``<restart>.0``, ``.1``, ``.xy.0``, ``.xy.1`` and ``.done`` after every step, in the current folder).
+    """
+    f = BY_HAND_FILES[stage]
+    if stage == "create":
+        return create_variables(cfg, seed, table_file, f["out"])
+    if stage == "compress":
+        v = compress_variables(cfg, seed, table_file, f["data_in"], f["data_out"], f["record"])
+        v["finish"] = 0
+    elif stage == "shear":
+        v = shear_variables(cfg, seed, table_file, f["data_in"], f["dump"], f["record"])
+    else:
+        raise ValueError(f"stage {stage!r}: one of {', '.join(BY_HAND_SCRIPTS)}")
+    v.update(restart=f["restart"], resume=0, k0=0, predict_skip=0)
+    return v
+
+
+def by_hand_command(stage: str, cfg: dict, seed: int, table_file, ranks: int = 1) -> list[str]:
+    """The command line that runs one stage by hand in the current folder: ``[env VAR=value ...] lmp -in
+    <inputs>/<script> -log <stage>.lammps.log ... -var name value ...`` (:func:`by_hand_variables`).
+
+    ``env`` sets what the wheel's ``lmp`` needs that the caller's environment lacks
+    (:func:`jampy.simulate.lammps_env.lmp_environment`).
+    """
+    env = lammps_env.lmp_environment()
+    extra = [f"{k}={env[k]}" for k in sorted(env) if os.environ.get(k) != env[k]]
+    cmd = lammps_command(BY_HAND_SCRIPTS[stage], by_hand_variables(stage, cfg, seed, table_file),
+                         f"{stage}.lammps.log", ranks)
+    return (["env", *extra] if extra else []) + cmd
 
 
 def n_frames(cfg: dict) -> int:

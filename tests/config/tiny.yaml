@@ -1,6 +1,9 @@
-# Tiny ensemble for CI: outputs under results/tiny/. Merged over config.yaml by
+# Tiny ensemble for CI: outputs under results/tiny/. An overlay, not a configuration alone: it sets only
+# the keys that differ from config.yaml and is merged over it, by
 #   snakemake --cores 2 --configfile tests/config/tiny.yaml
-# Too small for physics; large strain steps so that every system has events.
+#   jampy validate config.yaml tests/config/tiny.yaml
+# Too small for physics; large strain steps so that most systems have events: 2 of its 3 systems have a
+# selected event, seed 3 none (so the tests see a skipped system too; tests/test_disk.py checks this line).
 run_name: tiny
 system:
   n_particles: 48
@@ -8,8 +11,8 @@ system:
   seed_start: 1
 compression:
   dphi: 2.0e-3
-  extrapolate: false  # the affine start: these packings are the fixture every tiny test knows (all three
-                      # systems have events; test_simulation.py checks the extrapolated start's minima)
+  extrapolate: false  # the affine start: these packings are the fixture every tiny test knows
+                      # (test_simulation.py checks the extrapolated start's minima)
 shear:
   dgamma: 2.0e-4
   gamma_final: 0.03

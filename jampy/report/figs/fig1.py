@@ -188,20 +188,55 @@ def caption_values(summary, cfg):
     return {"n_lowest": a.n_lowest, "n_rearrangers": a.n_rearrangers, "shown": shown_text(summary)}
 
 
+#: the smallest disk of a snapshot panel spans at least this many points (at 300 dpi about 8 pixels), so that
+#: every disk of a large packing is seen: the panels go into a full-width 2 x 2 grid below the series when
+#: the right column would give them less (N >~ 1000)
+DISK_MIN_PT = 2.0
+#: the right column's snapshot panels: about 1.15 in wide (7 in figure, two panels with colour bars)
+RIGHT_PANEL_IN = 1.15
+#: what a snapshot panel needs beyond its square (title, axis labels, colour bar), vertically (inches)
+SNAPSHOT_MARGIN_IN = 0.65
+
+
+def snapshot_side_in(n: int) -> float:
+    """The side (inches) of a snapshot panel in which the small disk (diameter 1) of a packing of ``n`` disks spans
+    :data:`DISK_MIN_PT`: the box side is about 1.05 sqrt(n) small diameters (bidisperse 1 : 1.4 at phi ~ 0.84)."""
+    return DISK_MIN_PT * 1.05 * float(np.sqrt(n)) / 72.0
+
+
+def layout(n: int):
+    """The figure and its grid for ``n`` disks: ``(fig, series, zoom, snap)``, ``series`` the four series rows,
+    ``zoom`` panel (e)'s cell and ``snap(i, j)`` snapshot row i, column j (``j`` None: the whole row).
+
+    Small packings: the snapshots under the zoom in the right column (:data:`HEIGHT` tall). Where that column's
+    panels are narrower than :func:`snapshot_side_in`, a 2 x 2 grid of snapshots spans the full width below.
+    """
+    side = snapshot_side_in(n)
+    if side <= RIGHT_PANEL_IN:
+        fig = style.figure(WIDTH, HEIGHT)
+        outer = fig.add_gridspec(1, 2, width_ratios=[1, 1.05])
+        right = outer[1].subgridspec(3, 2, height_ratios=[1.1, 1, 1])
+        return (fig, outer[0].subgridspec(4, 1), right[0, :],
+                lambda i, j: right[1 + i, :] if j is None else right[1 + i, j])
+    row = min(side, WIDTH / 2 - 0.9) + SNAPSHOT_MARGIN_IN  # two panels a row, each with its colour bar
+    fig = style.figure(WIDTH, HEIGHT + 2 * row)
+    outer = fig.add_gridspec(2, 1, height_ratios=[HEIGHT, 2 * row])
+    top = outer[0].subgridspec(1, 2, width_ratios=[1, 1.05])
+    snaps = outer[1].subgridspec(2, 2)
+    return fig, top[0].subgridspec(4, 1), top[1], lambda i, j: snaps[i, :] if j is None else snaps[i, j]
+
+
 @style.styled
 def build(summary, cfg, shear_paths, out_dir, cache):
     name = NAME
     facts = caption_facts(summary)
     shown, rows_snap, same = facts["series"], facts["rows"], facts["same"]
     best = rows_snap[0][1]
-    fig = style.figure(WIDTH, HEIGHT)
-    outer = fig.add_gridspec(1, 2, width_ratios=[1, 1.05])
-    series = outer[0].subgridspec(4, 1)
-    right = outer[1].subgridspec(3, 2, height_ratios=[1.1, 1, 1])
+    fig, series, zoom_spec, snap_spec = layout(cfg["system"]["n_particles"])
     axs = [fig.add_subplot(series[0])]
     for k in range(1, 4):
         axs.append(fig.add_subplot(series[k], sharex=axs[0]))
-    zax = fig.add_subplot(right[0, :])
+    zax = fig.add_subplot(zoom_spec)
     panels = [("a_shear_stress", "shear_stress", panel_shear_stress),
               ("b_potential_energy", "potential_energy", panel_potential_energy),
               ("c_d2min_mean", "d2min_mean", panel_d2min_mean),
@@ -233,7 +268,7 @@ def build(summary, cfg, shear_paths, out_dir, cache):
         style.letter(zax, "e")
         style.panel_csv(out_dir, name, "e_zoom", panel_zoom(zax, d, facts["zoom"]), zoom_cols)
     if len(rows_snap) == 1:  # one system: one row of snapshots, and the second row says why
-        tax = fig.add_subplot(right[2, :])
+        tax = fig.add_subplot(snap_spec(1, None))
         tax.axis("off")
         tax.text(0.5, 0.6, f"best and worst Spearman: the same system\n(seed {best.seed}): one row of snapshots",
                  ha="center", va="center", color="0.25", transform=tax.transAxes)
@@ -241,7 +276,7 @@ def build(summary, cfg, shear_paths, out_dir, cache):
     snaps = np.empty((len(rows_snap), len(SNAPSHOTS)), dtype=object)
     for i, (which, sysm) in enumerate(rows_snap):
         for j, (part, key, _, label, log, cmap, dfn) in enumerate(SNAPSHOTS):
-            ax = snaps[i, j] = fig.add_subplot(right[1 + i, j])
+            ax = snaps[i, j] = fig.add_subplot(snap_spec(i, j))
             lt = next(letters)
             slug = f"snapshot_{which}_{part}"
             if sysm is None:

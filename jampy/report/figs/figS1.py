@@ -45,18 +45,57 @@ def panel_curves(ax, d, thr):
         if c["selected"] >= 0:
             t = c["selected"]
             ax.plot(g[t], sx[t] + off, "*", ms=9, color=col, mec="k", mew=0.5)
-        ax.annotate(f"{c['seed']}", (g[-1], sx[-1] + off), xytext=(2, 0), textcoords="offset points",
-                    va="center", fontsize=style.MIN_FONT_PT)
         marks = {int(t): "event" for t in c["events"]}
         if c["selected"] >= 0:
             marks[c["selected"]] = "selected"
         rows += [{"seed": c["seed"], "status": c["status"], "offset": off, "frame": f, "strain": float(g[f]),
                   "shear_stress": float(sx[f]), "event": marks.get(f, "")} for f in range(len(g))]
+    _seed_labels(ax, d["systems"])
     ax.plot([], [], "o", color="k", mfc="none", ms=3, label=f"PE drop > {thr:.2g} at $\\sigma_{{xy}}\\geq 0$")
     ax.plot([], [], "*", color="k", ms=8, label="selected event")
     ax.legend(loc="upper left")
     style.sci_x(ax)
     return rows
+
+
+#: the vertical space of one seed label at the right of panel (a), in units of its font size (no two overlap)
+LABEL_GAP_EM = 1.15
+#: the figure's height per system beyond :data:`HEIGHT` (inches): 24 curves get 3.8 in, not 3
+ROW_IN = 0.16
+
+
+def spread(y, gap: float) -> np.ndarray:
+    """Positions as close to ``y`` as one pass allows with neighbours at least ``gap`` apart, in the order of
+    ``y``: pushed up from the lowest, then the whole set shifted back by its mean displacement."""
+    y = np.asarray(y, dtype=float)
+    order = np.argsort(y, kind="stable")
+    z = y[order].copy()
+    for i in range(1, len(z)):
+        z[i] = max(z[i], z[i - 1] + gap)
+    z -= np.mean(z - y[order])
+    out = np.empty_like(z)
+    out[order] = z
+    return out
+
+
+def _seed_labels(ax, systems):
+    """Each curve's seed at its right end, spread so that no two labels overlap (a thin line to the curve's end
+    where a label moved)."""
+    if not systems:
+        return
+    ends = np.array([c["shear_stress"][-1] + c["offset"] for c in systems])
+    ax.relim()
+    ax.autoscale_view()
+    lo, hi = ax.get_ylim()
+    height_pt = ax.get_window_extent().transformed(ax.figure.dpi_scale_trans.inverted()).height * 72
+    gap = LABEL_GAP_EM * style.MIN_FONT_PT / height_pt * (hi - lo)
+    ys = spread(ends, gap)
+    ax.set_ylim(min(lo, ys.min() - gap / 2), max(hi, ys.max() + gap / 2))
+    for c, y0, y in zip(systems, ends, ys):
+        g = c["strain"][-1]
+        ax.annotate(f"{c['seed']}", (g, y0), xytext=(g, y), textcoords=("data", "data"), va="center",
+                    fontsize=style.MIN_FONT_PT, annotation_clip=False,
+                    arrowprops={"arrowstyle": "-", "lw": 0.3, "color": "0.5", "shrinkA": 0, "shrinkB": 0})
 
 
 def initial_stress_data(systems):
@@ -73,7 +112,7 @@ def panel_initial_stress(ax, d, labels=LABELS):
     ax.stairs(c_ok + c_sk, bins, fill=True, color="0.75", label=f"{labels[1]} ({int(c_sk.sum())})")
     ax.stairs(c_ok, bins, fill=True, color="C0", label=f"{labels[0]} ({int(c_ok.sum())})")
     ax.axvline(0, color="k", lw=0.8, ls="--")
-    ax.legend()
+    ax.legend(loc="upper left")
     return [{"bin_lo": bins[k], "bin_hi": bins[k + 1], "count_analysed": int(c_ok[k]),
              "count_skipped": int(c_sk[k])} for k in range(len(c_ok))]
 
@@ -103,7 +142,7 @@ def build(summary, cfg, shear_paths, out_dir, cache):
 def draw(systems, thr, out_dir, name=NAME, labels=LABELS):
     """Both panels of ``systems`` (anything with seed, status, ok, strain, shear_stress, dpe, event_frame) to
     ``out_dir/name.<format>`` and its CSVs; ``labels`` name the ok and the other systems in panel (b)."""
-    fig, (ax, bx) = style.subplots(1, 2, WIDTH, HEIGHT, width_ratios=[1.6, 1])
+    fig, (ax, bx) = style.subplots(1, 2, WIDTH, max(HEIGHT, ROW_IN * len(systems)), width_ratios=[1.6, 1])
     style.letter(ax, "a")
     style.letter(bx, "b")
     if not systems:

@@ -180,5 +180,8 @@ def markdown(res: dict, cfg: dict, out_dir) -> Path:
           "red in its own row and dashed red in every other row, for reference. PDF: [league.pdf](league.pdf)."]
     path = out_dir / "league.md"
     from jampy.io.paths import write_text
+    from jampy.report.html import write_html
 
-    return write_text(path, "\n".join(L) + "\n")
+    write_text(path, "\n".join(L) + "\n")
+    write_html(path, "League table of rearrangement predictors")  # league.html, in snakemake --report
+    return path
