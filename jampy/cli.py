@@ -213,7 +213,6 @@ def cmd_certify(args):
     from jampy.pipeline.certify import certify_trajectory
 
     cfg = _load_cfg(args)
-    _out(args, args.nc)
     _check_trajectory(args.nc, cfg)
     with _open_log(args.log) as log:
         s = certify_trajectory(args.nc, cfg, args.out, log=log, label=Path(args.nc).parent.name)
