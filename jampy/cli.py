@@ -611,8 +611,10 @@ def _add_config_commands(sub):
                  "skipped and failed systems")
     q.add_argument("run", nargs="?", help="results/<run_name> (default: the run of ./config.yaml)")
     q.add_argument("--summary", action="store_true", help="only the one-line summary")
-    _command(sub, "config-doc", lambda a: print(jconfig.markdown_table()),
-             "print the configuration keys as a Markdown table")
+    q = _command(sub, "config-doc", lambda a: print(jconfig.markdown_table(reference=a.reference)),
+                 "print the configuration keys as a Markdown table")
+    q.add_argument("--reference", action="store_true", help="with the type and unit columns (the documentation's "
+                   "configuration reference)")
     _command(sub, "resolve-config", cmd_resolve_config, "write the validated configuration with every default "
              "filled in", cfg=True, out="YAML file written", force=True)
 

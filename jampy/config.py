@@ -543,9 +543,24 @@ def write_resolved(cfg: dict, path) -> None:
     )
 
 
-def markdown_table() -> str:
-    """The configuration keys as a Markdown table (key, default, meaning): README's table."""
-    rows = ["| key | default | meaning |", "| --- | --- | --- |"]
+def key_rows() -> list[dict]:
+    """Every configuration key of the schema, in schema order, as the documentation shows it.
+
+    Returns
+    -------
+    list of dict
+        One per key (sections flattened to dotted names): ``key``, ``type`` (the JSON-schema type,
+        ``a | b`` for several, ``one of ...`` for an enumeration), ``default`` (``(required)`` where the
+        schema has none), ``unit`` (the schema's ``x-unit``: lj units d, eps, tau or ``1``; empty for
+        counts, names and switches) and ``meaning`` (the description on one line).
+    """
+    rows = []
+
+    def kind(sub):
+        if "enum" in sub:
+            return "one of " + ", ".join(str(v) for v in sub["enum"])
+        t = sub.get("type", "")
+        return " | ".join(t) if isinstance(t, list) else str(t)
 
     def walk(sch, prefix):
         for name, sub in sch.get("properties", {}).items():
@@ -553,9 +568,28 @@ def markdown_table() -> str:
             if sub.get("type") == "object" and "properties" in sub:
                 walk(sub, key + ".")
             else:
-                default = sub.get("default", "(required)")
-                desc = " ".join(str(sub.get("description", "")).split()).replace("|", "\\|")
-                rows.append(f"| `{key}` | `{default}` | {desc} |")
+                rows.append({"key": key, "type": kind(sub), "default": sub.get("default", "(required)"),
+                             "unit": str(sub.get("x-unit", "")),
+                             "meaning": " ".join(str(sub.get("description", "")).split())})
 
     walk(schema(), "")
+    return rows
+
+
+def markdown_table(reference: bool = False) -> str:
+    """The configuration keys as a Markdown table: ``jampy config-doc``.
+
+    Parameters
+    ----------
+    reference : bool
+        False: key, default, meaning. True: key, type, default, unit, meaning (the documentation's
+        configuration reference, docs/reference/configuration).
+    """
+    cols = ("key", "type", "default", "unit", "meaning") if reference else ("key", "default", "meaning")
+    rows = ["| " + " | ".join(cols) + " |", "|" + " --- |" * len(cols)]
+    for r in key_rows():
+        cells = {"key": f"`{r['key']}`", "type": r["type"], "default": f"`{r['default']}`",
+                 "unit": r["unit"], "meaning": r["meaning"]}
+        rows.append("| " + " | ".join(str(cells[c]).replace("|", "\\|") if c != "key" else cells[c]
+                                      for c in cols) + " |")
     return "\n".join(rows)

@@ -18,9 +18,10 @@ Units: lj (d, eps; unit masses), as everywhere in jampy.
 
 References
 ----------
-C. E. Maloney, A. Lemaitre, Phys. Rev. E 74, 016118 (2006) (AQS: the event as a saddle-node bifurcation).
-D. J. Wales, *Energy Landscapes* (Cambridge, 2003), ch. 4 (basins of attraction of the steepest-descent
-flow).
+.. [1] C. E. Maloney, A. Lemaitre, Phys. Rev. E 74, 016118 (2006) (AQS: the event as a saddle-node
+   bifurcation).
+.. [2] D. J. Wales, *Energy Landscapes* (Cambridge, 2003), ch. 4 (basins of attraction of the
+   steepest-descent flow).
 """
 
 from __future__ import annotations

@@ -151,7 +151,7 @@ def pinv_diagonal(D, *, method: str = "dense", pin: int = 0, dim: int = 2, block
 
     with ``G`` the inverse of ``D`` with particle ``pin``'s rows and columns
     removed, padded with zeros, and ``t_b`` the unit translations
-    (derivation: docs/method.md section 10; [3]_).
+    (derivation: docs/explanation/method.md section 10; the module's reference [3]).
 
     Parameters
     ----------

@@ -1,7 +1,7 @@
 $schema: "https://json-schema.org/draft/2020-12/schema"
 title: jampy workflow configuration
 description: >
-  Every key a user edits. Units are LAMMPS lj units: length = small diameter,
+  Every key a user edits. Units are LAMMPS lj units (x-unit: d, eps, tau, or 1 for dimensionless): length = small diameter,
   energy = eps (Hertzian prefactor), mass = 1, time = sqrt(m d^2 / eps).
 type: object
 additionalProperties: false
@@ -31,12 +31,14 @@ properties:
         description: Systems are seeds seed_start .. seed_start + n_systems - 1 (the Snakemake wildcard).
       phi_initial:
         type: number
+        x-unit: "1"
         exclusiveMinimum: 0
         exclusiveMaximum: 1
         default: 0.6
         description: Area fraction of the random initial state (dimensionless). Paper 0.6.
       diameters:
         type: array
+        x-unit: "d"
         items: {type: number, exclusiveMinimum: 0}
         minItems: 2
         maxItems: 2
@@ -44,6 +46,7 @@ properties:
         description: Diameters of the small (type 1) and large (type 2) disks (length). Paper 1.0 and 1.4.
       min_separation:
         type: number
+        x-unit: "d"
         exclusiveMinimum: 0
         default: 0.1
         description: Smallest centre distance in the random initial state (length); must exceed the table's inner distance.
@@ -53,6 +56,7 @@ properties:
     properties:
       dphi:
         type: number
+        x-unit: "1"
         exclusiveMinimum: 0
         exclusiveMaximum: 1
         default: 1.0e-4
@@ -60,6 +64,7 @@ properties:
       dphi_unjammed:
         x-omit-at-default: true
         type: [number, "null"]
+        x-unit: "1"
         exclusiveMinimum: 0
         exclusiveMaximum: 1
         default: null
@@ -67,6 +72,7 @@ properties:
       p_unjammed:
         x-omit-at-default: true
         type: number
+        x-unit: "eps/d^2"
         exclusiveMinimum: 0
         default: 1.0e-6
         description: Pressure (eps / d^2) below which compression.dphi_unjammed applies, and below which compression.extrapolate keeps its start without the energy test.
@@ -77,6 +83,7 @@ properties:
         description: "Each step starts from the affinely compressed previous minimum plus the previous step's non-affine displacement (scaled by the ratio of the steps), a linear extrapolation of the path of minima; above p_unjammed kept only where it does not raise the energy. The same FIRE and criteria from a closer start; false is the paper (the affine start, config/paper.yaml). On in config.yaml: the packing and event statistics of the affine start at N = 256-1024 (8 seeds each), at 2-2.5x fewer compression FIRE iterations (N = 256-2500; BENCHMARKS.md, \"Extrapolated starts\"; REPRODUCTION.md at N = 2500). Below jamming every non-overlapping configuration is a minimum, so the two starts part from the first steps on and each packing is another minimum of the same random start: the equivalence is of the ensembles, not of each packing. The schema's default stays false, so that a configuration that never named the key keeps its meaning and its hash."
       p_target:
         type: number
+        x-unit: "eps/d^2"
         exclusiveMinimum: 0
         default: 0.02
         description: Compression stops after the first step whose pressure exceeds p_target (eps / d^2). Paper 0.02.
@@ -87,16 +94,19 @@ properties:
         description: The job fails if p_target is not exceeded after this many steps.
       f_tol:
         type: number
+        x-unit: "eps/d"
         exclusiveMinimum: 0
         default: 1.0e-7
         description: FIRE convergence, rms force per degree of freedom (eps / d). Paper 1e-7.
       e_tol:
         type: number
+        x-unit: "eps"
         exclusiveMinimum: 0
         default: 1.0e-10
         description: FIRE convergence, energy change per particle between two tests (eps). Paper 1e-10.
       fire_timestep:
         type: [number, "null"]
+        x-unit: "tau"
         exclusiveMinimum: 0
         default: null
         description: Maximum FIRE time step of the compression (time units); null uses fire.timestep. Paper 0.005.
@@ -106,21 +116,25 @@ properties:
     properties:
       dgamma:
         type: number
+        x-unit: "1"
         exclusiveMinimum: 0
         default: 1.0e-5
         description: AQS strain step (tilt increment / Ly). Paper 1e-5.
       gamma_final:
         type: number
+        x-unit: "1"
         exclusiveMinimum: 0
         default: 0.01
         description: Final strain gamma_f; frames 0 .. round(gamma_final / dgamma). Paper 0.01.
       f_tol:
         type: number
+        x-unit: "eps/d"
         exclusiveMinimum: 0
         default: 1.0e-8
         description: FIRE convergence, rms force per degree of freedom (eps / d). Paper 1e-8.
       e_tol:
         type: number
+        x-unit: "eps"
         exclusiveMinimum: 0
         default: 1.0e-10
         description: FIRE convergence, energy change per particle between two tests (eps). Paper 1e-10.
@@ -131,6 +145,7 @@ properties:
         description: "Opt-in speed-up, the paper's protocol otherwise: each frame starts from the affinely sheared previous minimum plus the previous frame's non-affine displacement, kept only where it does not raise the energy. The same FIRE and criteria from a closer start; false is the paper (the affine start). BENCHMARKS.md, \"Extrapolated starts\", measures its cost and whether the events stay on the same frames (not always: off for frame-faithful event timing)."
       fire_timestep:
         type: [number, "null"]
+        x-unit: "tau"
         exclusiveMinimum: 0
         default: null
         description: Maximum FIRE time step of the AQS shear (time units); null uses fire.timestep. Paper 0.005.
@@ -140,16 +155,19 @@ properties:
     properties:
       timestep:
         type: number
+        x-unit: "tau"
         exclusiveMinimum: 0
         default: 0.005
         description: Maximum FIRE time step (time units). Paper 0.005 (HOOMD-blue FIRE).
       tmax:
         type: number
+        x-unit: "1"
         minimum: 1
         default: 10.0
         description: Ratio of the maximum to the initial FIRE time step (LAMMPS min_modify tmax); the first step is timestep / tmax.
       tmin:
         type: number
+        x-unit: "1"
         exclusiveMinimum: 0
         default: 0.02
         description: Ratio of the smallest to the initial FIRE time step (LAMMPS min_modify tmin).
@@ -177,29 +195,34 @@ properties:
         description: "Downhill (P > 0) iterations before the time step may grow and alpha shrink (LAMMPS delaystep, FIRE's N_min); HOOMD-blue 5."
       dtgrow:
         type: number
+        x-unit: "1"
         exclusiveMinimum: 1
         default: 1.1
         description: Time-step growth factor after delaystep downhill iterations (LAMMPS dtgrow, FIRE's f_inc). HOOMD-blue 1.1.
       dtshrink:
         type: number
+        x-unit: "1"
         exclusiveMinimum: 0
         exclusiveMaximum: 1
         default: 0.5
         description: Time-step factor after an uphill iteration (LAMMPS dtshrink, FIRE's f_dec). HOOMD-blue 0.5.
       alpha0:
         type: number
+        x-unit: "1"
         exclusiveMinimum: 0
         exclusiveMaximum: 1
         default: 0.25
         description: Initial (and reset) velocity-mixing parameter alpha (LAMMPS alpha0, FIRE's alpha_start). HOOMD-blue 0.1.
       alphashrink:
         type: number
+        x-unit: "1"
         exclusiveMinimum: 0
         exclusiveMaximum: 1
         default: 0.99
         description: Factor on alpha after delaystep downhill iterations (LAMMPS alphashrink, FIRE's f_alpha). HOOMD-blue 0.99.
       dmax:
         type: number
+        x-unit: "d"
         exclusiveMinimum: 0
         default: 0.1
         description: "Largest displacement of any particle in one FIRE iteration (length; LAMMPS min_modify dmax); HOOMD-blue has no such cap (use a large value)."
@@ -242,6 +265,7 @@ properties:
         description: "rsq: grid uniform in r^2, used by LAMMPS as is; r: uniform in r, spline-resampled by LAMMPS."
       r_min_fraction:
         type: number
+        x-unit: "1"
         exclusiveMinimum: 0
         exclusiveMaximum: 1
         default: 0.05
@@ -264,11 +288,13 @@ properties:
     properties:
       T_max:
         type: integer
+        x-unit: "tau"
         minimum: 1
         default: 100
         description: Horizons T = 1 .. T_max (time units) for c_i(T) and T_opt. Paper 100.
       T_report:
         type: array
+        x-unit: "tau"
         items: {type: integer, minimum: 1}
         minItems: 1
         uniqueItems: true
@@ -276,6 +302,7 @@ properties:
         description: Horizons whose c_i are stored for every particle and reported as <r_c> curves (figures 2, 3).
       window:
         type: number
+        x-unit: "1"
         exclusiveMinimum: 0
         default: 0.002
         description: Analysis window before each selected event, dgamma = gamma_r - gamma_p in [0, window]. Paper 0.002.
@@ -296,6 +323,7 @@ properties:
         description: Top 1..n particles by critical-mode participation and by D2min.
       event_threshold:
         type: number
+        x-unit: "eps"
         exclusiveMinimum: 0
         default: 1.1e-5
         description: PE drop (eps) of a non-negligible rearrangement. Paper 1.1e-5.
@@ -305,6 +333,7 @@ properties:
         description: "false (the paper): every system with any PE drop at sigma_xy(t) >= 0 has a selected event, the largest such drop, however small; true: skip (and list) a system whose largest such drop is not above event_threshold."
       d2min_cutoff:
         type: number
+        x-unit: "d"
         exclusiveMinimum: 0
         default: 2.0
         description: Neighbour cutoff of D2min (length), neighbours taken in frame t. Paper 2.0.
@@ -324,6 +353,7 @@ properties:
         description: "Per-frame lowest eigenfrequencies: shift-invert eigsh (sparse) or the full spectrum (dense); the window always uses the full dense spectrum."
       spearman_top_fraction:
         type: number
+        x-unit: "1"
         exclusiveMinimum: 0
         maximum: 1
         default: 0.05
@@ -381,6 +411,7 @@ properties:
             description: Run the league-table stage (rules league_system and league) as part of the default target.
           top_fraction:
             type: number
+            x-unit: "1"
             exclusiveMinimum: 0
             maximum: 0.5
             default: 0.05
@@ -392,21 +423,25 @@ properties:
             description: "Soft spots (Manning & Liu 2011): participation in this many lowest non-trivial modes."
           softness_mu_max:
             type: number
+            x-unit: "d"
             exclusiveMinimum: 0
             default: 3.5
             description: "Learned softness (Cubuk et al. 2015): radial structure functions G_X(i; mu) for mu = 0.5 .. softness_mu_max (length), per neighbour species."
           softness_dmu:
             type: number
+            x-unit: "d"
             exclusiveMinimum: 0
             default: 0.1
             description: Spacing of the mu grid of the structure functions (length).
           softness_width:
             type: number
+            x-unit: "d"
             exclusiveMinimum: 0
             default: 0.1
             description: Gaussian width L of the structure functions (length).
           softness_C:
             type: number
+            x-unit: "1"
             exclusiveMinimum: 0
             default: 1.0
             description: Inverse regularisation strength of the linear softness classifier (scikit-learn LogisticRegression C, features standardised).

@@ -85,7 +85,7 @@ def hertz_columns(r, s: float, eps: float = 1.0) -> tuple[np.ndarray, np.ndarray
     """Energy and force columns of the table: ``eps x^2 sqrt(x)`` and ``(5/2) (eps/s) x sqrt(x)``, x = 1 - r/s.
 
     The same numbers as :func:`jampy.physics.potential.energy` and ``force`` to ~2 ulp, but from the
-    correctly rounded IEEE-754 operations alone (+, -, *, /, sqrt), never a transcendental function:
+    correctly rounded IEEE-754 operations alone (``+, -, *, /, sqrt``), never a transcendental function:
     numpy's ``x**2.5`` picks its implementation by CPU (SIMD dispatch, e.g. SVML on AVX-512), so its
     last bit, and with it every LAMMPS trajectory that reads the table, could depend on the machine.
     These columns are the same bits on every IEEE-754 machine.
