@@ -16,7 +16,8 @@ The package follows the pipeline; each layer imports only the layers below it
 =====================  ==========================================================
 """
 
-__version__ = "0.1.0"
+#: the release (semver); the package metadata reads it (pyproject.toml), CHANGELOG.md and CITATION.cff name it
+__version__ = "0.2.0"
 
 
 def __getattr__(name):

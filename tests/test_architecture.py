@@ -169,27 +169,27 @@ def test_tiny_outputs_match_the_recorded_fingerprint(tiny_run):
 
 
 def test_analysis_nc_layout_is_documented():
-    """docs/outputs.md names every variable and attribute of the one analysis.nc layout."""
+    """docs/reference/outputs.md names every variable and attribute of the one analysis.nc layout."""
     from jampy.io import analysis_nc
 
-    doc = (ROOT / "docs/outputs.md").read_text()
+    doc = (ROOT / "docs/reference/outputs.md").read_text()
     for name in [*analysis_nc.SERIES, *analysis_nc.EVENT, *analysis_nc.EVENT_OPTIONAL, *analysis_nc.ATTRIBUTES]:
-        assert f"`{name}`" in doc, f"docs/outputs.md does not document analysis.nc's {name}"
+        assert f"`{name}`" in doc, f"docs/reference/outputs.md does not document analysis.nc's {name}"
 
 
 def test_registries_are_documented():
-    """docs/outputs.md names every predictor of the league and every figure of the report
+    """docs/reference/outputs.md names every predictor of the league and every figure of the report
     (a figure as `` `NAME` `` or inside a range `` `figSa`..`figSb` ``)."""
     import re
 
     from jampy.physics import predictors
     from jampy.report import figures
 
-    doc = (ROOT / "docs/outputs.md").read_text()
+    doc = (ROOT / "docs/reference/outputs.md").read_text()
     missing = [p.name for p in predictors.REGISTRY if f"`{p.name}`" not in doc]
     ranged = {f"figS{k}" for a, b in re.findall(r"`figS(\d+)`\.\.`figS(\d+)`", doc) for k in range(int(a), int(b) + 1)}
     missing += [f.name for f in figures.REGISTRY if f"`{f.name}`" not in doc and f.name not in ranged]
-    assert ranged and not missing, f"docs/outputs.md does not name: {missing}"
+    assert ranged and not missing, f"docs/reference/outputs.md does not name: {missing}"
 
 
 @pytest.mark.slow

@@ -37,7 +37,7 @@ from jampy.physics.sum_rules import (
 )
 
 # Relative tolerance of alpha against mpmath. The requirement is 1e-12; the
-# error analysis of jampy.physics.controllability.alpha (docs/method.md section 10.1) bounds the error by ~200 u
+# error analysis of jampy.physics.controllability.alpha (docs/explanation/method.md section 10.1) bounds the error by ~200 u
 # (2.2e-14) for omega^2 >= 0, and by ~ y u for omega^2 < 0 (y = 2 T sqrt(-omega^2),
 # <= 40 in these grids), so 1e-12 holds with a margin of ~50x while still
 # catching the naive formula, which is off by > 1e-6 on this grid.

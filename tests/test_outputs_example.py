@@ -1,4 +1,4 @@
-"""The "load and plot it yourself" example of docs/outputs.md runs as written, and load_ensemble stacks."""
+"""The "load and plot it yourself" example of docs/reference/outputs.md runs as written, and load_ensemble stacks."""
 
 from __future__ import annotations
 
@@ -14,9 +14,9 @@ ASE_POSITION_ATOL = 1e-12
 
 
 def _example(name: str) -> str:
-    text = (ROOT / "docs/outputs.md").read_text()
+    text = (ROOT / "docs/reference/outputs.md").read_text()
     m = re.search(rf"<!-- example: {name} -->\s*```python\n(.*?)```", text, re.S)
-    assert m, f"docs/outputs.md has no example {name}"
+    assert m, f"docs/reference/outputs.md has no example {name}"
     return m.group(1)
 
 
@@ -27,7 +27,7 @@ def test_docs_example_runs(tiny_run, tmp_path, capsys):
     cwd = os.getcwd()
     os.chdir(tmp_path)
     try:
-        exec(compile(code, "docs/outputs.md", "exec"), {})
+        exec(compile(code, "docs/reference/outputs.md", "exec"), {})
     finally:
         os.chdir(cwd)
     assert (tmp_path / "rank_T50.png").stat().st_size > 10_000
@@ -121,7 +121,7 @@ def test_readme_readers_example_runs(tiny_run):
 
 
 def test_docs_league_window_decoding_runs(tiny_run):
-    """docs/outputs.md's plain-netCDF4 decoding of league.nc's window coordinates gives jampy's positions."""
+    """docs/reference/outputs.md's plain-netCDF4 decoding of league.nc's window coordinates gives jampy's positions."""
     from _tiny import TINY
 
     from jampy.io import league_nc
@@ -129,7 +129,7 @@ def test_docs_league_window_decoding_runs(tiny_run):
     path = next(p for p in sorted(TINY.glob("seed*/league.nc")) if league_nc.read(p)["status"] == "ok")
     code = _example("league_window").replace('"league.nc"', repr(str(path)))
     ns = {}
-    exec(compile(code, "docs/outputs.md", "exec"), ns)
+    exec(compile(code, "docs/reference/outputs.md", "exec"), ns)
     lr = league_nc.read(path)
     want = league_nc.decode_positions(lr["window_position_code"], lr["window_lx"], lr["window_ly"], lr["window_xy"])
     np.testing.assert_array_equal(np.stack([ns["x"], ns["y"]], axis=-1), want)

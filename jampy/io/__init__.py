@@ -6,5 +6,5 @@ per-system ``analysis.nc``; :mod:`league_nc` the per-system league-table scores 
 :mod:`window_chunk` the decomposed window frames of ``analyse_window`` jobs; :mod:`record` the
 committed per-system records; :mod:`packing` the kept jammed packings; :mod:`benchmark` reads
 Snakemake benchmark files; :mod:`paths` the seed of a ``seed<K>`` name and safe output paths;
-:mod:`export` writes extended-XYZ snapshots for OVITO and ASE. Layouts are documented in docs/outputs.md.
+:mod:`export` writes extended-XYZ snapshots for OVITO and ASE. Layouts are documented in docs/reference/outputs.md.
 """

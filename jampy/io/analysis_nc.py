@@ -3,7 +3,7 @@
 :data:`SERIES` lists the variables every file has (per-frame series, events);
 :data:`EVENT` those of a system with a selected event (``status == "ok"``);
 :data:`ATTRIBUTES` the global attributes. :func:`write` and :func:`read` both
-work from these tables, and docs/outputs.md documents the same names (a test
+work from these tables, and docs/reference/outputs.md documents the same names (a test
 checks that every name here appears there).
 """
 

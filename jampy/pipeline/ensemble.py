@@ -441,7 +441,7 @@ def load_ensemble(path, status: str = "ok"):
     Returns
     -------
     xarray.Dataset
-        Variables of analysis.nc (docs/outputs.md) stacked along ``seed``; coordinates that
+        Variables of analysis.nc (docs/reference/outputs.md) stacked along ``seed``; coordinates that
         differ between systems (``event``, ``mode``, ``all_event``: per-system counts) are
         outer-joined and padded with NaN. ``dgamma`` is exact (step count x shear.dgamma), so
         the systems share one window grid. The files are first checked to belong to one run

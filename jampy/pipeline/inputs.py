@@ -4,7 +4,7 @@ A command given a ``shear.nc`` and an ``analysis.nc`` (analyse, league-system, e
 refuses, before it computes anything, a trajectory in the folder ``seed<K>`` that holds another
 seed, a trajectory simulated with another configuration than the one given, and an analysis of
 another system or analysis configuration. Every file records what it is (``seed``,
-``config_hash``, ``analysis_hash``: docs/outputs.md); a file without one of those attributes is
+``config_hash``, ``analysis_hash``: docs/reference/outputs.md); a file without one of those attributes is
 accepted unless ``strict`` (the records, whose provenance must be complete).
 """
 

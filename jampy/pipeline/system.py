@@ -2,7 +2,7 @@
 
 :func:`analyse_system` runs the whole
 per-system chain on ``shear.nc`` and writes ``analysis.nc`` (layout in
-docs/outputs.md), from which every figure is re-plotted without
+docs/reference/outputs.md), from which every figure is re-plotted without
 re-diagonalising. Its results are an :class:`EventAnalysis`: the selected event
 (:class:`EventResult`), its window snapshots (:class:`WindowResult`) and every analysed
 event (:class:`EveryEventResult`), whose ``as_dict()`` are the ``analysis.nc`` variables.

@@ -284,7 +284,7 @@ properties:
     type: object
     additionalProperties: false
     default: {}
-    description: Per-system analysis and ensemble statistics (method.md sections 4-6); see docs/outputs.md.
+    description: Per-system analysis and ensemble statistics (method.md sections 4-6); see docs/reference/outputs.md.
     properties:
       T_max:
         type: integer
