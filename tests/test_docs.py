@@ -13,7 +13,7 @@ drift from what jampy does. A block is marked by the comment on the line before 
 
 Every fenced block of the tutorial carries one of these marks (checked below), so none is left untested.
 The ``snakemake`` lines of run blocks get ``--notemp``: the tiny run's temporary files (``shear.dump``)
-are read by other tests of the session.
+are read by other tests.
 """
 
 from __future__ import annotations
