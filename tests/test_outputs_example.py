@@ -98,16 +98,13 @@ def test_export_one_multiframe_file_read_by_ase(tiny_run, tmp_path):
     assert cli.main(["export", "--nc", str(d / "shear.nc"), "--out", str(out)]) == 1  # exists: needs --force
 
 
-def test_readme_readers_example_runs(tiny_run):
-    """README's reader block on the tiny run (N = 48, not the 256 an older snippet assumed)."""
+def test_readers_example_runs(tiny_run):
+    """docs/reference/outputs.md's reader block on the tiny run (N = 48)."""
     from _tiny import TINY
 
-    text = (ROOT / "README.md").read_text()
-    m = re.search(r"<!-- example: readers -->\s*```python\n(.*?)```", text, re.S)
-    assert m, "README.md has no readers example"
+    code = _example("readers").replace('"results/default/seed1/shear.nc"', repr(str(TINY / "seed2/shear.nc")))
     env = {}
-    exec(compile(m.group(1).replace('"results/default/seed1/shear.nc"', repr(str(TINY / "seed2/shear.nc"))),
-                 "README.md", "exec"), env)
+    exec(compile(code, "docs/reference/outputs.md", "exec"), env)
     import netCDF4
 
     with netCDF4.Dataset(TINY / "seed2/shear.nc") as nc:
