@@ -25,6 +25,7 @@ extensions = [
     "sphinx.ext.autodoc",
     "sphinx.ext.autosummary",
     "sphinx.ext.mathjax",
+    "sphinx-mathjax-offline",  # MathJax shipped with the pages: the math renders without the network
     "sphinx.ext.viewcode",
     "numpydoc",
 ]
@@ -105,9 +106,17 @@ _LITERAL = re.compile(r"(``.*?``|:\w+:`[^`]*`)")
 
 
 def _plain_bars(app, what, name, obj, options, lines):
-    """Docstrings write absolute values as ``|x|``; outside literals, reStructuredText would read a substitution."""
+    """Docstrings write absolute values as ``|x|``; outside literals, reStructuredText would read a substitution.
+
+    Literals, roles (``:math:`...```) and the body of a ``.. math::`` directive are left as written.
+    """
+    math_indent = None
     for k, line in enumerate(lines):
-        if "|" in line and not line.lstrip().startswith(("| ", "+-")):
+        indent = len(line) - len(line.lstrip())
+        if math_indent is not None and (not line.strip() or indent > math_indent):
+            continue
+        math_indent = indent if line.lstrip().startswith(".. math::") else None
+        if "|" in line and math_indent is None and not line.lstrip().startswith(("| ", "+-")):
             parts = _LITERAL.split(line)
             lines[k] = "".join(p if i % 2 else p.replace("|", "\\|") for i, p in enumerate(parts))
 
