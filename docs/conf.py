@@ -37,6 +37,8 @@ templates_path = ["_templates"]
 
 myst_enable_extensions = ["colon_fence", "deflist"]
 myst_heading_anchors = 3
+# option names keep their two hyphens (docutils would turn "--configfile" into an en dash)
+smartquotes = False
 
 # The API from the docstrings: one page per module (autosummary :recursive:, stubs written at build time)
 autosummary_generate = True
