@@ -19,8 +19,8 @@ import subprocess
 import pytest
 from _tiny import ROOT
 
-#: files whose subject is the history itself
-HISTORY_FILES = {"CHANGELOG.md"}
+#: files whose subject is the history itself, and this file, which names the patterns
+HISTORY_FILES = {"CHANGELOG.md", "tests/test_narration.py"}
 #: what a match may be, on a line that also says so
 ALLOW_MARK = "narration: allow"
 #: the test framework's sessions (pytest's test run), which are not development narration
