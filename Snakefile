@@ -36,7 +36,7 @@ else:
 TO_COMPUTE = [s for s in SEEDS if s not in RECORDED]
 # the league table: in a records run with records.league, from the records and their league files
 # (records.dir/seed<K>.league.nc, which keep the window coordinates; the shear.nc of a system whose league
-# file, of a jampy before 2026-12-21, does not); a records run ignores analysis.league.enabled
+# file keeps none); a records run ignores analysis.league.enabled
 LEAGUE = jconfig.builds_league(CFG)
 if CFG["records"]["enabled"] and CFG["analysis"]["league"]["enabled"] and not LEAGUE:
     print("jampy: records.enabled: the league table is built only with records.league: true", file=sys.stderr)

@@ -33,8 +33,8 @@ precision) it runs the analysis' basin test (what analysis.nc's ``frame_t_flow``
 and says whether frame t is a minimum, next to the record's lowest eigenvalue there.
 
 At N = 2500 (measured next to two campaign jobs): 2-10 CPU-s per L-BFGS minimisation (seven per seed),
-14-450 CPU-s per gradient flow (three per seed; ~2.2 ms per step on the tree-searched forces of the fifteenth
-session, 5 000 to 200 000 steps; ~0.3 ms on the pair list of jampy.physics.gradient_flow since). Results:
+14-450 CPU-s per gradient flow (three per seed; 5 000 to 200 000 steps; ~2.2 ms per step on tree-searched
+forces, ~0.3 ms on the pair list of jampy.physics.gradient_flow). Results:
 BENCHMARKS.md, "Which frame t is a minimum: the gradient flow against FIRE".
 """
 

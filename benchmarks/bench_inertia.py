@@ -5,7 +5,7 @@ below 0 and then counts the eigenvalues below ``sigma`` (``modes.count_below``: 
 inertia on a sparse symmetric LDL^T of ``D - sigma I``); if the solve missed one (a frame past an
 instability whose negative eigenvalue is further from ``sigma`` than the k lowest positive ones) it
 is repeated from a shift below the spectrum. This script times, per frame, the bare shift-invert
-solve (what the sparse path was before the check), the count, and the checked solve, and says on
+solve (the sparse path without the check), the count, and the checked solve, and says on
 which frames the bare solve missed an eigenvalue below ``sigma``:
 
     OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 python benchmarks/bench_inertia.py \\

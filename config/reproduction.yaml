@@ -20,7 +20,7 @@ shear:
   gamma_final: 0.01
 analysis:
   window_stride: 1   # the paper's; 5 moves figures 3-4 per point by up to 1.2 SEM (REPRODUCTION.md, "Window stride")
-  frames_per_job: 10  # each system's 201 window frames in ~20 chunk jobs that outlive a session (no result changes)
+  frames_per_job: 10  # each system's 201 window frames in ~20 short chunk jobs, each kept when done (no result changes)
   every_event: false
   league:
     enabled: false   # part of the records' analysis hash, kept as it was; a records run builds the league with records.league

@@ -727,9 +727,9 @@ def _add_league_commands(sub):
     q.add_argument("--analysis", nargs="+", required=True, help="analysis.nc (or analysed record, records.dir/seed<K>.nc) of every system")
     q.add_argument("--league", nargs="+", required=True, help="league.nc of every system")
     q.add_argument("--shear", nargs="*", default=[], help="shear.nc of the systems whose league file keeps no window "
-                   "coordinates (written by jampy before 2026-12-21; the softness is evaluated on them)")
+                   "coordinates (the softness is evaluated on them)")
     q.add_argument("--out-dir", required=True, help="directory of the league outputs")
-    q = _command(sub, "league-window", cmd_league_window, "a league.nc of an earlier jampy with the window "
+    q = _command(sub, "league-window", cmd_league_window, "a league.nc without window coordinates, with the window "
                  "snapshots' coordinates added from its shear.nc (then the league needs no shear.nc)", cfg=True,
                  nc=True, out="league.nc written (not the input)", log=True, force=True)
     q.add_argument("--league", required=True, help="the league.nc without window coordinates")

@@ -210,8 +210,8 @@ rule league:
     input:
         run_config=rules.run_config.output,
         # a records run (records.league): the records and their league files; a league file keeps its window
-        # snapshots' coordinates (the softness is evaluated on them), except one of a jampy before 2026-12-21,
-        # for which the system's shear.nc is an input (re-sheared from its packing where results/ lacks it)
+        # snapshots' coordinates (the softness is evaluated on them); for one without them the system's
+        # shear.nc is an input (re-sheared from its packing where results/ lacks it)
         analysis=SYSTEM_FILES,
         league=LEAGUE_FILES,
         shear=league_shear_inputs(),

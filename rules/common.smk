@@ -82,8 +82,8 @@ def record_benchmarks(seed, analysed):
 
 def league_shear_inputs():
     """shear.nc of every system whose league file keeps no window coordinates: the kept one
-    (records.dir) where it exists, else the results/ file that rule record_league will copy (written by
-    an earlier jampy, it is not remade) or that the league reads."""
+    (records.dir) where it exists, else the results/ file that rule record_league will copy (a league file
+    without window coordinates is not remade) or that the league reads."""
     out = []
     for s, f in zip(SEEDS, LEAGUE_FILES):
         src = f if os.path.exists(f) else f"{RES}/seed{s}/league.nc"

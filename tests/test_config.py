@@ -59,7 +59,7 @@ def test_compression_start_reaches_lammps(files, predictor, capsys):
 
 
 def test_affine_comparison_config_is_the_campaign_but_the_compression_start():
-    """config/reproduction_affine.yaml (REPRODUCTION.md, item 3 of issue 22) differs from the campaign
+    """config/reproduction_affine.yaml (the extrapolated-against-affine comparison) differs from the campaign
     in compression.extrapolate alone, whether or not it is merged over config/reproduction.yaml."""
     camp = jconfig.load(ROOT / "config.yaml", ROOT / "config/reproduction.yaml")
     alone = jconfig.load(ROOT / "config.yaml", ROOT / "config/reproduction_affine.yaml")

@@ -116,8 +116,7 @@ def test_a_chunk_of_another_system_or_configuration_is_refused(tmp_path):
     # nor the frame t flow's cap, which changes no chunk ...
     cfg3["analysis"]["flow_check_steps"] = 7
     assert chunk_provenance({"seed": 1, "config_hash": "abc"}, cfg3) == mine
-    # ... and a chunk written while it (or frames_per_job) was part of the provenance (the sixteenth session's
-    # code), or before the key existed, is read as one of this configuration; a changed result key still is not
+    # ... and a chunk written while it (or frames_per_job) was part of the provenance, or one without the key, is read as one of this configuration; a changed result key still is not
     import json
 
     from jampy.pipeline.system import canonical_chunk_provenance

@@ -188,7 +188,7 @@ def test_copied_trajectory_is_refused_by_analyse_and_report(run_copy, tmp_path, 
                     "--out", str(tmp_path / "seed3/analysis.nc")], capsys)
     assert rc == 2 and "holds the trajectory of seed 2, not of seed3" in err
     assert not (tmp_path / "seed3/analysis.nc").exists()
-    shutil.copy(d / "seed2/analysis.nc", tmp_path / "seed3/analysis.nc")  # analysed anyway by an older jampy
+    shutil.copy(d / "seed2/analysis.nc", tmp_path / "seed3/analysis.nc")  # a copy under another seed's name
     with pytest.raises(ensemble.MismatchError, match="both seed 2"):
         ensemble.summarise([d / "seed2/analysis.nc", tmp_path / "seed3/analysis.nc"], tmp_path / "rep")
     assert not (tmp_path / "rep").exists()

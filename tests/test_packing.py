@@ -117,7 +117,7 @@ def test_workflow_shears_a_kept_packing_without_compressing(tiny_run, tmp_path):
     assert data["seed2/jammed.data"] == (TINY / "seed2/jammed.data").read_bytes()
 
     # the next invocation never compresses a restored packing again, even where the table is newer than the
-    # unpacked jammed.data (jobs started in parallel) and the archives were rewritten since (a checkout)
+    # unpacked jammed.data (jobs started in parallel) and the archives rewritten afterwards (a checkout)
     import os
 
     t_data = (new / "seed1/jammed.data").stat().st_mtime
@@ -179,7 +179,7 @@ def test_league_in_a_records_run_reshears_a_recorded_seed(tiny_run, tmp_path):
 def test_packing_serves_runs_of_other_shear_settings(tiny_run, tmp_path):
     """`jampy pack` keeps the packing's own configuration hash (system, compression, fire, table): `jampy unpack`
     of a run with other shear keys restores it, one with another compression is refused naming the two hashes. An
-    archive without the packing hash (written before it was kept) serves only its whole simulation
+    archive without the packing hash serves only its whole simulation
     configuration until add_packing_hash gives it one, which leaves every member as it was."""
     from _tiny import TINY
 

@@ -104,7 +104,7 @@ def test_league_nc_round_trip(tmp_path, monkeypatch):
     np.testing.assert_array_equal(back["dgamma"], data["snapshot_dgamma"])
     for k in ("scores", "features_event", "mu", "species", "positive", "d2min_event", "scored"):
         np.testing.assert_array_equal(back[k], data[k], err_msg=k)
-    # a file of an earlier jampy without the scored particles is refused with the remedy (not a KeyError later)
+    # a file without the scored particles is refused with the remedy (not a KeyError later)
     monkeypatch.delitem(league_nc.VARIABLES, "scored")
     league_nc.write(tmp_path / "old.nc", {"status": "ok", "reason": "", "seed": 4}, data, league.LOCAL)
     monkeypatch.undo()

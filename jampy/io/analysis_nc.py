@@ -100,8 +100,8 @@ EVENT = {
 #: the gradient flow's verdicts (:func:`jampy.physics.gradient_flow.basin_test`) as the codes of ``all_event_flow``
 FLOW_CODES = {"minimum": 1, "not a minimum": 0, "undecided": -1, "not tested": -2}
 
-#: present when ``status == "ok"`` in files written since the seventeenth session; :func:`read` leaves
-#: them out of ``event`` where a file lacks them, so that earlier files and records stay readable
+#: present when ``status == "ok"`` in files that have the gradient flow's verdicts; :func:`read` leaves
+#: them out of ``event`` where a file lacks them, so that files and records without them stay readable
 EVENT_OPTIONAL = {
     "all_event_flow": ("i1", ("all_event",), "1",
                        "is each analysed event's frame t a minimum? The gradient flow from it (analysis.flow_check_steps"

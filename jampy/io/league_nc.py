@@ -11,7 +11,7 @@ ensemble stage evaluates the learned softness on them without the system's ``she
 league table is rebuilt from committed records and league files alone. They are stored as
 fractional coordinates in 32-bit fixed point, differenced along the window (:func:`encode_positions`;
 1.4 MB per N = 2500 system of 201 snapshots with zlib): exact to ``(lx + |xy|) / 2**33`` in x and
-``ly / 2**33`` in y (7e-9 at N = 2500), and decoded by :func:`decode_positions`. Files written before jampy kept them lack
+``ly / 2**33`` in y (7e-9 at N = 2500), and decoded by :func:`decode_positions`. A file may lack
 them (:func:`needs_shear`); ``jampy league-window`` adds them from the system's ``shear.nc``.
 """
 
@@ -39,7 +39,7 @@ VARIABLES = {
     "rattler_event": ("i1", ("atom",), "1", "rattler at frame t"),
     "d2min_event": ("f8", ("atom",), "d^2", "D2min over the event"),
 }
-#: the window snapshots' coordinates (:func:`encode_positions`); absent from files of jampy before 2026-12-21
+#: the window snapshots' coordinates (:func:`encode_positions`); a file may lack them (:func:`needs_shear`)
 WINDOW_VARIABLES = {
     "diameter": ("f8", ("atom",), "d", "particle diameter"),
     "window_lx": ("f8", ("dgamma",), "d", "box edge length along x at the window snapshot"),

@@ -87,7 +87,7 @@ def _write_archive(out, ident: dict, files: dict[str, bytes]) -> Path:
 
 
 def add_packing_hash(path, *, simulation_hash: str, packing_hash: str) -> bool:
-    """Give an archive written before the packing hash was kept its ``packing_hash``, in place: only where
+    """Give an archive without a ``packing_hash`` one, in place: only where
     its simulation configuration is ``simulation_hash`` (so that ``packing_hash``, computed from that
     configuration, is its own). The members are not touched (checked by their SHA-256 before and after).
     Returns False if the archive already has one (nothing written); raises PackingError for an archive of
@@ -132,7 +132,7 @@ def restored(ident: dict, run_dir, seed: int) -> bool | None:
     """Whether ``run_dir`` holds the packing of ``seed`` of an archive with identity.json ``ident`` (from
     :func:`read`): None where its ``jammed.data`` is missing (nothing restored yet), True where ``jammed.data``
     and ``compress.tsv`` are the archive's byte for byte (SHA-256 against ``ident``), False where either differs
-    or ``compress.tsv`` is missing (the seed was compressed again, or the files were changed)."""
+    or ``compress.tsv`` is missing (the seed was compressed again, or the files differ from the archive)."""
     run_dir = Path(run_dir)
     if not (run_dir / f"seed{seed}/jammed.data").exists():
         return None
@@ -146,7 +146,7 @@ def restored(ident: dict, run_dir, seed: int) -> bool | None:
 def extract(path, run_dir, *, seed: int, simulation_hash: str, packing_hash: str | None = None) -> list[Path]:
     """Write an archive's members under ``run_dir`` after checking that it is ``seed``'s packing of
     this run: made under its packing configuration ``packing_hash`` (:func:`jampy.config.packing_hash`),
-    or, for an archive written before that hash was kept, under its whole simulation configuration
+    or, for an archive without that hash, under its whole simulation configuration
     ``simulation_hash``.
 
     An existing ``jammed.data`` or ``compress.tsv`` is never overwritten (PackingError); an existing

@@ -53,7 +53,7 @@ LEAGUE_SNAPSHOT_S_512 = 0.024
 EVERY_EVENT_WINDOWS = 1.67
 #: analysis.flow_check_steps: the gradient flow from the selected frame t (jampy.physics.gradient_flow), CPU
 #: seconds per step at N = 2500 (pair list; linear in N), and the steps it took on the twenty analysed
-#: N = 2500 records with an event (sixteenth session; 10**6 is the one undecided at that cap): the model
+#: N = 2500 records with an event (measured 2026-12-24; 10**6 is the one undecided at that cap): the model
 #: takes the mean of min(steps, cap) over them, at every N (step counts at other N are not measured)
 FLOW_STEP_S_2500 = 2.9e-4
 FLOW_STEPS_2500 = (66_799, 13_000, 632_141, 274_334, 148_600, 1_400, 49_000, 5_400, 110_788, 13_200, 293_600,

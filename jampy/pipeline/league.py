@@ -320,7 +320,7 @@ def window_frames(league: dict, shear_path=None):
         return league_nc.window_frames(league)
     if shear_path is None:
         raise ValueError(f"{league.get('_path', 'a league file')} (seed {league.get('seed')}) keeps no window "
-                         "coordinates (written by an earlier jampy): give its shear.nc, or add them with "
+                         "coordinates: give its shear.nc, or add them with "
                          "jampy league-window")
     tr = ShearTrajectory(shear_path)
     try:
@@ -418,7 +418,7 @@ def _check_window_sources(good, leagues, shear) -> None:
                and (s.seed not in shear or not Path(shear[s.seed]).exists())]
     if lacking:  # before any training: name every file, and the two remedies
         files = ", ".join(leagues[k]["_path"] for k in lacking)
-        raise MismatchError(f"{files}: no window coordinates (league files of an earlier jampy) and no shear.nc of "
+        raise MismatchError(f"{files}: no window coordinates in these league files and no shear.nc of "
                             f"seed{'s' if len(lacking) > 1 else ''} {', '.join(map(str, lacking))} found: pass "
                             "--shear results/<run>/seed<K>/shear.nc, or add them with jampy league-window")
 

@@ -725,7 +725,7 @@ def chunk_provenance(shear_attrs: dict, cfg: dict) -> str:
 def canonical_chunk_provenance(text: str) -> str:
     """A chunk provenance (JSON) with :data:`jampy.config.ANALYSIS_NON_IDENTITY` left out of its analysis
     configuration, keys sorted: what :func:`window_chunk.read <jampy.io.window_chunk.read>` compares, so that a
-    chunk written while such a key was part of it (``flow_check_steps``, sixteenth session) still counts.
+    chunk whose provenance includes such a key (``flow_check_steps``) still counts.
     ``ValueError`` for text that is not such JSON."""
     try:
         d = json.loads(text)

@@ -482,4 +482,4 @@ properties:
       league:
         type: boolean
         default: false
-        description: "Build the league table in a records run: each analysed system's league.nc is kept as <dir>/seed<K>.league.nc (rule record_league), and the league reads the records and those files, which keep the window snapshots' coordinates (only a league file of a jampy before 2026-12-21 needs its system's shear.nc, re-sheared from its kept packing where results/ lacks it). A records run ignores analysis.league.enabled, which is part of the records' analysis hash."
+        description: "Build the league table in a records run: each analysed system's league.nc is kept as <dir>/seed<K>.league.nc (rule record_league), and the league reads the records and those files, which keep the window snapshots' coordinates (only a league file without them needs its system's shear.nc, re-sheared from its kept packing where results/ lacks it). A records run ignores analysis.league.enabled, which is part of the records' analysis hash."
