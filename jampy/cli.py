@@ -597,8 +597,10 @@ def _add_config_commands(sub):
                  "skipped and failed systems")
     q.add_argument("run", nargs="?", help="results/<run_name> (default: the run of ./config.yaml)")
     q.add_argument("--summary", action="store_true", help="only the one-line summary")
-    _command(sub, "config-doc", lambda a: print(jconfig.markdown_table()),
-             "print the configuration keys as a Markdown table")
+    q = _command(sub, "config-doc", lambda a: print(jconfig.markdown_table(reference=a.reference)),
+                 "print the configuration keys as a Markdown table")
+    q.add_argument("--reference", action="store_true", help="with the type and unit columns (the documentation's "
+                   "configuration reference)")
     _command(sub, "resolve-config", cmd_resolve_config, "write the validated configuration with every default "
              "filled in", cfg=True, out="YAML file written", force=True)
 
@@ -726,9 +728,9 @@ def _add_league_commands(sub):
     q.add_argument("--analysis", nargs="+", required=True, help="analysis.nc (or analysed record, records.dir/seed<K>.nc) of every system")
     q.add_argument("--league", nargs="+", required=True, help="league.nc of every system")
     q.add_argument("--shear", nargs="*", default=[], help="shear.nc of the systems whose league file keeps no window "
-                   "coordinates (written by jampy before 2026-12-21; the softness is evaluated on them)")
+                   "coordinates (the softness is evaluated on them)")
     q.add_argument("--out-dir", required=True, help="directory of the league outputs")
-    q = _command(sub, "league-window", cmd_league_window, "a league.nc of an earlier jampy with the window "
+    q = _command(sub, "league-window", cmd_league_window, "a league.nc without window coordinates, with the window "
                  "snapshots' coordinates added from its shear.nc (then the league needs no shear.nc)", cfg=True,
                  nc=True, out="league.nc written (not the input)", log=True, force=True)
     q.add_argument("--league", required=True, help="the league.nc without window coordinates")

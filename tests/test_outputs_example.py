@@ -1,4 +1,4 @@
-"""The "load and plot it yourself" example of docs/outputs.md runs as written, and load_ensemble stacks."""
+"""The "load and plot it yourself" example of docs/reference/outputs.md runs as written, and load_ensemble stacks."""
 
 from __future__ import annotations
 
@@ -14,9 +14,9 @@ ASE_POSITION_ATOL = 1e-12
 
 
 def _example(name: str) -> str:
-    text = (ROOT / "docs/outputs.md").read_text()
+    text = (ROOT / "docs/reference/outputs.md").read_text()
     m = re.search(rf"<!-- example: {name} -->\s*```python\n(.*?)```", text, re.S)
-    assert m, f"docs/outputs.md has no example {name}"
+    assert m, f"docs/reference/outputs.md has no example {name}"
     return m.group(1)
 
 
@@ -27,7 +27,7 @@ def test_docs_example_runs(tiny_run, tmp_path, capsys):
     cwd = os.getcwd()
     os.chdir(tmp_path)
     try:
-        exec(compile(code, "docs/outputs.md", "exec"), {})
+        exec(compile(code, "docs/reference/outputs.md", "exec"), {})
     finally:
         os.chdir(cwd)
     assert (tmp_path / "rank_T50.png").stat().st_size > 10_000
@@ -98,16 +98,13 @@ def test_export_one_multiframe_file_read_by_ase(tiny_run, tmp_path):
     assert cli.main(["export", "--nc", str(d / "shear.nc"), "--out", str(out)]) == 1  # exists: needs --force
 
 
-def test_readme_readers_example_runs(tiny_run):
-    """README's reader block on the tiny run (N = 48, not the 256 an older snippet assumed)."""
+def test_readers_example_runs(tiny_run):
+    """docs/reference/outputs.md's reader block on the tiny run (N = 48)."""
     from _tiny import TINY
 
-    text = (ROOT / "README.md").read_text()
-    m = re.search(r"<!-- example: readers -->\s*```python\n(.*?)```", text, re.S)
-    assert m, "README.md has no readers example"
+    code = _example("readers").replace('"results/default/seed1/shear.nc"', repr(str(TINY / "seed2/shear.nc")))
     env = {}
-    exec(compile(m.group(1).replace('"results/default/seed1/shear.nc"', repr(str(TINY / "seed2/shear.nc"))),
-                 "README.md", "exec"), env)
+    exec(compile(code, "docs/reference/outputs.md", "exec"), env)
     import netCDF4
 
     with netCDF4.Dataset(TINY / "seed2/shear.nc") as nc:
@@ -121,7 +118,7 @@ def test_readme_readers_example_runs(tiny_run):
 
 
 def test_docs_league_window_decoding_runs(tiny_run):
-    """docs/outputs.md's plain-netCDF4 decoding of league.nc's window coordinates gives jampy's positions."""
+    """docs/reference/outputs.md's plain-netCDF4 decoding of league.nc's window coordinates gives jampy's positions."""
     from _tiny import TINY
 
     from jampy.io import league_nc
@@ -129,7 +126,7 @@ def test_docs_league_window_decoding_runs(tiny_run):
     path = next(p for p in sorted(TINY.glob("seed*/league.nc")) if league_nc.read(p)["status"] == "ok")
     code = _example("league_window").replace('"league.nc"', repr(str(path)))
     ns = {}
-    exec(compile(code, "docs/outputs.md", "exec"), ns)
+    exec(compile(code, "docs/reference/outputs.md", "exec"), ns)
     lr = league_nc.read(path)
     want = league_nc.decode_positions(lr["window_position_code"], lr["window_lx"], lr["window_ly"], lr["window_xy"])
     np.testing.assert_array_equal(np.stack([ns["x"], ns["y"]], axis=-1), want)

@@ -4,8 +4,8 @@ A command given a ``shear.nc`` and an ``analysis.nc`` (analyse, league-system, e
 refuses, before it computes anything, a trajectory in the folder ``seed<K>`` that holds another
 seed, a trajectory simulated with another configuration than the one given, and an analysis of
 another system or analysis configuration. Every file records what it is (``seed``,
-``config_hash``, ``analysis_hash``: docs/outputs.md); a file without one of those attributes is refused
-(:mod:`jampy.io.identity`), never read with a default.
+``config_hash``, ``analysis_hash``: docs/reference/outputs.md); a file without one of those attributes is
+refused (:mod:`jampy.io.identity`), never read with a default.
 """
 
 from __future__ import annotations
