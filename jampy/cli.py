@@ -319,10 +319,16 @@ def cmd_unpack(args):
 
 def cmd_records(args):
     from jampy.pipeline.record import format_records, record_files, summarise_records
+    from jampy.report.markdown import markdown_to_text, without_headings
 
     paths = record_files(args.dir)
     if not paths:
         raise jconfig.ConfigError(f"{args.dir}: no records (seed<K>.nc) there")
+
+    def emit(md):
+        md = without_headings(md) if args.no_headings else md
+        print(md if args.format == "markdown" else markdown_to_text(md))
+
     if args.figure is not None:
         from jampy.pipeline.record import recorded_curves
         from jampy.report.figs import figS1
@@ -332,30 +338,49 @@ def cmd_records(args):
         out.mkdir(parents=True, exist_ok=True)
         figS1.draw(curves, thr, out, name="records_stress_strain", labels=("event selected", "skipped"))
         print(f"jampy records: {out}/records_stress_strain.png: {len(curves)} systems of {args.dir}")
+    if args.headline_figure is not None:
+        from jampy.pipeline.record import headline_figure
+
+        print(f"jampy records: {headline_figure(args.dir, args.headline_figure)}: figure 3 of {args.dir}")
+        return
+    if args.report is not None:
+        from jampy.pipeline.record import report_from_records
+
+        _out(args, attr="report", option="--report", directory=True)
+        print(f"jampy records: {report_from_records(args.dir, args.report)}: the report of {args.dir}")
+        return
+    if args.league is not None:
+        from jampy.pipeline.record import league_from_records
+
+        _out(args, attr="league", option="--league", directory=True)
+        print(f"jampy records: {league_from_records(args.dir, args.league)}: the league table of {args.dir}")
+        return
     if args.by_flow:
         from jampy.pipeline.compare import compare_by_flow, format_by_flow
 
-        given = [o for o, v in (("--against", args.against), ("--update", args.update),
+        given = [o for o, v in (("--against", args.against), ("--update", args.update), ("--section", args.section),
                                 ("--frame-tolerance", args.frame_tolerance)) if v is not None]
         if given:
             raise jconfig.ConfigError(f"--by-flow compares the records of {args.dir} among themselves: it takes no "
                                       f"{', '.join(given)}")
 
-        print(format_by_flow(compare_by_flow(paths)))
+        emit(format_by_flow(compare_by_flow(paths)))
         return
     if args.against is None:
         summary = summarise_records(paths)
-        print(format_records(summary))
+        emit(format_records(summary, sections=args.section))
         if args.update is not None:
             _update_records_markdown(Path(args.update), summary, args.dir)
         return
+    if args.section is not None:
+        raise jconfig.ConfigError("--section selects parts of the records' own summary: it takes no --against")
     from jampy.pipeline.compare import FRAME_TOLERANCE, compare_records, format_comparison
 
     other = record_files(args.against)
     if not other:
         raise jconfig.ConfigError(f"--against {args.against}: no records (seed<K>.nc) there")
     tol = FRAME_TOLERANCE if args.frame_tolerance is None else args.frame_tolerance
-    print(format_comparison(compare_records(paths, other, frame_tolerance=tol), args.dir, args.against))
+    emit(format_comparison(compare_records(paths, other, frame_tolerance=tol), args.dir, args.against))
 
 
 def _update_records_markdown(path: Path, summary: dict, folder) -> None:
@@ -687,16 +712,32 @@ def _add_records_commands(sub):
     q = _command(sub, "unpack", cmd_unpack, "restore a packing archive into the run's folder (checked: seed, "
                  "simulation configuration, SHA-256 of every file; never over an existing file)", parents=[packing])
     q.add_argument("--archive", required=True, help="records.packings/seed<K>.packing.tar.gz")
-    q = _command(sub, "records", cmd_records, "event and packing statistics of a folder of records "
-                 "(REPRODUCTION.md)")
+    q = _command(sub, "records", cmd_records, "the records of a folder set against the paper: its main-text "
+                 "statements beside ours, event and packing statistics, every system (docs/results/reproduction.md)")
     q.add_argument("dir", nargs="?", default="reproduction", help="folder of seed<K>.nc records (default reproduction)")
+    q.add_argument("--format", choices=("text", "markdown"), default="text", help="plain text with aligned columns "
+                   "(default) or Markdown tables, each with its heading")
+    from jampy.pipeline.record import RECORDS_SECTIONS
+
+    q.add_argument("--section", nargs="+", choices=tuple(RECORDS_SECTIONS), metavar="NAME", help="print only these "
+                   "parts: " + ", ".join(f"{k} ({v})" for k, v in RECORDS_SECTIONS.items()))
+    q.add_argument("--no-headings", action="store_true", help="leave the headings out (a part to include under a "
+                   "page's own headings, docs/results/_tables/)")
     q.add_argument("--figure", metavar="OUT_DIR", help="also draw figure S1 of every record (stress-strain curves "
                    "with their events, the sigma_xy(0) histogram) to OUT_DIR/records_stress_strain.{png,pdf} and CSVs")
+    q.add_argument("--headline-figure", metavar="PNG", help="only draw figure 3 of the analysed records (the "
+                   "rearranger's rank against dgamma), a small PNG for a page (docs/_static/headline.png)")
+    q.add_argument("--report", metavar="OUT_DIR", help="only rebuild the ensemble report (report.md, every figure, "
+                   "ranks.csv and the other tables of `jampy report`) from the analysed records, with the "
+                   "configuration they record: no configuration file needed")
+    q.add_argument("--league", metavar="OUT_DIR", help="only rebuild the league table of predictors (league.md, "
+                   "league.png, league.csv of `jampy league`) from the analysed records and their seed<K>.league.nc, "
+                   "with the configuration they record")
     q.add_argument("--against", metavar="DIR", help="a second folder of records: compare the two seed by seed "
                    "(paired differences B - A, the same events, FIRE iteration ratios)")
-    q.add_argument("--update", metavar="FILE", help="also rewrite the generated parts of a Markdown file (e.g. "
-                   "REPRODUCTION.md): the lines between '<!-- begin: records -->' and '<!-- end: records -->', and "
-                   "the row of this N in the table after '<!-- rows: size trend -->'")
+    q.add_argument("--update", metavar="FILE", help="also rewrite the generated parts of a Markdown file: the lines "
+                   "between '<!-- begin: records -->' and '<!-- end: records -->', and the row of this N in the "
+                   "table after '<!-- rows: size trend -->'")
     q.add_argument("--by-flow", action="store_true", help="compare the records whose frame t is a minimum with "
                    "those whose frame t is not (frame_t_flow): the event-frame numbers and every rank-curve cell, in "
                    "units of the combined SEM")
@@ -710,7 +751,7 @@ def _add_records_commands(sub):
                    "analysis.flow_check_steps, or its default)")
     q.add_argument("--force", action="store_true", help="redo a record that has a verdict already")
     q = _command(sub, "stride-study", cmd_stride_study, "what analysis.window_stride k costs: stride-1 analyses "
-                 "subsampled, deviations in units of the SEM over systems (REPRODUCTION.md)")
+                 "subsampled, deviations in units of the SEM over systems (docs/results/reproduction.md)")
     q.add_argument("path", help="a run folder (seed*/analysis.nc) or a records folder, analysed at stride 1")
     q.add_argument("--strides", type=int, nargs="+", default=[2, 5, 10, 20], help="strides to test")
 

@@ -524,6 +524,164 @@ def test_records_by_flow_against_the_records_themselves():
                 assert entry[col]["sem"] == pytest.approx(r["sem"], rel=1e-9, abs=1e-15)
     out = compare.format_by_flow(cmp)
     assert "| omega_C (tau^-1) |" in out and "nan" not in out
+    for s, v in cmp["groups"]["neither"].items():  # seeds named as seeds
+        assert f"seed {s} ({v})" in out
     r = subprocess.run(["jampy", "records", str(ROOT / "reproduction"), "--by-flow", "--update", "X.md"],
                        capture_output=True, text=True)
     assert r.returncode != 0 and "--update" in r.stderr
+
+
+def _committed_analysed():
+    """The committed N = 2500 analysed records with a selected event, read straight with netCDF4: seed ->
+    (snapshot dgamma, rank_c (definition, rearranger, snapshot, T), rank_v, T_opt under the selected tie rule)."""
+    from _tiny import ROOT
+
+    from jampy.vocabulary import TIE_RULES
+
+    out = {}
+    for p in sorted((ROOT / "reproduction").glob("seed*.nc")):
+        if not p.name[4:-3].isdigit():
+            continue
+        with netCDF4.Dataset(p) as nc:
+            if nc.getncattr("record_stage") != "analysis" or int(nc.getncattr("event_frame")) < 0:
+                continue
+            q = TIE_RULES.index(nc.getncattr("t_opt_ties"))
+            out[int(nc.getncattr("seed"))] = tuple(np.ma.filled(nc[k][:].astype(float), np.nan) for k in
+                                                   ("snapshot_dgamma", "rank_c", "rank_v"))
+            out[int(nc.getncattr("seed"))] += (np.ma.filled(nc["t_opt_rules"][q].astype(float), np.nan),)
+    return out
+
+
+def _window(values, dgamma, lo, hi):
+    import warnings
+
+    keep = (np.round(dgamma, 12) >= lo) & (np.round(dgamma, 12) < hi)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # a window part without a value: NaN, left out
+        return np.nanmean(values[keep]) if keep.any() else np.nan
+
+
+def _mean_sem_n(x):
+    x = np.asarray(x, float)
+    x = x[np.isfinite(x)]
+    return x.mean(), x.std(ddof=1) / math.sqrt(len(x)), len(x)
+
+
+def test_headline_paired_numbers_against_the_records_themselves():
+    """The paired comparisons beside the paper's statements (jampy.pipeline.headline) recomputed here from the
+    committed records' own arrays (netCDF4, no jampy reader): r_c(T = 50) - r_v of the top critical-mode particle
+    over the window, r_c(T = 10) - r_v on either side of dgamma = 0.0015 for both definitions, and <T_opt>'s far
+    half minus near half."""
+    from jampy.pipeline.headline import CROSSOVER_DGAMMA, WINDOW_HALF, headline
+    from jampy.pipeline.record import record_files
+
+    from _tiny import ROOT
+
+    data = _committed_analysed()
+    paths = [p for p in record_files(ROOT / "reproduction") if p.name[4:-3].isdigit()]
+    rows = {r["key"]: r for r in headline([ensemble.load_system(p) for p in paths])}
+    top = 1.0  # past the window's far end (dgamma <= 0.002)
+    # tolerance: the same float64 numbers averaged in another order
+    rel = 1e-9
+    want = _mean_sem_n([_window(rc[0, 0, :, 49] - rv[0, 0], dg, 0.0, top) for dg, rc, rv, _ in data.values()])
+    assert rows["cm_c50_minus_v"]["stats"]["critical_mode"] == pytest.approx(want, rel=rel)
+    for key, lo, hi in (("c10_minus_v_near", 0.0, CROSSOVER_DGAMMA), ("c10_minus_v_far", CROSSOVER_DGAMMA, top)):
+        for d, name in enumerate(("critical_mode", "d2min")):
+            want = _mean_sem_n([_window(rc[d, 0, :, 9] - rv[d, 0], dg, lo, hi) for dg, rc, rv, _ in data.values()])
+            assert rows[key]["stats"][name] == pytest.approx(want, rel=rel), (key, name)
+    for d, name in enumerate(("critical_mode", "d2min")):
+        want = _mean_sem_n([_window(t[d, 0], dg, WINDOW_HALF, top) - _window(t[d, 0], dg, 0.0, WINDOW_HALF)
+                            for dg, _, _, t in data.values()])
+        assert rows["topt_trend"]["stats"][name] == pytest.approx(want, rel=rel), name
+    assert rows["selected"]["ours"].startswith(f"{len(data)} of {len(data) + 1} ")  # seed 3 has none
+
+
+def test_records_face_the_paper_in_markdown_and_in_text(tmp_path, capsys):
+    """``jampy records DIR``: a heading before every table, the paper's statement beside the selected-event rows;
+    --format text has aligned columns and no Markdown; --section prints the chosen parts alone and --no-headings
+    drops the headings."""
+    from _records import write_record
+
+    from jampy import cli
+
+    recs = tmp_path / "recs"
+    recs.mkdir()
+    for seed, events in ((1, [100, 300]), (2, [500]), (3, [])):
+        write_record(recs / f"seed{seed}.simulation.nc", seed, events=events, phi=0.84)
+    assert cli.main(["records", str(recs), "--format", "markdown"]) in (0, None)
+    md = capsys.readouterr().out
+    lines = md.splitlines()
+    starts = [i for i, ln in enumerate(lines) if ln.startswith("|") and (i == 0 or not lines[i - 1].startswith("|"))]
+    assert len(starts) == 3  # the paper's statements (the selected-event row alone here), events, systems
+    for i in starts:
+        assert lines[i - 2].startswith("## ") and lines[i - 1] == "", lines[i]
+    assert "| systems with a selected event | 100 of 100 systems | 2 of 3 (0.67, 95 % Wilson interval" in md
+    assert "| 2/3 = 0.67, 95 % CI [0.21, 0.94] | 100 of 100 systems (N = 2500) |" in md
+    assert cli.main(["records", str(recs)]) in (0, None)
+    text = capsys.readouterr().out
+    assert "|" not in text and "## " not in text
+    assert "Events and packings\n===================" in text
+    row = next(ln for ln in text.splitlines() if ln.startswith("with a selectable event"))
+    assert row.split("  ")[0] == "with a selectable event (PE drop at sigma_xy >= 0)" and row.endswith("(N = 2500)")
+    assert cli.main(["records", str(recs), "--format", "markdown", "--section", "systems", "--no-headings"]) in (0, None)
+    part = capsys.readouterr().out
+    assert part.startswith("| seed | stage |") and "#" not in part and len(part.splitlines()) == 2 + 3
+
+
+def test_markdown_to_text_aligns_columns():
+    from jampy.report.markdown import markdown_to_text, without_headings
+
+    md = "## T\n\n| a | bb |\n| --- | --- |\n| ccc | d |\n\nprose"
+    assert markdown_to_text(md) == "T\n=\n\na    bb\nccc  d\n\nprose"
+    assert without_headings(md) == "| a | bb |\n| --- | --- |\n| ccc | d |\n\nprose"
+
+
+def test_records_configuration_is_the_records_own():
+    """The configuration a records folder carries (jampy.pipeline.record.records_config) has the simulation and
+    analysis hashes the committed records were made with; records of two configurations are refused by name."""
+    from jampy import config as jconfig
+    from jampy.pipeline.record import record_files, records_config
+
+    from _tiny import ROOT
+
+    paths = [p for p in record_files(ROOT / "reproduction") if p.name[4:-3].isdigit()]
+    cfg = records_config(paths)
+    for p in paths:
+        with netCDF4.Dataset(p) as nc:
+            assert jconfig.simulation_hash(cfg) == nc.getncattr("config_hash")
+            assert jconfig.analysis_hash(cfg) == nc.getncattr("analysis_hash")
+    other = record_files(ROOT / "reproduction_ftol")
+    with pytest.raises(rec_io.RecordError, match="different configurations") as exc:
+        records_config([paths[0], *other])
+    assert str(paths[0]) in str(exc.value) and str(other[0]) in str(exc.value)
+
+
+def test_report_from_records_needs_no_configuration_file(tiny_records, tmp_path, monkeypatch):
+    """``jampy records DIR --report OUT`` in a folder without config.yaml: the report's tables equal those of
+    ``jampy report`` with the run's configuration (ranks.csv and the others byte for byte) and report.md is there."""
+    from jampy import cli
+
+    cfg, _, out = tiny_records
+    monkeypatch.chdir(tmp_path)
+    assert cli.main(["records", str(out), "--report", str(tmp_path / "rep"), "--format", "markdown"]) in (0, None)
+    ensemble.summarise(ensemble.system_files(out), tmp_path / "ref", cfg=cfg)
+    assert (tmp_path / "rep" / "report.md").exists() and (tmp_path / "rep" / "fig3.png").exists()
+    for name in ("ranks.csv", "t_opt.csv", "systems.csv"):
+        assert (tmp_path / "rep" / name).read_bytes() == (tmp_path / "ref" / name).read_bytes(), name
+
+
+def test_results_page_tables_equal_what_their_commands_print():
+    """Every generated table of the results page (docs/results/_tables/, included by docs/results/reproduction.md)
+    is what its `jampy records` command prints on the committed records now, and the page includes each of them."""
+    import importlib.util
+
+    from _tiny import ROOT
+
+    spec = importlib.util.spec_from_file_location("results_tables", ROOT / "docs/results/tables.py")
+    tables = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tables)
+    page = (ROOT / "docs/results/reproduction.md").read_text()
+    for name in tables.TABLES:
+        committed = (tables.TABLES_DIR / name).read_text()
+        assert committed == tables.render(name), f"docs/results/_tables/{name}: rerun python docs/results/tables.py"
+        assert f"_tables/{name}" in page, name

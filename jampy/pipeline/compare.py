@@ -159,22 +159,25 @@ def format_comparison(cmp: dict, label_a: str = "A", label_b: str = "B") -> str:
     """The Markdown of :func:`compare_records`."""
     diff = ", ".join(f"{k}: {a!r} -> {b!r}" for k, (a, b) in cmp["config_differences"].items()) or "none"
     ev = cmp["events"]
-    out = [f"A = {label_a} against B = {label_b}, {ev['n']} seeds paired "
+    out = [f"## {label_b} against {label_a}, seed by seed", "",
+           f"A = {label_a} against B = {label_b}, {ev['n']} seeds paired "
            f"({', '.join(str(p['seed']) for p in cmp['pairs'])}); configuration differences: {diff}.", ""]
     if cmp["only_a"] or cmp["only_b"]:
         out += [f"Not paired: seeds {cmp['only_a']} only in {label_a}, {cmp['only_b']} only in {label_b}.", ""]
-    out += ["| quantity | mean B - A | SEM | n | paired-t p | mean / SD of A over systems |",
+    out += ["### Paired differences", "",
+            "| quantity | mean B - A | SEM | n | paired-t p | mean / SD of A over systems |",
             "| --- | --- | --- | --- | --- | --- |"]
     for q, label in QUANTITIES.items():
         s = cmp["paired"][q]
         out.append(f"| {label} | {s['mean']:.3g} | {s['sem']:.2g} | {s['n']} | {s['p']:.2g} | {s['in_sd_a']:.2f} |")
     out += ["", f"Non-negligible events: {ev['a']} in {label_a}, {ev['b']} in {label_b}, {ev['matched']} the same "
                 f"within {cmp['frame_tolerance']} frames; the selected event the same in {ev['same_selected']} of "
-                f"{ev['n']} systems.", "", "| cost | median B / A | range | n |", "| --- | --- | --- | --- |"]
+                f"{ev['n']} systems.", "", "### Cost", "", "| cost | median B / A | range | n |",
+            "| --- | --- | --- | --- |"]
     for c, label in COSTS.items():
         m, lo, hi, n = cmp["costs"][c]
         out.append(f"| {label} | {m:.3g} | {lo:.3g}-{hi:.3g} | {n} |")
-    out += ["", "| seed | event frames A | event frames B | selected A, B | phi A, B | z A, B | G A, B | "
+    out += ["", "### Systems", "", "| seed | event frames A | event frames B | selected A, B | phi A, B | z A, B | G A, B | "
                 "sigma_xy(0) A, B |", "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     for p in cmp["pairs"]:
         a, b = p["a"], p["b"]
@@ -311,10 +314,13 @@ def _zcell(z: float) -> str:
 def format_by_flow(cmp: dict) -> str:
     """The Markdown of :func:`compare_by_flow`."""
     g = cmp["groups"]
-    lines = [f"Frame t a minimum (A: seeds {', '.join(map(str, g['a']))}) against not a minimum (B: seeds "
+    lines = ["## Frame t a minimum against frame t past the instability", "",
+             f"Frame t a minimum (A: seeds {', '.join(map(str, g['a']))}) against not a minimum (B: seeds "
              f"{', '.join(map(str, g['b']))}), by the gradient flow from it (frame_t_flow)"
-             + (f"; in neither: {', '.join(f'{s} ({v})' for s, v in g['neither'].items())}" if g["neither"] else "")
+             + (f"; in neither: {', '.join(f'seed {s} ({v})' for s, v in g['neither'].items())}" if g["neither"]
+                else "")
              + ". Mean ± SEM over systems (n systems); differences in units of the combined SEM (A - B).", "",
+             "### Event-frame numbers and headline ranks", "",
              "| quantity | A | B | (A - B) / SEM | Welch p |", "|---|---|---|---|---|"]
     for q, v in cmp["quantities"].items():
         lines.append(f"| {FLOW_GROUP_QUANTITIES[q]} | {v['a']['mean']:.4g} ± {v['a']['sem']:.2g} ({v['a']['n']}) | "
@@ -324,7 +330,7 @@ def format_by_flow(cmp: dict) -> str:
                      f"{ca['sem']:.2g} ({ca['n']}) | {cb['mean']:.4g} ± {cb['sem']:.2g} ({cb['n']}) | "
                      f"{_zcell(_z(ca, cb))} | |")
     c = cmp["cells"]
-    lines += ["", f"Rank curves, cell by cell ({c['n']} cells of ranks.csv: predictor, definition, rearranger, "
+    lines += ["", "### Rank curves, cell by cell", "", f"Rank curves, cell by cell ({c['n']} cells of ranks.csv: predictor, definition, rearranger, "
               f"dgamma; {', '.join(FLOW_GROUP_SKIP_METRICS)} left out, its T* being trained within each group, and "
               f"{c['left_out']} cells where a group's SEM is 0 or undefined): median |A - B| "
               f"{c['median_abs_z']:.2f} SEM (permutation p = {c['p_median']:.2g}), {100 * c['fraction_beyond']:.1f} % "

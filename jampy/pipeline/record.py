@@ -557,7 +557,8 @@ def summarise_records(paths) -> dict:
     Returns ``{"rows": per-system rows, "stats": {...}}``: the fraction of systems with a selectable
     event (the paper's rule: a PE drop starting at sigma_xy >= 0 within the strain range) and with a
     non-negligible one (drop > event_threshold), each with its 95 % Wilson interval; events per
-    system, first-event strain, sigma_xy(0), phi, z, G (mean, SEM, n); CPU per stage.
+    system, first-event strain, sigma_xy(0), phi, z, G (mean, SEM, n); CPU per stage; ``headline``, our
+    numbers beside the paper's main-text statements (:func:`jampy.pipeline.headline.headline`).
     """
     rows = sorted((read_summary(p) for p in paths), key=lambda r: int(r["seed"]))
     check_same_run(rows)
@@ -590,8 +591,25 @@ def summarise_records(paths) -> dict:
         "frame_t_flow": {v: sum(str(r["frame_t_flow"]) == v for r in done) for v in FLOW_VERDICTS},
         "event_rate": eligible_event_rate([r["n_events_qualifying"] for r in rows],
                                           [r["strain_at_nonnegative_stress"] for r in rows]),
+        "headline": _headline(done, n_selected=sel, n_systems=n),
     }
     return {"rows": rows, "stats": stats}
+
+
+def _headline(done, *, n_selected: int, n_systems: int) -> list[dict]:
+    """:func:`jampy.pipeline.headline.headline` of the analysed records with a selected event ``done`` that hold
+    the rank curves (variable ``rank_c``; the n of each row counts them)."""
+    import netCDF4
+
+    from jampy.pipeline.ensemble import load_system
+    from jampy.pipeline.headline import headline
+
+    def ranked(path):
+        with netCDF4.Dataset(path) as nc:
+            return "rank_c" in nc.variables
+
+    return headline([load_system(r["path"]) for r in done if ranked(r["path"])], n_selected=n_selected,
+                    n_systems=n_systems)
 
 
 #: the verdicts of the gradient flow from frame t (analysis.nc ``frame_t_flow``)
@@ -641,14 +659,14 @@ def _analysed(rows) -> list[dict]:
     return [r for r in rows if r["record_stage"] == "analysis" and int(r["event_frame"]) >= 0]
 
 
-def _rate_rows(r: dict, n: int) -> list[str]:
-    """The :func:`eligible_event_rate` rows of :func:`format_records`."""
-    return [f"| non-negligible events per unit strain at sigma_xy >= 0 (pooled, as a Poisson process in strain) | "
-            f"{r['rate']:.4g} ({r['events']} events over {r['strain']:.4g} of strain) |",
-            f"| systems expected without one at that rate (sum of exp(-rate x each system's strain at sigma_xy >= 0)) | "
-            f"{r['expected_without']:.3g} of {n} ({100 * r['p_without']:.2g} % per system; observed "
-            f"{r['observed_without']}); all of {r['n_reference']} with one: probability {r['p_all_reference']:.2g} |",
-            f"| variance / mean of the events per system (1 for a Poisson process) | {r['dispersion']:.3g} |"]
+def _rate_rows(r: dict, n: int) -> list[tuple[str, str]]:
+    """The :func:`eligible_event_rate` rows (quantity, value) of :func:`format_records`."""
+    return [("non-negligible events per unit strain at sigma_xy >= 0 (pooled, as a Poisson process in strain)",
+             f"{r['rate']:.4g} ({r['events']} events over {r['strain']:.4g} of strain)"),
+            ("systems expected without one at that rate (sum of exp(-rate x each system's strain at sigma_xy >= 0))",
+             f"{r['expected_without']:.3g} of {n} ({100 * r['p_without']:.2g} % per system; observed "
+             f"{r['observed_without']}); all of {r['n_reference']} with one: probability {r['p_all_reference']:.2g}"),
+            ("variance / mean of the events per system (1 for a Poisson process)", f"{r['dispersion']:.3g}")]
 
 
 def _sci(m: float, e: float) -> str:
@@ -685,42 +703,99 @@ def _ms(stat, fmt: str = ".4g", sem_fmt: str | None = None) -> str:
     return f"{m:{fmt}} ± {e:{sem_fmt or fmt}} (n = {k})" if k else "n/a"
 
 
-def format_records(summary: dict) -> str:
-    """The Markdown of :func:`summarise_records`: the ensemble statistics and one row per system."""
-    st, rows = summary["stats"], summary["rows"]
+#: the parts of :func:`format_records`, in order, and their headings
+RECORDS_SECTIONS = {
+    "paper": "The paper's main-text statements and ours",
+    "events": "Events and packings",
+    "systems": "Systems",
+    "analysed": "Analysed systems",
+}
+
+#: the paper's statement beside a row of the events table (the rows without one have none)
+PAPER_EVENTS = {"selectable": "100 of 100 systems (N = 2500)"}
+
+
+def format_records(summary: dict, sections=None, headings: bool = True) -> str:
+    """The Markdown of :func:`summarise_records`: the paper's statements beside ours, the ensemble statistics,
+    one row per system, what the analysis found per analysed system.
+
+    Parameters
+    ----------
+    summary : dict
+        :func:`summarise_records` output.
+    sections : sequence of str, optional
+        Keys of :data:`RECORDS_SECTIONS` to print, in that order (default all; a section with nothing to say,
+        e.g. "analysed" for simulation records, is left out).
+    headings : bool
+        A ``##`` heading per section (:data:`RECORDS_SECTIONS`).
+    """
+    sections = list(RECORDS_SECTIONS) if sections is None else list(sections)
+    unknown = [x for x in sections if x not in RECORDS_SECTIONS]
+    if unknown:
+        raise ValueError(f"unknown section {unknown[0]!r} (known: {', '.join(RECORDS_SECTIONS)})")
+    parts = {"paper": _paper_rows, "events": _events_rows, "systems": _system_rows, "analysed": _analysed_rows}
+    out = []
+    for key in sections:
+        body = parts[key](summary)
+        if not body:
+            continue
+        if out:
+            out.append("")
+        out += ([f"## {RECORDS_SECTIONS[key]}", ""] if headings else []) + body
+    return "\n".join(out)
+
+
+def _paper_rows(summary: dict) -> list[str]:
+    """The headline table: each of the paper's main-text statements beside our number."""
+    rows = summary["stats"].get("headline") or []
+    if not rows:
+        return []
+    return (["| quantity | the paper (N = 2500, 100 systems) | ours (mean ± SEM over systems) |", "| --- | --- | --- |"]
+            + [f"| {r['quantity']} | {r['paper']} | {r['ours']} |" for r in rows])
+
+
+def _events_rows(summary: dict) -> list[str]:
+    """The ensemble statistics of every record, the paper's statement beside the row that has one."""
+    st = summary["stats"]
 
     def ms(key, fmt=".4g"):
         return _ms(st[key], fmt)
 
     n = st["n_systems"]
     (s, (lo, hi)), (q, (qlo, qhi)) = st["selectable"], st["non_negligible"]
-    out = ["| quantity | value |", "| --- | --- |",
-           f"| systems | {n} ({st['n_analysed']} analysed) |",
-           f"| with a selectable event (PE drop at sigma_xy >= 0) | {s}/{n} = {s / n:.2f}, 95 % CI [{lo:.2f}, {hi:.2f}] |",
-           f"| with a non-negligible one (drop > event_threshold) | {q}/{n} = {q / n:.2f}, 95 % CI [{qlo:.2f}, {qhi:.2f}] |",
-           f"| non-negligible events per system | {ms('events_per_system', '.3g')} |",
-           f"| non-negligible events per system, any sign of sigma_xy (elastic unloading at sigma_xy < 0 left out) | "
-           f"{ms('events_all_per_system', '.3g')} |",
-           f"| strain of the first non-negligible event | {ms('first_event_strain')} |",
-           f"| frames analysed per system: selected event; every event (analysis.every_event) | "
-           f"{ms('frames_selected_event', '.4g')}; {ms('frames_every_event', '.4g')} |",
-           f"| sigma_xy(gamma = 0) (eps/d^2) | {ms('shear_stress_0')}; {st['negative_start']}/{n} negative |",
-           f"| abs(sigma_xy(gamma = 0)) (eps/d^2) | {ms('abs_shear_stress_0')} |",
-           f"| strain where sigma_xy first >= 0 | {ms('strain_sigma_nonnegative')} |",
-           *_rate_rows(st["event_rate"], n),
-           f"| phi | {ms('phi', '.5f')} |", f"| z (non-rattlers) | {ms('contact_number')} |",
-           f"| rattler fraction | {ms('rattler_fraction', '.3g')} |",
-           f"| G (eps/d^2, first 10 AQS steps) | {ms('shear_modulus')} |",
-           *(f"| CPU {k.removeprefix('cpu_s_')} (min per system{' with a selected event' if 'analyse' in k else ''}) | "
-             f"{st[k][0] / 60:.1f} ± {st[k][1] / 60:.1f} (n = {st[k][2]}) |" for k in rec_io.COST
-             if k.startswith("cpu_s_") and st[k][2]),
-           "", "| seed | stage | event frame | PE drop (eps) | non-negligible events | first event strain | "
-               "sigma_xy(0) | phi | z | G |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
-    for r in rows:
+    rows = [("systems", f"{n} ({st['n_analysed']} analysed)"),
+            ("with a selectable event (PE drop at sigma_xy >= 0)", f"{s}/{n} = {s / n:.2f}, 95 % CI [{lo:.2f}, {hi:.2f}]",
+             PAPER_EVENTS["selectable"]),
+            ("with a non-negligible one (drop > event_threshold)", f"{q}/{n} = {q / n:.2f}, 95 % CI [{qlo:.2f}, {qhi:.2f}]"),
+            ("non-negligible events per system", ms('events_per_system', '.3g')),
+            ("non-negligible events per system, any sign of sigma_xy (elastic unloading at sigma_xy < 0 left out)",
+             ms('events_all_per_system', '.3g')),
+            ("strain of the first non-negligible event", ms('first_event_strain')),
+            ("frames analysed per system: selected event; every event (analysis.every_event)",
+             f"{ms('frames_selected_event', '.4g')}; {ms('frames_every_event', '.4g')}"),
+            ("sigma_xy(gamma = 0) (eps/d^2)", f"{ms('shear_stress_0')}; {st['negative_start']}/{n} negative"),
+            ("abs(sigma_xy(gamma = 0)) (eps/d^2)", ms('abs_shear_stress_0')),
+            ("strain where sigma_xy first >= 0", ms('strain_sigma_nonnegative')),
+            *_rate_rows(st["event_rate"], n),
+            ("phi", ms('phi', '.5f')), ("z (non-rattlers)", ms('contact_number')),
+            ("rattler fraction", ms('rattler_fraction', '.3g')),
+            ("G (eps/d^2, first 10 AQS steps)", ms('shear_modulus')),
+            *((f"CPU {k.removeprefix('cpu_s_')} (min per system{' with a selected event' if 'analyse' in k else ''})",
+               f"{st[k][0] / 60:.1f} ± {st[k][1] / 60:.1f} (n = {st[k][2]})") for k in rec_io.COST
+              if k.startswith("cpu_s_") and st[k][2])]
+    return (["| quantity | value | the paper |", "| --- | --- | --- |"]
+            + [f"| {r[0]} | {r[1]} | {r[2] if len(r) > 2 else ''} |" for r in rows])
+
+
+def _system_rows(summary: dict) -> list[str]:
+    """One row per record: its stage, selected event, events and packing."""
+    out = ["| seed | stage | event frame | PE drop (eps) | non-negligible events | first event strain | "
+           "sigma_xy(0) | phi | z | G |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for r in summary["rows"]:
         out.append(f"| {r['seed']} | {r['record_stage']} | {r['event_frame']} | {-r['event_dpe']:.3g} | "
                    f"{r['n_events_qualifying']} | {r['first_event_strain']:.5g} | {r['shear_stress_0']:.3g} | "
                    f"{r['phi']:.5f} | {r['contact_number']:.4f} | {r['shear_modulus']:.4g} |")
-    return "\n".join(out + _analysed_rows(summary))
+    return out
 
 
 def _analysed_rows(summary: dict) -> list[str]:
@@ -733,7 +808,7 @@ def _analysed_rows(summary: dict) -> list[str]:
     def ms(key):
         return _ms(st[key], ".3g", ".2g")
 
-    out = ["", f"Analysed systems with a selected event ({len(done)}): omega_C {ms('omega_c')} tau^-1; Spearman "
+    out = [f"Analysed systems with a selected event ({len(done)}): omega_C {ms('omega_c')} tau^-1; Spearman "
                f"rho of critical-mode participation and D2min (top D2min fraction) {ms('spearman')}; overlap of the "
                f"critical mode with the event's non-affine displacement {ms('critical_overlap')}; the critical mode "
                f"is the lowest mode that overlaps most in {st['critical_mode_overlaps_most']} of {len(done)}.",
@@ -757,3 +832,87 @@ def _not_minima_line(nm: dict) -> list[str]:
                 f"-{NOT_MINIMUM_REL_TOL:g} ||D||_2): {nm['not_minima']} of {nm['frames']} in {nm['systems']} analysed "
                 f"systems; {nm['events_not_minima']} of their {nm['events']} non-negligible events (any sign of "
                 f"sigma_xy) start from one, {nm['selected_not_minima']} of them selected events."]
+
+
+def records_config(paths) -> dict:
+    """The validated configuration an ensemble of records was run with, from their own ``config`` attribute
+    (:func:`jampy.config.job_config` of the run; the report section at its defaults), so that a folder of
+    records needs no configuration file. Refuses (``RecordError``, both files named) records of different
+    configurations."""
+    paths = [Path(p) for p in paths]
+    if not paths:
+        raise rec_io.RecordError("no records given")
+    first = None
+    for p in paths:
+        at = analysis_nc.read_attrs(p)
+        key = (str(at.get("config_hash")), str(at.get("analysis_hash")))
+        if first is None:
+            first, cfg_json, src = key, str(at["config"]), p
+        elif key != first:
+            raise rec_io.RecordError(f"{src} (configuration {first[0]}, analysis {first[1]}) and {p} ({key[0]}, "
+                                     f"{key[1]}) are records of different configurations")
+    return jconfig.validate(json.loads(cfg_json))
+
+
+def report_from_records(folder, out_dir, *, formats=None) -> Path:
+    """The ensemble report (report.md, every figure and the tables of ``jampy report``) of the analysed records
+    of ``folder`` (``seed<K>.nc``), with the configuration they record (:func:`records_config`). Returns
+    report.md's path."""
+    from jampy.pipeline import ensemble
+    from jampy.report import figures
+    from jampy.report import markdown as report
+    from jampy.report.figs import style
+
+    files = ensemble.system_files(folder)
+    if not files:
+        raise rec_io.RecordError(f"{folder}: no analysed records (seed<K>.nc) to report")
+    cfg = records_config(files)
+    formats = style.check_formats(formats or jconfig.settings(cfg).report.formats)
+    out_dir = Path(out_dir)
+    summary = ensemble.summarise(files, out_dir, cfg=cfg)
+    figs = figures.make_all(summary, cfg, {}, out_dir, formats=formats)
+    return report.write_report(summary, cfg, figs, out_dir)
+
+
+def headline_figure(folder, out_png) -> Path:
+    """Figure 3 of the report (:mod:`jampy.report.figs.fig3`: the rearranger's rank by c_i(T = 50), c_i(T = 10)
+    and vibrality against dgamma) of the analysed records of ``folder``, as a small PNG for a page kept in git
+    (:func:`jampy.report.figs.style.web_copy`). Returns ``out_png``."""
+    import tempfile
+
+    from jampy.pipeline import ensemble
+    from jampy.report import figures
+    from jampy.report.figs import style
+
+    files = ensemble.system_files(folder)
+    if not files:
+        raise rec_io.RecordError(f"{folder}: no analysed records (seed<K>.nc) to draw")
+    cfg = records_config(files)
+    with tempfile.TemporaryDirectory() as tmp:
+        summary = ensemble.summarise(files, tmp, cfg=cfg)
+        with style.formats(("png",)), style.rc():
+            figures.BY_NAME["fig3"].build(summary, cfg, {}, Path(tmp), {})
+        Path(out_png).parent.mkdir(parents=True, exist_ok=True)
+        return style.web_copy(Path(tmp) / "fig3.png", out_png)
+
+
+def league_from_records(folder, out_dir) -> Path:
+    """The league table of predictors (league.csv, league_curves.csv, league.png, league.md of ``jampy league``)
+    from the analysed records of ``folder`` and their league files (``seed<K>.league.nc``, which keep the window
+    snapshots' coordinates), with the configuration the records carry (:func:`records_config`). Returns
+    league.md's path."""
+    from jampy.pipeline import ensemble, league
+    from jampy.report.figs import league as league_figure
+
+    folder = Path(folder)
+    files = ensemble.system_files(folder)
+    leagues = sorted(folder.glob("seed*.league.nc"))
+    if not files or not leagues:
+        raise rec_io.RecordError(f"{folder}: the league needs analysed records (seed<K>.nc) and their league files "
+                                 f"(seed<K>.league.nc, records.league: true); found {len(files)} and {len(leagues)}")
+    cfg = records_config(files)
+    out_dir = Path(out_dir)
+    res = league.league_table(files, leagues, [], cfg, out_dir)
+    league_figure.figure(res, cfg, out_dir)
+    league_figure.markdown(res, cfg, out_dir)
+    return out_dir / "league.md"

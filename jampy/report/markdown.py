@@ -349,3 +349,48 @@ def replace_table_row(text: str, name: str, first_cell: str, row: str, source: s
     else:
         lines.insert(i, row)
     return "\n".join(lines) + "\n"
+
+
+def markdown_to_text(text: str) -> str:
+    """Plain text of the Markdown that :func:`jampy.pipeline.record.format_records` and its kin print: a heading
+    ``## Title`` becomes the title underlined (``=`` for ``#`` and ``##``, ``-`` below), a pipe table becomes
+    columns aligned on two spaces (its ``| --- |`` line dropped), every other line is kept."""
+    lines, out, i = text.splitlines(), [], 0
+    while i < len(lines):
+        ln = lines[i]
+        if ln.startswith("#"):
+            level = len(ln) - len(ln.lstrip("#"))
+            title = ln[level:].strip()
+            out += [title, ("=" if level <= 2 else "-") * len(title)]
+            i += 1
+            continue
+        if not ln.startswith("|"):
+            out.append(ln)
+            i += 1
+            continue
+        rows = []
+        while i < len(lines) and lines[i].startswith("|"):
+            cells = [c.strip() for c in lines[i].strip().strip("|").split("|")]
+            if not all(set(c) <= set("-: ") and c for c in cells):  # the header's separator line
+                rows.append(cells)
+            i += 1
+        width = [max(len(r[k]) if k < len(r) else 0 for r in rows) for k in range(max(map(len, rows)))]
+        out += ["  ".join(c.ljust(w) for c, w in zip(r, width)).rstrip() for r in rows]
+    return "\n".join(out)
+
+
+def without_headings(text: str) -> str:
+    """``text`` without its Markdown heading lines (and the blank line after each): a generated part to include
+    under a page's own headings."""
+    lines, out = text.splitlines(), []
+    skip_blank = False
+    for ln in lines:
+        if ln.startswith("#"):
+            skip_blank = True
+            continue
+        if skip_blank and not ln.strip():
+            skip_blank = False
+            continue
+        skip_blank = False
+        out.append(ln)
+    return "\n".join(out)

@@ -1,0 +1,166 @@
+"""The paper's main-text statements on its N = 2500 ensemble, set against an ensemble of analysed systems.
+
+Teich, Kim & Bassett state in their main text (method.md, sections 6-7; figures 3 and 4): the top critical-mode
+particle ranks above 0.875 by c_i(T = 50) at every dgamma <= 0.002, and vibrality ranks it nearly the same; the
+top D2min particle ranks between 0.75 and 0.85 by c_i(T = 50); c_i(T = 10) ranks the rearranger below
+vibrality for dgamma < 0.0015 and at or above it beyond; <T_opt> falls with dgamma for both definitions; every
+one of their 100 systems has a selected event. :func:`headline` gives our number beside each statement, from
+the same rank curves as ranks.csv (:func:`jampy.pipeline.ensemble.rank_curves`, rearranger 1) and, where two
+predictors are compared on the same systems, from each system's paired difference (mean ± SEM over systems).
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+
+from jampy.pipeline.ensemble import mean_sem, rank_curves
+from jampy.vocabulary import DEFINITIONS, TIE_RULES
+
+#: the dgamma at which the paper sees c_i(T = 10) cross vibrality (its figure 3)
+CROSSOVER_DGAMMA = 0.0015
+#: the dgamma splitting the window into its near (dgamma < it) and far half for the trend of <T_opt>
+WINDOW_HALF = 0.001
+#: dgamma values equal to this precision are one grid point (the window grid is step count x shear.dgamma)
+DGAMMA_DIGITS = 12
+
+#: the paper's main-text statements, by key of :func:`headline`'s rows
+PAPER = {
+    "cm_c50": "> 0.875 at every dgamma <= 0.002",
+    "cm_c50_minus_v": "nearly the same as by c_i(T = 50)",
+    "d2_c50": "between 0.75 and 0.85",
+    "c10_minus_v_near": "below vibrality (< 0) for dgamma < 0.0015",
+    "c10_minus_v_far": "at or above vibrality (>= 0) for dgamma >= 0.0015",
+    "topt_trend": "falls with dgamma (< 0)",
+    "selected": "100 of 100 systems",
+}
+
+_LABEL = {"critical_mode": "top critical-mode particle", "d2min": "top D2min particle"}
+
+
+def _ms(m, e, n=1, fmt=".3f") -> str:
+    """``0.966 ± 0.0082``: the mean in ``fmt``, its SEM to 2 significant digits; the mean alone where the SEM is
+    undefined (one system), "n/a" for n = 0."""
+    if not n:
+        return "n/a"
+    return f"{m:{fmt}} ± {e:.2g}" if np.isfinite(e) else f"{m:{fmt}}"
+
+
+def _curve(rows, metric: str, definition: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(dgamma, mean, SEM, n) of rearranger 1's curve ``metric`` (ranks.csv rows), ascending in dgamma, the
+    points without a value left out."""
+    pts = sorted((float(r["dgamma"]), float(r["mean"]), float(r["sem"]), int(r["n_systems"])) for r in rows
+                 if r["metric"] == metric and r["definition"] == definition and int(r["rearranger"]) == 1)
+    a = np.array([p for p in pts if p[3] > 0], dtype=float).reshape(-1, 4)
+    return a[:, 0], a[:, 1], a[:, 2], a[:, 3].astype(int)
+
+
+def _window_mean(values, dgamma, lo: float, hi: float) -> float:
+    """NaN-mean of one system's per-snapshot ``values`` over lo <= dgamma < hi (NaN where it has none)."""
+    dg = np.round(np.asarray(dgamma, dtype=float), DGAMMA_DIGITS)
+    v = np.asarray(values, dtype=float)[(dg >= lo) & (dg < hi)]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # a window without that part: NaN, counted out
+        return float(np.nanmean(v)) if v.size else float("nan")
+
+
+def _paired(good, fn, lo: float, hi: float):
+    """Mean, SEM and n over systems of each system's window mean of ``fn(system)`` (per snapshot) over
+    lo <= dgamma < hi."""
+    x = np.array([_window_mean(fn(s), s.data["snapshot_dgamma"], lo, hi) for s in good], dtype=float)
+    m, e, n = mean_sem(x)
+    return float(m), float(e), int(n)
+
+
+def _n_range(n) -> str:
+    lo, hi = int(np.min(n)), int(np.max(n))
+    return f"n = {lo}" if lo == hi else f"n = {lo}-{hi}"
+
+
+def headline(systems, *, n_selected: int | None = None, n_systems: int | None = None) -> list[dict]:
+    """Our value beside each of the paper's main-text statements (:data:`PAPER`).
+
+    Parameters
+    ----------
+    systems : list of jampy.pipeline.ensemble.SystemResult
+        The analysed systems (those without a selected event are left out of the ranks).
+    n_selected, n_systems : int, keyword, optional
+        Systems with a selected event and systems sheared (default: counted in ``systems``); the records give
+        them from every record, analysed or not.
+
+    Returns
+    -------
+    list of dict
+        One row per statement: ``key``, ``quantity``, ``paper`` (the statement), ``ours`` (text: mean ± SEM
+        over systems, n systems) and, for the paired comparisons, ``stats`` (definition -> (mean, SEM, n)); the selected-event row alone where no system has a selected event.
+    """
+    good = [s for s in systems if s.ok]
+    if n_systems is None:
+        n_systems = len(systems)
+    if n_selected is None:
+        n_selected = len(good)
+    from jampy.pipeline.record import wilson_interval
+
+    lo, hi = wilson_interval(n_selected, n_systems)
+    selected = {"key": "selected", "quantity": "systems with a selected event", "paper": PAPER["selected"],
+                "ours": f"{n_selected} of {n_systems} ({n_selected / n_systems:.2f}, 95 % Wilson interval "
+                        f"[{lo:.2f}, {hi:.2f}])"}
+    if not good:
+        return [selected]
+    rows, trows = rank_curves(good)
+    span = max(float(np.max(s.data["snapshot_dgamma"])) for s in good) + 10.0 ** -DGAMMA_DIGITS
+    T10, T50 = 10, 50  # the paper's two horizons (analysis.T_report)
+    c = {T: (lambda s, t=T: s.data["rank_c"][:, 0, :, t - 1]) for T in (T10, T50)}  # (definition, snapshot)
+
+    def v(s):
+        return s.data["rank_v"][:, 0, :]
+
+    out = []
+    g, m, e, n = _curve(rows, f"c_T{T50}", "critical_mode")
+    k = int(np.argmin(m))
+    ends = f"{_ms(m[0], e[0])} at dgamma = {g[0]:g}, {_ms(m[-1], e[-1])} at {g[-1]:g}"
+    low = "lowest at the far end" if k == len(m) - 1 else f"lowest {_ms(m[k], e[k])} at dgamma = {g[k]:g}"
+    out.append({"key": "cm_c50", "quantity": "rank of the top critical-mode particle by c_i(T = 50)",
+                "ours": f"{ends} ({low}; {_n_range(n)})"})
+    d = _paired(good, lambda s: c[T50](s)[0] - v(s)[0], 0.0, span)
+    gv, mv, _, _ = _curve(rows, "vibrality", "critical_mode")
+    worst = float(np.max(np.abs(np.interp(g, gv, mv) - m))) if len(gv) else float("nan")
+    out.append({"key": "cm_c50_minus_v", "quantity": "the same particle by vibrality: r_c(T = 50) - r_v",
+                "ours": f"{_ms(*d[:2], d[2], '+.4f')} (window mean, paired, n = {d[2]}); the mean curves differ by "
+                        f"at most {worst:.4f} at any dgamma", "stats": {"critical_mode": d}})
+    g, m, e, n = _curve(rows, f"c_T{T50}", "d2min")
+    w = _paired(good, lambda s: c[T50](s)[1], 0.0, span)
+    out.append({"key": "d2_c50", "quantity": "rank of the top D2min particle by c_i(T = 50)",
+                "ours": f"{np.min(m):.3f} to {np.max(m):.3f} over dgamma; {_ms(m[0], e[0])} at dgamma = {g[0]:g}, "
+                        f"{_ms(m[-1], e[-1])} at {g[-1]:g}; window mean {_ms(*w[:2], w[2])} ({_n_range(n)})"})
+    for key, lo, hi, where in (("c10_minus_v_near", 0.0, CROSSOVER_DGAMMA, f"dgamma < {CROSSOVER_DGAMMA:g}"),
+                               ("c10_minus_v_far", CROSSOVER_DGAMMA, span, f"dgamma >= {CROSSOVER_DGAMMA:g}")):
+        cells, stats = [], {}
+        for di, dname in enumerate(DEFINITIONS):
+            p = stats[dname] = _paired(good, lambda s, di=di: c[T10](s)[di] - v(s)[di], lo, hi)
+            cells.append(f"{_LABEL[dname]} {_ms(*p[:2], p[2], '+.4f')} (n = {p[2]})")
+        out.append({"key": key, "quantity": f"r_c(T = 10) - r_v, paired, mean over {where}", "ours": "; ".join(cells),
+                    "stats": stats})
+    cells, stats = [], {}
+    for di, dname in enumerate(DEFINITIONS):
+        def topt(s, di=di):
+            return s.data["t_opt_rules"][TIE_RULES.index(s.data["t_opt_ties"])][di, 0]
+
+        near = np.array([_window_mean(topt(s), s.data["snapshot_dgamma"], 0.0, WINDOW_HALF) for s in good])
+        far = np.array([_window_mean(topt(s), s.data["snapshot_dgamma"], WINDOW_HALF, span) for s in good])
+        dm, de, dn = mean_sem(far - near)
+        stats[dname] = (float(dm), float(de), int(dn))
+        tg = sorted((float(r["dgamma"]), float(r["mean"]), float(r["sem"])) for r in trows
+                    if r["definition"] == dname and int(r["rearranger"]) == 1 and int(r["selected"])
+                    and np.isfinite(float(r["mean"])))
+        ends = (f": {_ms(tg[0][1], tg[0][2], 1, '.0f')} tau at dgamma = {tg[0][0]:g}, {_ms(tg[-1][1], tg[-1][2], 1, '.0f')} "
+                f"at {tg[-1][0]:g}") if tg else ""
+        cells.append(f"{_LABEL[dname]}{ends}; far half - near half {_ms(float(dm), float(de), int(dn), '+.1f')} tau "
+                     f"(n = {int(dn)})")
+    out.append({"key": "topt_trend", "quantity": f"<T_opt> (tie rule {good[0].data['t_opt_ties']}): window half "
+                f"dgamma >= {WINDOW_HALF:g} minus dgamma < {WINDOW_HALF:g}, paired", "ours": "; ".join(cells),
+                "stats": stats})
+    for r in out:
+        r["paper"] = PAPER[r["key"]]
+    return [*out, selected]
