@@ -26,7 +26,7 @@ from jampy.io.paths import check_output
 
 check_output(RES, option=f"results folder of run {RUN!r}", directory=True, create=False)
 SEEDS = jconfig.seeds(CFG)
-# records.enabled: a seed whose analysed record exists (committed, REPRODUCTION.md) is not recomputed
+# records.enabled: a seed whose analysed record exists (committed, docs/results/reproduction.md) is not recomputed
 from jampy.pipeline import record as jrecord
 
 if CFG["records"]["enabled"]:

@@ -7,7 +7,7 @@ run_name: default
 system:
   n_particles: 512        # N (even): half diameter 1.0, half 1.4. 512, not 256: at N = 256 only 3 of 8
                           # systems have a PE drop at sigma_xy >= 0 in gamma <= 0.01, at 512 6 of 8
-                          # (BENCHMARKS.md, rearrangement statistics); the paper has N = 2500
+                          # (docs/benchmarks/index.md, rearrangement statistics); the paper has N = 2500
   n_systems: 10           # ensemble size; seeds seed_start .. seed_start + n_systems - 1
   seed_start: 1
   phi_initial: 0.6        # area fraction of the random start
@@ -24,7 +24,7 @@ compression:
                           # false, config/paper.yaml): the same packing and event statistics at N = 256-1024
                           # (8 seeds each), 2-2.5x fewer compression FIRE iterations (N = 256-2500); each
                           # packing is another minimum of the same start, not the affine start's packing
-                          # (BENCHMARKS.md, "Extrapolated starts"; REPRODUCTION.md)
+                          # (docs/benchmarks/index.md, "Extrapolated starts"; docs/results/reproduction.md)
 
 shear:
   dgamma: 1.0e-5          # strain step (paper 1e-5)
@@ -34,7 +34,7 @@ shear:
 
 fire:
   timestep: 0.05          # maximum FIRE time step (paper 0.005: same packings and event statistics
-                          # within error at 17x the cost, BENCHMARKS.md; config/paper.yaml uses it)
+                          # within error at 17x the cost, docs/benchmarks/index.md; config/paper.yaml uses it)
   tmax: 10.0              # first step = timestep / tmax
   tmin: 0.02
   vdfmax: 2000

@@ -15,7 +15,7 @@ besides the eigensolver costs < 10 % of it. It also times the LAPACK drivers
 ('evd', 'evr', 'ev') and every partial-spectrum / approximate option, with
 its error against the full reference: max |error| of c_i (absolute and
 relative) and of the normalised rank, over all particles and T = 1..100.
-Results: BENCHMARKS.md, "Analysis benchmarks".
+Results: docs/benchmarks/index.md, "One analysed frame at N = 2500".
 
 The configuration: a jammed packing is generated inside the benchmark (bidisperse 1.0/1.4 Hertzian
 disks, random start at phi = 0.92, L-BFGS-B then sparse Newton polish,

@@ -1,5 +1,5 @@
 """Which frame t does an inertia-free minimiser reach? The AQS step into a selected event frame, redone by the
-gradient flow (and L-BFGS) from each FIRE trajectory's frame t - 1 (REPRODUCTION.md, "Frames that are not
+gradient flow (and L-BFGS) from each FIRE trajectory's frame t - 1 (docs/results/reproduction.md, "Frames that are not
 minima").
 
 `bench_shear_ftol.py` found that the shear's FIRE force tolerance moves some selected events by one frame:
@@ -33,9 +33,9 @@ precision) it runs the analysis' basin test (what analysis.nc's ``frame_t_flow``
 and says whether frame t is a minimum, next to the record's lowest eigenvalue there.
 
 At N = 2500 (measured next to two campaign jobs): 2-10 CPU-s per L-BFGS minimisation (seven per seed),
-14-450 CPU-s per gradient flow (three per seed; ~2.2 ms per step on the tree-searched forces of the fifteenth
-session, 5 000 to 200 000 steps; ~0.3 ms on the pair list of jampy.physics.gradient_flow since). Results:
-BENCHMARKS.md, "Which frame t is a minimum: the gradient flow against FIRE".
+14-450 CPU-s per gradient flow (three per seed; ~2.2 ms per step on tree-searched forces, 5 000 to 200 000
+steps; ~0.3 ms on the pair list of jampy.physics.gradient_flow). Results:
+docs/benchmarks/index.md, "Which frame t is a minimum: the gradient flow against FIRE".
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Compression protocol cost vs packing statistics (BENCHMARKS.md, section 3).
+"""Compression protocol cost vs packing statistics (docs/benchmarks/index.md, "The compression protocol").
 
 Protocols (all from the same create() start at phi = 0.6 per seed, FIRE dt = 0.05 = jampy default):
   A  dphi = 1e-4 all the way (paper)

@@ -1,4 +1,4 @@
-"""FIRE maximum time step (fire.timestep) and tmax vs cost and physics (BENCHMARKS.md, section 2).
+"""FIRE maximum time step (fire.timestep) and tmax vs cost and physics (docs/benchmarks/index.md, "The FIRE time step").
 
 Protocol (N = 256, seeds 1..3 by default):
   * base packing per seed: create (phi = 0.6) + compression with dt = 0.05, dphi = 1e-3 up to

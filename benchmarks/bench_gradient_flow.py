@@ -1,6 +1,6 @@
 """The gradient flow's cost: forces from the pair list with a skin (jampy.physics.gradient_flow.PairList) against
-the tree-searched forces of jampy.physics.hessian.forces (one cKDTree build and query per call, what the
-fifteenth session's flow used), on real N = 2500 event frames t of the campaign's records.
+the tree-searched forces of jampy.physics.hessian.forces (one cKDTree build and query per call), on real
+N = 2500 event frames t of the committed records.
 
 For each record it prints the median time of one force evaluation both ways (and their ratio), then runs the
 same explicit-Euler flow (step 1.5 / lambda_max, ``--steps`` steps, no stop) on both and prints the CPU time of
@@ -9,7 +9,7 @@ round-off at most):
 
     OMP_NUM_THREADS=1 python benchmarks/bench_gradient_flow.py --records reproduction --seeds 9 23
 
-Results: BENCHMARKS.md, "The gradient flow: pair list against tree search".
+Results: docs/benchmarks/index.md, "The gradient flow: pair list against tree search".
 """
 
 from __future__ import annotations

@@ -13,7 +13,7 @@ at their start and without that condition, all rearrangements (<D2min>(t, t+1) s
 above 1e-6), the strain of the first qualifying event, the mean strain between
 consecutive events, the mean PE drop, and CPU times. One JSON per system under
 ``benchmarks/out/rearr/`` (reruns skip what exists), then ``--summary`` prints the
-tables of BENCHMARKS.md (means, SEM over systems, Welch / Fisher tests vs the paper's
+tables of docs/benchmarks/index.md (means, SEM over systems, Welch / Fisher tests vs the paper's
 time step where both exist).
 
     python benchmarks/bench_rearrangements.py --n 256 --settings default,hoomd --seeds 1-8

@@ -1,4 +1,4 @@
-"""Frames that are not minima against the shear's FIRE force tolerance (REPRODUCTION.md, "Frames that are not
+"""Frames that are not minima against the shear's FIRE force tolerance (docs/results/reproduction.md, "Frames that are not
 minima"): what a tighter ``shear.f_tol`` costs and whether it removes them.
 
 At N = 2500, 26 of 13 013 frames that met both of the paper's FIRE criteria (rms force per dof < 1e-8, energy
@@ -19,7 +19,7 @@ shear (same machine type: bit for bit) and compares its unstable frames with the
 
 Costs per seed at N = 2500: a shear at 1e-8 of ~1.7 CPU-min, at 1e-10 ~9 (5-6x the FIRE iterations), and a
 scan of its 1001 frames (~0.15 s each); each shear's scan is kept in ``scan.npz`` beside its shear.nc.
-Results: BENCHMARKS.md, "FIRE force tolerance of the shear".
+Results: docs/benchmarks/index.md, "FIRE force tolerance of the shear".
 """
 
 from __future__ import annotations

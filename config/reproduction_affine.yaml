@@ -1,4 +1,4 @@
-# REPRODUCTION.md, "Extrapolated against affine compression start at N = 2500" (issue 22, item 3):
+# docs/results/reproduction.md, "The extrapolated compression start":
 # campaign seeds compressed again from the same random start with the paper's affine compression
 # start (compression.extrapolate: false), every other simulation key as config/reproduction.yaml
 # (tests/test_config.py checks it), so that the packings and their shear can be compared seed by

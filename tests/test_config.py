@@ -59,7 +59,7 @@ def test_compression_start_reaches_lammps(files, predictor, capsys):
 
 
 def test_affine_comparison_config_is_the_campaign_but_the_compression_start():
-    """config/reproduction_affine.yaml (REPRODUCTION.md, item 3 of issue 22) differs from the campaign
+    """config/reproduction_affine.yaml (docs/results/reproduction.md, "The extrapolated compression start") differs from the campaign
     in compression.extrapolate alone, whether or not it is merged over config/reproduction.yaml."""
     camp = jconfig.load(ROOT / "config.yaml", ROOT / "config/reproduction.yaml")
     alone = jconfig.load(ROOT / "config.yaml", ROOT / "config/reproduction_affine.yaml")
@@ -73,7 +73,7 @@ def test_affine_comparison_config_is_the_campaign_but_the_compression_start():
 
 
 def test_ftol_study_config_is_the_campaign_but_the_shear_tolerance():
-    """config/reproduction_ftol.yaml (REPRODUCTION.md, "Not yet" item 6) merged over the campaign differs from it in
+    """config/reproduction_ftol.yaml (docs/results/reproduction.md, "Open questions") merged over the campaign differs from it in
     shear.f_tol alone (and run_name), shares its packing configuration, so it reads the campaign's kept packings
     (records.packings), and keeps its own records."""
     from jampy.pipeline import record as rec

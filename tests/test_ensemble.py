@@ -117,7 +117,7 @@ def test_cost_model_reproduces_its_anchors():
     slow = jconfig.validate({**cfg, "fire": {**cfg["fire"], "timestep": 0.005}}, ensemble=True)
     ratio = (est.estimate(slow)["per_system_s"]["compression"] - est.OVERHEAD_S / 2) / est.COMPRESS_S_256
     assert ratio == pytest.approx(est.DT_FACTOR["compression"], rel=1e-9)
-    # the opt-in speed-ups come back as measured at N = 256 (BENCHMARKS.md, "Extrapolated starts": CPU 47.0 s
+    # the opt-in speed-ups come back as measured at N = 256 (docs/benchmarks/index.md, "Extrapolated starts": CPU 47.0 s
     # default, 29.1 s dphi10, 22.6 s extrap, 14.7 s extrap + dphi10, medians of 8 seeds); the model's fit
     # is within 5 %
     def compression_s(over):

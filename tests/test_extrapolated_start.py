@@ -4,7 +4,7 @@ predict.lmp adds the previous step's non-affine displacement to step k's affine 
 system-spanning rearrangement in step k - 1 that move can put two disks closer than the pair table's inner
 distance, and LAMMPS stops in the energy evaluation that predict.lmp's energy test needs
 ("Pair distance < table inner cutoff"; the N = 2500 campaign's seed 17 at compression step 2920,
-REPRODUCTION.md). jampy's runner then reruns the stage from the checkpoint of step k - 1 with step k's
+docs/results/reproduction.md). jampy's runner then reruns the stage from the checkpoint of step k - 1 with step k's
 move off: the affine start, the one the energy test keeps for a move that raises the energy.
 """
 

@@ -371,7 +371,7 @@ def test_flow_check_adds_the_verdict_to_an_older_record(tiny_records, tmp_path):
     seed = next(s for s in (1, 2, 3) if netCDF4.Dataset(paths[s]["analysis"]).status == "ok")
     old = tmp_path / f"seed{seed}.nc"
     old.write_bytes(paths[seed]["analysis"].read_bytes())
-    with netCDF4.Dataset(old, "a") as nc:  # a record of an earlier jampy
+    with netCDF4.Dataset(old, "a") as nc:  # a record without the verdict (written before the analysis computed it)
         for k in analysis_nc.FLOW_ATTRS:
             nc.delncattr(k)
 
@@ -447,7 +447,7 @@ def test_records_count_frames_that_are_not_minima(tmp_path):
         write_record(path, seed, events=events, phi=0.84)
         with netCDF4.Dataset(path, "a") as nc:
             nc.record_stage = "analysis"
-            if seed == 3:  # an analysis record of an earlier jampy without the per-frame spectrum
+            if seed == 3:  # an analysis record without the per-frame spectrum
                 continue
             nc.createDimension("lowest", 4)
             nc.createDimension("mode", 5)

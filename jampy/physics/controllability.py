@@ -166,7 +166,7 @@ def alpha(omega2, T):
     below ``200 u = 2.2e-14`` (``u = 2^-53``) for every ``omega^2 >= 0`` and
     ``~ y u`` for ``omega^2 < 0``, set by the condition number
     (``y = 2 T sqrt(-omega^2)``); the derivation and the error bounds are in docs/method.md
-    section 10.1, measured errors in BENCHMARKS.md ("Accuracy of alpha").
+    section 10.1, measured errors in docs/benchmarks/index.md ("The accuracy of alpha(omega, T)").
 
     References
     ----------

@@ -3,7 +3,7 @@
 A minimiser's force criterion cannot tell a minimum from a point on the slow way down past an
 instability: after a saddle-node bifurcation (the AQS step through a plastic event) the force is small in
 a wide region around the vanished minimum, whatever the lowest eigenvalue there, and FIRE's force
-tolerance may be met there (REPRODUCTION.md, "Frames that are not minima"). The gradient flow
+tolerance may be met there (docs/results/reproduction.md, "Frames that are not minima"). The gradient flow
 ``dx/ds = F(x)`` defines the basin of attraction of each minimum: it crosses no barrier. Integrated by
 explicit Euler at a fixed step below ``2 / lambda_max`` (no inertia, no line search, so a step of the
 integrator crosses no barrier the flow does not), it either stops at a minimum close to the start or falls
@@ -41,7 +41,7 @@ __all__ = ["BasinTest", "FlowResult", "PairList", "basin_test", "gradient_flow",
 
 #: the flow's step in units of 1 / lambda_max: explicit Euler is stable below 2; 1.5 leaves room for the growth
 #: of lambda_max along the flow (a rise of the energy between two checks lowers the step: :func:`gradient_flow`).
-#: A third of it gave the same outcomes in three times the steps on six N = 2500 event frames (BENCHMARKS.md)
+#: A third of it gave the same outcomes in three times the steps on six N = 2500 event frames (docs/benchmarks/index.md)
 STEP_FACTOR = 1.5
 #: a minimum: every force component below this (eps/d). 100x below the smallest force FIRE is asked for (rms
 #: 1e-10), so that a point lingering past an instability with a force at FIRE's tolerance is not taken for one

@@ -19,7 +19,7 @@ round-off from instability.
 Performance: the dense solve is ``O(M^3)`` and dominates a frame. When
 several processes share a machine (e.g. parallel Snakemake jobs), limit the
 BLAS threads per process (``OPENBLAS_NUM_THREADS=1``); timings in
-BENCHMARKS.md, "Analysis benchmarks".
+docs/benchmarks/index.md, "One analysed frame at N = 2500".
 
 References
 ----------
@@ -61,7 +61,7 @@ __all__ = [
 #: LAPACK driver of :func:`scipy.linalg.eigh` for the full spectrum: 'evd'
 #: (divide and conquer), as fast as 'evr' (MRRR) and with markedly more
 #: orthogonal eigenvectors, at the cost of a larger workspace (~2 M^2 doubles).
-#: Measured with benchmarks/bench_analysis.py (BENCHMARKS.md, "scipy.linalg.eigh
+#: Measured with benchmarks/bench_analysis.py (docs/benchmarks/index.md, "One analysed frame at N = 2500"; "scipy.linalg.eigh
 #: drivers").
 DEFAULT_DRIVER = "evd"
 
@@ -303,7 +303,7 @@ def count_below(D, sigma: float) -> int | None:
     number of negative eigenvalues, so it is the number of negative pivots ``u``. The factorisation
     is SuperLU's sparse LU (:func:`scipy.sparse.linalg.splu`) in symmetric mode with diagonal
     pivots only (``diag_pivot_thresh=0``), whose ``U`` is then ``diag(u) L^T``: 0.04-0.11 s at
-    M = 5000, a fifth to a third of a shift-invert ``eigsh`` (BENCHMARKS.md, "The inertia check").
+    M = 5000, a fifth to a third of a shift-invert ``eigsh`` (docs/benchmarks/index.md, "The inertia check").
 
     Parameters
     ----------

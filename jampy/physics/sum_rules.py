@@ -14,7 +14,7 @@ Three exact identities of the per-particle quantities of
   (:func:`average_controllability_sumrule`).
 
 The analysis pipeline uses the full spectrum; these functions are for API
-users, the tests and the benchmarks (BENCHMARKS.md, "Analysis benchmarks").
+users, the tests and the benchmarks (docs/benchmarks/index.md, "One analysed frame at N = 2500").
 
 References
 ----------

@@ -2,7 +2,7 @@
 
 ``jampy records A --against B`` pairs the records (either stage) of two runs by seed, for
 example the campaign's extrapolated compression start against the paper's affine start on the
-same random starts (REPRODUCTION.md, "Extrapolated against affine compression start"). For
+same random starts (docs/results/reproduction.md, "The extrapolated compression start"). For
 each packing quantity it gives the paired difference B - A (mean, SEM over seeds, the two-sided
 paired t-test's p) and that mean in units of A's standard deviation over systems (how large
 the change is against the ensemble's own spread); for the events, how many of A's
@@ -24,7 +24,7 @@ from jampy.pipeline import ensemble
 from jampy.pipeline import record as rec
 
 #: two events of the same system are the same event if their frames differ by at most this many
-#: AQS steps: BENCHMARKS.md ("Extrapolated starts") finds the same event one or two frames apart
+#: AQS steps: docs/benchmarks/index.md ("Extrapolated starts") finds the same event one or two frames apart
 #: under a changed FIRE start, and distinct events of one N = 2500 system are >= 10 frames apart
 FRAME_TOLERANCE = 2
 

@@ -1,6 +1,6 @@
 """Cost of a configuration before running it: CPU time per stage and disk use (``jampy estimate``).
 
-A power-law model fitted to runs measured on the project's 2-core machine (BENCHMARKS.md,
+A power-law model fitted to runs measured on the project's 2-core machine (docs/benchmarks/index.md,
 "Cost model"): per system, compression CPU = a_c (N / 256)^b_c x (steps / 3400) x f_dt,
 shear CPU = a_s (N / 256)^b_s x (frames / 1001) x f_dt, analysis = window snapshots x t_eigh(N)
 + frames x t_frame(N) + the gradient flow from frame t (:func:`flow_seconds`). The FIRE-step factors f_dt are the measured iteration ratios of the
@@ -8,7 +8,7 @@ paper's step 0.005 to 0.05 (compression 17x, shear 32x), interpolated in log(dt)
 steps below jamming (phi < 0.84) and above it are counted apart, so that larger steps below jamming
 (``compression.dphi_unjammed``) and the extrapolated starts (``*.extrapolate``) take their measured
 factors. Errors of
-the model on measured configurations are in BENCHMARKS.md; treat it as +-50 %.
+the model on measured configurations are in docs/benchmarks/index.md; treat it as +-50 %.
 """
 
 from __future__ import annotations
@@ -36,7 +36,7 @@ UNJAMMED_STEP_EXP = 0.66
 #: (fitted to the measured 2.08x for extrap and 3.2x for extrap + dphi10 at N = 256; the model then gives
 #: 2.08x and 3.2x at every N, measured 2.09x and 2.7x at N = 512, 2.06x for extrap at N = 1024, 1.93x
 #: and 1.8x at N = 2500 (1 seed));
-#: shear.extrapolate: 1.94x at N = 1024 (8 packings), 1.55x at N = 2500 (1); BENCHMARKS.md,
+#: shear.extrapolate: 1.94x at N = 1024 (8 packings), 1.55x at N = 2500 (1); docs/benchmarks/index.md,
 #: "Extrapolated starts"
 EXTRAPOLATE_FACTOR = {"unjammed": 2.27, "jammed": 1.73, "shear": 1.7}
 OVERHEAD_S = 8.0  # per system: start-up of 4 jobs (Python, LAMMPS, table read), measured on the tiny run
@@ -46,7 +46,7 @@ EIGH_S = {256: 0.047, 512: 0.203, 1024: 1.56, 2500: 22.4}
 PER_FRAME_S_256 = 1.6e-3  # <D2min>(t, t+1) and the lowest modes of one frame, N = 256 (linear in N)
 #: league table per window snapshot at N = 512 (linear in N): the per-system scores (Voronoi, local
 #: stresses, 7 predictors) and the ensemble's softness evaluation (structure functions); measured
-#: 18 + 11 CPU-s over 6 x 201 snapshots of the default ensemble (BENCHMARKS.md, "Beyond the paper")
+#: 18 + 11 CPU-s over 6 x 201 snapshots of the default ensemble (docs/benchmarks/index.md, "Every event and the league table on the default ensemble")
 LEAGUE_SNAPSHOT_S_512 = 0.024
 #: analysis.every_event: windows per analysed system (10 events in 6 systems of the default N = 512
 #: ensemble; the windows hardly overlap), a measured factor on the window work
@@ -175,7 +175,7 @@ def format_estimate(cfg: dict, est: dict, cores: int = 2) -> str:
     s = cfg["system"]
     lines = [f"jampy estimate: {est['n_systems']} systems of N = {s['n_particles']}, "
              f"{est['compression_steps']:.0f} compression steps, {est['frames']} shear frames, "
-             f"{est['window_snapshots']} window snapshots (model of BENCHMARKS.md, about +-50 %)",
+             f"{est['window_snapshots']} window snapshots (model of docs/benchmarks/index.md, about +-50 %)",
              "stage         per system      all systems",
              *(f"{k:<12}  {v / 60:8.2f} CPU-min  {est['total_cpu_h'][k]:8.3f} CPU-h"
                for k, v in est["per_system_s"].items()),

@@ -3,7 +3,7 @@
 :func:`make_record` reads ``shear.nc`` (and ``analysis.nc`` once the system is analysed,
 ``compress.tsv`` and the Snakemake benchmark files where they exist) and writes
 ``<records.dir>/seed<K>.nc``; :func:`summarise_records` gives the event statistics of an
-ensemble of records of either stage (REPRODUCTION.md).
+ensemble of records of either stage (docs/results/reproduction.md).
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ SHEAR_MODULUS_STEPS = 10
 #: -NOT_MINIMUM_REL_TOL ||D||_2 (||D||_2 ~ 4 eps/d^2: the largest eigenvalue at the event frame). 1e-6 ||D||
 #: is ~1e7 times the dense eigensolver's round-off on an eigenvalue (~1e-13 ||D||) and 6 times below the
 #: softest stable mode of the N = 2500 records (omega_C^2 = 2.4e-5, seed 8), so it separates the two
-#: (REPRODUCTION.md, "Frames that are not minima"); modes.DEFAULT_REL_TOL (1e-11) is the analysis' own, stricter,
+#: (docs/results/reproduction.md, "Frames that are not minima"); modes.DEFAULT_REL_TOL (1e-11) is the analysis' own, stricter,
 #: zero test for one spectrum.
 NOT_MINIMUM_REL_TOL = 1e-6
 
@@ -678,7 +678,7 @@ def _sci(m: float, e: float) -> str:
 
 
 def size_trend_row(summary: dict) -> str:
-    """One row of the size-trend table (REPRODUCTION.md, "The size trend of BENCHMARKS.md, continued") from
+    """One row of the size-trend table (docs/results/reproduction.md, "Events", the size trend) from
     :func:`summarise_records`, its columns: N, systems, selectable, events at sigma_xy >= 0 per system, events of
     any sign (elastic unloading left out), the latter per 1000 particles, mean abs(sigma_xy(0)), the strain where
     sigma_xy first >= 0 and the first event strain (mean ± SEM)."""

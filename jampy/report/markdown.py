@@ -137,7 +137,7 @@ def _event_rate(st, S):
             "- The paper (N = 2500, 100 systems) selects an event in every system, and its window 0.002 is "
             "the typical strain between the selected event and the previous non-negligible one, so most of "
             "its systems rearrange at least twice in gamma <= 0.01. Fewer events here mean more stable "
-            "packings than the paper's or a smaller N (see BENCHMARKS.md, rearrangement statistics).",
+            "packings than the paper's or a smaller N (see the benchmarks, docs/benchmarks/index.md, 'Rearrangement statistics').",
             "- Per system: `n_events_qualifying`, `first_event_strain`, `strain_sigma_nonnegative` and the "
             "reason of a skip in [systems.csv](systems.csv); every stress-strain curve with its events in "
             "figure S1.", ""]
@@ -309,7 +309,7 @@ def write_report(summary, cfg, figures, out_dir, league_md=None):
 
 def replace_block(text: str, name: str, content: str, source: str = "the document") -> str:
     """``text`` with the lines between ``<!-- begin: NAME -->`` and ``<!-- end: NAME -->`` replaced by
-    ``content`` (a generated part of a hand-written Markdown file, e.g. REPRODUCTION.md's records tables).
+    ``content`` (a generated part of a hand-written Markdown file, e.g. a page's generated records tables).
 
     Raises ``ValueError`` naming ``source`` and the marker when the pair is missing, repeated or out of order.
     """

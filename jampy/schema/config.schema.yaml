@@ -63,7 +63,7 @@ properties:
         exclusiveMinimum: 0
         exclusiveMaximum: 1
         default: null
-        description: "Not the paper's protocol (opt-in speed-up): the increment while the last step's pressure is below p_unjammed (the unjammed regime, where most FIRE iterations are spent); null uses dphi throughout (the paper). BENCHMARKS.md, compression protocol, measures its effect on the packings."
+        description: "Not the paper's protocol (opt-in speed-up): the increment while the last step's pressure is below p_unjammed (the unjammed regime, where most FIRE iterations are spent); null uses dphi throughout (the paper). docs/benchmarks/index.md, compression protocol, measures its effect on the packings."
       p_unjammed:
         x-omit-at-default: true
         type: number
@@ -74,7 +74,7 @@ properties:
         x-omit-at-default: true
         type: boolean
         default: false
-        description: "Each step starts from the affinely compressed previous minimum plus the previous step's non-affine displacement (scaled by the ratio of the steps), a linear extrapolation of the path of minima; above p_unjammed kept only where it does not raise the energy. The same FIRE and criteria from a closer start; false is the paper (the affine start, config/paper.yaml). On in config.yaml: the packing and event statistics of the affine start at N = 256-1024 (8 seeds each), at 2-2.5x fewer compression FIRE iterations (N = 256-2500; BENCHMARKS.md, \"Extrapolated starts\"; REPRODUCTION.md at N = 2500). Below jamming every non-overlapping configuration is a minimum, so the two starts part from the first steps on and each packing is another minimum of the same random start: the equivalence is of the ensembles, not of each packing. The schema's default stays false, so that a configuration that never named the key keeps its meaning and its hash."
+        description: "Each step starts from the affinely compressed previous minimum plus the previous step's non-affine displacement (scaled by the ratio of the steps), a linear extrapolation of the path of minima; above p_unjammed kept only where it does not raise the energy. The same FIRE and criteria from a closer start; false is the paper (the affine start, config/paper.yaml). On in config.yaml: the packing and event statistics of the affine start at N = 256-1024 (8 seeds each), at 2-2.5x fewer compression FIRE iterations (N = 256-2500; docs/benchmarks/index.md, \"Extrapolated starts\"; docs/results/reproduction.md at N = 2500). Below jamming every non-overlapping configuration is a minimum, so the two starts part from the first steps on and each packing is another minimum of the same random start: the equivalence is of the ensembles, not of each packing. The schema's default stays false, so that a configuration that never named the key keeps its meaning and its hash."
       p_target:
         type: number
         exclusiveMinimum: 0
@@ -128,7 +128,7 @@ properties:
         x-omit-at-default: true
         type: boolean
         default: false
-        description: "Opt-in speed-up, the paper's protocol otherwise: each frame starts from the affinely sheared previous minimum plus the previous frame's non-affine displacement, kept only where it does not raise the energy. The same FIRE and criteria from a closer start; false is the paper (the affine start). BENCHMARKS.md, \"Extrapolated starts\", measures its cost and whether the events stay on the same frames (not always: off for frame-faithful event timing)."
+        description: "Opt-in speed-up, the paper's protocol otherwise: each frame starts from the affinely sheared previous minimum plus the previous frame's non-affine displacement, kept only where it does not raise the energy. The same FIRE and criteria from a closer start; false is the paper (the affine start). docs/benchmarks/index.md, \"Extrapolated starts\", measures its cost and whether the events stay on the same frames (not always: off for frame-faithful event timing)."
       fire_timestep:
         type: [number, "null"]
         exclusiveMinimum: 0
@@ -428,7 +428,7 @@ properties:
     type: object
     additionalProperties: false
     default: {}
-    description: "Compact per-system records meant to be committed (jampy.io.record; REPRODUCTION.md): a campaign that outlives the machine. The report is then built from the records, and a seed whose analysed record exists is not recomputed."
+    description: "Compact per-system records meant to be committed (jampy.io.record; docs/results/reproduction.md): a campaign that outlives the machine. The report is then built from the records, and a seed whose analysed record exists is not recomputed."
     properties:
       enabled:
         type: boolean

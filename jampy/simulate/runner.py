@@ -527,7 +527,7 @@ def cpu_model() -> str:
     """The processor that ran the job (``model name`` of Linux /proc/cpuinfo, else the platform's words).
 
     Provenance only: LAMMPS' floating-point results can differ in the last bits between machines (a
-    compression from a random state then diverges; REPRODUCTION.md), so a record says where it was made.
+    compression from a random state then diverges; docs/results/reproduction.md), so a record says where it was made.
     """
     import platform
 
