@@ -672,7 +672,8 @@ def test_report_from_records_needs_no_configuration_file(tiny_records, tmp_path,
 
 def test_results_page_tables_equal_what_their_commands_print():
     """Every generated table of the results page (docs/results/_tables/, included by docs/results/reproduction.md)
-    is what its `jampy records` command prints on the committed records now, and the page includes each of them."""
+    and README.md's headline table are what their `jampy records` commands print on the committed records now,
+    and the page includes each of its tables."""
     import importlib.util
 
     from _tiny import ROOT
@@ -685,3 +686,6 @@ def test_results_page_tables_equal_what_their_commands_print():
         committed = (tables.TABLES_DIR / name).read_text()
         assert committed == tables.render(name), f"docs/results/_tables/{name}: rerun python docs/results/tables.py"
         assert f"_tables/{name}" in page, name
+    readme = tables.README.read_text()
+    assert tables.readme_with_table(readme, tables._run(tables.README_TABLE)) == readme, \
+        "README.md's headline table: rerun python docs/results/tables.py"

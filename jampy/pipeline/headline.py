@@ -36,6 +36,17 @@ PAPER = {
     "selected": "100 of 100 systems",
 }
 
+#: the paper's statements in full, for the short table (:func:`headline`'s ``brief``; README.md)
+STATEMENTS = {
+    "cm_c50": "the top critical-mode particle ranks > 0.875 by c_i(T = 50) at every dgamma <= 0.002",
+    "cm_c50_minus_v": "vibrality ranks it nearly the same",
+    "d2_c50": "the top D2min particle ranks between 0.75 and 0.85 by c_i(T = 50)",
+    "c10_minus_v_near": "c_i(T = 10) ranks the rearranger below vibrality for dgamma < 0.0015",
+    "c10_minus_v_far": "and at or above it beyond",
+    "topt_trend": "<T_opt> falls with dgamma for both definitions",
+    "selected": "a selected event in 100 of 100 systems",
+}
+
 _LABEL = {"critical_mode": "top critical-mode particle", "d2min": "top D2min particle"}
 
 
@@ -93,7 +104,9 @@ def headline(systems, *, n_selected: int | None = None, n_systems: int | None = 
     -------
     list of dict
         One row per statement: ``key``, ``quantity``, ``paper`` (the statement), ``ours`` (text: mean ± SEM
-        over systems, n systems) and, for the paired comparisons, ``stats`` (definition -> (mean, SEM, n)); the selected-event row alone where no system has a selected event.
+        over systems, n systems), ``brief`` (the same in short, :func:`brief_table`) and, for the paired
+        comparisons, ``stats`` (definition -> (mean, SEM, n)); the selected-event row alone where no system has a
+        selected event.
     """
     good = [s for s in systems if s.ok]
     if n_systems is None:
@@ -105,7 +118,7 @@ def headline(systems, *, n_selected: int | None = None, n_systems: int | None = 
     lo, hi = wilson_interval(n_selected, n_systems)
     selected = {"key": "selected", "quantity": "systems with a selected event", "paper": PAPER["selected"],
                 "ours": f"{n_selected} of {n_systems} ({n_selected / n_systems:.2f}, 95 % Wilson interval "
-                        f"[{lo:.2f}, {hi:.2f}])"}
+                        f"[{lo:.2f}, {hi:.2f}])", "brief": f"{n_selected} of {n_systems} (95 % interval [{lo:.2f}, {hi:.2f}])"}
     if not good:
         return [selected]
     rows, trows = rank_curves(good)
@@ -122,27 +135,32 @@ def headline(systems, *, n_selected: int | None = None, n_systems: int | None = 
     ends = f"{_ms(m[0], e[0])} at dgamma = {g[0]:g}, {_ms(m[-1], e[-1])} at {g[-1]:g}"
     low = "lowest at the far end" if k == len(m) - 1 else f"lowest {_ms(m[k], e[k])} at dgamma = {g[k]:g}"
     out.append({"key": "cm_c50", "quantity": "rank of the top critical-mode particle by c_i(T = 50)",
-                "ours": f"{ends} ({low}; {_n_range(n)})"})
+                "ours": f"{ends} ({low}; {_n_range(n)})",
+                "brief": ends + ("" if k == len(m) - 1 else f"; lowest {m[k]:.3f}")})
     d = _paired(good, lambda s: c[T50](s)[0] - v(s)[0], 0.0, span)
     gv, mv, _, _ = _curve(rows, "vibrality", "critical_mode")
     worst = float(np.max(np.abs(np.interp(g, gv, mv) - m))) if len(gv) else float("nan")
     out.append({"key": "cm_c50_minus_v", "quantity": "the same particle by vibrality: r_c(T = 50) - r_v",
                 "ours": f"{_ms(*d[:2], d[2], '+.4f')} (window mean, paired, n = {d[2]}); the mean curves differ by "
-                        f"at most {worst:.4f} at any dgamma", "stats": {"critical_mode": d}})
+                        f"at most {worst:.4f} at any dgamma", "stats": {"critical_mode": d},
+                "brief": f"r_c(T = 50) - r_v = {_ms(*d[:2], d[2], '+.4f')} (paired); the mean curves at most {worst:.4f} "
+                         "apart"})
     g, m, e, n = _curve(rows, f"c_T{T50}", "d2min")
     w = _paired(good, lambda s: c[T50](s)[1], 0.0, span)
     out.append({"key": "d2_c50", "quantity": "rank of the top D2min particle by c_i(T = 50)",
                 "ours": f"{np.min(m):.3f} to {np.max(m):.3f} over dgamma; {_ms(m[0], e[0])} at dgamma = {g[0]:g}, "
-                        f"{_ms(m[-1], e[-1])} at {g[-1]:g}; window mean {_ms(*w[:2], w[2])} ({_n_range(n)})"})
+                        f"{_ms(m[-1], e[-1])} at {g[-1]:g}; window mean {_ms(*w[:2], w[2])} ({_n_range(n)})",
+                "brief": f"{np.min(m):.3f} to {np.max(m):.3f} across the window"})
     for key, lo, hi, where in (("c10_minus_v_near", 0.0, CROSSOVER_DGAMMA, f"dgamma < {CROSSOVER_DGAMMA:g}"),
                                ("c10_minus_v_far", CROSSOVER_DGAMMA, span, f"dgamma >= {CROSSOVER_DGAMMA:g}")):
-        cells, stats = [], {}
+        cells, stats, brief = [], {}, []
         for di, dname in enumerate(DEFINITIONS):
             p = stats[dname] = _paired(good, lambda s, di=di: c[T10](s)[di] - v(s)[di], lo, hi)
             cells.append(f"{_LABEL[dname]} {_ms(*p[:2], p[2], '+.4f')} (n = {p[2]})")
+            brief.append(f"{_ms(*p[:2], p[2], '+.4f')} ({_LABEL[dname].removeprefix('top ')})")
         out.append({"key": key, "quantity": f"r_c(T = 10) - r_v, paired, mean over {where}", "ours": "; ".join(cells),
-                    "stats": stats})
-    cells, stats = [], {}
+                    "stats": stats, "brief": f"r_c(T = 10) - r_v over {where}: " + ", ".join(brief)})
+    cells, stats, brief = [], {}, []
     for di, dname in enumerate(DEFINITIONS):
         def topt(s, di=di):
             return s.data["t_opt_rules"][TIE_RULES.index(s.data["t_opt_ties"])][di, 0]
@@ -156,11 +174,23 @@ def headline(systems, *, n_selected: int | None = None, n_systems: int | None = 
                     and np.isfinite(float(r["mean"])))
         ends = (f": {_ms(tg[0][1], tg[0][2], 1, '.0f')} tau at dgamma = {tg[0][0]:g}, {_ms(tg[-1][1], tg[-1][2], 1, '.0f')} "
                 f"at {tg[-1][0]:g}") if tg else ""
+        if tg:
+            brief.append(f"{_LABEL[dname].removeprefix('top ')} {_ms(tg[0][1], tg[0][2], 1, '.0f')} -> "
+                         f"{_ms(tg[-1][1], tg[-1][2], 1, '.0f')} tau")
         cells.append(f"{_LABEL[dname]}{ends}; far half - near half {_ms(float(dm), float(de), int(dn), '+.1f')} tau "
                      f"(n = {int(dn)})")
     out.append({"key": "topt_trend", "quantity": f"<T_opt> (tie rule {good[0].data['t_opt_ties']}): window half "
                 f"dgamma >= {WINDOW_HALF:g} minus dgamma < {WINDOW_HALF:g}, paired", "ours": "; ".join(cells),
-                "stats": stats})
+                "stats": stats, "brief": ", ".join(brief) + f" from dgamma = {tg[0][0]:g} to {tg[-1][0]:g}"})
     for r in out:
         r["paper"] = PAPER[r["key"]]
     return [*out, selected]
+
+
+def brief_table(rows) -> list[str]:
+    """The short Markdown table of :func:`headline`'s rows: the paper's statement in full beside our number in
+    brief (README.md's table: ``jampy records DIR --section brief``)."""
+    if not rows:
+        return []
+    return (["| the paper's statement (main text, N = 2500) | ours (mean ± SEM over systems) |", "| --- | --- |"]
+            + [f"| {STATEMENTS[r['key']]} | {r['brief']} |" for r in rows])

@@ -705,6 +705,7 @@ def _ms(stat, fmt: str = ".4g", sem_fmt: str | None = None) -> str:
 
 #: the parts of :func:`format_records`, in order, and their headings
 RECORDS_SECTIONS = {
+    "brief": "The paper's main-text statements and ours, in short",
     "paper": "The paper's main-text statements and ours",
     "events": "Events and packings",
     "systems": "Systems",
@@ -724,16 +725,18 @@ def format_records(summary: dict, sections=None, headings: bool = True) -> str:
     summary : dict
         :func:`summarise_records` output.
     sections : sequence of str, optional
-        Keys of :data:`RECORDS_SECTIONS` to print, in that order (default all; a section with nothing to say,
-        e.g. "analysed" for simulation records, is left out).
+        Keys of :data:`RECORDS_SECTIONS` to print, in that order (default all but "brief", the short form of
+        "paper"; a section with nothing to say, e.g. "analysed" for simulation records, is left out).
     headings : bool
         A ``##`` heading per section (:data:`RECORDS_SECTIONS`).
     """
-    sections = list(RECORDS_SECTIONS) if sections is None else list(sections)
+    sections = [k for k in RECORDS_SECTIONS if k != "brief"] if sections is None else list(sections)
     unknown = [x for x in sections if x not in RECORDS_SECTIONS]
     if unknown:
         raise ValueError(f"unknown section {unknown[0]!r} (known: {', '.join(RECORDS_SECTIONS)})")
-    parts = {"paper": _paper_rows, "events": _events_rows, "systems": _system_rows, "analysed": _analysed_rows}
+    from jampy.pipeline.headline import brief_table
+
+    parts = {"brief": lambda summary: brief_table(summary["stats"].get("headline") or []), "paper": _paper_rows, "events": _events_rows, "systems": _system_rows, "analysed": _analysed_rows}
     out = []
     for key in sections:
         body = parts[key](summary)
