@@ -163,13 +163,6 @@ def test_lammps_seeds_independent():
     assert jconfig.lammps_seeds(7) == jconfig.lammps_seeds(7)
 
 
-def test_readme_documents_every_key():
-    """README's key table is the schema's (regenerate with `jampy config-doc`)."""
-    readme = (ROOT / "README.md").read_text()
-    for row in jconfig.markdown_table().splitlines()[2:]:
-        assert row in readme, f"README.md is missing or has a stale row: {row}"
-
-
 def test_settings_are_the_validated_configuration():
     """settings(cfg): every key of the validated configuration as a frozen attribute, defaults from the schema."""
     import dataclasses

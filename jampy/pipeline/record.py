@@ -857,6 +857,14 @@ def records_config(paths) -> dict:
     return jconfig.validate(json.loads(cfg_json))
 
 
+def _analysed_records(folder) -> list[Path]:
+    """The analysed records ``seed<K>.nc`` of a folder (:func:`jampy.pipeline.ensemble.system_files`), in the
+    order of their seeds (1, 2, ..., 10, not 1, 10, 2)."""
+    from jampy.pipeline import ensemble
+
+    return sorted(ensemble.system_files(folder), key=lambda p: seed_of(p.name, ".nc") or 0)
+
+
 def report_from_records(folder, out_dir, *, formats=None) -> Path:
     """The ensemble report (report.md, every figure and the tables of ``jampy report``) of the analysed records
     of ``folder`` (``seed<K>.nc``), with the configuration they record (:func:`records_config`). Returns
@@ -866,7 +874,7 @@ def report_from_records(folder, out_dir, *, formats=None) -> Path:
     from jampy.report import markdown as report
     from jampy.report.figs import style
 
-    files = ensemble.system_files(folder)
+    files = _analysed_records(folder)
     if not files:
         raise rec_io.RecordError(f"{folder}: no analysed records (seed<K>.nc) to report")
     cfg = records_config(files)
@@ -887,7 +895,7 @@ def headline_figure(folder, out_png) -> Path:
     from jampy.report import figures
     from jampy.report.figs import style
 
-    files = ensemble.system_files(folder)
+    files = _analysed_records(folder)
     if not files:
         raise rec_io.RecordError(f"{folder}: no analysed records (seed<K>.nc) to draw")
     cfg = records_config(files)
@@ -904,11 +912,11 @@ def league_from_records(folder, out_dir) -> Path:
     from the analysed records of ``folder`` and their league files (``seed<K>.league.nc``, which keep the window
     snapshots' coordinates), with the configuration the records carry (:func:`records_config`). Returns
     league.md's path."""
-    from jampy.pipeline import ensemble, league
+    from jampy.pipeline import league
     from jampy.report.figs import league as league_figure
 
     folder = Path(folder)
-    files = ensemble.system_files(folder)
+    files = _analysed_records(folder)
     leagues = sorted(folder.glob("seed*.league.nc"))
     if not files or not leagues:
         raise rec_io.RecordError(f"{folder}: the league needs analysed records (seed<K>.nc) and their league files "
