@@ -104,7 +104,7 @@ def test_records_of_different_sizes_or_no_common_seed_are_refused(tmp_path):
 
 def test_cli_records_against(tmp_path, capsys):
     a, b, _, _ = _folders(tmp_path)
-    cli.main(["records", str(a), "--against", str(b), "--frame-tolerance", "1"])
+    cli.main(["records", str(a), "--against", str(b), "--frame-tolerance", "1", "--format", "markdown"])
     text = capsys.readouterr().out
     assert "configuration differences: compression.extrapolate: True -> False" in text
     assert "6 in " in text and "5 the same within 1 frames" in text

@@ -169,7 +169,8 @@ def format_comparison(cmp: dict, label_a: str = "A", label_b: str = "B") -> str:
             "| --- | --- | --- | --- | --- | --- |"]
     for q, label in QUANTITIES.items():
         s = cmp["paired"][q]
-        out.append(f"| {label} | {s['mean']:.3g} | {s['sem']:.2g} | {s['n']} | {s['p']:.2g} | {s['in_sd_a']:.2f} |")
+        out.append(f"| {label} | {s['mean']:.3g} | {_num(s['sem'], '.2g')} | {s['n']} | {_num(s['p'], '.2g')} | "
+                   f"{_num(s['in_sd_a'], '.2f')} |")
     out += ["", f"Non-negligible events: {ev['a']} in {label_a}, {ev['b']} in {label_b}, {ev['matched']} the same "
                 f"within {cmp['frame_tolerance']} frames; the selected event the same in {ev['same_selected']} of "
                 f"{ev['n']} systems.", "", "### Cost", "", "| cost | median B / A | range | n |",
@@ -311,6 +312,20 @@ def _zcell(z: float) -> str:
     return f"{z:+.1f}" if np.isfinite(z) else "n/a"
 
 
+#: how the rank definitions read in a table
+_DEF_LABEL = {"critical_mode": "critical-mode", "d2min": "D2min"}
+
+
+def _metric_label(metric: str) -> str:
+    """``c_i(T = 50)`` for ``c_T50``; other metric names as they are."""
+    return f"c_i(T = {metric[3:]})" if metric.startswith("c_T") and metric[3:].isdigit() else metric
+
+
+def _num(x: float, fmt: str) -> str:
+    """``x`` in ``fmt``; "n/a" where it is NaN (an SEM or p-value of one pair)."""
+    return "n/a" if not np.isfinite(x) else f"{x:{fmt}}"
+
+
 def format_by_flow(cmp: dict) -> str:
     """The Markdown of :func:`compare_by_flow`."""
     g = cmp["groups"]
@@ -326,7 +341,8 @@ def format_by_flow(cmp: dict) -> str:
         lines.append(f"| {FLOW_GROUP_QUANTITIES[q]} | {v['a']['mean']:.4g} ± {v['a']['sem']:.2g} ({v['a']['n']}) | "
                      f"{v['b']['mean']:.4g} ± {v['b']['sem']:.2g} ({v['b']['n']}) | {_zcell(v['z'])} | {v['p']:.2g} |")
     for (metric, d, _r, dg), ca, cb in cmp["headline"]:
-        lines.append(f"| rank of the top {d} particle by {metric} at dgamma = {dg:g} | {ca['mean']:.4g} ± "
+        lines.append(f"| rank of the top {_DEF_LABEL.get(d, d)} particle by {_metric_label(metric)} at dgamma = {dg:g} | "
+                     f"{ca['mean']:.4g} ± "
                      f"{ca['sem']:.2g} ({ca['n']}) | {cb['mean']:.4g} ± {cb['sem']:.2g} ({cb['n']}) | "
                      f"{_zcell(_z(ca, cb))} | |")
     c = cmp["cells"]
