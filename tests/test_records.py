@@ -689,3 +689,31 @@ def test_results_page_tables_equal_what_their_commands_print():
     readme = tables.README.read_text()
     assert tables.readme_with_table(readme, tables._run(tables.README_TABLE)) == readme, \
         "README.md's headline table: rerun python docs/results/tables.py"
+
+
+def test_readme_ensemble_example_runs(capsys):
+    """README.md's ensemble block runs as printed on the committed records and prints the number its comment
+    gives: the mean vibrality rank of the top critical-mode particle at dgamma = 0.002 over the records,
+    recomputed here from the files with netCDF4."""
+    import re
+
+    from _tiny import ROOT
+
+    text = (ROOT / "README.md").read_text()
+    code = re.search(r"<!-- example: ensemble -->\s*```python\n(.*?)```", text, re.S).group(1)
+    import os
+
+    cwd = os.getcwd()
+    os.chdir(ROOT)
+    try:
+        exec(compile(code, "README.md", "exec"), {})
+    finally:
+        os.chdir(cwd)
+    printed = float(capsys.readouterr().out.split()[-1])
+    # critical_mode, top 1, at dgamma = 0.002 (a system whose window is shorter has no value there)
+    v = [rv[0, 0][np.round(dg, 12) == 0.002][0] if np.any(np.round(dg, 12) == 0.002) else np.nan
+         for dg, _, rv, _ in _committed_analysed().values()]
+    want = float(np.nanmean(v))
+    # tolerance: the same float64 numbers averaged in another order
+    assert printed == pytest.approx(want, rel=1e-12)
+    assert f"{want:.4f}" in code  # the comment's number
