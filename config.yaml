@@ -1,6 +1,6 @@
 # jampy default run: a small ensemble that `snakemake --cores 2` finishes on a 2-core
-# laptop-class machine (see README for timings). Every key is documented in
-# jampy/schema/config.schema.yaml and README.md. Units: LAMMPS lj (length = small
+# laptop-class machine (README.md has the timings). Every key is documented in
+# jampy/schema/config.schema.yaml and docs/reference/configuration.md. Units: LAMMPS lj (length = small
 # diameter, energy = Hertzian eps, mass 1).
 run_name: default
 
@@ -54,4 +54,4 @@ lammps:
 
 analysis:
   every_event: true       # beyond the paper: every non-negligible event, not only the largest per
-                          # system (README "Beyond the paper"; ~1.5x the analysis CPU of this run)
+                          # system (docs/benchmarks/index.md, "Every event"; ~1.5x the analysis CPU of this run)

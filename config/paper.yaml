@@ -22,7 +22,7 @@ shear:
   e_tol: 1.0e-10
 fire:
   # HOOMD-blue v2's FIRE (Bitzek et al. 2006), the paper's minimiser, as close as LAMMPS gets
-  # (README, "Which FIRE"); docs/benchmarks/index.md finds the same packings and event statistics as the
+  # (docs/explanation/numerics.md, "Which FIRE, and which time step"); docs/benchmarks/index.md finds the same packings and event statistics as the
   # default FIRE 2.0 at N = 256, but this is the faithful setting for a reproduction.
   timestep: 0.005
   integrator: verlet

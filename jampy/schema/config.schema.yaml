@@ -373,7 +373,7 @@ properties:
         type: object
         additionalProperties: false
         default: {}
-        description: The league table of rearrangement predictors (jampy.pipeline.league; README "League table").
+        description: The league table of rearrangement predictors (jampy.pipeline.league; docs/reference/outputs.md, the league table).
         properties:
           enabled:
             type: boolean

@@ -2,7 +2,7 @@
 #   snakemake --profile profiles/slurm --configfile config/paper.yaml
 # Site keys: set slurm_partition and slurm_account (or add `slurm-no-account: true`).
 # Without a SLURM accounting database (sacct), add `slurm-status-command: squeue` and make sure
-# the site's MinJobAge is >= 120 s. README "On a SLURM cluster" has the measured time and memory
+# the site's MinJobAge is >= 120 s. docs/howto/slurm.md, "Time and memory per job", has the measured time and memory
 # per job; tests/test_slurm.py runs this profile on a one-node cluster.
 # Each system's LAMMPS jobs are serial by default (lammps.mpi_ranks: 1): the ensemble is the
 # parallelism. A job that is cancelled, pre-empted or runs out of time is resubmitted once
