@@ -3,7 +3,7 @@
 :func:`make_record` reads ``shear.nc`` (and ``analysis.nc`` once the system is analysed,
 ``compress.tsv`` and the Snakemake benchmark files where they exist) and writes
 ``<records.dir>/seed<K>.nc``; :func:`summarise_records` gives the event statistics of an
-ensemble of records of either stage (REPRODUCTION.md).
+ensemble of records of either stage (docs/results/reproduction.md).
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ SHEAR_MODULUS_STEPS = 10
 #: -NOT_MINIMUM_REL_TOL ||D||_2 (||D||_2 ~ 4 eps/d^2: the largest eigenvalue at the event frame). 1e-6 ||D||
 #: is ~1e7 times the dense eigensolver's round-off on an eigenvalue (~1e-13 ||D||) and 6 times below the
 #: softest stable mode of the N = 2500 records (omega_C^2 = 2.4e-5, seed 8), so it separates the two
-#: (REPRODUCTION.md, "Frames that are not minima"); modes.DEFAULT_REL_TOL (1e-11) is the analysis' own, stricter,
+#: (docs/results/reproduction.md, "Frames that are not minima"); modes.DEFAULT_REL_TOL (1e-11) is the analysis' own, stricter,
 #: zero test for one spectrum.
 NOT_MINIMUM_REL_TOL = 1e-6
 
@@ -577,7 +577,8 @@ def summarise_records(paths) -> dict:
     Returns ``{"rows": per-system rows, "stats": {...}}``: the fraction of systems with a selectable
     event (the paper's rule: a PE drop starting at sigma_xy >= 0 within the strain range) and with a
     non-negligible one (drop > event_threshold), each with its 95 % Wilson interval; events per
-    system, first-event strain, sigma_xy(0), phi, z, G (mean, SEM, n); CPU per stage.
+    system, first-event strain, sigma_xy(0), phi, z, G (mean, SEM, n); CPU per stage; ``headline``, our
+    numbers beside the paper's main-text statements (:func:`jampy.pipeline.headline.headline`).
     """
     rows = sorted((read_summary(p) for p in paths), key=lambda r: int(r["seed"]))
     check_same_run(rows)
@@ -610,8 +611,25 @@ def summarise_records(paths) -> dict:
         "frame_t_flow": {v: sum(str(r["frame_t_flow"]) == v for r in done) for v in FLOW_VERDICTS},
         "event_rate": eligible_event_rate([r["n_events_qualifying"] for r in rows],
                                           [r["strain_at_nonnegative_stress"] for r in rows]),
+        "headline": _headline(done, n_selected=sel, n_systems=n),
     }
     return {"rows": rows, "stats": stats}
+
+
+def _headline(done, *, n_selected: int, n_systems: int) -> list[dict]:
+    """:func:`jampy.pipeline.headline.headline` of the analysed records with a selected event ``done`` that hold
+    the rank curves (variable ``rank_c``; the n of each row counts them)."""
+    import netCDF4
+
+    from jampy.pipeline.ensemble import load_system
+    from jampy.pipeline.headline import headline
+
+    def ranked(path):
+        with netCDF4.Dataset(path) as nc:
+            return "rank_c" in nc.variables
+
+    return headline([load_system(r["path"]) for r in done if ranked(r["path"])], n_selected=n_selected,
+                    n_systems=n_systems)
 
 
 #: the verdicts of the gradient flow from frame t (analysis.nc ``frame_t_flow``)
@@ -661,14 +679,14 @@ def _analysed(rows) -> list[dict]:
     return [r for r in rows if r["record_stage"] == "analysis" and int(r["event_frame"]) >= 0]
 
 
-def _rate_rows(r: dict, n: int) -> list[str]:
-    """The :func:`eligible_event_rate` rows of :func:`format_records`."""
-    return [f"| non-negligible events per unit strain at sigma_xy >= 0 (pooled, as a Poisson process in strain) | "
-            f"{r['rate']:.4g} ({r['events']} events over {r['strain']:.4g} of strain) |",
-            f"| systems expected without one at that rate (sum of exp(-rate x each system's strain at sigma_xy >= 0)) | "
-            f"{r['expected_without']:.3g} of {n} ({100 * r['p_without']:.2g} % per system; observed "
-            f"{r['observed_without']}); all of {r['n_reference']} with one: probability {r['p_all_reference']:.2g} |",
-            f"| variance / mean of the events per system (1 for a Poisson process) | {r['dispersion']:.3g} |"]
+def _rate_rows(r: dict, n: int) -> list[tuple[str, str]]:
+    """The :func:`eligible_event_rate` rows (quantity, value) of :func:`format_records`."""
+    return [("non-negligible events per unit strain at sigma_xy >= 0 (pooled, as a Poisson process in strain)",
+             f"{r['rate']:.4g} ({r['events']} events over {r['strain']:.4g} of strain)"),
+            ("systems expected without one at that rate (sum of exp(-rate x each system's strain at sigma_xy >= 0))",
+             f"{r['expected_without']:.3g} of {n} ({100 * r['p_without']:.2g} % per system; observed "
+             f"{r['observed_without']}); all of {r['n_reference']} with one: probability {r['p_all_reference']:.2g}"),
+            ("variance / mean of the events per system (1 for a Poisson process)", f"{r['dispersion']:.3g}")]
 
 
 def _sci(m: float, e: float) -> str:
@@ -680,7 +698,7 @@ def _sci(m: float, e: float) -> str:
 
 
 def size_trend_row(summary: dict) -> str:
-    """One row of the size-trend table (REPRODUCTION.md, "The size trend of BENCHMARKS.md, continued") from
+    """One row of the size-trend table (docs/results/reproduction.md, "Events", the size trend) from
     :func:`summarise_records`, its columns: N, systems, selectable, events at sigma_xy >= 0 per system, events of
     any sign (elastic unloading left out), the latter per 1000 particles, mean abs(sigma_xy(0)), the strain where
     sigma_xy first >= 0 and the first event strain (mean ± SEM)."""
@@ -705,42 +723,102 @@ def _ms(stat, fmt: str = ".4g", sem_fmt: str | None = None) -> str:
     return f"{m:{fmt}} ± {e:{sem_fmt or fmt}} (n = {k})" if k else "n/a"
 
 
-def format_records(summary: dict) -> str:
-    """The Markdown of :func:`summarise_records`: the ensemble statistics and one row per system."""
-    st, rows = summary["stats"], summary["rows"]
+#: the parts of :func:`format_records`, in order, and their headings
+RECORDS_SECTIONS = {
+    "brief": "The paper's main-text statements and ours, in short",
+    "paper": "The paper's main-text statements and ours",
+    "events": "Events and packings",
+    "systems": "Systems",
+    "analysed": "Analysed systems",
+}
+
+#: the paper's statement beside a row of the events table (the rows without one have none)
+PAPER_EVENTS = {"selectable": "100 of 100 systems (N = 2500)"}
+
+
+def format_records(summary: dict, sections=None, headings: bool = True) -> str:
+    """The Markdown of :func:`summarise_records`: the paper's statements beside ours, the ensemble statistics,
+    one row per system, what the analysis found per analysed system.
+
+    Parameters
+    ----------
+    summary : dict
+        :func:`summarise_records` output.
+    sections : sequence of str, optional
+        Keys of :data:`RECORDS_SECTIONS` to print, in that order (default all but "brief", the short form of
+        "paper"; a section with nothing to say, e.g. "analysed" for simulation records, is left out).
+    headings : bool
+        A ``##`` heading per section (:data:`RECORDS_SECTIONS`).
+    """
+    sections = [k for k in RECORDS_SECTIONS if k != "brief"] if sections is None else list(sections)
+    unknown = [x for x in sections if x not in RECORDS_SECTIONS]
+    if unknown:
+        raise ValueError(f"unknown section {unknown[0]!r} (known: {', '.join(RECORDS_SECTIONS)})")
+    from jampy.pipeline.headline import brief_table
+
+    parts = {"brief": lambda summary: brief_table(summary["stats"].get("headline") or []), "paper": _paper_rows, "events": _events_rows, "systems": _system_rows, "analysed": _analysed_rows}
+    out = []
+    for key in sections:
+        body = parts[key](summary)
+        if not body:
+            continue
+        if out:
+            out.append("")
+        out += ([f"## {RECORDS_SECTIONS[key]}", ""] if headings else []) + body
+    return "\n".join(out)
+
+
+def _paper_rows(summary: dict) -> list[str]:
+    """The headline table: each of the paper's main-text statements beside our number."""
+    rows = summary["stats"].get("headline") or []
+    if not rows:
+        return []
+    return (["| quantity | the paper (N = 2500, 100 systems) | ours (mean ± SEM over systems) |", "| --- | --- | --- |"]
+            + [f"| {r['quantity']} | {r['paper']} | {r['ours']} |" for r in rows])
+
+
+def _events_rows(summary: dict) -> list[str]:
+    """The ensemble statistics of every record, the paper's statement beside the row that has one."""
+    st = summary["stats"]
 
     def ms(key, fmt=".4g"):
         return _ms(st[key], fmt)
 
     n = st["n_systems"]
     (s, (lo, hi)), (q, (qlo, qhi)) = st["selectable"], st["non_negligible"]
-    out = ["| quantity | value |", "| --- | --- |",
-           f"| systems | {n} ({st['n_analysed']} analysed) |",
-           f"| with a selectable event (PE drop at sigma_xy >= 0) | {s}/{n} = {s / n:.2f}, 95 % CI [{lo:.2f}, {hi:.2f}] |",
-           f"| with a non-negligible one (drop > event_threshold) | {q}/{n} = {q / n:.2f}, 95 % CI [{qlo:.2f}, {qhi:.2f}] |",
-           f"| non-negligible events per system | {ms('events_per_system', '.3g')} |",
-           f"| non-negligible events per system, any sign of sigma_xy (elastic unloading at sigma_xy < 0 left out) | "
-           f"{ms('events_all_per_system', '.3g')} |",
-           f"| strain of the first non-negligible event | {ms('first_event_strain')} |",
-           f"| frames analysed per system: selected event; every event (analysis.every_event) | "
-           f"{ms('frames_selected_event', '.4g')}; {ms('frames_every_event', '.4g')} |",
-           f"| sigma_xy(gamma = 0) (eps/d^2) | {ms('shear_stress_0')}; {st['negative_start']}/{n} negative |",
-           f"| abs(sigma_xy(gamma = 0)) (eps/d^2) | {ms('abs_shear_stress_0')} |",
-           f"| strain where sigma_xy first >= 0 | {ms('strain_sigma_nonnegative')} |",
-           *_rate_rows(st["event_rate"], n),
-           f"| phi | {ms('phi', '.5f')} |", f"| z (non-rattlers) | {ms('contact_number')} |",
-           f"| rattler fraction | {ms('rattler_fraction', '.3g')} |",
-           f"| G (eps/d^2, first 10 AQS steps) | {ms('shear_modulus')} |",
-           *(f"| CPU {k.removeprefix('cpu_s_')} (min per system{' with a selected event' if 'analyse' in k else ''}) | "
-             f"{st[k][0] / 60:.1f} ± {st[k][1] / 60:.1f} (n = {st[k][2]}) |" for k in rec_io.COST
-             if k.startswith("cpu_s_") and st[k][2]),
-           "", "| seed | stage | event frame | PE drop (eps) | non-negligible events | first event strain | "
-               "sigma_xy(0) | phi | z | G |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
-    for r in rows:
+    rows = [("systems", f"{n} ({st['n_analysed']} analysed)"),
+            ("with a selectable event (PE drop at sigma_xy >= 0)", f"{s}/{n} = {s / n:.2f}, 95 % CI [{lo:.2f}, {hi:.2f}]",
+             PAPER_EVENTS["selectable"]),
+            ("with a non-negligible one (drop > event_threshold)", f"{q}/{n} = {q / n:.2f}, 95 % CI [{qlo:.2f}, {qhi:.2f}]"),
+            ("non-negligible events per system", ms('events_per_system', '.3g')),
+            ("non-negligible events per system, any sign of sigma_xy (elastic unloading at sigma_xy < 0 left out)",
+             ms('events_all_per_system', '.3g')),
+            ("strain of the first non-negligible event", ms('first_event_strain')),
+            ("frames analysed per system: selected event; every event (analysis.every_event)",
+             f"{ms('frames_selected_event', '.4g')}; {ms('frames_every_event', '.4g')}"),
+            ("sigma_xy(gamma = 0) (eps/d^2)", f"{ms('shear_stress_0')}; {st['negative_start']}/{n} negative"),
+            ("abs(sigma_xy(gamma = 0)) (eps/d^2)", ms('abs_shear_stress_0')),
+            ("strain where sigma_xy first >= 0", ms('strain_sigma_nonnegative')),
+            *_rate_rows(st["event_rate"], n),
+            ("phi", ms('phi', '.5f')), ("z (non-rattlers)", ms('contact_number')),
+            ("rattler fraction", ms('rattler_fraction', '.3g')),
+            ("G (eps/d^2, first 10 AQS steps)", ms('shear_modulus')),
+            *((f"CPU {k.removeprefix('cpu_s_')} (min per system{' with a selected event' if 'analyse' in k else ''})",
+               f"{st[k][0] / 60:.1f} ± {st[k][1] / 60:.1f} (n = {st[k][2]})") for k in rec_io.COST
+              if k.startswith("cpu_s_") and st[k][2])]
+    return (["| quantity | value | the paper |", "| --- | --- | --- |"]
+            + [f"| {r[0]} | {r[1]} | {r[2] if len(r) > 2 else ''} |" for r in rows])
+
+
+def _system_rows(summary: dict) -> list[str]:
+    """One row per record: its stage, selected event, events and packing."""
+    out = ["| seed | stage | event frame | PE drop (eps) | non-negligible events | first event strain | "
+           "sigma_xy(0) | phi | z | G |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for r in summary["rows"]:
         out.append(f"| {r['seed']} | {r['record_stage']} | {r['event_frame']} | {-r['event_dpe']:.3g} | "
                    f"{r['n_events_qualifying']} | {r['first_event_strain']:.5g} | {r['shear_stress_0']:.3g} | "
                    f"{r['phi']:.5f} | {r['contact_number']:.4f} | {r['shear_modulus']:.4g} |")
-    return "\n".join(out + _analysed_rows(summary))
+    return out
 
 
 def _analysed_rows(summary: dict) -> list[str]:
@@ -753,7 +831,7 @@ def _analysed_rows(summary: dict) -> list[str]:
     def ms(key):
         return _ms(st[key], ".3g", ".2g")
 
-    out = ["", f"Analysed systems with a selected event ({len(done)}): omega_C {ms('omega_c')} tau^-1; Spearman "
+    out = [f"Analysed systems with a selected event ({len(done)}): omega_C {ms('omega_c')} tau^-1; Spearman "
                f"rho of critical-mode participation and D2min (top D2min fraction) {ms('spearman')}; overlap of the "
                f"critical mode with the event's non-affine displacement {ms('critical_overlap')}; the critical mode "
                f"is the lowest mode that overlaps most in {st['critical_mode_overlaps_most']} of {len(done)}.",
@@ -777,3 +855,95 @@ def _not_minima_line(nm: dict) -> list[str]:
                 f"-{NOT_MINIMUM_REL_TOL:g} ||D||_2): {nm['not_minima']} of {nm['frames']} in {nm['systems']} analysed "
                 f"systems; {nm['events_not_minima']} of their {nm['events']} non-negligible events (any sign of "
                 f"sigma_xy) start from one, {nm['selected_not_minima']} of them selected events."]
+
+
+def records_config(paths) -> dict:
+    """The validated configuration an ensemble of records was run with, from their own ``config`` attribute
+    (:func:`jampy.config.job_config` of the run; the report section at its defaults), so that a folder of
+    records needs no configuration file. Refuses (``RecordError``, both files named) records of different
+    configurations."""
+    paths = [Path(p) for p in paths]
+    if not paths:
+        raise rec_io.RecordError("no records given")
+    first = None
+    for p in paths:
+        at = analysis_nc.read_attrs(p)
+        key = (str(at.get("config_hash")), str(at.get("analysis_hash")))
+        if first is None:
+            first, cfg_json, src = key, str(at["config"]), p
+        elif key != first:
+            raise rec_io.RecordError(f"{src} (configuration {first[0]}, analysis {first[1]}) and {p} ({key[0]}, "
+                                     f"{key[1]}) are records of different configurations")
+    return jconfig.validate(json.loads(cfg_json))
+
+
+def _analysed_records(folder) -> list[Path]:
+    """The analysed records ``seed<K>.nc`` of a folder (:func:`jampy.pipeline.ensemble.system_files`), in the
+    order of their seeds (1, 2, ..., 10, not 1, 10, 2)."""
+    from jampy.pipeline import ensemble
+
+    return sorted(ensemble.system_files(folder), key=lambda p: seed_of(p.name, ".nc") or 0)
+
+
+def report_from_records(folder, out_dir, *, formats=None) -> Path:
+    """The ensemble report (report.md, every figure and the tables of ``jampy report``) of the analysed records
+    of ``folder`` (``seed<K>.nc``), with the configuration they record (:func:`records_config`). Returns
+    report.md's path."""
+    from jampy.pipeline import ensemble
+    from jampy.report import figures
+    from jampy.report import markdown as report
+    from jampy.report.figs import style
+
+    files = _analysed_records(folder)
+    if not files:
+        raise rec_io.RecordError(f"{folder}: no analysed records (seed<K>.nc) to report")
+    cfg = records_config(files)
+    formats = style.check_formats(formats or jconfig.settings(cfg).report.formats)
+    out_dir = Path(out_dir)
+    summary = ensemble.summarise(files, out_dir, cfg=cfg)
+    figs = figures.make_all(summary, cfg, {}, out_dir, formats=formats)
+    return report.write_report(summary, cfg, figs, out_dir)
+
+
+def headline_figure(folder, out_png) -> Path:
+    """Figure 3 of the report (:mod:`jampy.report.figs.fig3`: the rearranger's rank by c_i(T = 50), c_i(T = 10)
+    and vibrality against dgamma) of the analysed records of ``folder``, as a small PNG for a page kept in git
+    (:func:`jampy.report.figs.style.web_copy`). Returns ``out_png``."""
+    import tempfile
+
+    from jampy.pipeline import ensemble
+    from jampy.report import figures
+    from jampy.report.figs import style
+
+    files = _analysed_records(folder)
+    if not files:
+        raise rec_io.RecordError(f"{folder}: no analysed records (seed<K>.nc) to draw")
+    cfg = records_config(files)
+    with tempfile.TemporaryDirectory() as tmp:
+        summary = ensemble.summarise(files, tmp, cfg=cfg)
+        with style.formats(("png",)), style.rc():
+            figures.BY_NAME["fig3"].build(summary, cfg, {}, Path(tmp), {})
+        Path(out_png).parent.mkdir(parents=True, exist_ok=True)
+        return style.web_copy(Path(tmp) / "fig3.png", out_png)
+
+
+def league_from_records(folder, out_dir) -> Path:
+    """The league table of predictors (league.csv, league_curves.csv, league.png, league.md of ``jampy league``)
+    from the analysed records of ``folder`` and their league files (``seed<K>.league.nc``, which keep the window
+    snapshots' coordinates), with the configuration the records carry (:func:`records_config`). Returns
+    league.md's path."""
+    from jampy.pipeline import league
+    from jampy.report.figs import league as league_figure
+
+    folder = Path(folder)
+    files = _analysed_records(folder)
+    leagues = sorted(folder.glob("seed*.league.nc"))
+    if not files or not leagues:
+        raise rec_io.RecordError(f"{folder}: the league needs analysed records (seed<K>.nc) and their league files "
+                                 f"(seed<K>.league.nc, records.league: true); found {len(files)} and {len(leagues)}")
+    cfg = records_config(files)
+    out_dir = Path(out_dir)
+    res = league.league_table(files, leagues, [], cfg, out_dir)
+    league_figure.figure(res, cfg, out_dir)
+    league_figure.markdown(res, cfg, out_dir)
+    return out_dir / "league.md"

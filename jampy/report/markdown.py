@@ -138,7 +138,7 @@ def _event_rate(st, S):
             "- The paper (N = 2500, 100 systems) selects an event in every system, and its window 0.002 is "
             "the typical strain between the selected event and the previous non-negligible one, so most of "
             "its systems rearrange at least twice in gamma <= 0.01. Fewer events here mean more stable "
-            "packings than the paper's or a smaller N (see BENCHMARKS.md, rearrangement statistics).",
+            "packings than the paper's or a smaller N (see the benchmarks, docs/benchmarks/index.md, 'Rearrangement statistics').",
             "- Per system: `n_events_qualifying`, `first_event_strain`, `strain_sigma_nonnegative` and the "
             "reason of a skip in [systems.csv](systems.csv); every stress-strain curve with its events in "
             "figure S1.", ""]
@@ -317,7 +317,7 @@ def write_report(summary, cfg, figures, out_dir, league_md=None):
 
 def replace_block(text: str, name: str, content: str, source: str = "the document") -> str:
     """``text`` with the lines between ``<!-- begin: NAME -->`` and ``<!-- end: NAME -->`` replaced by
-    ``content`` (a generated part of a hand-written Markdown file, e.g. REPRODUCTION.md's records tables).
+    ``content`` (a generated part of a hand-written Markdown file, e.g. a page's generated records tables).
 
     Raises ``ValueError`` naming ``source`` and the marker when the pair is missing, repeated or out of order.
     """
@@ -357,3 +357,48 @@ def replace_table_row(text: str, name: str, first_cell: str, row: str, source: s
     else:
         lines.insert(i, row)
     return "\n".join(lines) + "\n"
+
+
+def markdown_to_text(text: str) -> str:
+    """Plain text of the Markdown that :func:`jampy.pipeline.record.format_records` and its kin print: a heading
+    ``## Title`` becomes the title underlined (``=`` for ``#`` and ``##``, ``-`` below), a pipe table becomes
+    columns aligned on two spaces (its ``| --- |`` line dropped), every other line is kept."""
+    lines, out, i = text.splitlines(), [], 0
+    while i < len(lines):
+        ln = lines[i]
+        if ln.startswith("#"):
+            level = len(ln) - len(ln.lstrip("#"))
+            title = ln[level:].strip()
+            out += [title, ("=" if level <= 2 else "-") * len(title)]
+            i += 1
+            continue
+        if not ln.startswith("|"):
+            out.append(ln)
+            i += 1
+            continue
+        rows = []
+        while i < len(lines) and lines[i].startswith("|"):
+            cells = [c.strip() for c in lines[i].strip().strip("|").split("|")]
+            if not all(set(c) <= set("-: ") and c for c in cells):  # the header's separator line
+                rows.append(cells)
+            i += 1
+        width = [max(len(r[k]) if k < len(r) else 0 for r in rows) for k in range(max(map(len, rows)))]
+        out += ["  ".join(c.ljust(w) for c, w in zip(r, width)).rstrip() for r in rows]
+    return "\n".join(out)
+
+
+def without_headings(text: str) -> str:
+    """``text`` without its Markdown heading lines (and the blank line after each): a generated part to include
+    under a page's own headings."""
+    lines, out = text.splitlines(), []
+    skip_blank = False
+    for ln in lines:
+        if ln.startswith("#"):
+            skip_blank = True
+            continue
+        if skip_blank and not ln.strip():
+            skip_blank = False
+            continue
+        skip_blank = False
+        out.append(ln)
+    return "\n".join(out)
