@@ -136,7 +136,7 @@ def test_the_analysis_reads_with_its_identity(analysed):
     ({"analysis_hash": "0123456789ab"}, "is not the hash of its analysis_config"),
 ])
 def test_an_analysis_without_its_identity_is_refused(change, message, analysed, tmp_path):
-    """A hand re-analysis whose analysis_hash was removed is not merged; nor one with a bogus outcome."""
+    """A hand re-analysis without its analysis_hash is not merged; nor one with a bogus outcome."""
     cfg, out = analysed
     _attrs(out, **change)
     with pytest.raises(identity.IdentityError, match=message):

@@ -6,7 +6,7 @@ A force tolerance does not make a minimum. FIRE stops an AQS frame once the rms 
 critical mode's eigenvalue by tens of percent, and after a saddle-node bifurcation the end point may lie
 past the instability, on the slow way down into the next basin (docs/explanation/certified_minima.md).
 
-:func:`certify_minimum` takes such an end point to a tolerance where the quantities analysed no longer
+:func:`certify_minimum` takes such an end point to a tolerance where the quantities analysed stop
 change, and says what it found:
 
 1. **Newton** on the exact sparse Hessian from the start: the backbone (non-rattlers, one particle pinned

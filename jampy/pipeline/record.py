@@ -874,7 +874,7 @@ def records_config(paths) -> dict:
         elif key != first:
             raise rec_io.RecordError(f"{src} (configuration {first[0]}, analysis {first[1]}) and {p} ({key[0]}, "
                                      f"{key[1]}) are records of different configurations")
-    return jconfig.validate(json.loads(cfg_json))
+    return jconfig.validate(jconfig.with_implicit(json.loads(cfg_json)))
 
 
 def _analysed_records(folder) -> list[Path]:
