@@ -104,7 +104,7 @@ def test_a_truncated_shear_nc_says_truncated(tmp_path, cfg_file, capsys):
     data = nc.read_bytes()
     nc.write_bytes(data[: int(len(data) * 0.9)])
     rc, err = _run(["frame", nc, "--frame", "1", "--out", tmp_path / "f.npz"], capsys)
-    assert rc == 1 and "truncated" in err and str(nc) in err and "\n" not in err, err
+    assert rc == 1 and f"{nc}: truncated" in err and "invalid box" not in err and "\n" not in err, err
 
 
 # ---------------------------------------------------------------- analysis.nc
