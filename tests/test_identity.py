@@ -224,9 +224,12 @@ def test_export_refuses_another_systems_analysis_and_bad_horizons(run_copy, tmp_
     rc, err = _run(["export", "--nc", str(d / "seed1/shear.nc"), "--analysis", str(d / "seed2/analysis.nc"),
                     "--out", str(tmp_path / "x")], capsys)
     assert rc == 2 and "is not the analysis of" in err and "seed 2" in err
-    for T in (["0", "-5"], ["10", "10"]):
-        rc, err = _run(["export", "--nc", str(d / "seed1/shear.nc"), "--T", *T, "--out", str(tmp_path / "x")], capsys)
-        assert rc == 2 and "horizons must be distinct integers >= 1" in err
+    with pytest.raises(SystemExit) as exc:  # checked by the argument parser (jampy.config.positive_int)
+        _run(["export", "--nc", str(d / "seed1/shear.nc"), "--T", "0", "-5", "--out", str(tmp_path / "x")], capsys)
+    assert exc.value.code == 2 and "argument --T: 0 must be > 0" in capsys.readouterr().err
+    rc, err = _run(["export", "--nc", str(d / "seed1/shear.nc"), "--T", "10", "10", "--out", str(tmp_path / "x")],
+                   capsys)
+    assert rc == 2 and "horizons must be distinct integers >= 1" in err
     assert not (tmp_path / "x").exists()
 
 

@@ -408,7 +408,7 @@ def test_flow_check_adds_the_verdict_to_an_older_record(tiny_records, tmp_path):
         assert int(nc["all_event_flow"][sel]) == analysis_nc.FLOW_CODES[nc.frame_t_flow]
     r = subprocess.run(["jampy", "flow-check", str(old), "--max-steps", "0"], capture_output=True, text=True)
     assert r.returncode != 0 and "--max-steps" in r.stderr
-    sim = tmp_path / "seed9.simulation.nc"
+    sim = tmp_path / f"seed{seed}.simulation.nc"
     sim.write_bytes(paths[seed]["simulation"].read_bytes())
     r = subprocess.run(["jampy", "flow-check", str(sim)], capture_output=True, text=True)
     assert r.returncode == 0 and "nothing to test" in r.stdout

@@ -206,9 +206,12 @@ def read(path) -> dict:
             if attrs.get("program") != PROGRAM:
                 raise RecordError(f"{path}: not a jampy record (program {attrs.get('program', 'unknown')!r})")
             shear = {k: np.asarray(nc[f"shear_{k}"][:]) for k in SHEAR_SERIES}
-            identity.check_record(path, attrs, len(shear["strain"]))
-            for k in ("strain", "shear_stress", "potential_energy", "pressure"):
-                identity.check_finite(path, f"shear_{k}", np.ma.filled(nc[f"shear_{k}"][:], np.nan))
+            try:
+                identity.check_record(path, attrs, len(shear["strain"]))
+                for k in ("strain", "shear_stress", "potential_energy", "pressure"):
+                    identity.check_finite(path, f"shear_{k}", np.ma.filled(nc[f"shear_{k}"][:], np.nan))
+            except identity.IdentityError as exc:
+                raise RecordError(str(exc)) from None
             state = None
             if "event_positions" in nc.variables:
                 state = (np.asarray(nc["event_positions"][:], float), tuple(float(x) for x in nc["event_box"][:]),
