@@ -30,6 +30,9 @@ TABLES = {
     "stride.txt": ["stride-study", "reproduction"],
     "affine.txt": ["records", "reproduction", "--against", "reproduction_affine", "--format", "markdown",
                    "--no-headings"],
+    "claims.txt": ["claims", "reproduction", "--format", "markdown"],
+    "claims_certified.txt": ["claims", "reproduction_certified", "--format", "markdown"],
+    "certified.txt": ["paired", "reproduction", "reproduction_certified", "--format", "markdown"],
 }
 
 

@@ -44,6 +44,7 @@ import scipy.sparse.linalg
 
 __all__ = [
     "DEFAULT_DRIVER",
+    "signed_frequency",
     "DEFAULT_REL_TOL",
     "ModeClassification",
     "TranslationModeWarning",

@@ -62,7 +62,7 @@ def _table(rows: list[str]) -> list[str]:
 def markdown_to_html(text: str, title: str) -> str:
     """A Markdown document (the subset report.md and league.md use) as a whole HTML page.
 
-    Headings (``#`` .. ``####``), paragraphs, ``- `` lists, pipe tables (first row the header), inline code,
+    Headings (``#`` .. ``####``), paragraphs, lists (lines starting with a dash), pipe tables (first row the header), inline code,
     bold and links (their text); image lines are left out (the figures are report items of their own).
     """
     out, para, items, table = [], [], [], []

@@ -312,8 +312,8 @@ def share_ylim(axes):
         ax.set_ylim(lo, hi)
 
 
-#: :func:`web_copy`'s default scale and palette: a figure's copy in a Markdown page (docs/results/reproduction.md's
-#: docs/reproduction/*.png) at 2/3 of the 300-dpi size, 256 colours (the line art loses nothing visible)
+#: :func:`web_copy`'s default scale and palette: a figure's copy in a Markdown page (the results page's
+#: ``docs/reproduction/*.png``) at 2/3 of the 300-dpi size, 256 colours (the line art loses nothing visible)
 WEB_SCALE, WEB_COLOURS = 2 / 3, 256
 
 
