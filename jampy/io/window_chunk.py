@@ -7,9 +7,10 @@ instead of diagonalising those frames again. A chunk is an ``.npz`` file with
 - ``frames``: (F,) int64, the frames it holds;
 - ``provenance``: a JSON string (:func:`jampy.pipeline.system.chunk_provenance`) that the system
   job compares with its own, so that a chunk of another system or configuration is refused;
-- per frame ``f``: ``lowest_<f>``, ``c_<f>``, ``rattlers_<f>``, ``n_unstable_<f>`` and, for every
+- per frame ``f``: ``lowest_<f>``, ``c_<f>``, ``rattlers_<f>``, ``n_unstable_<f>``, for every
   spectral predictor of :data:`jampy.physics.predictors.REGISTRY`, ``<chunk_key>_<f>``
-  (:class:`StoredFrame`).
+  (:class:`StoredFrame`), and ``spectrum_error_<f>`` (NaN for a dense frame; a chunk without it
+  reads as NaN).
 """
 
 from __future__ import annotations
@@ -37,6 +38,9 @@ class StoredFrame:
         Negative eigenvalues of the frame.
     values : dict
         Spectral predictor name -> (N,) raw values (:func:`jampy.physics.predictors.spectral`).
+    spectrum_error : float
+        The a-posteriori normalised-rank error estimate of ``analysis.spectrum: fast``
+        (:attr:`jampy.pipeline.frame.FrameAnalysis.spectrum_error`); NaN for a dense frame.
     """
 
     lowest: np.ndarray
@@ -44,6 +48,7 @@ class StoredFrame:
     rattlers: np.ndarray
     n_unstable: int
     values: dict
+    spectrum_error: float = float("nan")
 
     @property
     def vibrality(self) -> np.ndarray:
@@ -62,6 +67,7 @@ def _keys(st: StoredFrame) -> dict:
     if "vibrality" in spec:
         out["vibrality"] = spec.pop("vibrality")
     out.update(rattlers=np.asarray(st.rattlers), n_unstable=np.asarray(st.n_unstable), **spec)
+    out["spectrum_error"] = np.asarray(float(st.spectrum_error))
     return out
 
 
@@ -90,5 +96,7 @@ def read(path, expect: str | None = None, canonical=None) -> dict:
             raise ValueError(f"{path}: window chunk of another system or analysis configuration "
                              f"({str(z['provenance'])[:120]}...); delete it to recompute")
         return {int(f): StoredFrame(z[f"lowest_{f}"], z[f"c_{f}"], z[f"rattlers_{f}"], int(z[f"n_unstable_{f}"]),
-                                    {p.name: z[f"{p.chunk_key}_{f}"] for p in pr.spectral()})
+                                    {p.name: z[f"{p.chunk_key}_{f}"] for p in pr.spectral()},
+                                    float(z[f"spectrum_error_{f}"]) if f"spectrum_error_{f}" in z.files
+                                    else float("nan"))
                 for f in z["frames"]}

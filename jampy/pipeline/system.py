@@ -540,8 +540,8 @@ def _window_loop(frames, diam, T, a, fa, main, acc, evs, positives, ready, progr
     for j, f in enumerate(todo):
         fr = ready.pop(f, None)
         if fr is None:
-            fr = stored_frame(fa if f == t_ev else analyse_frame(frames[f][0], diam, frames[f][1], T, a.min_contacts),
-                              n, a)
+            fr = stored_frame(fa if f == t_ev else analyse_frame(frames[f][0], diam, frames[f][1], T, a.min_contacts,
+                                                                 spectrum=a.spectrum, fast=a.fast), n, a)
         lowest[f] = fr.lowest
         ranks = None
         for e in (e for e in evs if f in e.index):  # every event whose window holds this frame
@@ -691,7 +691,8 @@ def analyse_window_chunk(nc_path, cfg: dict, chunk: int, out_path, log=None, lab
         pr = Progress(len(mine), parts=5)
         for j, f in enumerate(mine):
             pos, box = tr.frame(f)
-            done[int(f)] = stored_frame(analyse_frame(pos, diam, box, T, a.min_contacts), len(diam), a)
+            done[int(f)] = stored_frame(analyse_frame(pos, diam, box, T, a.min_contacts, spectrum=a.spectrum,
+                                                      fast=a.fast), len(diam), a)
             if pr.due(j + 1):
                 progress(f"window chunk {chunk}: frame {pr.text(j + 1)}")
     finally:
@@ -710,7 +711,7 @@ def stored_frame(fa, n: int, a) -> StoredFrame:
     for name, v in values.items():
         if np.shape(v) != (n,):
             raise ValueError(f"spectral predictor {name} returned shape {np.shape(v)}, not one value per particle ({n})")
-    return StoredFrame(low, fa.c, fa.rattlers, int(fa.n_unstable), values)
+    return StoredFrame(low, fa.c, fa.rattlers, int(fa.n_unstable), values, fa.spectrum_error)
 
 
 def chunk_provenance(shear_attrs: dict, cfg: dict) -> str:

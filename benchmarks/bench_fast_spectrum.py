@@ -1,0 +1,191 @@
+"""Benchmark of the fast spectral path (jampy.physics.fast_spectrum) against the dense one.
+
+Usage::
+
+    OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 python benchmarks/bench_fast_spectrum.py \\
+        --n 256 512 1024 2500 [--dense-max 2500] [--repeats 3] [--k-low 100] [--distance 4]
+    OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 python benchmarks/bench_fast_spectrum.py \\
+        --shear-nc results/<run>/seed7/shear.nc --record reproduction/seed7.nc --frames 0 68 69 70
+
+Per N (packings made by :func:`bench_analysis.load_or_make_packing`: bidisperse Hertzian disks,
+L-BFGS-B and a Newton polish, rescaled to p = 0.02) it times one frame both ways (median of
+``--repeats``; the dense path once per N above ``--dense-max`` is skipped and its time given by the
+``N^3`` fit of the measured ones, marked as a fit), the peak of traced Python memory of each path
+(:mod:`tracemalloc`: numpy buffers, LAPACK workspace excluded) and the normalised-rank errors of the
+fast path against the dense one (max over particles, per T), with the frame's a-posteriori estimate.
+
+``--shear-nc``: real window frames of an AQS run instead; per frame and T the max and 99th
+percentile of the rank error over the non-rattlers and the error of the top 1..5 rearrangers of the
+record (``rearrangers``, both definitions).
+
+Dense path: rattlers, dynamical matrix, :func:`jampy.physics.modes.normal_modes` (dense),
+vibrality and c_i(T) for T = 1..100. Fast path: :func:`jampy.physics.fast_spectrum.fast_predictors`
+on the same dynamical matrix (its own low modes, error estimate included).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import sys
+import time
+import tracemalloc
+
+import numpy as np
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, ROOT)
+sys.path.insert(0, os.path.join(ROOT, "benchmarks"))
+
+from jampy.physics import controllability as ctl  # noqa: E402
+from jampy.physics import fast_spectrum as fs  # noqa: E402
+from jampy.physics import modes  # noqa: E402
+from jampy.physics.hessian import dynamical_matrix  # noqa: E402
+from jampy.physics.rattlers import find_rattlers  # noqa: E402
+
+T = np.arange(1, 101, dtype=float)
+SHOW_T = (1, 2, 3, 5, 10, 20, 50, 100)
+
+
+def dense(D):
+    w, V = modes.normal_modes(D)
+    return ctl.vibrality(w, V, warn=False), ctl.average_controllability(w, V, T, warn=False)
+
+
+def fast(D, args):
+    r = fs.fast_predictors(D, T, k_low=args.k_low, distance=args.distance)
+    return r
+
+
+def timed(fn, repeats):
+    ts, out = [], None
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        out = fn()
+        ts.append(time.perf_counter() - t0)
+    return float(np.median(ts)), out
+
+
+def peak_mem(fn):
+    tracemalloc.start()
+    fn()
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    return peak / 2**20
+
+
+def rank_err(a, b):
+    return np.abs(ctl.normalised_rank(a) - ctl.normalised_rank(b))
+
+
+def scaling(args):
+    from bench_analysis import load_or_make_packing
+
+    rows, fit = [], []
+    for n in args.n:
+        x, d, box = load_or_make_packing(n, args.seed)[:3]
+        rat = find_rattlers(x, d, box)
+        D = dynamical_matrix(x, d, box, keep=~rat)
+        M = D.shape[0]
+        t_fast, r = timed(lambda: fast(D, args), args.repeats)
+        m_fast = peak_mem(lambda: fast(D, args)) if args.memory else np.nan
+        if n <= args.dense_max:
+            t_dense, (v_ref, c_ref) = timed(lambda: dense(D), args.repeats if n < 2000 else 1)
+            m_dense = peak_mem(lambda: dense(D)) if args.memory and n < 2000 else 8 * 3 * M * M / 2**20
+            fit.append((M, t_dense))
+            ec = rank_err(r.c, c_ref).max(axis=0)
+            ev = rank_err(r.vibrality, v_ref).max()
+            dense_note = ""
+        else:
+            t_dense, m_dense, ec, ev = np.nan, 8 * 3 * M * M / 2**20, np.full(T.size, np.nan), np.nan
+            dense_note = "fit"
+        rows.append((n, M, t_dense, t_fast, m_dense, m_fast, ev, ec, r, dense_note))
+        print(f"# N={n} done: dense {t_dense:.2f}s fast {t_fast:.2f}s", flush=True)
+    if fit:
+        Ms, ts = np.array(fit).T
+        c3 = np.median(ts / Ms**3)
+    print("\n## Fast against dense path, one frame (median of repeats; one BLAS thread)")
+    print(f"# k_low={args.k_low} distance={args.distance}; memory: tracemalloc peak (MiB), dense above "
+          f"N=2000 as 3 M^2 doubles (matrix, eigenvectors, workspace)")
+    print("| N | dof | dense s | fast s | fast/dense | dense MiB | fast MiB | degree | colours | "
+          "max rank err v | max rank err c over T | worst T | estimate | "
+          + " | ".join(f"T={t}" for t in SHOW_T) + " |")
+    print("|" + " --- |" * (13 + len(SHOW_T)))
+    for n, M, td, tf, md, mf, ev, ec, r, note in rows:
+        if note == "fit":
+            td = c3 * M**3
+            tds = f"{td:.0f} (fit)"
+        else:
+            tds = f"{td:.3g}"
+        worst = int(T[np.nanargmax(ec)]) if np.isfinite(ec).any() else -1
+        print(f"| {n} | {M} | {tds} | {tf:.3g} | {tf / td:.3f} | {md:.0f} | {mf:.0f} | {r.info['degree']} | "
+              f"{r.info['n_colours']} | {ev:.4f} | {np.nanmax(ec) if np.isfinite(ec).any() else np.nan:.4f} | "
+              f"{worst} | {r.rank_error:.4f} | " + " | ".join(f"{ec[t - 1]:.4f}" for t in SHOW_T) + " |")
+
+
+def real_frames(args):
+    import netCDF4
+
+    from jampy.io.shear_nc import ShearTrajectory
+
+    traj = ShearTrajectory(args.shear_nc)
+    rec = netCDF4.Dataset(args.record)
+    rearr = np.asarray(rec["rearrangers"][:])  # (definition, rank)
+    print("\n## Real window frames: rank error of the fast path against the dense one")
+    print(f"# {args.shear_nc}, record {args.record}; k_low={args.k_low} distance={args.distance}")
+    print("# per frame: lowest omega^2, unstable modes, rattlers, times; per T: max and 99th percentile of "
+          "|rank error| over the non-rattlers, and max over the top 1..5 rearrangers (both definitions)")
+    for k in args.frames:
+        x, box = traj.positions(k), traj.box(k)
+        d = traj.diameters
+        rat = find_rattlers(x, d, box)
+        D = dynamical_matrix(x, d, box, keep=~rat)
+        t0 = time.perf_counter()
+        v_ref, c_ref = dense(D)
+        td = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        r = fast(D, args)
+        tf = time.perf_counter() - t0
+        kept = np.flatnonzero(~rat)
+        pos = {int(p): i for i, p in enumerate(kept)}
+        top = [pos[int(p)] for p in rearr.ravel() if int(p) in pos]
+        e = rank_err(r.c, c_ref)
+        ev = rank_err(r.vibrality, v_ref)
+        print(f"### frame {k}: lowest omega^2 {r.omega2[2:4]}, unstable {r.info['n_unstable']}, rattlers "
+              f"{int(rat.sum())}, dense {td:.1f} s, fast {tf:.1f} s, estimate {r.rank_error:.4f}")
+        print(f"vibrality: max {ev.max():.4f} p99 {np.percentile(ev, 99):.4f} top1-5 {ev[top].max():.4f}")
+        print("| T | max | p99 | top 1-5 | estimate | estimator |")
+        print("| --- | --- | --- | --- | --- | --- |")
+        for t in SHOW_T:
+            j = t - 1
+            print(f"| {t} | {e[:, j].max():.4f} | {np.percentile(e[:, j], 99):.4f} | {e[top, j].max():.4f} | "
+                  f"{r.rank_error_T[j]:.4f} | {r.info['estimator'][j]} |")
+        print(f"max over T: max {e.max():.4f}, p99 {np.percentile(e, 99, axis=0).max():.4f}, top1-5 "
+              f"{e[top].max():.4f}", flush=True)
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--n", type=int, nargs="*", default=[256, 512, 1024, 2500])
+    p.add_argument("--dense-max", type=int, default=2500)
+    p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--k-low", type=int, default=fs.DEFAULT_K_LOW)
+    p.add_argument("--distance", type=int, default=fs.DEFAULT_DISTANCE)
+    p.add_argument("--memory", action="store_true", help="also trace the peak memory (one extra run per path)")
+    p.add_argument("--shear-nc")
+    p.add_argument("--record")
+    p.add_argument("--frames", type=int, nargs="*", default=[0])
+    args = p.parse_args(argv)
+    print(f"# {platform.processor() or platform.machine()}, python {platform.python_version()}, "
+          f"numpy {np.__version__}; OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS')}; "
+          f"load {os.getloadavg()[0]:.2f}; {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}")
+    if args.shear_nc:
+        real_frames(args)
+    else:
+        scaling(args)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,594 @@
+r"""Vibrality and average controllability without the dense spectrum.
+
+Both predictors are diagonals of matrix functions of the dynamical matrix ``D``
+(units ``eps / sigma^2``, unit masses; :mod:`jampy.physics.controllability`):
+
+.. math::
+
+    v_i = \operatorname{tr}[D^+]_{ii}, \qquad
+    c_i(T) = \operatorname{tr}[\alpha(D, T)]_{ii},
+
+with ``[.]_{ii}`` particle ``i``'s 2x2 diagonal block. This module computes
+them in ``O(M)`` memory and about ``O(M n_p n_c)`` time (``n_p`` probe
+vectors, ``n_c`` the Chebyshev degree) instead of the ``O(M^3)`` dense
+eigendecomposition, by splitting the spectrum at ``lambda_e``:
+
+1. the ``k`` lowest modes (``omega^2 <= lambda_e``: the translations, the soft
+   and the unstable modes, the critical mode of an event) exactly, by
+   shift-invert Lanczos (:func:`jampy.physics.modes.normal_modes`,
+   ``method="sparse"``, with its inertia check);
+2. the rest through a *smoothed* function ``g = s f`` (``f = 1/omega^2`` or
+   ``alpha(., T)``, ``s`` a smooth step that is 0 below ``lambda_e / 4`` and 1
+   to 1e-13 from ``lambda_e`` up): its Chebyshev expansion on the spectral
+   interval and the diagonal of that polynomial in ``D`` by probing vectors of
+   a distance-``d`` colouring of the contact graph;
+3. the low modes' part of ``g`` is taken out again exactly:
+
+.. math::
+
+    \operatorname{diag} f(D) = \operatorname{diag} p(D)
+        + \sum_{k\,\mathrm{low}} [f(\lambda_k) - p(\lambda_k)]\, |e_k|^2
+        + \sum_{k\,\mathrm{high}} [f(\lambda_k) - p(\lambda_k)]\, |e_k|^2,
+
+with ``p`` the Chebyshev polynomial of ``g``. The last sum is the truncation
+error, below :data:`CHEBYSHEV_TOL` of ``max |g|`` on the interval (the tail of
+the coefficients); the probing error of ``diag p(D)`` is the other error,
+estimated per frame by repeating the probing with a colouring of distance
+``d - 1`` (the difference of the normalised ranks of both: a conservative
+estimate, since the error falls with the distance). The method and its error
+analysis: docs/explanation/fast_spectrum.md; measurements:
+docs/benchmarks/fast_spectrum.md.
+
+References
+----------
+.. [1] L. Lin, Y. Saad, C. Yang, "Approximating spectral densities of large
+   matrices", SIAM Review 58, 34 (2016) (Chebyshev expansions of matrix
+   functions, kernel polynomials).
+.. [2] J. M. Tang, Y. Saad, "A probing method for computing the diagonal of a
+   matrix inverse", Numer. Linear Algebra Appl. 19, 485 (2012) (probing by
+   graph colourings of the sparsity pattern).
+.. [3] M. Benzi, G. H. Golub, "Bounds for the entries of matrix functions with
+   applications to preconditioning", BIT 39, 417 (1999) (off-diagonal decay of
+   smooth functions of banded / local matrices).
+.. [4] L. N. Trefethen, *Approximation Theory and Approximation Practice*,
+   SIAM (2013), chapters 3 and 8 (Chebyshev coefficients, their decay and the
+   truncation error bound).
+.. [5] E. G. Teich, J. Z. Kim, D. S. Bassett, "Linear control theory for jammed
+   particle systems" (method.md section 5).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.fft
+import scipy.sparse
+import scipy.special
+
+from jampy.physics import modes
+from jampy.physics.controllability import alpha, normalised_rank
+
+__all__ = [
+    "CHEBYSHEV_TOL",
+    "DEFAULT_DISTANCE",
+    "DEFAULT_K_LOW",
+    "FastResult",
+    "RANK_TOL",
+    "STEP_TAIL",
+    "chebyshev_coefficients",
+    "chebyshev_degree",
+    "colouring",
+    "fast_predictors",
+    "probe_moments",
+    "smooth_step",
+]
+
+#: Truncation tolerance of the Chebyshev expansions, relative to ``max |g|`` on the
+#: spectral interval: the expansion is cut where the sum of the absolute values of
+#: the remaining coefficients (a bound of the uniform error, Trefethen ch. 4) falls
+#: below it. 1e-10 of ``max |g|`` is ~1e-8 of the spread of ``c_i`` (the largest
+#: ``|g|`` is ``~T / (2 lambda_e)``, ~100 times the typical ``c_i``), three decades
+#: under the probing error, so it never decides a rank; the coefficients decay
+#: super-exponentially past the degree that resolves the oscillation, so a tighter
+#: value costs only a few per cent more degree.
+CHEBYSHEV_TOL = 1e-10
+
+#: ``1 - s(lambda_e)`` of the smooth step (and ``s(0)``): the step's own error on
+#: the modes above ``lambda_e`` is below this relative to ``f``, far below
+#: :data:`CHEBYSHEV_TOL` times the ratio ``max|g| / f``.
+STEP_TAIL = 1e-13
+
+#: Default number of exact lowest modes (translations included).
+DEFAULT_K_LOW = 100
+
+#: Default distance of the probing colouring (graph distance in the contact graph of
+#: the non-rattlers: two particles of one colour are more than this many contacts apart).
+DEFAULT_DISTANCE = 4
+
+#: Largest normalised-rank error (per particle, per T and for the vibrality) the frame's
+#: a-posteriori estimate may reach before the caller falls back to the dense path
+#: (the accuracy target of the fast path: 0.005 of the ranking, 12 places at N = 2500).
+RANK_TOL = 5e-3
+
+
+# --------------------------------------------------------------------------- Chebyshev
+
+
+def chebyshev_coefficients(f, a: float, b: float, n_nodes: int) -> np.ndarray:
+    r"""Chebyshev coefficients of ``f`` on ``[a, b]`` by interpolation at the Chebyshev points.
+
+    ``f(lambda) ~ sum_j c_j T_j(x)`` with ``x = (2 lambda - a - b) / (b - a)``: the
+    interpolant in the ``n_nodes`` Chebyshev points of the first kind
+    ``x_m = cos(pi (m + 1/2) / n_nodes)``, by a type-II DCT. The interpolant's
+    coefficients differ from the expansion's by the aliased tail
+    (``|c_j^interp - c_j| <= sum_{k >= n_nodes} |c_k|``, Trefethen ch. 4), negligible
+    once ``n_nodes`` is past the degree the function needs.
+
+    Parameters
+    ----------
+    f : callable
+        Vectorised; ``f(lambda)`` returns an array of shape ``(n_nodes,)`` or
+        ``(n_nodes, n_f)`` (several functions at once).
+    a, b : float
+        The interval (``eps / sigma^2``), ``a < b``.
+    n_nodes : int
+        Number of points (the coefficients ``c_0 .. c_{n_nodes - 1}``).
+
+    Returns
+    -------
+    ndarray, shape ``(n_nodes,)`` or ``(n_nodes, n_f)``
+    """
+    if not b > a:
+        raise ValueError(f"chebyshev_coefficients needs a < b, got [{a}, {b}]")
+    m = np.arange(n_nodes)
+    x = np.cos(np.pi * (m + 0.5) / n_nodes)
+    lam = 0.5 * (a + b) + 0.5 * (b - a) * x
+    vals = np.asarray(f(lam), dtype=np.float64)
+    c = scipy.fft.dct(vals, type=2, axis=0) / n_nodes
+    c[0] *= 0.5
+    return c
+
+
+def chebyshev_degree(coef, tol: float = CHEBYSHEV_TOL) -> int:
+    """Smallest degree ``n`` with ``sum_{j > n} |c_j| <= tol * max_lambda |g|`` for every column.
+
+    ``max |g|`` is estimated by ``sum_j |c_j|`` (an upper bound of the sup norm on
+    the interval). Returns ``len(coef) - 1`` if the tail never falls that low
+    (the caller then needs more nodes).
+    """
+    coef = np.asarray(coef, dtype=np.float64)
+    if coef.ndim == 1:
+        coef = coef[:, None]
+    a = np.abs(coef)
+    scale = a.sum(axis=0)
+    tail = np.cumsum(a[::-1], axis=0)[::-1]  # tail[j] = sum_{k >= j} |c_k|
+    ok = tail <= tol * np.where(scale > 0, scale, 1.0)
+    n = 0
+    for col in range(coef.shape[1]):
+        good = np.flatnonzero(ok[:, col])
+        first = good[0] if good.size else coef.shape[0]
+        # tail[first] small: degree first - 1 keeps c_0 .. c_{first-1}
+        n = max(n, int(first) - 1)
+    return max(n, 1)
+
+
+def _cheb_eval(coef, lam, a, b):
+    """``sum_j coef[j] T_j(x(lam))`` by the three-term recurrence (``coef`` (n+1,) or (n+1, n_f))."""
+    x = (2.0 * np.asarray(lam, dtype=np.float64) - a - b) / (b - a)
+    coef = np.asarray(coef)
+    t0 = np.ones_like(x)
+    t1 = x
+    out = np.multiply.outer(t0, coef[0])
+    if len(coef) > 1:
+        out = out + np.multiply.outer(t1, coef[1])
+    for j in range(2, len(coef)):
+        t0, t1 = t1, 2.0 * x * t1 - t0
+        out = out + np.multiply.outer(t1, coef[j])
+    return out
+
+
+# --------------------------------------------------------------------------- probing
+
+
+def particle_graph(D, dim: int = 2):
+    """Contact graph of the particles from the block sparsity of ``D`` (CSR, bool, no diagonal)."""
+    D = scipy.sparse.coo_matrix(D)
+    n = D.shape[0] // dim
+    keep = D.data != 0
+    r, c = D.row[keep] // dim, D.col[keep] // dim
+    off = r != c
+    A = scipy.sparse.csr_matrix((np.ones(np.count_nonzero(off), dtype=bool), (r[off], c[off])), shape=(n, n))
+    A.sum_duplicates()
+    return A
+
+
+def colouring(A, distance: int) -> np.ndarray:
+    """Greedy colouring of the ``distance``-th power of the graph ``A``: particles of one colour are
+    more than ``distance`` edges apart.
+
+    Parameters
+    ----------
+    A : (n, n) sparse
+        Adjacency (symmetric; :func:`particle_graph`).
+    distance : int
+        >= 1.
+
+    Returns
+    -------
+    (n,) ndarray of int
+        Colours ``0 .. n_colours - 1`` (greedy in the order of decreasing degree of the
+        power graph, smallest free colour; at most ``max degree + 1`` colours).
+    """
+    if distance < 1:
+        raise ValueError(f"colouring distance must be >= 1, got {distance}")
+    n = A.shape[0]
+    A = scipy.sparse.csr_matrix(A, dtype=np.int32)
+    Ad = scipy.sparse.identity(n, dtype=np.int32, format="csr") + A
+    P = Ad.copy()
+    for _ in range(distance - 1):
+        P = P @ Ad
+        P.data[:] = 1
+    P = scipy.sparse.csr_matrix(P)
+    indptr, indices = P.indptr, P.indices
+    order = np.argsort(-np.diff(indptr), kind="stable")
+    colour = np.full(n, -1, dtype=np.int64)
+    for i in order:
+        nb = colour[indices[indptr[i]:indptr[i + 1]]]
+        nb = nb[nb >= 0]
+        if nb.size == 0:
+            colour[i] = 0
+            continue
+        used = np.zeros(nb.max() + 2, dtype=bool)
+        used[nb] = True
+        colour[i] = int(np.argmin(used))
+    return colour
+
+
+class Probes:
+    """Probe vectors of a colouring: one per (colour, component).
+
+    ``Z[:, probe[p]]`` is the probe that holds dof ``p`` (``z_{c,a}`` is 1 on component ``a``
+    of every particle of colour ``c``). For any matrix ``X`` with ``Y = X Z`` the probed
+    diagonal ``Pi(X)_p = Y[p, probe[p]] = X_pp + sum_{q != p, probe(q) = probe(p)} X_pq``
+    (:meth:`gather`); the error ``E(X) = Pi(X) - diag X`` is the sum over the same-colour
+    dofs, which vanishes for entries between particles within ``distance`` contacts.
+    """
+
+    def __init__(self, colour, dim: int = 2):
+        colour = np.asarray(colour, dtype=np.intp)
+        n = colour.size
+        self.dim = dim
+        self.n_colours = int(colour.max()) + 1
+        self.probe = (np.repeat(colour, dim) * dim + np.tile(np.arange(dim), n)).astype(np.intp)
+        self.rows = np.arange(n * dim)
+        self.n_probes = self.n_colours * dim
+
+    def matrix(self) -> np.ndarray:
+        """``Z``, shape ``(M, n_probes)``."""
+        Z = np.zeros((self.rows.size, self.n_probes))
+        Z[self.rows, self.probe] = 1.0
+        return Z
+
+    def gather(self, Y) -> np.ndarray:
+        """``Pi`` per dof from ``Y = X Z``."""
+        return Y[self.rows, self.probe]
+
+    def low_rank(self, V) -> np.ndarray:
+        """``G[p, k] = Pi(v_k v_k^T)_p - v_{pk}^2``: the probing error of each rank-one ``v_k v_k^T``
+        (so ``E(V diag(w) V^T) = G @ w``, per dof)."""
+        VZ = V.T @ self.matrix()  # (k, n_probes)
+        return V * VZ[:, self.probe].T - V * V
+
+
+def _per_particle(x, dim=2):
+    """Sum over the ``dim`` dofs of each particle along axis 0."""
+    x = np.asarray(x)
+    return x.reshape((-1, dim) + x.shape[1:]).sum(axis=1)
+
+
+def probe_moments(D, probes: Probes, a: float, b: float, degree: int, deflate=None, project=None) -> np.ndarray:
+    r"""Probed diagonals of the Chebyshev polynomials of ``D``: ``mu[j] = Pi(T_j(\hat D) Q)`` per dof.
+
+    With ``\hat D = (2 D - (a + b) I) / (b - a)`` the block recurrence
+    ``X_{j+1} = 2 \hat D X_j - X_{j-1}`` runs on all probes at once from
+    ``X_0 = Q Z``, ``Q = I - W W^T`` (``W = deflate``, orthonormal columns: the exact low
+    modes, so that ``T_j(\hat D) Q`` is the polynomial on the rest of the spectrum). The
+    columns ``project`` (eigenvectors with eigenvalues below ``a``, where ``T_j`` grows
+    exponentially) are projected out again after every step.
+
+    Parameters
+    ----------
+    D : (M, M) sparse
+        Dynamical matrix (``eps / sigma^2``).
+    probes : Probes
+    a, b : float
+        Interval containing the spectrum of ``D`` on the range of ``Q`` (``eps / sigma^2``).
+    degree : int
+        Highest degree.
+    deflate, project : (M, k) ndarray, optional
+
+    Returns
+    -------
+    (degree + 1, M) ndarray
+    """
+    D = scipy.sparse.csr_matrix(D, dtype=np.float64)
+    M = D.shape[0]
+    c0, h = 0.5 * (a + b), 0.5 * (b - a)
+    Dh = ((D - c0 * scipy.sparse.identity(M, format="csr")) * (1.0 / h)).tocsr()
+    Z = probes.matrix()
+    if deflate is not None and deflate.shape[1]:
+        Z -= deflate @ (deflate.T @ Z)
+
+    def proj(X):
+        if project is not None and project.shape[1]:
+            X -= project @ (project.T @ X)
+        return X
+
+    mu = np.empty((degree + 1, M))
+    x0 = proj(Z)
+    mu[0] = probes.gather(x0)
+    if degree == 0:
+        return mu
+    x1 = proj(Dh @ x0)
+    mu[1] = probes.gather(x1)
+    for j in range(2, degree + 1):
+        x2 = Dh @ x1
+        x2 *= 2.0
+        x2 -= x0
+        proj(x2)
+        mu[j] = probes.gather(x2)
+        x0, x1 = x1, x2
+    return mu
+
+
+class PinnedSolver:
+    r"""``D^+ X`` for a periodic ``D`` (translations its only null space) by one sparse LU.
+
+    ``D^+ = P G P`` with ``P = I - t t^T`` the projector off the unit translations and ``G``
+    the inverse of ``D`` with particle ``pin``'s rows and columns removed (zero-padded): the
+    pinned inverse is a generalised inverse, and projecting both sides gives the
+    Moore-Penrose one (docs/method.md section 10; :func:`jampy.physics.sum_rules.pinv_diagonal`).
+    The factorisation is SuperLU's (:func:`jampy.physics.modes.symmetric_lu`), which also
+    serves indefinite ``D`` (frames past an instability).
+    """
+
+    def __init__(self, D, pin: int = 0, dim: int = 2):
+        Ds = scipy.sparse.csc_matrix(D, dtype=np.float64)
+        M = Ds.shape[0]
+        keep = np.ones(M, dtype=bool)
+        keep[dim * pin: dim * pin + dim] = False
+        self.idx = np.flatnonzero(keep)
+        self.M = M
+        self.t = modes.translation_vectors(M // dim, dim)
+        self.lu = modes.symmetric_lu(Ds[self.idx][:, self.idx].tocsc())
+
+    def solve(self, X) -> np.ndarray:
+        """``D^+ X`` (``X`` of shape (M, r))."""
+        X = np.asarray(X, dtype=np.float64)
+        X = X - self.t @ (self.t.T @ X)
+        Y = np.zeros_like(X)
+        Y[self.idx] = self.lu.solve(np.ascontiguousarray(X[self.idx]))
+        return Y - self.t @ (self.t.T @ Y)
+
+
+def lanczos_upper_bound(D, v0=None, tol: float = 1e-6) -> float:
+    """An upper bound of the largest eigenvalue of symmetric ``D``: the Ritz value of
+    :func:`scipy.sparse.linalg.eigsh` (``which="LA"``) plus its residual norm (there is an
+    eigenvalue within ``||D x - theta x||`` of ``theta``, Parlett ch. 4) and a relative margin
+    of :data:`UPPER_MARGIN`; never above the Gershgorin bound."""
+    import scipy.sparse.linalg
+
+    D = scipy.sparse.csr_matrix(D, dtype=np.float64)
+    M = D.shape[0]
+    if v0 is None:
+        v0 = np.random.default_rng(7).standard_normal(M)
+    w, x = scipy.sparse.linalg.eigsh(D, k=1, which="LA", tol=tol, v0=v0)
+    x = x[:, 0]
+    theta = float(x @ (D @ x))
+    r = float(np.linalg.norm(D @ x - theta * x))
+    return min(theta + r + UPPER_MARGIN * abs(theta), modes.spectral_scale(D))
+
+
+#: Relative margin added to the Lanczos bound of the largest eigenvalue: the Chebyshev
+#: expansion stays accurate slightly outside its interval (the polynomials grow only as
+#: ``exp(n sqrt(2 delta))`` at a relative distance ``delta``), so 1e-3 covers a Ritz value that
+#: is not yet the top eigenvalue to well within the truncation tolerance.
+UPPER_MARGIN = 1e-3
+
+
+@dataclass
+class FastResult:
+    """Result of :func:`fast_predictors` (arrays over the particles of ``D``).
+
+    Attributes
+    ----------
+    vibrality : (n,) ndarray
+        ``tr [D^+]_ii`` (``m sigma^2 / eps``), translations excluded.
+    c : (n, n_T) ndarray
+        ``c_i(T)`` (reduced units, :func:`jampy.physics.controllability.average_controllability`).
+    omega2, evecs : ndarray
+        The exact low modes (ascending; translations exact), as
+        :func:`jampy.physics.modes.normal_modes` returns them.
+    rank_error : float
+        A-posteriori estimate: the largest normalised-rank difference (over particles, T and
+        the vibrality) between the result and the same computation with colourings one
+        contact shorter.
+    rank_error_T : (n_T,) ndarray
+        The same per T; ``rank_error_v`` for the vibrality.
+    info : dict
+        Interval, degree, colours, timings (s).
+    """
+
+    vibrality: np.ndarray
+    c: np.ndarray
+    omega2: np.ndarray
+    evecs: np.ndarray
+    rank_error: float
+    rank_error_T: np.ndarray
+    rank_error_v: float
+    info: dict = field(default_factory=dict)
+
+
+def _estimate(D, T, w2, V, cls, solver, graph, distance, distance_v, a, b, coef, alpha_low, project,
+              v_exact=None):
+    """One probed estimate at colouring distances ``distance`` (c) and ``distance_v`` (v, unless
+    ``v_exact`` is given): ``v`` and the two estimates ``c_U``, ``c_S`` of c (Notes of
+    :func:`fast_predictors`)."""
+    trivial = cls.trivial
+    neg = cls.unstable
+    inv_low = np.zeros(w2.size)
+    inv_low[~trivial] = 1.0 / w2[~trivial]
+    P_low = modes.participation(V)  # (n, k)
+    n_col_v = 0
+    if v_exact is None:
+        # vibrality: exact low part + probed high part of D^+ (its probes deflated by the low modes)
+        pv = Probes(colouring(graph, distance_v))
+        n_col_v = pv.n_colours
+        Zv = pv.matrix()
+        Yv = solver.solve(Zv) - V @ (inv_low[:, None] * (V.T @ Zv))
+        v = P_low @ inv_low + _per_particle(pv.gather(Yv))
+    else:
+        v = v_exact
+    pc = Probes(colouring(graph, distance))
+    mu = probe_moments(D, pc, a, b, coef.shape[0] - 1, project=project)
+    Pi_p = _per_particle(mu.T @ coef)  # (n, n_T): Pi(p_T(D) Q_u), the unstable modes projected out
+    p_low = _cheb_eval(coef, w2, a, b)  # (k, n_T)
+    p_low[neg] = 0.0  # projected out of the recurrence
+    G = _per_particle(pc.low_rank(V))  # (n, k): E(v_k v_k^T)
+    # U: the polynomial on the whole spectrum, its low-mode part replaced by the exact alpha
+    c_u = P_low @ alpha_low + Pi_p - P_low @ p_low
+    # S: the low modes deflated, and the probing error of T/2 (Q + D^+ Q) taken off
+    Zc = pc.matrix()
+    Yc = solver.solve(Zc) - V @ (inv_low[:, None] * (V.T @ Zc))  # D^+ Q Z
+    dplus_err = _per_particle(pc.gather(Yc)) - (v - P_low @ inv_low)  # E(D^+ Q)
+    eye_err = -G.sum(axis=1)  # E(Q) = -E(V V^T)
+    c_s = (P_low @ alpha_low + Pi_p - (G + P_low) @ p_low
+           - 0.5 * T[None, :] * (eye_err + dplus_err)[:, None])
+    # SR: the two sum rules alone, the oscillating part of the rest dropped (= c_S without Pi(R_high))
+    c_sr = P_low @ alpha_low + 0.5 * T[None, :] * ((2.0 - P_low.sum(axis=1)) + (v - P_low @ inv_low))[:, None]
+    return v, c_u, c_s, c_sr, pc.n_colours, n_col_v
+
+
+def fast_predictors(D, T, *, k_low: int = DEFAULT_K_LOW, distance: int = DEFAULT_DISTANCE,
+                    distance_v: int | None = None, check: bool = True, tol: float = CHEBYSHEV_TOL,
+                    low_modes=None, max_nodes: int = 8192, vibrality: str = "exact",
+                    u_below: float = 10.0) -> FastResult:
+    r"""Vibrality and ``c_i(T)`` of one frame from ``k_low`` exact modes and a probed Chebyshev expansion.
+
+    Parameters
+    ----------
+    D : (M, M) sparse
+        Dynamical matrix of the non-rattlers (``eps / sigma^2``, periodic: the translations
+        are its only zero modes).
+    T : array_like
+        Horizons (``sqrt(m sigma^2 / eps)``), e.g. ``np.arange(1, 101)``.
+    k_low : int, optional
+        Exact lowest modes (translations included), shift-invert Lanczos with the inertia
+        check of :func:`jampy.physics.modes.normal_modes`.
+    distance : int, optional
+        Colouring distance of the probing of the polynomial (contacts).
+    distance_v : int, optional
+        Colouring distance of the probing of ``D^+`` (default ``2 distance``: a probe there
+        costs one sparse triangular solve pair, against ``degree`` sparse products).
+    check : bool, optional
+        Repeat with both distances one shorter for the error estimate (else NaN).
+    tol : float, optional
+        :data:`CHEBYSHEV_TOL`.
+    low_modes : (omega2, evecs), optional
+        The low modes if already computed (e.g. for figure 1).
+    max_nodes : int, optional
+        Largest number of Chebyshev points tried.
+
+    Returns
+    -------
+    FastResult
+
+    Notes
+    -----
+    ``c_i = sum_{k low} alpha_k |e_ik|^2 + [alpha(D) Q]_ii`` with ``Q`` the projector off the
+    low modes. The second term is ``Pi(p(D) Q) - E(p(D) Q)``; of its probing error ``E`` the
+    parts ``(T/2) E(Q)`` and ``(T/2) E(D^+ Q)`` (of ``alpha = T/2 + T/(2 omega^2) + osc``) are
+    known (the first exactly from the low modes, the second from the probed ``D^+`` at the
+    longer distance ``distance_v``) and taken off; what remains is ``E`` of the oscillating
+    part on the rest of the spectrum and the ``D^+`` probing error at ``distance_v`` times
+    ``T/2``. Negative eigenvalues (past an instability) are among the low modes: they enter
+    exactly and are projected out of the recurrence at every step, so the interval
+    ``[a, b]`` starts just below 0.
+    """
+    t0 = time.perf_counter()
+    D = scipy.sparse.csr_matrix(D, dtype=np.float64)
+    M = D.shape[0]
+    if M % 2:
+        raise ValueError(f"D has odd size {M}; expected 2 dofs per particle")
+    T = np.asarray(T, dtype=np.float64).ravel()
+    k_low = int(min(k_low, M - 2))
+    distance_v = 2 * distance if distance_v is None else int(distance_v)
+    if low_modes is None:
+        if M <= 4 * k_low or M <= 400:
+            w2, V = modes.normal_modes(D)
+            w2, V = w2[:k_low], np.ascontiguousarray(V[:, :k_low])
+        else:
+            w2, V = modes.normal_modes(D, method="sparse", k=k_low)
+    else:
+        w2, V = (np.asarray(x, dtype=np.float64) for x in low_modes)
+    t_low = time.perf_counter()
+    cls = modes.classify_modes(w2, V, scale=modes.spectral_scale(D), warn=False)
+    w2x = w2.copy()
+    w2x[cls.trivial & cls.zero] = 0.0
+    lam_edge = float(np.max(w2))
+    neg = cls.unstable
+    b = lanczos_upper_bound(D)
+    a = -1e-3 * max(lam_edge, 1e-12 * b)
+    alpha_low = alpha(w2x[:, None], T[None, :])  # (k, n_T), exact
+
+    def f(lam):  # entire in lambda: the analytic continuation on [a, 0)
+        return alpha(lam[:, None], T[None, :])
+
+    n_nodes = 256
+    while True:
+        coef = chebyshev_coefficients(f, a, b, n_nodes)
+        deg = chebyshev_degree(coef, tol)
+        if deg < n_nodes - 8 or n_nodes >= max_nodes:
+            break
+        n_nodes *= 2
+    coef = coef[: deg + 1]
+    solver = PinnedSolver(D)
+    graph = particle_graph(D)
+    v_exact = None
+    if vibrality == "exact":
+        from jampy.physics.sum_rules import pinv_diagonal
+
+        v_exact = _per_particle(pinv_diagonal(D, method="sparse"))
+    elif vibrality != "probe":
+        raise ValueError(f"vibrality must be 'exact' or 'probe', got {vibrality!r}")
+    t_coef = time.perf_counter()
+    project = V[:, neg] if neg.any() else None
+    v, c_u, c_s, c_sr, n_col, n_col_v = _estimate(D, T, w2x, V, cls, solver, graph, distance, distance_v, a, b, coef,
+                                            alpha_low, project, v_exact)
+    t_probe = time.perf_counter()
+    err_T = np.full(T.size, np.nan)
+    err_v = 0.0 if v_exact is not None else np.nan
+    choice = np.where(T <= u_below, "U", "SR")
+    if check and distance > 1:
+        v2, c2_u, _, _, _, _ = _estimate(D, T, w2x, V, cls, solver, graph, distance - 1, max(distance_v - 1, 1), a,
+                                         b, coef, alpha_low, project, v_exact)
+        if v_exact is None:
+            err_v = float(np.max(np.abs(normalised_rank(v) - normalised_rank(v2))))
+        e_u = np.max(np.abs(normalised_rank(c_u) - normalised_rank(c2_u)), axis=0)
+        e_sr = np.max(np.abs(normalised_rank(c_sr) - normalised_rank(c_s)), axis=0)
+        choice = np.where(e_u <= e_sr, "U", "SR")
+        err_T = np.minimum(e_u, e_sr)
+    c = np.where((choice == "U")[None, :], c_u, c_sr)
+    t_check = time.perf_counter()
+    err = float(max(err_v, np.max(err_T))) if np.isfinite(err_v) else math.nan
+    info = {
+        "interval": (a, b), "lambda_edge": lam_edge, "degree": deg, "n_colours": n_col, "n_colours_v": n_col_v,
+        "distance": distance, "distance_v": distance_v, "k_low": int(w2.size), "n_unstable": cls.n_unstable,
+        "estimator": choice, "c_u": c_u, "c_s": c_s, "c_sr": c_sr,
+        "time_low_s": t_low - t0, "time_setup_s": t_coef - t_low, "time_probe_s": t_probe - t_coef,
+        "time_check_s": t_check - t_probe, "time_s": t_check - t0,
+    }
+    return FastResult(v, c, w2, V, err, err_T, err_v, info)
