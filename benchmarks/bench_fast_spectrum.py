@@ -54,8 +54,7 @@ def dense(D):
 
 
 def fast(D, args):
-    r = fs.fast_predictors(D, T, k_low=args.k_low, distance=args.distance)
-    return r
+    return fs.fast_predictors(D, T, k_low=args.k_low[0], distance=args.distance[0])
 
 
 def timed(fn, repeats):
@@ -106,7 +105,7 @@ def scaling(args):
         Ms, ts = np.array(fit).T
         c3 = np.median(ts / Ms**3)
     print("\n## Fast against dense path, one frame (median of repeats; one BLAS thread)")
-    print(f"# k_low={args.k_low} distance={args.distance}; memory: tracemalloc peak (MiB), dense above "
+    print(f"# k_low={args.k_low[0]} distance={args.distance[0]}; memory: tracemalloc peak (MiB), dense above "
           f"N=2000 as 3 M^2 doubles (matrix, eigenvectors, workspace)")
     print("| N | dof | dense s | fast s | fast/dense | dense MiB | fast MiB | degree | colours | "
           "max rank err v | max rank err c over T | worst T | estimate | "
@@ -133,9 +132,9 @@ def real_frames(args):
     rec = netCDF4.Dataset(args.record)
     rearr = np.asarray(rec["rearrangers"][:])  # (definition, rank)
     print("\n## Real window frames: rank error of the fast path against the dense one")
-    print(f"# {args.shear_nc}, record {args.record}; k_low={args.k_low} distance={args.distance}")
-    print("# per frame: lowest omega^2, unstable modes, rattlers, times; per T: max and 99th percentile of "
-          "|rank error| over the non-rattlers, and max over the top 1..5 rearrangers (both definitions)")
+    print(f"# {args.shear_nc}, record {args.record}")
+    print("# per frame and setting: max, 99th percentile over the non-rattlers and max over the top 1..5 "
+          "rearrangers (both definitions) of |normalised rank error| per T; the frame's estimate; estimator")
     for k in args.frames:
         x, box = traj.positions(k), traj.box(k)
         d = traj.diameters
@@ -144,25 +143,29 @@ def real_frames(args):
         t0 = time.perf_counter()
         v_ref, c_ref = dense(D)
         td = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        r = fast(D, args)
-        tf = time.perf_counter() - t0
         kept = np.flatnonzero(~rat)
         pos = {int(p): i for i, p in enumerate(kept)}
         top = [pos[int(p)] for p in rearr.ravel() if int(p) in pos]
-        e = rank_err(r.c, c_ref)
-        ev = rank_err(r.vibrality, v_ref)
-        print(f"### frame {k}: lowest omega^2 {r.omega2[2:4]}, unstable {r.info['n_unstable']}, rattlers "
-              f"{int(rat.sum())}, dense {td:.1f} s, fast {tf:.1f} s, estimate {r.rank_error:.4f}")
-        print(f"vibrality: max {ev.max():.4f} p99 {np.percentile(ev, 99):.4f} top1-5 {ev[top].max():.4f}")
-        print("| T | max | p99 | top 1-5 | estimate | estimator |")
-        print("| --- | --- | --- | --- | --- | --- |")
-        for t in SHOW_T:
-            j = t - 1
-            print(f"| {t} | {e[:, j].max():.4f} | {np.percentile(e[:, j], 99):.4f} | {e[top, j].max():.4f} | "
-                  f"{r.rank_error_T[j]:.4f} | {r.info['estimator'][j]} |")
-        print(f"max over T: max {e.max():.4f}, p99 {np.percentile(e, 99, axis=0).max():.4f}, top1-5 "
-              f"{e[top].max():.4f}", flush=True)
+        print(f"\n### frame {k}: rattlers {int(rat.sum())}, dense {td:.1f} s")
+        for kl in args.k_low:
+            for dist in args.distance:
+                t0 = time.perf_counter()
+                r = fs.fast_predictors(D, T, k_low=kl, distance=dist)
+                tf = time.perf_counter() - t0
+                e = rank_err(r.c, c_ref)
+                ev = rank_err(r.vibrality, v_ref)
+                print(f"k_low={kl} distance={dist}: fast {tf:.1f} s ({tf / td:.3f} of dense), lowest omega^2 "
+                      f"{r.omega2[2]:.3e}, unstable {r.info['n_unstable']}, degree {r.info['degree']}, colours "
+                      f"{r.info['n_colours']}, vibrality max err {ev.max():.4f}, estimate {r.rank_error:.4f}")
+                print("| | " + " | ".join(f"T={t}" for t in SHOW_T) + " | all T |")
+                print("|" + " --- |" * (len(SHOW_T) + 2))
+                j = np.array(SHOW_T) - 1
+                p99 = np.percentile(e, 99, axis=0)
+                for name, row, tot in (("max", e.max(axis=0), e.max()), ("p99", p99, p99.max()),
+                                       ("top 1-5", e[top].max(axis=0), e[top].max()),
+                                       ("estimate", r.rank_error_T, np.max(r.rank_error_T))):
+                    print(f"| {name} | " + " | ".join(f"{row[i]:.4f}" for i in j) + f" | {tot:.4f} |")
+                print("| estimator | " + " | ".join(str(r.info["estimator"][i]) for i in j) + " | |", flush=True)
 
 
 def main(argv=None):
@@ -171,8 +174,9 @@ def main(argv=None):
     p.add_argument("--dense-max", type=int, default=2500)
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--seed", type=int, default=1)
-    p.add_argument("--k-low", type=int, default=fs.DEFAULT_K_LOW)
-    p.add_argument("--distance", type=int, default=fs.DEFAULT_DISTANCE)
+    p.add_argument("--k-low", type=int, nargs="+", default=[fs.DEFAULT_K_LOW],
+                   help="exact low modes (several: every combination, real frames only)")
+    p.add_argument("--distance", type=int, nargs="+", default=[fs.DEFAULT_DISTANCE])
     p.add_argument("--memory", action="store_true", help="also trace the peak memory (one extra run per path)")
     p.add_argument("--shear-nc")
     p.add_argument("--record")

@@ -8,51 +8,39 @@ Both predictors are diagonals of matrix functions of the dynamical matrix ``D``
     v_i = \operatorname{tr}[D^+]_{ii}, \qquad
     c_i(T) = \operatorname{tr}[\alpha(D, T)]_{ii},
 
-with ``[.]_{ii}`` particle ``i``'s 2x2 diagonal block. This module computes
-them in ``O(M)`` memory and about ``O(M n_p n_c)`` time (``n_p`` probe
-vectors, ``n_c`` the Chebyshev degree) instead of the ``O(M^3)`` dense
-eigendecomposition, by splitting the spectrum at ``lambda_e``:
+with ``[.]_{ii}`` particle ``i``'s 2x2 diagonal block. :func:`fast_predictors` computes them from
 
-1. the ``k`` lowest modes (``omega^2 <= lambda_e``: the translations, the soft
-   and the unstable modes, the critical mode of an event) exactly, by
-   shift-invert Lanczos (:func:`jampy.physics.modes.normal_modes`,
-   ``method="sparse"``, with its inertia check);
-2. the rest through a *smoothed* function ``g = s f`` (``f = 1/omega^2`` or
-   ``alpha(., T)``, ``s`` a smooth step that is 0 below ``lambda_e / 4`` and 1
-   to 1e-13 from ``lambda_e`` up): its Chebyshev expansion on the spectral
-   interval and the diagonal of that polynomial in ``D`` by probing vectors of
-   a distance-``d`` colouring of the contact graph;
-3. the low modes' part of ``g`` is taken out again exactly:
+1. the ``k`` lowest modes, exactly, by shift-invert Lanczos with the inertia check of
+   :func:`jampy.physics.modes.normal_modes` (translations, soft and unstable modes, the critical
+   mode of an event);
+2. the exact ``diag(D^+)`` from one sparse LU of the pinned ``D``
+   (:func:`jampy.physics.sum_rules.pinv_diagonal`, ``method="sparse"``);
+3. the Chebyshev interpolant ``p_T`` of the entire function ``alpha(., T)`` on an interval holding
+   the spectrum, whose diagonal in ``D`` is read by probe vectors of a distance-``d`` colouring of
+   the contact graph (:class:`Probes`, :func:`probe_moments`);
 
-.. math::
-
-    \operatorname{diag} f(D) = \operatorname{diag} p(D)
-        + \sum_{k\,\mathrm{low}} [f(\lambda_k) - p(\lambda_k)]\, |e_k|^2
-        + \sum_{k\,\mathrm{high}} [f(\lambda_k) - p(\lambda_k)]\, |e_k|^2,
-
-with ``p`` the Chebyshev polynomial of ``g``. The last sum is the truncation
-error, below :data:`CHEBYSHEV_TOL` of ``max |g|`` on the interval (the tail of
-the coefficients); the probing error of ``diag p(D)`` is the other error,
-estimated per frame by repeating the probing with a colouring of distance
-``d - 1`` (the difference of the normalised ranks of both: a conservative
-estimate, since the error falls with the distance). The method and its error
-analysis: docs/explanation/fast_spectrum.md; measurements:
-docs/benchmarks/fast_spectrum.md.
+combined into three estimates of ``c_i(T)`` (``U``: the probed polynomial with the low modes'
+values exchanged for the exact ones; ``S``: the same on the spectrum above the low modes, with the
+known parts of its probing error taken off; ``SR``: the sum rules of
+:func:`jampy.physics.sum_rules.average_controllability_sumrule`, no probing), of which the one with
+the smaller a-posteriori rank-error estimate is kept per ``T``. The method, its error analysis and
+why it does not reach a rank error of 0.005 at intermediate ``T``: docs/explanation/fast_spectrum.md;
+measurements: docs/benchmarks/fast_spectrum.md.
 
 References
 ----------
 .. [1] L. Lin, Y. Saad, C. Yang, "Approximating spectral densities of large
    matrices", SIAM Review 58, 34 (2016) (Chebyshev expansions of matrix
-   functions, kernel polynomials).
+   functions).
 .. [2] J. M. Tang, Y. Saad, "A probing method for computing the diagonal of a
    matrix inverse", Numer. Linear Algebra Appl. 19, 485 (2012) (probing by
    graph colourings of the sparsity pattern).
 .. [3] M. Benzi, G. H. Golub, "Bounds for the entries of matrix functions with
    applications to preconditioning", BIT 39, 417 (1999) (off-diagonal decay of
-   smooth functions of banded / local matrices).
+   smooth functions of local matrices).
 .. [4] L. N. Trefethen, *Approximation Theory and Approximation Practice*,
-   SIAM (2013), chapters 3 and 8 (Chebyshev coefficients, their decay and the
-   truncation error bound).
+   SIAM (2013), chapters 3 and 4 (Chebyshev coefficients, interpolation, the
+   truncation bound).
 .. [5] E. G. Teich, J. Z. Kim, D. S. Bassett, "Linear control theory for jammed
    particle systems" (method.md section 5).
 """
@@ -76,36 +64,38 @@ __all__ = [
     "DEFAULT_DISTANCE",
     "DEFAULT_K_LOW",
     "FastResult",
+    "PinnedSolver",
+    "Probes",
+    "UPPER_MARGIN",
+    "lanczos_upper_bound",
+    "particle_graph",
     "RANK_TOL",
-    "STEP_TAIL",
     "chebyshev_coefficients",
     "chebyshev_degree",
     "colouring",
     "fast_predictors",
     "probe_moments",
-    "smooth_step",
 ]
 
-#: Truncation tolerance of the Chebyshev expansions, relative to ``max |g|`` on the
-#: spectral interval: the expansion is cut where the sum of the absolute values of
-#: the remaining coefficients (a bound of the uniform error, Trefethen ch. 4) falls
-#: below it. 1e-10 of ``max |g|`` is ~1e-8 of the spread of ``c_i`` (the largest
-#: ``|g|`` is ``~T / (2 lambda_e)``, ~100 times the typical ``c_i``), three decades
-#: under the probing error, so it never decides a rank; the coefficients decay
-#: super-exponentially past the degree that resolves the oscillation, so a tighter
-#: value costs only a few per cent more degree.
+#: Truncation tolerance of the Chebyshev expansions, relative to ``max |alpha|`` on the
+#: interval (``T + T^3/3``, at ``omega^2 = 0``): the expansion is cut where the sum of the
+#: absolute values of the remaining coefficients (a bound of the uniform error, Trefethen
+#: ch. 4) falls below it. At T = 100 that is an absolute 3e-5 on c_i >= T = 100, a relative
+#: 3e-7, four decades under the probing error, so it never decides a rank; past the degree
+#: that resolves the oscillation (~T sqrt(lambda_max)) the coefficients decay
+#: super-exponentially, so a tighter value costs only a few more terms.
 CHEBYSHEV_TOL = 1e-10
 
-#: ``1 - s(lambda_e)`` of the smooth step (and ``s(0)``): the step's own error on
-#: the modes above ``lambda_e`` is below this relative to ``f``, far below
-#: :data:`CHEBYSHEV_TOL` times the ratio ``max|g| / f``.
-STEP_TAIL = 1e-13
-
-#: Default number of exact lowest modes (translations included).
+#: Default number of exact lowest modes (translations included). At N = 2500 shift-invert
+#: Lanczos for 100 modes costs ~6 % of a dense eigensolve and reaches omega^2 ~ 0.018; 400
+#: modes (omega^2 ~ 0.09) halve the rank error at T >= 5 for 2.5x the time of the whole fast
+#: frame (docs/benchmarks/fast_spectrum.md, the frontier).
 DEFAULT_K_LOW = 100
 
 #: Default distance of the probing colouring (graph distance in the contact graph of
 #: the non-rattlers: two particles of one colour are more than this many contacts apart).
+#: 4 gives 35 colours (70 probes) at N = 2500 and rank errors <= 0.0032 at T <= 2; each step
+#: of distance adds ~12 colours and moves the accurate range of the probed estimate by ~T = 0.5.
 DEFAULT_DISTANCE = 4
 
 #: Largest normalised-rank error (per particle, per T and for the vibrality) the frame's
@@ -501,22 +491,37 @@ def fast_predictors(D, T, *, k_low: int = DEFAULT_K_LOW, distance: int = DEFAULT
         The low modes if already computed (e.g. for figure 1).
     max_nodes : int, optional
         Largest number of Chebyshev points tried.
+    vibrality : {"exact", "probe"}, optional
+        ``"exact"``: ``diag(D^+)`` by the sparse pinned inverse (M triangular solve pairs);
+        ``"probe"``: its low-mode part exactly and the rest probed at ``distance_v`` (cheaper,
+        rank errors ~0.17 at N = 2500: for measurements only).
+    u_below : float, optional
+        Without ``check``: estimate U for ``T <= u_below``, SR above.
 
     Returns
     -------
     FastResult
+        ``info`` also holds the three estimates ``c_u``, ``c_s``, ``c_sr`` and, per T, which
+        of U and SR was kept (``estimator``).
 
     Notes
     -----
-    ``c_i = sum_{k low} alpha_k |e_ik|^2 + [alpha(D) Q]_ii`` with ``Q`` the projector off the
-    low modes. The second term is ``Pi(p(D) Q) - E(p(D) Q)``; of its probing error ``E`` the
-    parts ``(T/2) E(Q)`` and ``(T/2) E(D^+ Q)`` (of ``alpha = T/2 + T/(2 omega^2) + osc``) are
-    known (the first exactly from the low modes, the second from the probed ``D^+`` at the
-    longer distance ``distance_v``) and taken off; what remains is ``E`` of the oscillating
-    part on the rest of the spectrum and the ``D^+`` probing error at ``distance_v`` times
-    ``T/2``. Negative eigenvalues (past an instability) are among the low modes: they enter
-    exactly and are projected out of the recurrence at every step, so the interval
-    ``[a, b]`` starts just below 0.
+    With ``K`` the low modes, ``p_ik = |e_ik|^2``, ``Q = I - V_K V_K^T``, ``Pi`` the probed
+    diagonal and ``E = Pi - diag`` its error (:class:`Probes`):
+
+    - U: ``sum_K (alpha_k - p(lambda_k)) p_ik + Pi(p(D))``, error ``E(alpha(D))``, small while
+      the kick response ``alpha(D, T)`` stays within the colouring distance (``T <~ d/2``);
+    - S: ``sum_K alpha_k p_ik + Pi(p(D) Q) - (T/2)(E(Q) + E(D^+ Q))``, both known
+      (``E(Q) = -E(V V^T)`` from the low modes, ``E(D^+ Q)`` from the probed ``D^+ Q`` and the
+      exact vibrality); error ``E`` of the oscillating remainder above the low modes;
+    - SR: the two sum rules, error the dropped oscillating remainder, small once
+      ``1/T^2`` is well below the largest low eigenvalue.
+
+    The estimate of U is its rank change between distances ``d`` and ``d - 1``; that of SR its
+    rank difference to S. Negative eigenvalues (past an instability) are among the low modes:
+    they enter exactly and are projected out of the recurrence at every step, so the interval
+    ``[a, b]`` starts just below 0. Frames with ``M <= max(400, 4 k_low)`` take their low modes
+    from the dense spectrum.
     """
     t0 = time.perf_counter()
     D = scipy.sparse.csr_matrix(D, dtype=np.float64)
