@@ -87,7 +87,7 @@ def scaling(args):
         rat = find_rattlers(x, d, box)
         D = dynamical_matrix(x, d, box, keep=~rat)
         M = D.shape[0]
-        t_fast, r = timed(lambda: fast(D, args), args.repeats)
+        t_fast, r = timed(lambda: fast(D, args), args.repeats if n < 2000 else 1)
         m_fast = peak_mem(lambda: fast(D, args)) if args.memory else np.nan
         if n <= args.dense_max:
             t_dense, (v_ref, c_ref) = timed(lambda: dense(D), args.repeats if n < 2000 else 1)

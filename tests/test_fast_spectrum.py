@@ -267,3 +267,16 @@ def test_estimate_flags_a_short_distance(packing_n128):
     assert r.rank_error > 0 and np.isfinite(r.rank_error_T).all()
     assert true.max() > 0
     np.testing.assert_allclose(r.vibrality, v_ref, rtol=V_REL_TOL)
+
+
+def test_pinv_diagonal_forward(packing_n128_sheared):
+    """The forward-solve diag(D^+) against the sum rule's sparse and dense pinned inverses."""
+    from jampy.physics.sum_rules import pinv_diagonal
+
+    p = packing_n128_sheared
+    rat = find_rattlers(p.positions, p.diameters, p.box)
+    D = dynamical_matrix(p.positions, p.diameters, p.box, keep=~rat)
+    ref = pinv_diagonal(D, method="dense")
+    for block in (7, 256):  # blocks that do and do not divide M - 2
+        np.testing.assert_allclose(fs.pinv_diagonal_forward(D, block=block), ref, rtol=V_REL_TOL)
+    np.testing.assert_allclose(fs.pinv_diagonal_forward(D, pin=5), ref, rtol=V_REL_TOL)

@@ -68,6 +68,7 @@ __all__ = [
     "Probes",
     "UPPER_MARGIN",
     "lanczos_upper_bound",
+    "pinv_diagonal_forward",
     "particle_graph",
     "RANK_TOL",
     "chebyshev_coefficients",
@@ -364,6 +365,69 @@ class PinnedSolver:
         return Y - self.t @ (self.t.T @ Y)
 
 
+def pinv_diagonal_forward(D, pin: int = 0, dim: int = 2, block: int = 256) -> np.ndarray:
+    r"""``diag(D^+)`` per dof of a periodic ``D`` from one sparse ``LDL^T``, forward solves only.
+
+    The pinned matrix ``A`` (particle ``pin`` removed) is factorised by SuperLU in symmetric mode
+    with diagonal pivots (:func:`jampy.physics.modes.symmetric_lu`): ``P A P^T = L U`` with
+    ``U = diag(u) L^T``, so ``(A^{-1})_{p_j p_j} = sum_k (L^{-1})_{kj}^2 / u_k``, which needs only
+    the forward solves ``L^{-1} e_j`` (unit lower triangular, zero above row ``j``: each block of
+    right-hand sides is solved on the trailing rows only). Then ``[D^+]_{aa}`` follows from
+    ``diag(A^{-1})`` and ``A^{-1} t`` as in :func:`jampy.physics.sum_rules.pinv_diagonal`
+    (docs/method.md section 10). Same result as ``pinv_diagonal(method="sparse")`` to round-off,
+    at about a third of its cost (half the sweeps, half the rows).
+
+    Parameters
+    ----------
+    D : (dim n, dim n) sparse
+        Dynamical matrix (``eps / sigma^2``), null space exactly the translations.
+    pin : int, optional
+        Particle held fixed.
+    dim : int, optional
+    block : int, optional
+        Right-hand sides per triangular solve.
+
+    Returns
+    -------
+    (dim n,) ndarray
+        ``[D^+]_aa`` (``m sigma^2 / eps``).
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        SuperLU left the diagonal (the symmetric factorisation is not available).
+    """
+    import scipy.sparse.linalg
+
+    Ds = scipy.sparse.csc_matrix(D, dtype=np.float64)
+    M = Ds.shape[0]
+    keep = np.ones(M, dtype=bool)
+    keep[dim * pin: dim * pin + dim] = False
+    idx = np.flatnonzero(keep)
+    A = Ds[idx][:, idx].tocsc()
+    lu = modes.symmetric_lu(A)
+    if not np.array_equal(lu.perm_r, lu.perm_c):
+        raise np.linalg.LinAlgError("SuperLU pivoted off the diagonal: no symmetric LDL^T of the pinned matrix")
+    L = lu.L.tocsr()
+    u = lu.U.diagonal()
+    Mr = A.shape[0]
+    d_perm = np.empty(Mr)
+    for j0 in range(0, Mr, block):
+        j1 = min(Mr, j0 + block)
+        Lt = L[j0:, j0:]
+        E = np.zeros((Mr - j0, j1 - j0))
+        E[np.arange(j1 - j0), np.arange(j1 - j0)] = 1.0
+        X = scipy.sparse.linalg.spsolve_triangular(Lt, E, lower=True, unit_diagonal=True)
+        d_perm[j0:j1] = np.einsum("ij,ij->j", X, X / u[j0:, None])
+    t = modes.translation_vectors(M // dim, dim)
+    g = np.zeros(M)
+    Gt = np.zeros((M, dim))
+    g[idx] = d_perm[lu.perm_c]
+    Gt[idx] = lu.solve(np.ascontiguousarray(t[idx]))
+    tGt = t.T @ Gt
+    return g - 2.0 * np.einsum("ab,ab->a", t, Gt) + np.einsum("ab,bc,ac->a", t, tGt, t)
+
+
 def lanczos_upper_bound(D, v0=None, tol: float = 1e-6) -> float:
     """An upper bound of the largest eigenvalue of symmetric ``D``: the Ritz value of
     :func:`scipy.sparse.linalg.eigsh` (``which="LA"``) plus its residual norm (there is an
@@ -564,9 +628,7 @@ def fast_predictors(D, T, *, k_low: int = DEFAULT_K_LOW, distance: int = DEFAULT
     graph = particle_graph(D)
     v_exact = None
     if vibrality == "exact":
-        from jampy.physics.sum_rules import pinv_diagonal
-
-        v_exact = _per_particle(pinv_diagonal(D, method="sparse"))
+        v_exact = _per_particle(pinv_diagonal_forward(D))
     elif vibrality != "probe":
         raise ValueError(f"vibrality must be 'exact' or 'probe', got {vibrality!r}")
     t_coef = time.perf_counter()
