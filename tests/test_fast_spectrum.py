@@ -280,3 +280,43 @@ def test_pinv_diagonal_forward(packing_n128_sheared):
     for block in (7, 256):  # blocks that do and do not divide M - 2
         np.testing.assert_allclose(fs.pinv_diagonal_forward(D, block=block), ref, rtol=V_REL_TOL)
     np.testing.assert_allclose(fs.pinv_diagonal_forward(D, pin=5), ref, rtol=V_REL_TOL)
+
+
+def test_config_selects_the_fast_path(packing_n128):
+    """analysis.spectrum / analysis.fast reach analyse_frame as the per-system analysis passes them, and a
+    bad value is refused by the schema with the key's name."""
+    import copy
+    from pathlib import Path
+
+    from jampy import config as jconfig
+
+    base = jconfig.load(Path(__file__).resolve().parents[1] / "config.yaml")
+    assert jconfig.settings(base).analysis.spectrum == "dense"
+    cfg = copy.deepcopy(base)
+    cfg["analysis"]["spectrum"] = "fast"
+    cfg["analysis"]["fast"] = {"k_low": 20, "distance": 30, "rank_tol": 0.005}
+    a = jconfig.settings(jconfig.validate(cfg)).analysis
+    p = packing_n128
+    fa = analyse_frame(p.positions, p.diameters, p.box, T, a.min_contacts, spectrum=a.spectrum, fast=a.fast)
+    assert fa.spectrum == "fast" and fa.omega2.size == 20
+    bad = copy.deepcopy(base)
+    bad["analysis"]["spectrum"] = "quick"
+    with pytest.raises(jconfig.ConfigError, match="analysis.spectrum"):
+        jconfig.validate(bad)
+
+
+def test_window_chunk_keeps_the_error_estimate(tmp_path):
+    """The frame's estimate is stored next to its results in the window chunk; an older chunk without it
+    reads as NaN."""
+    from jampy.io import window_chunk
+    from jampy.physics import predictors
+
+    n = 4
+    vals = {p.name: np.arange(n, dtype=float) for p in predictors.spectral()}
+    st = window_chunk.StoredFrame(np.ones(4), np.ones((n, 3)), np.zeros(n, bool), 0, vals, 0.0123)
+    path = window_chunk.write(tmp_path / "chunk0.npz", {7: st}, "prov")
+    assert window_chunk.read(path)[7].spectrum_error == 0.0123
+    with np.load(path) as z:
+        old = {k: z[k] for k in z.files if not k.startswith("spectrum_error")}
+    np.savez(tmp_path / "old.npz", **old)
+    assert np.isnan(window_chunk.read(tmp_path / "old.npz")[7].spectrum_error)

@@ -321,12 +321,12 @@ properties:
       spectrum_method:
         enum: [sparse, dense]
         default: sparse
-        description: "Per-frame lowest eigenfrequencies: shift-invert eigsh (sparse) or the full spectrum (dense); the window always uses the full dense spectrum."
+        description: "Per-frame lowest eigenfrequencies: shift-invert eigsh (sparse) or the full spectrum (dense); the window frames take theirs from the spectrum of analysis.spectrum."
       spectrum:
         x-omit-at-default: true
         enum: [dense, fast]
         default: dense
-        description: "How the window frames get vibrality and c_i(T) (T = 1..T_max). dense: the full eigendecomposition (O(N^3), the reference). fast: jampy.physics.fast_spectrum, the analysis.fast.k_low lowest modes exact (shift-invert Lanczos) plus a Chebyshev expansion of alpha probed by a distance-analysis.fast.distance colouring, with an exact vibrality (sparse pinned inverse); each frame's a-posteriori rank-error estimate is stored (spectrum_error) and a frame whose estimate exceeds analysis.fast.rank_tol is redone dense. The event frame t (critical mode, density of states) is always dense. docs/explanation/fast_spectrum.md; measured accuracy and cost in docs/benchmarks/fast_spectrum.md (the estimate exceeds 0.005 at intermediate T on N = 2500 frames, so fast frames fall back to dense there)."
+        description: "How the window frames get vibrality and c_i(T) (T = 1..T_max). dense: the full eigendecomposition (O(N^3), the reference). fast: jampy.physics.fast_spectrum, the analysis.fast.k_low lowest modes exact (shift-invert Lanczos) plus a Chebyshev expansion of alpha probed by a distance-analysis.fast.distance colouring, with an exact vibrality (forward solves of the pinned sparse LDL^T); each frame's a-posteriori rank-error estimate is stored (spectrum_error) and a frame whose estimate exceeds analysis.fast.rank_tol is redone dense. The event frame t (critical mode, density of states) is always dense. docs/explanation/fast_spectrum.md; measured accuracy and cost in docs/benchmarks/fast_spectrum.md (the estimate exceeds 0.005 at intermediate T on N = 2500 frames, so fast frames fall back to dense there)."
       fast:
         x-omit-at-default: true
         type: object
