@@ -514,6 +514,11 @@ def _estimate(D, T, w2, V, cls, solver, graph, distance, distance_v, a, b, coef,
     G = _per_particle(pc.low_rank(V))  # (n, k): E(v_k v_k^T)
     # U: the polynomial on the whole spectrum, its low-mode part replaced by the exact alpha
     c_u = P_low @ alpha_low + Pi_p - P_low @ p_low
+    if neg.any():
+        # the unstable modes are projected out of the recurrence, so Pi_p misses their probing
+        # error: put it back with alpha's own value there, which leaves E(alpha(D)) (local at small
+        # T) as the error instead of adding the nonlocal -alpha_u E(e_u e_u^T) of an extended mode
+        c_u = c_u + G[:, neg] @ alpha_low[neg]
     # S: the low modes deflated, and the probing error of T/2 (Q + D^+ Q) taken off
     Zc = pc.matrix()
     Yc = solver.solve(Zc) - V @ (inv_low[:, None] * (V.T @ Zc))  # D^+ Q Z
