@@ -78,16 +78,37 @@ def rank_err(a, b):
     return np.abs(ctl.normalised_rank(a) - ctl.normalised_rank(b))
 
 
+def _row(n, M, td, tf, md, mf, ev, ec, r, note):
+    tds = f"{td:.0f} (fit)" if note == "fit" else f"{td:.3g}"
+    worst = int(T[np.nanargmax(ec)]) if np.isfinite(ec).any() else -1
+    emax = np.nanmax(ec) if np.isfinite(ec).any() else np.nan
+    return (f"| {n} | {M} | {tds} | {tf:.3g} | {tf / td:.3f} | {md:.0f} | {mf:.0f} | {r.info['degree']} | "
+            f"{r.info['n_colours']} | {ev:.4f} | {emax:.4f} | {worst} | {r.rank_error:.4f} | "
+            + " | ".join(f"{ec[t - 1]:.4f}" for t in SHOW_T) + " |")
+
+
 def scaling(args):
     from bench_analysis import load_or_make_packing
 
-    rows, fit = [], []
+    print("\n## Fast against dense path, one frame (median of repeats; one BLAS thread)")
+    print(f"# k_low={args.k_low[0]} distance={args.distance[0]}; memory: tracemalloc peak (MiB), dense above "
+          f"N=2000 as 3 M^2 doubles (matrix, eigenvectors, workspace); rows above --dense-max at the end")
+    print("| N | dof | dense s | fast s | fast/dense | dense MiB | fast MiB | degree | colours | "
+          "max rank err v | max rank err c over T | worst T | estimate | "
+          + " | ".join(f"T={t}" for t in SHOW_T) + " |")
+    print("|" + " --- |" * (13 + len(SHOW_T)), flush=True)
+    late, fit = [], []
     for n in args.n:
+        t0 = time.perf_counter()
         x, d, box = load_or_make_packing(n, args.seed)[:3]
+        t_pack = time.perf_counter() - t0
         rat = find_rattlers(x, d, box)
         D = dynamical_matrix(x, d, box, keep=~rat)
         M = D.shape[0]
         t_fast, r = timed(lambda: fast(D, args), args.repeats if n < 2000 else 1)
+        parts = {k: r.info[k] for k in ("time_low_s", "time_setup_s", "time_probe_s", "time_check_s")}
+        print(f"# N={n}: packing {t_pack:.0f} s; fast parts " + ", ".join(f"{k[5:-2]} {v:.1f} s" for k, v in parts.items()),
+              flush=True)
         m_fast = peak_mem(lambda: fast(D, args)) if args.memory else np.nan
         if n <= args.dense_max:
             t_dense, (v_ref, c_ref) = timed(lambda: dense(D), args.repeats if n < 2000 else 1)
@@ -95,32 +116,15 @@ def scaling(args):
             fit.append((M, t_dense))
             ec = rank_err(r.c, c_ref).max(axis=0)
             ev = rank_err(r.vibrality, v_ref).max()
-            dense_note = ""
+            print(_row(n, M, t_dense, t_fast, m_dense, m_fast, ev, ec, r, ""), flush=True)
         else:
-            t_dense, m_dense, ec, ev = np.nan, 8 * 3 * M * M / 2**20, np.full(T.size, np.nan), np.nan
-            dense_note = "fit"
-        rows.append((n, M, t_dense, t_fast, m_dense, m_fast, ev, ec, r, dense_note))
-        print(f"# N={n} done: dense {t_dense:.2f}s fast {t_fast:.2f}s", flush=True)
+            late.append((n, M, np.nan, t_fast, 8 * 3 * M * M / 2**20, m_fast, np.nan, np.full(T.size, np.nan), r,
+                         "fit"))
     if fit:
         Ms, ts = np.array(fit).T
         c3 = np.median(ts / Ms**3)
-    print("\n## Fast against dense path, one frame (median of repeats; one BLAS thread)")
-    print(f"# k_low={args.k_low[0]} distance={args.distance[0]}; memory: tracemalloc peak (MiB), dense above "
-          f"N=2000 as 3 M^2 doubles (matrix, eigenvectors, workspace)")
-    print("| N | dof | dense s | fast s | fast/dense | dense MiB | fast MiB | degree | colours | "
-          "max rank err v | max rank err c over T | worst T | estimate | "
-          + " | ".join(f"T={t}" for t in SHOW_T) + " |")
-    print("|" + " --- |" * (13 + len(SHOW_T)))
-    for n, M, td, tf, md, mf, ev, ec, r, note in rows:
-        if note == "fit":
-            td = c3 * M**3
-            tds = f"{td:.0f} (fit)"
-        else:
-            tds = f"{td:.3g}"
-        worst = int(T[np.nanargmax(ec)]) if np.isfinite(ec).any() else -1
-        print(f"| {n} | {M} | {tds} | {tf:.3g} | {tf / td:.3f} | {md:.0f} | {mf:.0f} | {r.info['degree']} | "
-              f"{r.info['n_colours']} | {ev:.4f} | {np.nanmax(ec) if np.isfinite(ec).any() else np.nan:.4f} | "
-              f"{worst} | {r.rank_error:.4f} | " + " | ".join(f"{ec[t - 1]:.4f}" for t in SHOW_T) + " |")
+        for row in late:
+            print(_row(row[0], row[1], c3 * row[1] ** 3, *row[3:]), flush=True)
 
 
 def real_frames(args):
