@@ -9,7 +9,8 @@ Usage::
 
 Per N (packings made by :func:`bench_analysis.load_or_make_packing`: bidisperse Hertzian disks,
 L-BFGS-B and a Newton polish, rescaled to p = 0.02) it times one frame both ways (median of
-``--repeats``; the dense path once per N above ``--dense-max`` is skipped and its time given by the
+``--repeats``, CPU time of the process: with one BLAS thread the one-core cost whatever else runs;
+the dense path once per N above ``--dense-max`` is skipped and its time given by the
 ``N^3`` fit of the measured ones, marked as a fit), the peak of traced Python memory of each path
 (:mod:`tracemalloc`: numpy buffers, LAPACK workspace excluded) and the normalised-rank errors of the
 fast path against the dense one (max over particles, per T), with the frame's a-posteriori estimate.
@@ -58,11 +59,13 @@ def fast(D, args):
 
 
 def timed(fn, repeats):
+    """Median CPU time of this process (``time.process_time``: with one BLAS thread the one-core
+    cost, insensitive to other jobs on a shared machine) and the last result."""
     ts, out = [], None
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         out = fn()
-        ts.append(time.perf_counter() - t0)
+        ts.append(time.process_time() - t0)
     return float(np.median(ts)), out
 
 
@@ -90,7 +93,7 @@ def _row(n, M, td, tf, md, mf, ev, ec, r, note):
 def scaling(args):
     from bench_analysis import load_or_make_packing
 
-    print("\n## Fast against dense path, one frame (median of repeats; one BLAS thread)")
+    print("\n## Fast against dense path, one frame (median CPU s of repeats; one BLAS thread)")
     print(f"# k_low={args.k_low[0]} distance={args.distance[0]}; memory: tracemalloc peak (MiB), dense above "
           f"N=2000 as 3 M^2 doubles (matrix, eigenvectors, workspace); rows above --dense-max at the end")
     print("| N | dof | dense s | fast s | fast/dense | dense MiB | fast MiB | degree | colours | "
@@ -144,18 +147,18 @@ def real_frames(args):
         d = traj.diameters
         rat = find_rattlers(x, d, box)
         D = dynamical_matrix(x, d, box, keep=~rat)
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         v_ref, c_ref = dense(D)
-        td = time.perf_counter() - t0
+        td = time.process_time() - t0
         kept = np.flatnonzero(~rat)
         pos = {int(p): i for i, p in enumerate(kept)}
         top = [pos[int(p)] for p in rearr.ravel() if int(p) in pos]
         print(f"\n### frame {k}: rattlers {int(rat.sum())}, dense {td:.1f} s")
         for kl in args.k_low:
             for dist in args.distance:
-                t0 = time.perf_counter()
+                t0 = time.process_time()
                 r = fs.fast_predictors(D, T, k_low=kl, distance=dist)
-                tf = time.perf_counter() - t0
+                tf = time.process_time() - t0
                 e = rank_err(r.c, c_ref)
                 ev = rank_err(r.vibrality, v_ref)
                 print(f"k_low={kl} distance={dist}: fast {tf:.1f} s ({tf / td:.3f} of dense), lowest omega^2 "
