@@ -99,8 +99,6 @@ def test_the_patterns_catch_narration_and_leave_physics():
         assert not narration(text), f"caught physics or code: {text!r} -> {narration(text)}"
 
 
-#: the long-form pages that the documentation site replaces (README.md is rewritten, the others retired)
-RETIRING = ("README.md", "REPRODUCTION.md", "BENCHMARKS.md")
 
 
 def _hits(select) -> list[str]:
@@ -110,12 +108,5 @@ def _hits(select) -> list[str]:
 
 def test_no_development_narration_in_the_tree():
     """Every tracked text file except CHANGELOG.md; the failure names file:line and what matched."""
-    hits = _hits(lambda name: name not in RETIRING)
-    assert not hits, f"{len(hits)} lines narrate development:\n" + "\n".join(hits[:200])
-
-
-@pytest.mark.xfail(reason="README.md, REPRODUCTION.md and BENCHMARKS.md narrate development until they are "
-                          "rewritten and retired into the documentation site", strict=False)
-def test_no_development_narration_in_readme_and_retiring_pages():
-    hits = _hits(lambda name: name in RETIRING)
+    hits = _hits(lambda name: True)
     assert not hits, f"{len(hits)} lines narrate development:\n" + "\n".join(hits[:200])
