@@ -320,18 +320,18 @@ def cmd_records(args):
         figS1.draw(curves, thr, out, name="records_stress_strain", labels=("event selected", "skipped"))
         print(f"jampy records: {out}/records_stress_strain.png: {len(curves)} systems of {args.dir}")
     if args.headline_figure is not None:
-        from jampy.pipeline.record import headline_figure
+        from jampy.report.from_records import headline_figure
 
         print(f"jampy records: {headline_figure(args.dir, args.headline_figure)}: figure 3 of {args.dir}")
         return
     if args.report is not None:
-        from jampy.pipeline.record import report_from_records
+        from jampy.report.from_records import report_from_records
 
         _out(args, attr="report", option="--report", directory=True)
         print(f"jampy records: {report_from_records(args.dir, args.report)}: the report of {args.dir}")
         return
     if args.league is not None:
-        from jampy.pipeline.record import league_from_records
+        from jampy.report.from_records import league_from_records
 
         _out(args, attr="league", option="--league", directory=True)
         print(f"jampy records: {league_from_records(args.dir, args.league)}: the league table of {args.dir}")

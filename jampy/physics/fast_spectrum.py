@@ -531,6 +531,63 @@ def _estimate(D, T, w2, V, cls, solver, graph, distance, distance_v, a, b, coef,
     return v, c_u, c_s, c_sr, pc.n_colours, n_col_v
 
 
+def _low_modes(D, k_low: int, low_modes):
+    """The ``k_low`` lowest modes of ``D`` (given, dense for small frames, else shift-invert Lanczos)."""
+    if low_modes is not None:
+        w2, V = (np.asarray(x, dtype=np.float64) for x in low_modes)
+        return w2, V
+    if D.shape[0] <= 4 * k_low or D.shape[0] <= 400:
+        w2, V = modes.normal_modes(D)
+        return w2[:k_low], np.ascontiguousarray(V[:, :k_low])
+    return modes.normal_modes(D, method="sparse", k=k_low)
+
+
+def _alpha_expansion(T, a: float, b: float, tol: float, max_nodes: int):
+    """Chebyshev coefficients of alpha(lambda, T) on [a, b] (entire in lambda: the analytic continuation on
+    [a, 0)), the node count doubled from 256 until the truncation degree is below it, and that degree."""
+
+    def f(lam):
+        return alpha(lam[:, None], T[None, :])
+
+    n_nodes = 256
+    while True:
+        coef = chebyshev_coefficients(f, a, b, n_nodes)
+        deg = chebyshev_degree(coef, tol)
+        if deg < n_nodes - 8 or n_nodes >= max_nodes:
+            return coef[: deg + 1], deg
+        n_nodes *= 2
+
+
+def _pick(v, v2, c_u, c2_u, c_s, c_sr):
+    """Per T the estimate kept (U or SR, the smaller estimated rank error), those errors, and the vibrality's
+    rank change between the two probing distances."""
+    err_v = float(np.max(np.abs(normalised_rank(v) - normalised_rank(v2))))
+    e_u = np.max(np.abs(normalised_rank(c_u) - normalised_rank(c2_u)), axis=0)
+    e_sr = np.max(np.abs(normalised_rank(c_sr) - normalised_rank(c_s)), axis=0)
+    return np.where(e_u <= e_sr, "U", "SR"), np.minimum(e_u, e_sr), err_v
+
+
+#: the estimates of :func:`fast_predictors` (its ``info["estimator"]`` names the one kept per T).
+#:
+#: With ``K`` the low modes, ``p_ik = |e_ik|^2``, ``Q = I - V_K V_K^T``, ``Pi`` the probed
+#: diagonal and ``E = Pi - diag`` its error (:class:`Probes`):
+#:
+#: - U: ``sum_K (alpha_k - p(lambda_k)) p_ik + Pi(p(D))``, error ``E(alpha(D))``, small while
+#:   the kick response ``alpha(D, T)`` stays within the colouring distance (``T <~ d/2``);
+#: - S: ``sum_K alpha_k p_ik + Pi(p(D) Q) - (T/2)(E(Q) + E(D^+ Q))``, both known
+#:   (``E(Q) = -E(V V^T)`` from the low modes, ``E(D^+ Q)`` from the probed ``D^+ Q`` and the
+#:   exact vibrality); error ``E`` of the oscillating remainder above the low modes;
+#: - SR: the two sum rules, error the dropped oscillating remainder, small once
+#:   ``1/T^2`` is well below the largest low eigenvalue.
+#:
+#: The estimate of U is its rank change between distances ``d`` and ``d - 1``; that of SR its
+#: rank difference to S. Negative eigenvalues (past an instability) are among the low modes:
+#: they enter exactly and are projected out of the recurrence at every step, so the interval
+#: ``[a, b]`` starts just below 0. Frames with ``M <= max(400, 4 k_low)`` take their low modes
+#: from the dense spectrum.
+ESTIMATES = ("U", "S", "SR")
+
+
 def fast_predictors(D, T, *, k_low: int = DEFAULT_K_LOW, distance: int = DEFAULT_DISTANCE,
                     distance_v: int | None = None, check: bool = True, tol: float = CHEBYSHEV_TOL,
                     low_modes=None, max_nodes: int = 8192, vibrality: str = "exact",
@@ -540,102 +597,51 @@ def fast_predictors(D, T, *, k_low: int = DEFAULT_K_LOW, distance: int = DEFAULT
     Parameters
     ----------
     D : (M, M) sparse
-        Dynamical matrix of the non-rattlers (``eps / sigma^2``, periodic: the translations
-        are its only zero modes).
+        Dynamical matrix of the non-rattlers (``eps / sigma^2``; the translations its only zero modes).
     T : array_like
         Horizons (``sqrt(m sigma^2 / eps)``), e.g. ``np.arange(1, 101)``.
     k_low : int, optional
-        Exact lowest modes (translations included), shift-invert Lanczos with the inertia
-        check of :func:`jampy.physics.modes.normal_modes`.
-    distance : int, optional
-        Colouring distance of the probing of the polynomial (contacts).
-    distance_v : int, optional
-        Colouring distance of the probing of ``D^+`` (default ``2 distance``: a probe there
-        costs one sparse triangular solve pair, against ``degree`` sparse products).
+        Exact lowest modes (translations included; shift-invert Lanczos with the inertia check of
+        :func:`jampy.physics.modes.normal_modes`), or ``low_modes`` = (omega2, evecs) if already computed.
+    distance, distance_v : int, optional
+        Colouring distances of the probing of the polynomial and of ``D^+`` (default ``2 distance``).
     check : bool, optional
         Repeat with both distances one shorter for the error estimate (else NaN).
-    tol : float, optional
-        :data:`CHEBYSHEV_TOL`.
-    low_modes : (omega2, evecs), optional
-        The low modes if already computed (e.g. for figure 1).
-    max_nodes : int, optional
-        Largest number of Chebyshev points tried.
+    tol, max_nodes : optional
+        :data:`CHEBYSHEV_TOL` and the largest number of Chebyshev points tried.
     vibrality : {"exact", "probe"}, optional
-        ``"exact"``: ``diag(D^+)`` by the sparse pinned inverse (M triangular solve pairs);
-        ``"probe"``: its low-mode part exactly and the rest probed at ``distance_v`` (cheaper,
-        rank errors ~0.17 at N = 2500: for measurements only).
+        ``diag(D^+)`` by the sparse pinned inverse, or its low-mode part exactly and the rest probed
+        (rank errors ~0.17 at N = 2500: for measurements only).
     u_below : float, optional
         Without ``check``: estimate U for ``T <= u_below``, SR above.
 
     Returns
     -------
     FastResult
-        ``info`` also holds the three estimates ``c_u``, ``c_s``, ``c_sr`` and, per T, which
-        of U and SR was kept (``estimator``).
+        ``info`` also holds the estimates ``c_u``, ``c_s``, ``c_sr`` and, per T, the one kept (``estimator``).
 
-    Notes
-    -----
-    With ``K`` the low modes, ``p_ik = |e_ik|^2``, ``Q = I - V_K V_K^T``, ``Pi`` the probed
-    diagonal and ``E = Pi - diag`` its error (:class:`Probes`):
-
-    - U: ``sum_K (alpha_k - p(lambda_k)) p_ik + Pi(p(D))``, error ``E(alpha(D))``, small while
-      the kick response ``alpha(D, T)`` stays within the colouring distance (``T <~ d/2``);
-    - S: ``sum_K alpha_k p_ik + Pi(p(D) Q) - (T/2)(E(Q) + E(D^+ Q))``, both known
-      (``E(Q) = -E(V V^T)`` from the low modes, ``E(D^+ Q)`` from the probed ``D^+ Q`` and the
-      exact vibrality); error ``E`` of the oscillating remainder above the low modes;
-    - SR: the two sum rules, error the dropped oscillating remainder, small once
-      ``1/T^2`` is well below the largest low eigenvalue.
-
-    The estimate of U is its rank change between distances ``d`` and ``d - 1``; that of SR its
-    rank difference to S. Negative eigenvalues (past an instability) are among the low modes:
-    they enter exactly and are projected out of the recurrence at every step, so the interval
-    ``[a, b]`` starts just below 0. Frames with ``M <= max(400, 4 k_low)`` take their low modes
-    from the dense spectrum.
+    The three estimates U, S and SR and their errors: :data:`ESTIMATES`.
     """
     t0 = time.perf_counter()
     D = scipy.sparse.csr_matrix(D, dtype=np.float64)
-    M = D.shape[0]
-    if M % 2:
-        raise ValueError(f"D has odd size {M}; expected 2 dofs per particle")
+    if D.shape[0] % 2:
+        raise ValueError(f"D has odd size {D.shape[0]}; expected 2 dofs per particle")
     T = np.asarray(T, dtype=np.float64).ravel()
-    k_low = int(min(k_low, M - 2))
+    k_low = int(min(k_low, D.shape[0] - 2))
     distance_v = 2 * distance if distance_v is None else int(distance_v)
-    if low_modes is None:
-        if M <= 4 * k_low or M <= 400:
-            w2, V = modes.normal_modes(D)
-            w2, V = w2[:k_low], np.ascontiguousarray(V[:, :k_low])
-        else:
-            w2, V = modes.normal_modes(D, method="sparse", k=k_low)
-    else:
-        w2, V = (np.asarray(x, dtype=np.float64) for x in low_modes)
+    w2, V = _low_modes(D, k_low, low_modes)
     t_low = time.perf_counter()
     cls = modes.classify_modes(w2, V, scale=modes.spectral_scale(D), warn=False)
-    w2x = w2.copy()
-    w2x[cls.trivial & cls.zero] = 0.0
-    lam_edge = float(np.max(w2))
-    neg = cls.unstable
-    b = lanczos_upper_bound(D)
+    w2x = np.where(cls.trivial & cls.zero, 0.0, w2)
+    lam_edge, neg, b = float(np.max(w2)), cls.unstable, lanczos_upper_bound(D)
     a = -1e-3 * max(lam_edge, 1e-12 * b)
     alpha_low = alpha(w2x[:, None], T[None, :])  # (k, n_T), exact
-
-    def f(lam):  # entire in lambda: the analytic continuation on [a, 0)
-        return alpha(lam[:, None], T[None, :])
-
-    n_nodes = 256
-    while True:
-        coef = chebyshev_coefficients(f, a, b, n_nodes)
-        deg = chebyshev_degree(coef, tol)
-        if deg < n_nodes - 8 or n_nodes >= max_nodes:
-            break
-        n_nodes *= 2
-    coef = coef[: deg + 1]
+    coef, deg = _alpha_expansion(T, a, b, tol, max_nodes)
     solver = PinnedSolver(D)
     graph = particle_graph(D)
-    v_exact = None
-    if vibrality == "exact":
-        v_exact = _per_particle(pinv_diagonal_forward(D))
-    elif vibrality != "probe":
+    if vibrality not in ("exact", "probe"):
         raise ValueError(f"vibrality must be 'exact' or 'probe', got {vibrality!r}")
+    v_exact = _per_particle(pinv_diagonal_forward(D)) if vibrality == "exact" else None
     t_coef = time.perf_counter()
     project = V[:, neg] if neg.any() else None
     v, c_u, c_s, c_sr, n_col, n_col_v = _estimate(D, T, w2x, V, cls, solver, graph, distance, distance_v, a, b, coef,
@@ -647,12 +653,8 @@ def fast_predictors(D, T, *, k_low: int = DEFAULT_K_LOW, distance: int = DEFAULT
     if check and distance > 1:
         v2, c2_u, _, _, _, _ = _estimate(D, T, w2x, V, cls, solver, graph, distance - 1, max(distance_v - 1, 1), a,
                                          b, coef, alpha_low, project, v_exact)
-        if v_exact is None:
-            err_v = float(np.max(np.abs(normalised_rank(v) - normalised_rank(v2))))
-        e_u = np.max(np.abs(normalised_rank(c_u) - normalised_rank(c2_u)), axis=0)
-        e_sr = np.max(np.abs(normalised_rank(c_sr) - normalised_rank(c_s)), axis=0)
-        choice = np.where(e_u <= e_sr, "U", "SR")
-        err_T = np.minimum(e_u, e_sr)
+        choice, err_T, e_v = _pick(v, v2, c_u, c2_u, c_s, c_sr)
+        err_v = err_v if v_exact is not None else e_v
     c = np.where((choice == "U")[None, :], c_u, c_sr)
     t_check = time.perf_counter()
     err = float(max(err_v, np.max(err_T))) if np.isfinite(err_v) else math.nan

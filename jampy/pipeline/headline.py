@@ -113,7 +113,7 @@ def headline(systems, *, n_selected: int | None = None, n_systems: int | None = 
         n_systems = len(systems)
     if n_selected is None:
         n_selected = len(good)
-    from jampy.pipeline.record import wilson_interval
+    from jampy.pipeline.paired import wilson_interval
 
     lo, hi = wilson_interval(n_selected, n_systems)
     selected = {"key": "selected", "quantity": "systems with a selected event", "paper": PAPER["selected"],
@@ -160,6 +160,15 @@ def headline(systems, *, n_selected: int | None = None, n_systems: int | None = 
             brief.append(f"{_ms(*p[:2], p[2], '+.4f')} ({_LABEL[dname].removeprefix('top ')})")
         out.append({"key": key, "quantity": f"r_c(T = 10) - r_v, paired, mean over {where}", "ours": "; ".join(cells),
                     "stats": stats, "brief": f"r_c(T = 10) - r_v over {where}: " + ", ".join(brief)})
+    out.append(_topt_row(good, trows, span))
+    for r in out:
+        r["paper"] = PAPER[r["key"]]
+    return [*out, selected]
+
+
+def _topt_row(good, trows, span: float) -> dict:
+    """:func:`headline`'s row of the <T_opt> trend: per definition the far window half minus the near one,
+    paired over systems, and the mean curve's ends (t_opt.csv rows ``trows``)."""
     cells, stats, brief = [], {}, []
     for di, dname in enumerate(DEFINITIONS):
         def topt(s, di=di):
@@ -179,12 +188,9 @@ def headline(systems, *, n_selected: int | None = None, n_systems: int | None = 
                          f"{_ms(tg[-1][1], tg[-1][2], 1, '.0f')} tau")
         cells.append(f"{_LABEL[dname]}{ends}; far half - near half {_ms(float(dm), float(de), int(dn), '+.1f')} tau "
                      f"(n = {int(dn)})")
-    out.append({"key": "topt_trend", "quantity": f"<T_opt> (tie rule {good[0].data['t_opt_ties']}): window half "
-                f"dgamma >= {WINDOW_HALF:g} minus dgamma < {WINDOW_HALF:g}, paired", "ours": "; ".join(cells),
-                "stats": stats, "brief": ", ".join(brief) + f" from dgamma = {tg[0][0]:g} to {tg[-1][0]:g}"})
-    for r in out:
-        r["paper"] = PAPER[r["key"]]
-    return [*out, selected]
+    return {"key": "topt_trend", "quantity": f"<T_opt> (tie rule {good[0].data['t_opt_ties']}): window half "
+            f"dgamma >= {WINDOW_HALF:g} minus dgamma < {WINDOW_HALF:g}, paired", "ours": "; ".join(cells),
+            "stats": stats, "brief": ", ".join(brief) + f" from dgamma = {tg[0][0]:g} to {tg[-1][0]:g}"}
 
 
 def brief_table(rows) -> list[str]:

@@ -23,7 +23,7 @@ import scipy.stats
 from jampy.pipeline.ensemble import load_system, mean_sem, rank_metrics, stack_by_dgamma, system_files
 from jampy.vocabulary import DEFINITIONS, TIE_RULES
 
-__all__ = ["PairedStat", "claims", "compare_minima", "format_claims", "format_minima", "paired"]
+__all__ = ["PairedStat", "claims", "compare_minima", "format_claims", "format_minima", "paired", "wilson_interval"]
 
 #: sign-flip resamples of the permutation test (seeded: the p value is reproducible); with n <= 13 systems
 #: scipy enumerates all 2^n sign patterns instead
@@ -103,6 +103,17 @@ def paired(diff) -> PairedStat:
     return PairedStat(m, sem, n, n_pos, n_neg, p_sign, p_perm)
 
 
+def wilson_interval(k: int, n: int, z: float = 1.959964) -> tuple[float, float]:
+    """Wilson score interval of a binomial proportion k/n (95 % for the default z; Wilson 1927)."""
+    if n == 0:
+        return (math.nan, math.nan)
+    p = k / n
+    den = 1 + z**2 / n
+    c = (p + z**2 / (2 * n)) / den
+    h = z * math.sqrt(p * (1 - p) / n + z**2 / (4 * n**2)) / den
+    return (max(0.0, c - h), min(1.0, c + h))
+
+
 def window_mean(st, grid, lo: float = -math.inf, hi: float = math.inf) -> np.ndarray:
     """Per system (axis 0 of ``st``, last axis dgamma on ``grid``), the mean over the cells with lo <= dgamma < hi
     (NaN-aware; a system with no value there is NaN)."""
@@ -147,6 +158,31 @@ def _slopes(grid, st) -> np.ndarray:
         ok = np.isfinite(y)
         if ok.sum() >= 3:
             out[k] = np.polyfit(np.asarray(grid)[ok], y[ok], 1)[0]
+    return out
+
+
+def _topt_claims(cur, rule_of: str) -> list[Claim]:
+    """The T_opt trend claim under the configured tie rule ``rule_of``, and the same test under the other rules."""
+    out = []
+
+    def trend(rule):
+        gt, tt = cur[f"t_opt_{rule}"]
+        st = [paired(_slopes(gt, tt[:, d, 0])) for d in range(len(DEFINITIONS))]
+        return st, all(x.mean < 0 and x.p_perm < ALPHA for x in st)
+
+    st, ok = trend(rule_of)
+    out.append(Claim("<T_opt> falls with dgamma for both definitions",
+                     f"per system, the least-squares slope of T_opt (top particle) against dgamma; mean slope "
+                     f"significantly < 0 for each definition (ties in T_opt: {rule_of})",
+                     "; ".join(f"{name}: {x.text('.3g')}" for name, x in zip(DEFINITIONS, st)),
+                     "supported" if ok else "not supported"))
+    others = {rule: trend(rule) for rule in TIE_RULES if rule != rule_of}
+    out.append(Claim("<T_opt> falls with dgamma, whatever rule breaks ties in T_opt",
+                     f"the same test with T_opt the {', '.join(others)} of the tied horizons",
+                     "; ".join(f"{rule}: " + ", ".join(f"{x.mean:.3g} (p {x.p_perm:.2g})" for x in st_r)
+                               for rule, (st_r, _) in others.items()),
+                     "supported" if all(o for _, o in others.values()) else
+                     "not under " + ", ".join(r for r, (_, o) in others.items() if not o)))
     return out
 
 
@@ -199,26 +235,7 @@ def claims(paths_or_folder) -> list[Claim]:
                      "paired c_i(T = 10) - vibrality: window mean below 0.0015 significantly < 0, beyond not "
                      "significantly < 0",
                      f"below: {below.text()}; beyond: {beyond.text()}", "supported" if ok else "not supported"))
-    rule_of = good[0].data["t_opt_ties"]
-
-    def trend(rule):
-        gt, tt = cur[f"t_opt_{rule}"]
-        st = [paired(_slopes(gt, tt[:, d, 0])) for d in range(len(DEFINITIONS))]
-        return st, all(x.mean < 0 and x.p_perm < ALPHA for x in st)
-
-    st, ok = trend(rule_of)
-    out.append(Claim("<T_opt> falls with dgamma for both definitions",
-                     f"per system, the least-squares slope of T_opt (top particle) against dgamma; mean slope "
-                     f"significantly < 0 for each definition (ties in T_opt: {rule_of})",
-                     "; ".join(f"{name}: {x.text('.3g')}" for name, x in zip(DEFINITIONS, st)),
-                     "supported" if ok else "not supported"))
-    others = {rule: trend(rule) for rule in TIE_RULES if rule != rule_of}
-    out.append(Claim("<T_opt> falls with dgamma, whatever rule breaks ties in T_opt",
-                     f"the same test with T_opt the {', '.join(others)} of the tied horizons",
-                     "; ".join(f"{rule}: " + ", ".join(f"{x.mean:.3g} (p {x.p_perm:.2g})" for x in st_r)
-                               for rule, (st_r, _) in others.items()),
-                     "supported" if all(o for _, o in others.values()) else
-                     "not under " + ", ".join(r for r, (_, o) in others.items() if not o)))
+    out += _topt_claims(cur, good[0].data["t_opt_ties"])
     parts, ok = [], True
     for d, name in enumerate(DEFINITIONS):
         h = paired(window_mean(held[:, d, 0] - vib[:, d, 0], grid))

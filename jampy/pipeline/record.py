@@ -25,6 +25,7 @@ from jampy.io.shear_nc import ShearTrajectory, read_record
 from jampy.log import as_logger
 from jampy.physics.rattlers import find_rattlers
 from jampy.pipeline import inputs
+from jampy.pipeline.paired import wilson_interval
 from jampy.pipeline.system import plan_events
 
 #: AQS steps of the least-squares shear modulus (as benchmarks/bench_compression.py)
@@ -533,17 +534,6 @@ def recorded_curves(paths) -> tuple[list[RecordedCurve], float]:
     return sorted(curves, key=lambda c: c.seed), thr
 
 
-def wilson_interval(k: int, n: int, z: float = 1.959964) -> tuple[float, float]:
-    """Wilson score interval of a binomial proportion k/n (95 % for the default z; Wilson 1927)."""
-    if n == 0:
-        return (math.nan, math.nan)
-    p = k / n
-    den = 1 + z**2 / n
-    c = (p + z**2 / (2 * n)) / den
-    h = z * math.sqrt(p * (1 - p) / n + z**2 / (4 * n**2)) / den
-    return (max(0.0, c - h), min(1.0, c + h))
-
-
 def check_same_run(rows) -> None:
     """Refuse records of different simulation or analysis configurations (``config_hash``, ``analysis_hash``,
     where the rows have it) or duplicated seeds (one line, both files)."""
@@ -877,73 +867,9 @@ def records_config(paths) -> dict:
     return jconfig.validate(jconfig.with_implicit(json.loads(cfg_json)))
 
 
-def _analysed_records(folder) -> list[Path]:
+def analysed_records(folder) -> list[Path]:
     """The analysed records ``seed<K>.nc`` of a folder (:func:`jampy.pipeline.ensemble.system_files`), in the
     order of their seeds (1, 2, ..., 10, not 1, 10, 2)."""
     from jampy.pipeline import ensemble
 
     return sorted(ensemble.system_files(folder), key=lambda p: seed_of(p.name, ".nc") or 0)
-
-
-def report_from_records(folder, out_dir, *, formats=None) -> Path:
-    """The ensemble report (report.md, every figure and the tables of ``jampy report``) of the analysed records
-    of ``folder`` (``seed<K>.nc``), with the configuration they record (:func:`records_config`). Returns
-    report.md's path."""
-    from jampy.pipeline import ensemble
-    from jampy.report import figures
-    from jampy.report import markdown as report
-    from jampy.report.figs import style
-
-    files = _analysed_records(folder)
-    if not files:
-        raise rec_io.RecordError(f"{folder}: no analysed records (seed<K>.nc) to report")
-    cfg = records_config(files)
-    formats = style.check_formats(formats or jconfig.settings(cfg).report.formats)
-    out_dir = Path(out_dir)
-    summary = ensemble.summarise(files, out_dir, cfg=cfg)
-    figs = figures.make_all(summary, cfg, {}, out_dir, formats=formats)
-    return report.write_report(summary, cfg, figs, out_dir)
-
-
-def headline_figure(folder, out_png) -> Path:
-    """Figure 3 of the report (:mod:`jampy.report.figs.fig3`: the rearranger's rank by c_i(T = 50), c_i(T = 10)
-    and vibrality against dgamma) of the analysed records of ``folder``, as a small PNG for a page kept in git
-    (:func:`jampy.report.figs.style.web_copy`). Returns ``out_png``."""
-    import tempfile
-
-    from jampy.pipeline import ensemble
-    from jampy.report import figures
-    from jampy.report.figs import style
-
-    files = _analysed_records(folder)
-    if not files:
-        raise rec_io.RecordError(f"{folder}: no analysed records (seed<K>.nc) to draw")
-    cfg = records_config(files)
-    with tempfile.TemporaryDirectory() as tmp:
-        summary = ensemble.summarise(files, tmp, cfg=cfg)
-        with style.formats(("png",)), style.rc():
-            figures.BY_NAME["fig3"].build(summary, cfg, {}, Path(tmp), {})
-        Path(out_png).parent.mkdir(parents=True, exist_ok=True)
-        return style.web_copy(Path(tmp) / "fig3.png", out_png)
-
-
-def league_from_records(folder, out_dir) -> Path:
-    """The league table of predictors (league.csv, league_curves.csv, league.png, league.md of ``jampy league``)
-    from the analysed records of ``folder`` and their league files (``seed<K>.league.nc``, which keep the window
-    snapshots' coordinates), with the configuration the records carry (:func:`records_config`). Returns
-    league.md's path."""
-    from jampy.pipeline import league
-    from jampy.report.figs import league as league_figure
-
-    folder = Path(folder)
-    files = _analysed_records(folder)
-    leagues = sorted(folder.glob("seed*.league.nc"))
-    if not files or not leagues:
-        raise rec_io.RecordError(f"{folder}: the league needs analysed records (seed<K>.nc) and their league files "
-                                 f"(seed<K>.league.nc, records.league: true); found {len(files)} and {len(leagues)}")
-    cfg = records_config(files)
-    out_dir = Path(out_dir)
-    res = league.league_table(files, leagues, [], cfg, out_dir)
-    league_figure.figure(res, cfg, out_dir)
-    league_figure.markdown(res, cfg, out_dir)
-    return out_dir / "league.md"
