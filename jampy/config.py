@@ -596,7 +596,8 @@ def identity_diffs(old: dict, new: dict) -> list[str]:
     out = []
     for k in sorted(set(old) | set(new)):
         a, b = old.get(k, "(absent)"), new.get(k, "(absent)")
-        if isinstance(a, dict) and isinstance(b, dict):
+        if isinstance(a, dict) or isinstance(b, dict):  # a section one side lacks: name its leaves
+            a, b = (a if isinstance(a, dict) else {}), (b if isinstance(b, dict) else {})
             out += [f"{k}.{d}" for d in identity_diffs(a, b)]
         elif a != b:
             out.append(f"{k}: {a} -> {b}")

@@ -135,7 +135,8 @@ def test_certified_trajectory_of_the_tiny_run(tiny_run, tmp_path):
     a = cfg["analysis"]
     checked = 0
     for shear in sorted(TINY.glob("seed*/shear.nc")):
-        out = shear.parent / "minima.nc"
+        out = tmp_path / shear.parent.name / "minima.nc"  # not in the shared tiny run, which other tests read
+        out.parent.mkdir()
         r = subprocess.run(["jampy", "certify", "--config", str(cfile), "--nc", str(shear), "--out", str(out),
                             "--force"], capture_output=True, text=True)
         assert r.returncode == 0, r.stderr[-2000:]

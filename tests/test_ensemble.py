@@ -136,7 +136,7 @@ def test_cost_model_reproduces_its_anchors():
 
 
 def test_cost_model_counts_the_frame_t_flow():
-    """jampy estimate counts analysis.flow_check_steps: its step counts are the committed N = 2500 records'
+    """jampy estimate counts analysis.flow_check_steps (in the analysis under minima: fire): its step counts are the committed N = 2500 records'
     own (each one a record's frame_t_flow_steps), a cap of 0 removes it, and a cap clips the slow flows."""
     import collections
 
@@ -158,7 +158,7 @@ def test_cost_model_counts_the_frame_t_flow():
     cfg["system"]["n_particles"] = 2500
 
     def analysis_s(**over):
-        c = jconfig.validate({**cfg, "analysis": {**cfg["analysis"], **over}}, ensemble=True)
+        c = jconfig.validate({**cfg, "analysis": {**cfg["analysis"], "minima": "fire", **over}}, ensemble=True)
         return est.estimate(c)["per_system_s"]["analysis"]
 
     cap = cfg["analysis"]["flow_check_steps"]

@@ -683,7 +683,7 @@ def test_report_from_records_needs_no_configuration_file(tiny_records, tmp_path,
 
 
 def test_results_page_tables_equal_what_their_commands_print():
-    """Every generated table of the results page (docs/results/_tables/, included by docs/results/reproduction.md)
+    """Every generated table of the results page (docs/results/_tables/, each included by a page of docs/results/)
     and README.md's headline table are what their `jampy records` commands print on the committed records now,
     and the page includes each of its tables."""
     import importlib.util
@@ -693,7 +693,7 @@ def test_results_page_tables_equal_what_their_commands_print():
     spec = importlib.util.spec_from_file_location("results_tables", ROOT / "docs/results/tables.py")
     tables = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(tables)
-    page = (ROOT / "docs/results/reproduction.md").read_text()
+    page = "".join(p.read_text() for p in sorted((ROOT / "docs/results").glob("*.md")))  # every results page
     for name in tables.TABLES:
         committed = (tables.TABLES_DIR / name).read_text()
         assert committed == tables.render(name), f"docs/results/_tables/{name}: rerun python docs/results/tables.py"

@@ -80,8 +80,8 @@ def test_window_chunk_round_trip(packing_n32, tmp_path):
     np.testing.assert_array_equal(st.values["soft_spots"], want)
     path = window_chunk.write(tmp_path / "c.npz", {7: st}, "prov")
     with np.load(path) as z:  # the key layout the kept chunks of a running campaign have
-        assert list(z.files) == ["frames", "provenance", "lowest_7", "c_7", "vibrality_7", "rattlers_7",
-                                 "n_unstable_7", "soft_7"]
+        assert set(z.files) == {"frames", "provenance", "lowest_7", "c_7", "vibrality_7", "rattlers_7",
+                                "n_unstable_7", "soft_7", "spectrum_error_7"}
     back = window_chunk.read(path, expect="prov")[7]
     for k in ("lowest", "c", "rattlers"):
         np.testing.assert_array_equal(getattr(back, k), getattr(st, k))
@@ -98,7 +98,7 @@ def test_league_nc_round_trip(tmp_path, monkeypatch):
             "mu": np.linspace(0.5, 2.0, n_mu), "species": np.r_[np.zeros(3), np.ones(3)].astype("i1"),
             "positive": np.eye(1, n, 2, dtype="i1")[0], "rattler_event": np.zeros(n, "i1"),
             "d2min_event": rng.random(n), "scored": (rng.random((ns, n)) > 0.2).astype("i1"), "n_atoms": n}
-    league_nc.write(tmp_path / "l.nc", {"status": "ok", "reason": "", "seed": 4}, data, league.LOCAL)
+    league_nc.write(tmp_path / "l.nc", {"status": "ok", "reason": "", "seed": 4, "config_hash": "0123456789ab", "analysis_hash": "ba9876543210"}, data, league.LOCAL)
     back = league_nc.read(tmp_path / "l.nc")
     assert back["predictors"] == " ".join(league.LOCAL) and int(back["seed"]) == 4
     np.testing.assert_array_equal(back["dgamma"], data["snapshot_dgamma"])
@@ -106,11 +106,11 @@ def test_league_nc_round_trip(tmp_path, monkeypatch):
         np.testing.assert_array_equal(back[k], data[k], err_msg=k)
     # a file without the scored particles is refused with the remedy (not a KeyError later)
     monkeypatch.delitem(league_nc.VARIABLES, "scored")
-    league_nc.write(tmp_path / "old.nc", {"status": "ok", "reason": "", "seed": 4}, data, league.LOCAL)
+    league_nc.write(tmp_path / "old.nc", {"status": "ok", "reason": "", "seed": 4, "config_hash": "0123456789ab", "analysis_hash": "ba9876543210"}, data, league.LOCAL)
     monkeypatch.undo()
     with pytest.raises(ValueError, match=r"scored.*rerun the rule league_system"):
         league_nc.read(tmp_path / "old.nc")
-    league_nc.write(tmp_path / "s.nc", {"status": "skipped", "reason": "no event", "seed": 5}, None)
+    league_nc.write(tmp_path / "s.nc", {"status": "skipped", "reason": "no event", "seed": 5, "config_hash": "0123456789ab", "analysis_hash": "ba9876543210"}, None)
     assert league_nc.read(tmp_path / "s.nc")["status"] == "skipped"
     (tmp_path / "bad.nc").write_bytes(b"not netcdf")
     with pytest.raises(ValueError, match="rerun the rule league_system"):
@@ -129,4 +129,6 @@ def test_seed_names_benchmarks_and_attribute_defaults(tmp_path):
     (tmp_path / "e.tsv").write_text("s\tcpu_time\n")
     assert benchmark.last_row(tmp_path / "e.tsv") == {}
     assert analysis_nc.attribute({}, "t_opt_ties") == "first" and analysis_nc.attribute({"seed": 3}, "seed") == 3
-    assert shear_nc.attribute({}, "seed") == -1 and shear_nc.attribute({}, "compression_unconverged_steps") == 0
+    assert shear_nc.attribute({"seed": 3}, "seed") == 3 and shear_nc.attribute({}, "compression_unconverged_steps") == 0
+    with pytest.raises(ValueError, match="seed"):  # identity is required, never a default
+        shear_nc.attribute({}, "seed")

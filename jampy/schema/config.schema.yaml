@@ -376,6 +376,7 @@ properties:
             description: Colouring distance (contacts) of the probing; the error estimate repeats it at distance - 1.
           rank_tol:
             type: number
+            x-unit: "1"
             exclusiveMinimum: 0
             default: 0.005
             description: Largest a-posteriori normalised-rank error estimate (over particles, T and the vibrality) a fast frame may have; above it the frame is redone dense.
