@@ -327,13 +327,11 @@ def cmd_records(args):
     if args.report is not None:
         from jampy.report.from_records import report_from_records
 
-        _out(args, attr="report", option="--report", directory=True)
         print(f"jampy records: {report_from_records(args.dir, args.report)}: the report of {args.dir}")
         return
     if args.league is not None:
         from jampy.report.from_records import league_from_records
 
-        _out(args, attr="league", option="--league", directory=True)
         print(f"jampy records: {league_from_records(args.dir, args.league)}: the league table of {args.dir}")
         return
     if args.by_flow:
