@@ -611,10 +611,13 @@ def leaf_diffs(old: dict, new: dict, sections) -> list[str]:
     def walk(a, b, prefix, top=False):
         if prefix in NON_RESULT_KEYS:
             return
-        if isinstance(a, dict) and isinstance(b, dict):
+        if isinstance(a, dict) or isinstance(b, dict):
+            if top and a is None:  # a section missing from the old file is not a change
+                return
+            a, b = (a if isinstance(a, dict) else {}), (b if isinstance(b, dict) else {})  # name a new section's leaves
             for k in sorted(set(a) | set(b)):
                 walk(a.get(k), b.get(k), f"{prefix}.{k}")
-        elif a != b and not (top and a is None):  # a section missing from the old file is not a change
+        elif a != b and not (top and a is None):
             diffs.append(f"{prefix}: {a!r} -> {b!r}")
 
     for sec in sections:
