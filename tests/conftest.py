@@ -136,3 +136,10 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if "tiny_run" in getattr(item, "fixturenames", ()):
             item.add_marker(pytest.mark.slow)
+
+
+@pytest.fixture
+def saddle_node():
+    """A minimum just below an AQS instability and a point past it (tests/fixtures/make_saddle_node.py)."""
+    with np.load(os.path.join(FIXTURE_DIR, "saddle_node_N32.npz")) as z:
+        return {k: z[k].copy() for k in z.files}

@@ -4,8 +4,6 @@
 
 from __future__ import annotations
 
-import os
-
 import numpy as np
 import pytest
 
@@ -15,7 +13,6 @@ from jampy.physics import gradient_flow as gf
 from jampy.physics.hessian import dynamical_matrix, energy, forces
 from jampy.physics.rattlers import find_rattlers
 
-FIXTURE = os.path.join(os.path.dirname(__file__), "fixtures", "saddle_node_N32.npz")
 #: the fixture's rearrangement threshold at N = 32 (its FALL: elastic relaxation of a 1e-4 step is ~1e-8 eps)
 FALL = 1e-6
 #: two routes to the same strict minimum (Newton; the flow to forces below 1e-12) agree to ~|F| / lambda_min,
@@ -25,12 +22,6 @@ SAME_MINIMUM = 1e-5
 SAME_ENERGY = 1e-12
 #: FIRE-like end points: forces of order the paper's f_tol (1e-8 eps/d) in the direction of random noise
 FIRE_NOISE = 1e-6
-
-
-@pytest.fixture
-def saddle_node():
-    with np.load(FIXTURE) as z:
-        return {k: z[k].copy() for k in z.files}
 
 
 def _without_translation(d):

@@ -17,19 +17,12 @@ from jampy.physics import gradient_flow as gf
 from jampy.physics.hessian import dynamical_matrix, energy, forces
 from jampy.physics.minimise import lbfgs
 
-FIXTURE = os.path.join(os.path.dirname(__file__), "fixtures", "saddle_node_N32.npz")
 #: forces of the pair list and of the tree search are the same sums of the same pair terms; round-off of a
 #: different summation order would be ~1e-16 of the largest pair force (~1e-2 here)
 SAME_FORCE = 1e-15
 #: explicit Euler is first order: at a step of 0.01 / lambda_max the two-disk overlap after a flow time of
 #: 30 / lambda_max is within 0.5 % of the exact one (measured 0.22 %, and 2.2 % at ten times the step)
 EULER_REL = 5e-3
-
-
-@pytest.fixture
-def saddle_node():
-    with np.load(FIXTURE) as z:
-        return {k: z[k].copy() for k in z.files}
 
 
 @pytest.mark.parametrize("key", ["n32_sheared", "n128_lowp"])

@@ -47,7 +47,7 @@ import scipy.sparse as sp
 from jampy.geometry.box import Box
 from jampy.physics.gradient_flow import FMAX_MINIMUM, gradient_flow
 from jampy.physics.hessian import dynamical_matrix, energy, forces
-from jampy.physics.modes import symmetric_lu
+from jampy.physics.modes import symmetric_lu_inertia
 from jampy.physics.rattlers import find_rattlers
 
 __all__ = ["VERDICTS", "Certificate", "certify_minimum", "newton_polish"]
@@ -128,15 +128,8 @@ def _backbone_factor(x, diam, box: Box, rattlers):
     H = dynamical_matrix(x, diam, box).tocsc()
     back = np.flatnonzero(~rattlers)
     dof = np.ravel(np.column_stack([2 * back, 2 * back + 1]))[2:]  # pin the first backbone particle
-    A = H[dof][:, dof].tocsc()
-    try:
-        lu = symmetric_lu(A)
-    except RuntimeError:  # exactly singular: a floppy backbone
-        return None, dof, H, -1
-    if not np.array_equal(lu.perm_r, lu.perm_c):
-        return lu, dof, H, -1
-    u = lu.U.diagonal()
-    return lu, dof, H, int(np.count_nonzero(u < 0)) if np.all(np.isfinite(u)) else -1
+    lu, neg = symmetric_lu_inertia(H[dof][:, dof].tocsc())  # lu None: exactly singular, a floppy backbone
+    return lu, dof, H, -1 if neg is None else neg
 
 
 def _rattler_steps(H: sp.csr_matrix, f, rattlers) -> np.ndarray:

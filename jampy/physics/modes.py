@@ -56,6 +56,7 @@ __all__ = [
     "participation",
     "spectral_scale",
     "symmetric_lu",
+    "symmetric_lu_inertia",
     "translation_vectors",
 ]
 
@@ -326,16 +327,21 @@ def count_below(D, sigma: float) -> int | None:
     """
     A = scipy.sparse.csc_matrix(D, dtype=float)
     A = (A - float(sigma) * scipy.sparse.identity(A.shape[0], format="csc")).tocsc()
+    return symmetric_lu_inertia(A)[1]
+
+
+def symmetric_lu_inertia(A):
+    """:func:`symmetric_lu` of ``A`` and its number of negative pivots (Sylvester's law: of negative eigenvalues),
+    ``(lu, count)``; ``lu`` is None for an exactly singular ``A`` and ``count`` None wherever the pivots do not
+    give the inertia (SuperLU left the diagonal, or a pivot is not finite)."""
     try:
         lu = symmetric_lu(A)
     except RuntimeError:  # exactly singular
-        return None
+        return None, None
     if not np.array_equal(lu.perm_r, lu.perm_c):
-        return None
+        return lu, None
     u = lu.U.diagonal()
-    if not np.all(np.isfinite(u)):
-        return None
-    return int(np.count_nonzero(u < 0))
+    return lu, (int(np.count_nonzero(u < 0)) if np.all(np.isfinite(u)) else None)
 
 
 def _shift_below_spectrum(D, sigma: float, max_doublings: int = 64) -> float | None:

@@ -16,10 +16,9 @@ import warnings
 import numpy as np
 
 from jampy.pipeline.ensemble import mean_sem, rank_curves
+from jampy.pipeline.paired import CROSSOVER_DGAMMA, wilson_interval
 from jampy.vocabulary import DEFINITIONS, TIE_RULES
 
-#: the dgamma at which the paper sees c_i(T = 10) cross vibrality (its figure 3)
-CROSSOVER_DGAMMA = 0.0015
 #: the dgamma splitting the window into its near (dgamma < it) and far half for the trend of <T_opt>
 WINDOW_HALF = 0.001
 #: dgamma values equal to this precision are one grid point (the window grid is step count x shear.dgamma)
@@ -113,8 +112,6 @@ def headline(systems, *, n_selected: int | None = None, n_systems: int | None = 
         n_systems = len(systems)
     if n_selected is None:
         n_selected = len(good)
-    from jampy.pipeline.paired import wilson_interval
-
     lo, hi = wilson_interval(n_selected, n_systems)
     selected = {"key": "selected", "quantity": "systems with a selected event", "paper": PAPER["selected"],
                 "ours": f"{n_selected} of {n_systems} ({n_selected / n_systems:.2f}, 95 % Wilson interval "

@@ -103,7 +103,7 @@ def paired(diff) -> PairedStat:
     return PairedStat(m, sem, n, n_pos, n_neg, p_sign, p_perm)
 
 
-def wilson_interval(k: int, n: int, z: float = 1.959964) -> tuple[float, float]:
+def wilson_interval(k: int, n: int, z: float = Z95) -> tuple[float, float]:
     """Wilson score interval of a binomial proportion k/n (95 % for the default z; Wilson 1927)."""
     if n == 0:
         return (math.nan, math.nan)
