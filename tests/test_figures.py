@@ -666,10 +666,10 @@ def journal_width(width_in):
 
 def synthetic_league_result(rng, n_grid=6):
     """What jampy.pipeline.league.league_table returns, for the predictors of a two-horizon analysis."""
-    from jampy.pipeline.league import PREDICTORS
+    from jampy.physics.predictors import names as predictor_names
     from jampy.vocabulary import METRICS
 
-    names = ["c_T10", "c_T50", "c_Tbest_heldout", "c_Tbest_insample", "c_Topt", *PREDICTORS]
+    names = ["c_T10", "c_T50", "c_Tbest_heldout", "c_Tbest_insample", "c_Topt", *predictor_names()]
     curves, table = [], []
     for name in names:
         for met in METRICS:

@@ -339,7 +339,7 @@ def test_tiny_league(tiny_run):
     a = cfg["analysis"]
     table = (root / "league" / "league.csv").read_text().splitlines()
     names = {row.split(",")[0] for row in table[1:]}
-    assert set(league.PREDICTORS) <= names and "c_Tbest_heldout" in names
+    assert set(predictors.names()) <= names and "c_Tbest_heldout" in names
     assert (root / "league" / "league.png").stat().st_size > 10_000
     by_T = (root / "league" / "league_by_T.csv").read_text().splitlines()
     assert by_T[0] == ",".join(league.BY_T_COLUMNS) and len(by_T) == 1 + len(METRICS) * a["T_max"]
@@ -381,7 +381,7 @@ def test_tiny_league(tiny_run):
         # a window frame's lowest eigenvalues come from its full spectrum, equal to a fresh solve
         np.testing.assert_allclose(se["lowest_omega2"][k], low, rtol=1e-8, atol=1e-12)
         lr = league_nc.read(p.parent / "league.nc")
-        assert lr["scores"].shape == (len(league.LOCAL), len(METRICS), len(ev["snapshot_frame"]))
+        assert lr["scores"].shape == (len(predictors.per_system()), len(METRICS), len(ev["snapshot_frame"]))
     assert n_ok >= 1
 
 
@@ -458,7 +458,7 @@ def test_league_nc_keeps_the_window(tmp_path):
     x, boxes = _window_snapshots(n=8, n_snap=3)
     n, ns = x.shape[1], x.shape[0]
     rng = np.random.default_rng(1)
-    data = {"scores": rng.random((len(league.LOCAL), len(METRICS), ns)), "snapshot_frame": np.arange(ns),
+    data = {"scores": rng.random((len(predictors.per_system()), len(METRICS), ns)), "snapshot_frame": np.arange(ns),
             "snapshot_dgamma": np.linspace(0, 1e-3, ns), "features_event": rng.random((n, 4)).astype("f4"),
             "mu": np.linspace(0.5, 2.0, 2), "species": np.r_[np.zeros(4), np.ones(4)].astype("i1"),
             "positive": np.eye(1, n, 2, dtype="i1")[0], "rattler_event": np.zeros(n, "i1"),
@@ -467,7 +467,7 @@ def test_league_nc_keeps_the_window(tmp_path):
     fill = netCDF4.default_fillvals["i4"]
     x[0, 5] = boxes[0].to_cartesian(np.array([(fill % 2**32) / 2**32, 0.25]))  # code[0, 5, 0] == fill
     assert league_nc.encode_positions(x, boxes)[0, 5, 0] == fill
-    path = league_nc.write(tmp_path / "w.nc", {"status": "ok", "reason": "", "seed": 4, "config_hash": "h", "analysis_hash": "a"}, data, league.LOCAL)
+    path = league_nc.write(tmp_path / "w.nc", {"status": "ok", "reason": "", "seed": 4, "config_hash": "h", "analysis_hash": "a"}, data, predictors.names(predictors.per_system()))
     lr = league_nc.read(path)
     assert league_nc.keeps_window(lr) and not league_nc.needs_shear(path)
     np.testing.assert_array_equal(lr["window_position_code"], league_nc.encode_positions(x, boxes))
@@ -477,7 +477,7 @@ def test_league_nc_keeps_the_window(tmp_path):
         assert box == bk
         assert np.abs(bk.minimum_image(pos - xk)).max() <= _position_atol(bk)
     old = {k: v for k, v in data.items() if k not in ("window_positions", "window_boxes", "diameter")}
-    league_nc.write(tmp_path / "old.nc", {"status": "ok", "reason": "", "seed": 4, "config_hash": "h", "analysis_hash": "a"}, old, league.LOCAL)
+    league_nc.write(tmp_path / "old.nc", {"status": "ok", "reason": "", "seed": 4, "config_hash": "h", "analysis_hash": "a"}, old, predictors.names(predictors.per_system()))
     assert league_nc.needs_shear(tmp_path / "old.nc") and not league_nc.keeps_window(league_nc.read(tmp_path / "old.nc"))
     assert not league_nc.needs_shear(tmp_path / "missing.nc")
 

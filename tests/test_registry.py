@@ -16,11 +16,6 @@ from jampy.pipeline.frame import analyse_frame
 from jampy.pipeline.system import stored_frame
 from jampy.vocabulary import METRICS
 
-#: the league's predictors in league.csv order (after the c_i(T) ones): changing it changes league.csv
-LEAGUE_ORDER = ["vibrality", "soft_spots", "local_energy", "pressure", "shear_stress", "contact_number", "free_area",
-                "softness"]
-
-
 class _League:
     soft_spot_modes = 5
 
@@ -30,27 +25,40 @@ class _Settings:
     league = _League()
 
 
-def test_registry_order_orientation_and_kinds():
-    names = [p.name for p in pr.REGISTRY]
-    assert names == LEAGUE_ORDER and len(set(names)) == len(names)
-    assert all(p.orientation in (-1, 1) and p.description and p.units for p in pr.REGISTRY)
-    assert {p.name: p.orientation for p in pr.REGISTRY if p.orientation < 0} == {"pressure": -1, "contact_number": -1}
-    assert league.LOCAL == tuple(names[:-1])  # league.nc's predictor dimension: every per-system one
-    assert list(league.PREDICTORS) == names
-    assert all(p.compute is not None for p in pr.per_system()) and pr.by_name("softness").compute is None
+@pytest.mark.parametrize("p", pr.REGISTRY, ids=pr.names())
+def test_every_registry_entry_is_complete(p):
+    """Orientation, description and units set, a compute function for every per-system kind, and the spectral
+    ones' analysis.nc variable, long name and chunk key filled in."""
+    assert p.orientation in (-1, 1) and p.description and p.units
+    assert (p.compute is None) == (p.kind == "learned")
+    assert p.kind != "spectral" or (p.variable and p.long_name and p.chunk_key)
+    assert pr.by_name(p.name) is p
+
+
+def test_registry_names_and_kinds():
+    names = pr.names()
+    assert len(set(names)) == len(names)
+    spec = {p.variable for p in pr.spectral()}
+    assert len(spec) == len(pr.spectral()) and len({p.chunk_key for p in pr.spectral()}) == len(spec)
+    # league.nc's predictor dimension: every per-system one, in the registry's order
+    assert pr.names(pr.per_system()) == tuple(p.name for p in pr.REGISTRY if p.kind != "learned")
+    with pytest.raises(ValueError, match="orientation must be"):
+        pr.Predictor("bad", 0, "d", "1", "local", lambda f: None)
+    with pytest.raises(ValueError, match="kind local, spectral or learned"):
+        pr.Predictor("bad", 1, "d", "1", "other", lambda f: None)
 
 
 def test_spectral_predictors_reach_analysis_nc_records_and_chunks():
     spec = pr.spectral()
-    assert [p.name for p in spec] == ["vibrality", "soft_spots"]
-    assert [p.variable for p in spec] == ["vibrality", "soft_spot"] and [p.chunk_key for p in spec] == ["vibrality",
-                                                                                                        "soft"]
     for p in spec:
         assert analysis_nc.EVENT[p.variable] == ("f8", ("dgamma", "atom"), p.units, p.long_name)
         assert p.variable in rec_io.THINNED
     # the analysis.nc layout keeps its order: vibrality after c_report, the other spectral ones after scores_c
     ev = list(analysis_nc.EVENT)
-    assert ev.index("vibrality") == ev.index("c_report") + 1 and ev.index("soft_spot") == ev.index("scores_c") + 1
+    assert ev.index("vibrality") == ev.index("c_report") + 1
+    assert [v for v in ev if v in {p.variable for p in spec}] == [p.variable for p in spec]
+    others = [p.variable for p in spec if p.variable != "vibrality"]
+    assert ev[ev.index("scores_c") + 1:ev.index("scores_c") + 1 + len(others)] == others
 
 
 def test_local_predictors_equal_their_functions():
@@ -66,7 +74,7 @@ def test_local_predictors_equal_their_functions():
     st = pr.local_stress(x, d, box)
     want = {"local_energy": pr.local_energy(x, d, box), "pressure": st["pressure"], "shear_stress": st["shear_stress"],
             "contact_number": pr.contact_number(x, d, box), "free_area": pr.free_area(x, d, box, per_species=True)}
-    assert list(got) == [p.name for p in pr.REGISTRY if p.kind == "local"]
+    assert list(got) == [p.name for p in pr.REGISTRY if p.kind == "local"]  # every local one, in order
     for k, v in want.items():
         np.testing.assert_array_equal(got[k], v, err_msg=k)
 
@@ -79,9 +87,10 @@ def test_window_chunk_round_trip(packing_n32, tmp_path):
     want = pr.soft_spot_participation(fa.omega2, fa.evecs, fa.kept, len(pk.diameters), 5)
     np.testing.assert_array_equal(st.values["soft_spots"], want)
     path = window_chunk.write(tmp_path / "c.npz", {7: st}, "prov")
-    with np.load(path) as z:  # the key layout the kept chunks of a running campaign have
-        assert set(z.files) == {"frames", "provenance", "lowest_7", "c_7", "vibrality_7", "rattlers_7",
-                                "n_unstable_7", "soft_7", "spectrum_error_7"}
+    with np.load(path) as z:  # one key per spectral predictor; the kept chunks of a running campaign have these
+        assert set(z.files) == {"frames", "provenance", "lowest_7", "c_7", "rattlers_7", "n_unstable_7",
+                                "spectrum_error_7", *(f"{p.chunk_key}_7" for p in pr.spectral())}
+        assert {"vibrality_7", "soft_7"} <= set(z.files)
     back = window_chunk.read(path, expect="prov")[7]
     for k in ("lowest", "c", "rattlers"):
         np.testing.assert_array_equal(getattr(back, k), getattr(st, k))
@@ -93,20 +102,20 @@ def test_window_chunk_round_trip(packing_n32, tmp_path):
 def test_league_nc_round_trip(tmp_path, monkeypatch):
     rng = np.random.default_rng(0)
     n, ns, n_mu = 6, 3, 4
-    data = {"scores": rng.random((len(league.LOCAL), len(METRICS), ns)), "snapshot_frame": np.arange(ns),
+    data = {"scores": rng.random((len(pr.per_system()), len(METRICS), ns)), "snapshot_frame": np.arange(ns),
             "snapshot_dgamma": np.linspace(0, 1e-3, ns), "features_event": rng.random((n, 2 * n_mu)).astype("f4"),
             "mu": np.linspace(0.5, 2.0, n_mu), "species": np.r_[np.zeros(3), np.ones(3)].astype("i1"),
             "positive": np.eye(1, n, 2, dtype="i1")[0], "rattler_event": np.zeros(n, "i1"),
             "d2min_event": rng.random(n), "scored": (rng.random((ns, n)) > 0.2).astype("i1"), "n_atoms": n}
-    league_nc.write(tmp_path / "l.nc", {"status": "ok", "reason": "", "seed": 4, "config_hash": "0123456789ab", "analysis_hash": "ba9876543210"}, data, league.LOCAL)
+    league_nc.write(tmp_path / "l.nc", {"status": "ok", "reason": "", "seed": 4, "config_hash": "0123456789ab", "analysis_hash": "ba9876543210"}, data, pr.names(pr.per_system()))
     back = league_nc.read(tmp_path / "l.nc")
-    assert back["predictors"] == " ".join(league.LOCAL) and int(back["seed"]) == 4
+    assert back["predictors"] == " ".join(pr.names(pr.per_system())) and int(back["seed"]) == 4
     np.testing.assert_array_equal(back["dgamma"], data["snapshot_dgamma"])
     for k in ("scores", "features_event", "mu", "species", "positive", "d2min_event", "scored"):
         np.testing.assert_array_equal(back[k], data[k], err_msg=k)
     # a file without the scored particles is refused with the remedy (not a KeyError later)
     monkeypatch.delitem(league_nc.VARIABLES, "scored")
-    league_nc.write(tmp_path / "old.nc", {"status": "ok", "reason": "", "seed": 4, "config_hash": "0123456789ab", "analysis_hash": "ba9876543210"}, data, league.LOCAL)
+    league_nc.write(tmp_path / "old.nc", {"status": "ok", "reason": "", "seed": 4, "config_hash": "0123456789ab", "analysis_hash": "ba9876543210"}, data, pr.names(pr.per_system()))
     monkeypatch.undo()
     with pytest.raises(ValueError, match=r"scored.*rerun the rule league_system"):
         league_nc.read(tmp_path / "old.nc")

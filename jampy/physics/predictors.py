@@ -42,7 +42,8 @@ from jampy.physics.hessian import pair_forces
 from jampy.physics.rattlers import contact_numbers
 
 __all__ = ["REGISTRY", "Frame", "Predictor", "by_name", "contact_number", "free_area", "local_energy",
-           "local_stress", "local_predictors", "per_system", "soft_spot_participation", "spectral", "voronoi_areas"]
+           "local_stress", "local_predictors", "names", "per_system", "soft_spot_participation", "spectral",
+           "voronoi_areas"]
 
 
 def local_energy(positions, diameters, box: Box, eps: float = 1.0, pairs=None) -> np.ndarray:
@@ -344,9 +345,18 @@ REGISTRY = (
 )
 
 
+# The functions below read REGISTRY when called, never at import, so that every consumer (the league, the
+# per-system analysis, the report) sees one registry, also one a test extends.
+
+
 def by_name(name: str) -> Predictor:
     """The :data:`REGISTRY` entry called ``name``."""
     return {p.name: p for p in REGISTRY}[name]
+
+
+def names(predictors=None) -> tuple:
+    """The names of ``predictors`` (default: all of :data:`REGISTRY`), in order."""
+    return tuple(p.name for p in (REGISTRY if predictors is None else predictors))
 
 
 def spectral() -> tuple:

@@ -53,11 +53,6 @@ from jampy.pipeline.ensemble import (
 )
 from jampy.vocabulary import DEFINITIONS, METRICS
 
-#: name -> (orientation: +1 higher = predicted to rearrange, -1 lower, description), of every predictor of
-#: :data:`jampy.physics.predictors.REGISTRY` in its order
-PREDICTORS = {p.name: (p.orientation, p.description) for p in pr.REGISTRY}
-#: predictors scored per system by :func:`evaluate_system` (the order of league.nc's predictor dimension)
-LOCAL = tuple(p.name for p in pr.per_system())
 CURVE_COLUMNS = ["predictor", "metric", "dgamma", "mean", "sem", "n_systems"]
 TABLE_COLUMNS = ["predictor", "metric", "window_mean", "window_sem", "event_mean", "event_sem", "n_systems",
                  "chance"]
@@ -120,7 +115,8 @@ def evaluate_system(shear_path, analysis_path, cfg: dict, out_path, log=None, la
     rearr = ev["rearrangers"]
     positive = ev["league_positive"].astype(bool)
     bad = (ev["n_unstable"] > 0) if a["exclude_unstable"] else np.zeros(len(frames_needed), bool)
-    sc = np.full((len(LOCAL), len(METRICS), len(frames_needed)), np.nan)
+    names = pr.names(pr.per_system())  # league.nc's predictor dimension, in the registry's order
+    sc = np.full((len(names), len(METRICS), len(frames_needed)), np.nan)
     # the particles scored at each snapshot, kept so that the ensemble stage needs no per-snapshot
     # particle array of analysis.nc (a record keeps the event snapshot's only)
     scored = np.isfinite(ev["vibrality"]) & ~bad[:, None]
@@ -131,7 +127,7 @@ def evaluate_system(shear_path, analysis_path, cfg: dict, out_path, log=None, la
         pos, box = frames[k]
         valid = scored[s]
         vals = _raw_values(ev, s, pos, diam, box)
-        for p, name in enumerate(LOCAL):
+        for p, name in enumerate(names):
             r = scores.score(_oriented(name, vals[name], valid), rearr, positive, lg["top_fraction"])
             sc[p, :, s] = [r[m] for m in METRICS]
         if (s + 1) % max(1, len(frames_needed) // 5) == 0:
@@ -149,8 +145,8 @@ def evaluate_system(shear_path, analysis_path, cfg: dict, out_path, log=None, la
         "rattler_event": ev["rattler_event"], "d2min_event": ev["d2min_event"], "n_atoms": n,
         # the window snapshots' coordinates: the ensemble's softness is evaluated on them without shear.nc
         "window_positions": np.stack([frames[k][0] for k in frames_needed]),
-        "window_boxes": [frames[k][1] for k in frames_needed], "diameter": diam}, LOCAL)
-    progress(f"wrote {out_path}: {len(LOCAL)} predictors x {len(frames_needed)} snapshots in "
+        "window_boxes": [frames[k][1] for k in frames_needed], "diameter": diam}, names)
+    progress(f"wrote {out_path}: {len(names)} predictors x {len(frames_needed)} snapshots in "
              f"{out['cost_s']:.1f} s")
     return out
 
@@ -410,6 +406,16 @@ def _read_leagues(league_paths, systems) -> dict:
     return leagues
 
 
+def scores_of(lr: dict, name: str) -> np.ndarray:
+    """The (metric, snapshot) scores of predictor ``name`` in the league file read as ``lr``, found by the file's
+    own ``predictors`` names; a file without that predictor is refused naming it and the remedy."""
+    names = str(lr["predictors"]).split()
+    if name not in names:
+        raise MismatchError(f"{lr['_path']} has no scores of the predictor {name} (it has {', '.join(names)}): "
+                            "delete it and rerun the rule league_system")
+    return lr["scores"][names.index(name)]
+
+
 def _check_window_sources(good, leagues, shear) -> None:
     """Every analysed system's window snapshots can be read, from its league file or its shear.nc, where the
     softness will be scored (systems of both seed parities)."""
@@ -469,12 +475,12 @@ def league_table(analysis_paths, league_paths, shear_paths, cfg: dict, out_dir, 
     if good:
         T_rep = [int(t) for t in good[0].data["T_report"]]
         per.update(_c_scores(good, T_rep))
-        for p, name in enumerate(LOCAL):
-            per[name] = {s.seed: leagues[s.seed]["scores"][p] for s in good}
+        for name in pr.names(pr.per_system()):
+            per[name] = {s.seed: scores_of(leagues[s.seed], name) for s in good}
         per["softness"], note = _softness(good, leagues, shear, lg, progress)
     curves, table, per_system, windows = [], [], [], {}
     order = [k for k in per if k.startswith("c_T") and k[3:].isdigit()] + \
-        ["c_Tbest_heldout", "c_Tbest_insample", "c_Topt", *(p.name for p in pr.REGISTRY)]
+        ["c_Tbest_heldout", "c_Tbest_insample", "c_Topt", *pr.names()]
     chance = {m: (0.5 if m != "precision" else lg["top_fraction"]) for m in METRICS}
     for name in [k for k in order if k in per]:
         grid, st = stack_by_dgamma(good, name, lambda s, name=name: per[name][s.seed])  # (sys, M, g)

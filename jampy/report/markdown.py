@@ -21,9 +21,11 @@ import numpy as np
 from jampy.config import config_hash, settings, simulation_hash
 from jampy.io.analysis_nc import read_attrs
 from jampy.io.paths import write_text
+from jampy.physics import predictors as pr
 from jampy.pipeline.ensemble import mean_sem
 from jampy.report import figures as jfig
 from jampy.report.figs import style
+from jampy.report.figs.league import plain_label
 from jampy.vocabulary import DEFINITIONS
 
 PACKAGES = ("jampy", "lammps", "numpy", "scipy", "matplotlib", "netCDF4")
@@ -264,8 +266,8 @@ def _beyond(summary, cfg, names, out_dir, league_md):
     if league_md is not None:
         rel = Path(os.path.relpath(Path(league_md).resolve(), Path(out_dir).resolve())).as_posix()
         L += ["### League table of predictors", "",
-              "Every predictor (c_i(T), vibrality, soft spots, local energy, pressure and shear stress, contact "
-              "number, free area, learned softness) scored on the same events, snapshots and particles: "
+              f"Every predictor (c_i(T), {', '.join(plain_label(name) for name in pr.names())}) scored on the "
+              "same events, snapshots and particles: "
               f"[{rel}]({rel}) (rule `league`).", ""]
     return L + ["Tables: [ranks.csv](ranks.csv) (rank curves, all rearrangers and metrics), [t_opt.csv](t_opt.csv), "
                 "[systems.csv](systems.csv) (one row per system, with status and reason), "

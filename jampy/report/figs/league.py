@@ -21,7 +21,7 @@ matplotlib.use("Agg")
 import numpy as np
 from matplotlib.lines import Line2D
 
-from jampy.pipeline.league import PREDICTORS
+from jampy.physics import predictors as pr
 from jampy.report.figs import style
 
 PANELS = (("rank_top1_d2min", r"rank, top $D^2_{\min}$ particle"),
@@ -157,7 +157,7 @@ def markdown(res: dict, cfg: dict, out_dir) -> Path:
           "large disk has more contacts and more virial); they are ranked over both species together, as "
           "c_i and vibrality are. Free area is standardised within each species.", ""]
     L += ["", "Predictors (orientation fixed in advance: higher = predicted to rearrange, or the sign flipped):", ""]
-    L += [f"- `{k}` ({'+' if s > 0 else '-'}): {d}" for k, (s, d) in PREDICTORS.items()]
+    L += [f"- `{p.name}` ({'+' if p.orientation > 0 else '-'}): {p.description}" for p in pr.REGISTRY]
     by_T = res.get("by_T", [])
     if by_T:
         L += ["", "c_i(T) at every horizon ([league_by_T.csv](league_by_T.csv)): the T with the highest window-mean "
