@@ -8,7 +8,9 @@ made from the definition the code itself uses, so the reference cannot drift fro
   --reference``), from ``jampy/schema/config.schema.yaml``;
 - command line: the argparse parser of :func:`jampy.cli.build_parser`;
 - file layouts: the layout tables of ``jampy.io`` (``analysis_nc.SERIES`` ...), which the writers and
-  readers use.
+  readers use;
+- the league's predictors: :data:`jampy.physics.predictors.REGISTRY`;
+- the report's figures: :data:`jampy.report.figures.REGISTRY` and their caption files.
 """
 
 from __future__ import annotations
@@ -137,7 +139,30 @@ def file_layouts() -> str:
     return "\n".join(out)
 
 
-PAGES = {"configuration.md": configuration, "command_line.md": command_line, "file_layouts.md": file_layouts}
+def predictors() -> str:
+    """Every predictor of the league table, in its order: name, orientation, kind, units, meaning, where it is stored."""
+    from jampy.physics import predictors as pr
+
+    def stored(p):
+        if p.kind == "spectral":
+            return f"analysis.nc `{p.variable}` (dgamma, atom); window chunks `{p.chunk_key}_<frame>`"
+        return "league.nc `scores`" if p.kind == "local" else "trained by the rule `league`"
+
+    rows = [(f"`{p.name}`", "+1" if p.orientation > 0 else "-1 (negated)", p.kind, p.units, p.description, stored(p))
+            for p in pr.REGISTRY]
+    return _table(("predictor", "orientation", "kind", "units", "meaning", "stored"), rows)
+
+
+def figures() -> str:
+    """Every figure of the report, in report.md's order: name, heading, section, caption (its default text)."""
+    from jampy.report import figures as jfig
+
+    rows = [(f"`{f.name}`", f.title, jfig.SECTIONS[f.section], jfig.caption(f.name)) for f in jfig.REGISTRY]
+    return _table(("figure", "report.md heading", "section", "what it shows (its caption)"), rows)
+
+
+PAGES = {"configuration.md": configuration, "command_line.md": command_line, "file_layouts.md": file_layouts,
+         "predictors.md": predictors, "figures.md": figures}
 
 
 def write_all(out: Path = OUT) -> list[Path]:

@@ -1,6 +1,6 @@
 # Analysis rules: per-system analysis (events, modes, controllability) -> ensemble report.
 
-from jampy.report.figures import BY_NAME, FIGURES, REGISTRY
+from jampy.report.figures import REGISTRY, SECTIONS
 
 
 rule certify:
@@ -187,14 +187,10 @@ rule report:
         ranks=report(f"{RES}/report/ranks.csv", caption="captions/table.rst", category="Tables"),
         t_opt=report(f"{RES}/report/t_opt.csv", caption="captions/table.rst", category="Tables"),
         systems=report(f"{RES}/report/systems.csv", caption="captions/table.rst", category="Tables"),
-        # each figure's caption with the run's values filled in (jampy.report.html), in the registry's order
-        # (labels: the report sorts by the first label, so S2 comes before S10)
-        figures=[report(f"{RES}/report/{fig}.png", caption=os.path.abspath(f"{RES}/report/captions/{fig}.rst"),
-                        category="Figures", labels={"no.": f"{i + 1:02d}", "figure": BY_NAME[fig].title})
-                 for i, fig in enumerate(FIGURES)],
-        every_event=report(f"{RES}/report/every_event.png",
-                           caption=os.path.abspath(f"{RES}/report/captions/every_event.rst"),
-                           category="Beyond the paper"),
+        # every figure of the registry with its caption, the run's values filled in (jampy.report.html), in the
+        # registry's order, under its section (the paper's numbered: the report sorts by the first label)
+        figures=[report(f"{RES}/report/{fig.name}.png", caption=os.path.abspath(f"{RES}/report/captions/{fig.name}.rst"),
+                        category=SECTIONS[fig.section], labels=fig.report_labels) for fig in REGISTRY],
         ranks_all_events=report(f"{RES}/report/ranks_all_events.csv", caption="captions/table.rst",
                                 category="Tables"),
         # report.md as a page of the HTML report (the headline numbers), and the captions above

@@ -177,21 +177,6 @@ def test_analysis_nc_layout_is_documented():
         assert f"`{name}`" in doc, f"docs/reference/outputs.md does not document analysis.nc's {name}"
 
 
-def test_registries_are_documented():
-    """docs/reference/outputs.md names every predictor of the league and every figure of the report
-    (a figure as `` `NAME` `` or inside a range `` `figSa`..`figSb` ``)."""
-    import re
-
-    from jampy.physics import predictors
-    from jampy.report import figures
-
-    doc = (ROOT / "docs/reference/outputs.md").read_text()
-    missing = [p.name for p in predictors.REGISTRY if f"`{p.name}`" not in doc]
-    ranged = {f"figS{k}" for a, b in re.findall(r"`figS(\d+)`\.\.`figS(\d+)`", doc) for k in range(int(a), int(b) + 1)}
-    missing += [f.name for f in figures.REGISTRY if f"`{f.name}`" not in doc and f.name not in ranged]
-    assert ranged and not missing, f"docs/reference/outputs.md does not name: {missing}"
-
-
 @pytest.mark.slow
 def test_snakemake_lint_is_clean(tmp_path):
     from _tiny import snakemake

@@ -107,13 +107,47 @@ def test_docs_build_without_warnings(tmp_path):
         assert (tmp_path / "html" / f"{page}.html").stat().st_size > 5_000, page
 
 
-def test_generated_reference_covers_schema_parser_and_layouts():
-    """Every key, command and analysis.nc variable is in the generated pages (docs/_generate.py)."""
+def _generator():
+    """docs/_generate.py, imported."""
     sys.path.insert(0, str(ROOT / "docs"))
     try:
         import _generate as gen
     finally:
         sys.path.remove(str(ROOT / "docs"))
+    return gen
+
+
+def _first_cells(table: str) -> list[str]:
+    """The first cell of every body row of a generated Markdown table."""
+    return [line.split(" | ")[0].removeprefix("| ") for line in table.splitlines()[2:]]
+
+
+def test_generated_registries_list_every_entry_in_order(monkeypatch):
+    """The predictor and figure tables of docs/reference/outputs.md are generated from the registries: one row per
+    entry, in the registry's order, also for an entry a test adds; outputs.md includes both pages."""
+    import dataclasses
+
+    from jampy.physics import predictors as pr
+    from jampy.report import figures
+
+    gen = _generator()
+    assert _first_cells(gen.predictors()) == [f"`{p.name}`" for p in pr.REGISTRY]
+    assert _first_cells(gen.figures()) == [f"`{f.name}`" for f in figures.REGISTRY]
+    toy = pr.Predictor("toy", -1, "a toy predictor", "1", "local", lambda frame: None)
+    monkeypatch.setattr(pr, "REGISTRY", (*pr.REGISTRY, toy))
+    assert "| `toy` | -1 (negated) | local | 1 | a toy predictor |" in gen.predictors()
+    shown = dataclasses.replace(figures.REGISTRY[0], title="Figure 1 again")
+    monkeypatch.setattr(figures, "REGISTRY", (*figures.REGISTRY, shown))
+    assert _first_cells(gen.figures())[-1] == "`fig1`" and "| Figure 1 again |" in gen.figures()
+    doc = (ROOT / "docs/reference/outputs.md").read_text()
+    for page in ("predictors", "figures"):
+        assert f"```{{include}} generated/{page}.md\n```" in doc, page
+        assert page + ".md" in gen.PAGES
+
+
+def test_generated_reference_covers_schema_parser_and_layouts():
+    """Every key, command and analysis.nc variable is in the generated pages (docs/_generate.py)."""
+    gen = _generator()
     from jampy import cli
     from jampy import config as jconfig
     from jampy.io import analysis_nc

@@ -157,7 +157,7 @@ def test_snakemake_html_report_embeds_every_figure_and_caption(tiny_run, tmp_pat
 
     from _tiny import ROOT, WORK, snakemake
 
-    from jampy.report.figures import FIGURES, REGISTRY, SLOT, caption
+    from jampy.report.figures import REGISTRY, SLOT, caption, paper
     from jampy.report.html import caption_rst
 
     # the command docs/howto/html_report.md shows, with the repository's paths and a scratch output
@@ -169,8 +169,8 @@ def test_snakemake_html_report_embeds_every_figure_and_caption(tiny_run, tmp_pat
     r = subprocess.run(snakemake(*args, workdir=WORK), cwd=ROOT, capture_output=True, text=True)
     assert r.returncode == 0 and "ERROR" not in r.stderr, r.stderr[-3000:]
     text = html.read_text()
-    assert text.count("iVBORw0KGgo") >= len(FIGURES)  # the PNG signature, base64: one per embedded figure
-    for fig in FIGURES:
+    assert text.count("iVBORw0KGgo") >= len(paper())  # the PNG signature, base64: one per embedded figure
+    for fig in paper():
         assert f"{fig}.png" in text
     for fig in REGISTRY:  # the filled caption that jampy report wrote for the run
         filled = (TINY / "report/captions" / f"{fig.name}.rst").read_text()
@@ -186,7 +186,7 @@ def test_snakemake_html_report_embeds_every_figure_and_caption(tiny_run, tmp_pat
     results = json.loads(re.search(r"var results = (\{.*?\});\n", text).group(1))
     order = sorted((v["labels"]["no."], k.rsplit("/", 1)[-1]) for k, v in results.items()
                    if v.get("labels") and "figure" in v["labels"])
-    assert [name for _, name in order] == [f"{f}.png" for f in FIGURES]
+    assert [name for _, name in order] == [f"{f}.png" for f in paper()]
     # report.md's and league.md's tables, as HTML pages inside the report
     pages = {k.rsplit("/", 1)[-1]: base64.b64decode(v["data_uri"].split(",", 1)[1]).decode()
              for k, v in results.items() if k.endswith(".html")}

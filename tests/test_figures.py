@@ -22,7 +22,7 @@ from pathlib import Path
 import netCDF4
 import numpy as np
 import pytest
-from _tiny import TINY  # the tiny_run fixture lives in conftest.py
+from _tiny import ROOT, TINY  # the tiny_run fixture lives in conftest.py
 
 from jampy import vocabulary
 from jampy.geometry.box import Box
@@ -294,7 +294,7 @@ def test_every_figure_has_one_caption_file_that_both_reports_read():
         assert not warnings.getvalue(), (name, warnings.getvalue())
     paper = [f.name for f in figures.REGISTRY if f.section == "paper"]
     beyond = [f.name for f in figures.REGISTRY if f.section == "beyond"]
-    assert figures.FIGURES == paper and paper[:16] == ["fig1", "fig2", "fig3", "fig4", *(f"figS{k}" for k in range(1, 13))]
+    assert figures.paper() == paper and paper[:16] == ["fig1", "fig2", "fig3", "fig4", *(f"figS{k}" for k in range(1, 13))]
     assert [f.name for f in figures.REGISTRY] == [*paper, *beyond] and "every_event" in beyond  # the paper's first
 
 
@@ -603,6 +603,55 @@ def test_no_event_and_no_system(tmp_path):
         assert read_csv(out / "figS3_b_event_spearman.csv") == []
 
 
+def test_a_figure_added_to_the_registry_alone_reaches_every_output(tmp_path, monkeypatch):
+    """A toy figure S13, one registry entry plus its caption file (a monkeypatched registry and caption folder,
+    nothing else edited): make_all draws it with its panel CSV, report.md shows it in its place with its heading
+    and filled caption, the filled caption for snakemake --report is written, and it is numbered among the
+    paper's figures there and listed by the generated docs table."""
+    import shutil
+
+    caps = tmp_path / "captions"
+    shutil.copytree(figures.CAPTIONS, caps)
+    (caps / "figS13.rst").write_text('Analysed systems of the ensemble.{{ count | default(" The count: report.md.") }}\n')
+    monkeypatch.setattr(figures, "CAPTIONS", caps)
+
+    @style.styled
+    def build(summary, cfg, shear_paths, out_dir, cache):
+        fig, ax = style.subplots(1, 1, style.SINGLE_COLUMN_IN, 2.0)
+        style.letter(ax, "a")
+        n = summary["stats"]["n_ok"]
+        ax.bar([0], [n])
+        style.panel_csv(out_dir, "figS13", "a_count", [{"n_ok": n}], ["n_ok"])
+        style.save(fig, out_dir, "figS13")
+
+    def caption_values(summary, cfg):
+        return {"count": f" {style.pl(summary['stats']['n_ok'], 'analysed system')}."}
+
+    toy = figures.Figure("figS13", "Figure S13: a toy", build, caption_values)
+    at = figures.paper().index("figS12") + 1
+    monkeypatch.setattr(figures, "REGISTRY", (*figures.REGISTRY[:at], toy, *figures.REGISTRY[at:]))
+    out = tmp_path / "report"
+    out.mkdir()
+    summary = synthetic_summary(out, [])
+    names = figures.make_all(summary, CFG, {}, out, strict=True, formats=("png",))
+    assert names[at] == "figS13" and figures.paper()[-1] == "figS13"
+    assert read_csv(out / "figS13_a_count.csv") == [{"n_ok": "0"}] and (out / "figS13.png").stat().st_size > 1000
+    report.write_report(summary, CFG, names, out)
+    text = (out / "report.md").read_text()
+    block = "### Figure S13: a toy\n\n![figS13](figS13.png)\n\nAnalysed systems of the ensemble. 0 analysed systems."
+    assert block in text and text.index("### Figure S12") < text.index(block) < text.index("## Beyond the paper")
+    assert "[figS13_a_count.csv](figS13_a_count.csv)" in text
+    assert "0 analysed systems." in (out / "captions" / "figS13.rst").read_text()
+    assert toy.report_labels == {"no.": f"{at + 1:02d}", "figure": "Figure S13: a toy"}
+    sys.path.insert(0, str(ROOT / "docs"))
+    try:
+        import _generate
+    finally:
+        sys.path.remove(str(ROOT / "docs"))
+    assert "| `figS13` | Figure S13: a toy | Figures | Analysed systems of the ensemble. The count: report.md. |" \
+        in _generate.figures()
+
+
 # ---------------------------------------------------------------------------
 # the tiny workflow's real outputs
 # ---------------------------------------------------------------------------
@@ -717,7 +766,7 @@ def built_figures(synthetic, tmp_path_factory, request):
 
 def test_every_figure_at_a_journal_width_without_suptitle(built_figures):
     """3.4 in (one column) or 7 in (two columns), never wider than 7.5 in; no figure title."""
-    assert len(built_figures) >= len(figures.FIGURES) + 4
+    assert len(built_figures) >= len(figures.paper()) + 4
     check_page_layout(built_figures)
 
 
@@ -871,7 +920,7 @@ def test_tiny_pngs_at_journal_widths_and_markdown_without_tex(tiny_run):
     from PIL import Image
 
     pngs = sorted((TINY / "report").glob("*.png")) + sorted((TINY / "league").glob("*.png"))
-    assert {p.stem for p in pngs} >= {*figures.FIGURES, "every_event", "league"}
+    assert {p.stem for p in pngs} >= {*figures.paper(), "every_event", "league"}
     for p in pngs:
         with Image.open(p) as im:
             dpi = im.info.get("dpi", (style.DPI,))[0]

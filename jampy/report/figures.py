@@ -10,7 +10,7 @@ report.md fills with the run's values and Snakemake's Jinja2 rendering leaves
 at their default text (CONTRIBUTING.md, "Adding a figure").
 
 :func:`make_all` writes, under ``out_dir``, ``NAME.png`` and ``NAME.pdf`` (its ``formats``) for
-every figure of :data:`REGISTRY` (always all of them; :data:`FIGURES` are the
+every figure of :data:`REGISTRY` (always all of them; :func:`paper` are the
 paper's, the every-event figure comes after them), and one tidy CSV per
 plotted panel, ``NAME_<panel>.csv`` (``<panel>`` = the panel letter printed in
 the figure plus a short slug), holding exactly the numbers drawn. The rank
@@ -108,6 +108,10 @@ CAPTIONS = Path(__file__).parent / "captions"
 SLOT = re.compile(r'\{\{\s*(\w+)\s*\|\s*default\("([^"]*)"\)\s*\}\}')
 
 
+#: section -> its heading in report.md and its category in ``snakemake --report``
+SECTIONS = {"paper": "Figures", "beyond": "Beyond the paper"}
+
+
 @dataclass(frozen=True)
 class Figure:
     """One figure of the report.
@@ -123,7 +127,7 @@ class Figure:
     caption_values : callable
         ``caption_values(summary, cfg)`` -> the values of its caption's slots (name -> text) in report.md.
     section : str
-        ``"paper"`` (report.md's "Figures", the rule report's ``figures``) or ``"beyond"`` ("Beyond the paper").
+        A key of :data:`SECTIONS`: ``"paper"`` (report.md's "Figures") or ``"beyond"`` ("Beyond the paper").
     """
 
     name: str
@@ -132,9 +136,21 @@ class Figure:
     caption_values: Callable
     section: str = "paper"
 
+    def __post_init__(self):
+        if self.section not in SECTIONS:
+            raise ValueError(f"figure {self.name}: section must be one of {', '.join(SECTIONS)}, not {self.section!r}")
+
     @property
     def caption_file(self) -> Path:
         return CAPTIONS / f"{self.name}.rst"
+
+    @property
+    def report_labels(self) -> dict | None:
+        """Its labels in ``snakemake --report`` (rule report): a figure of the paper its number, two digits (the
+        report sorts by the first label, so S2 comes before S10), and its heading; none beyond the paper."""
+        if self.section != "paper":
+            return None
+        return {"no.": f"{paper().index(self.name) + 1:02d}", "figure": self.title}
 
 
 REGISTRY = (
@@ -152,12 +168,23 @@ REGISTRY = (
     Figure("figS12", "Figure S12: figure 2 (c, d) as per-system mean ± SEM", fig2.build_s12, fig2.caption_values_s12),
     Figure("every_event", "Every event", every_event.build, every_event.caption_values, section="beyond"),
 )
-BY_NAME = {f.name: f for f in REGISTRY}
-#: the paper's figures, in report order (the rule report's ``figures`` outputs)
-FIGURES = [f.name for f in REGISTRY if f.section == "paper"]
 
-__all__ = ["BY_NAME", "ERRORS_FILE", "FIGURES", "NO_EVENT", "REGISTRY", "Figure", "best_worst", "caption", "fig2_T",
-           "make_all", "render_caption", "t_report"]
+__all__ = ["ERRORS_FILE", "NO_EVENT", "REGISTRY", "SECTIONS", "Figure", "best_worst", "by_name", "caption", "fig2_T",
+           "make_all", "paper", "render_caption", "t_report"]
+
+
+# by_name and paper read REGISTRY when called, never at import, so that every consumer (make_all, report.md, the
+# rule report, the docs) sees one registry, also one a test extends.
+
+
+def by_name(name: str) -> Figure:
+    """The :data:`REGISTRY` entry called ``name``."""
+    return {f.name: f for f in REGISTRY}[name]
+
+
+def paper() -> list[str]:
+    """The names of the paper's figures (section ``"paper"``), in report order."""
+    return [f.name for f in REGISTRY if f.section == "paper"]
 
 
 def render_caption(text: str, values: dict | None = None) -> str:
@@ -172,7 +199,7 @@ def render_caption(text: str, values: dict | None = None) -> str:
 def caption(name: str, summary=None, cfg=None) -> str:
     """Figure ``name``'s caption: its caption file with the slots filled for ``summary`` and ``cfg`` (validated),
     or with their defaults (what the Snakemake report says) when ``summary`` is None."""
-    fig = BY_NAME[name]
+    fig = by_name(name)
     values = fig.caption_values(summary, cfg) if summary is not None else None
     return render_caption(fig.caption_file.read_text().strip(), values)
 

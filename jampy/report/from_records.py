@@ -47,7 +47,7 @@ def headline_figure(folder, out_png) -> Path:
     with tempfile.TemporaryDirectory() as tmp:
         summary = ensemble.summarise(files, tmp, cfg=cfg)
         with style.formats(("png",)), style.rc():
-            figures.BY_NAME["fig3"].build(summary, cfg, {}, Path(tmp), {})
+            figures.by_name("fig3").build(summary, cfg, {}, Path(tmp), {})
         Path(out_png).parent.mkdir(parents=True, exist_ok=True)
         return style.web_copy(Path(tmp) / "fig3.png", out_png)
 

@@ -255,14 +255,14 @@ def _figure(fig, summary, cfg, out_dir):
 
 def _figures(summary, cfg, names, out_dir, section):
     """The blocks of the figures ``names`` of report.md section ``section`` ("paper" or "beyond")."""
-    return [line for name in names if jfig.BY_NAME[name].section == section
-            for line in _figure(jfig.BY_NAME[name], summary, cfg, out_dir)]
+    return [line for name in names if jfig.by_name(name).section == section
+            for line in _figure(jfig.by_name(name), summary, cfg, out_dir)]
 
 
 def _beyond(summary, cfg, names, out_dir, league_md):
     """Beyond the paper: the every-event figure, the league table (linked when ``league_md`` is given),
     the ensemble tables."""
-    L = ["## Beyond the paper", "", *_figures(summary, cfg, names, out_dir, "beyond")]
+    L = [f"## {jfig.SECTIONS['beyond']}", "", *_figures(summary, cfg, names, out_dir, "beyond")]
     if league_md is not None:
         rel = Path(os.path.relpath(Path(league_md).resolve(), Path(out_dir).resolve())).as_posix()
         L += ["### League table of predictors", "",
@@ -304,7 +304,7 @@ def write_report(summary, cfg, figures, out_dir, league_md=None):
     L = [f"# jampy report: run `{S.run_name}`", "", *_warnings(out_dir)]
     L += _ensemble(systems, S, t_rep) + _event_rate(summary.get("stats", {}), S) + _unconverged_and_skipped(systems)
     L += _provenance(systems, cfg) + _results(summary, S) + _rank_table(summary, t_rep) + [""]
-    L += ["## Figures", "", SI_NOTE, "", *_figures(summary, cfg, figures, out_dir, "paper")]
+    L += [f"## {jfig.SECTIONS['paper']}", "", SI_NOTE, "", *_figures(summary, cfg, figures, out_dir, "paper")]
     L += _beyond(summary, cfg, figures, out_dir, league_md)
     path = out_dir / "report.md"
     write_text(path, "\n".join(L))
@@ -312,7 +312,7 @@ def write_report(summary, cfg, figures, out_dir, league_md=None):
 
     # what snakemake --report shows: report.md as HTML (each figure is an item of its own there, with its caption
     # filled in from captions/NAME.rst)
-    jhtml.write_html(path, f"jampy report: run {S.run_name}", drop="## Figures", cfg=cfg)
+    jhtml.write_html(path, f"jampy report: run {S.run_name}", drop=f"## {jfig.SECTIONS['paper']}", cfg=cfg)
     jhtml.write_captions(summary, cfg, [f.name for f in jfig.REGISTRY], out_dir)
     return path
 
