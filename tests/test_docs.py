@@ -145,6 +145,38 @@ def test_generated_registries_list_every_entry_in_order(monkeypatch):
         assert page + ".md" in gen.PAGES
 
 
+def _contributing_block(name: str) -> str:
+    """The Python block after ``<!-- contributing: NAME -->`` in CONTRIBUTING.md, dedented."""
+    import textwrap
+
+    text = (ROOT / "CONTRIBUTING.md").read_text()
+    m = re.search(rf"<!-- contributing: {name} -->\n[ ]*```python\n(.*?)\n[ ]*```", text, re.S)
+    assert m, f"CONTRIBUTING.md has no block {name!r}"
+    return textwrap.dedent(m.group(1))
+
+
+def test_contributing_predictor_example_runs(monkeypatch):
+    """CONTRIBUTING.md's worked example as it stands there: its module, its registry line added after free_area
+    (nothing else edited), and its brute-force test, which passes."""
+    import types
+    import warnings
+
+    import test_league
+
+    from jampy.physics import predictors as pr
+
+    overlap = types.ModuleType("overlap")
+    exec(_contributing_block("predictor module"), overlap.__dict__)
+    entry = eval(_contributing_block("predictor entry").strip().rstrip(","), {"Predictor": pr.Predictor,
+                                                                              "overlap": overlap})
+    at = pr.names().index("free_area") + 1
+    monkeypatch.setattr(pr, "REGISTRY", (*pr.REGISTRY[:at], entry, *pr.REGISTRY[at:]))
+    assert pr.names(pr.per_system())[-1] == "mean_overlap" and entry.orientation == -1
+    ns = {**vars(test_league), "warnings": warnings}
+    exec(_contributing_block("predictor test"), ns)
+    ns["test_mean_overlap_brute_force"]()
+
+
 def test_generated_reference_covers_schema_parser_and_layouts():
     """Every key, command and analysis.nc variable is in the generated pages (docs/_generate.py)."""
     gen = _generator()
