@@ -27,6 +27,7 @@ from pathlib import Path
 
 import pytest
 import yaml
+from _docs import generator
 from _tiny import ROOT, WORK
 
 TUTORIAL = sorted((ROOT / "docs/tutorial").glob("*.md"))
@@ -107,16 +108,6 @@ def test_docs_build_without_warnings(tmp_path):
         assert (tmp_path / "html" / f"{page}.html").stat().st_size > 5_000, page
 
 
-def _generator():
-    """docs/_generate.py, imported."""
-    sys.path.insert(0, str(ROOT / "docs"))
-    try:
-        import _generate as gen
-    finally:
-        sys.path.remove(str(ROOT / "docs"))
-    return gen
-
-
 def _first_cells(table: str) -> list[str]:
     """The first cell of every body row of a generated Markdown table."""
     return [line.split(" | ")[0].removeprefix("| ") for line in table.splitlines()[2:]]
@@ -130,7 +121,7 @@ def test_generated_registries_list_every_entry_in_order(monkeypatch):
     from jampy.physics import predictors as pr
     from jampy.report import figures
 
-    gen = _generator()
+    gen = generator()
     assert _first_cells(gen.predictors()) == [f"`{p.name}`" for p in pr.REGISTRY]
     assert _first_cells(gen.figures()) == [f"`{f.name}`" for f in figures.REGISTRY]
     toy = pr.Predictor("toy", -1, "a toy predictor", "1", "local", lambda frame: None)
@@ -179,7 +170,7 @@ def test_contributing_predictor_example_runs(monkeypatch):
 
 def test_generated_reference_covers_schema_parser_and_layouts():
     """Every key, command and analysis.nc variable is in the generated pages (docs/_generate.py)."""
-    gen = _generator()
+    gen = generator()
     from jampy import cli
     from jampy import config as jconfig
     from jampy.io import analysis_nc

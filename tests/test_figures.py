@@ -22,7 +22,8 @@ from pathlib import Path
 import netCDF4
 import numpy as np
 import pytest
-from _tiny import ROOT, TINY  # the tiny_run fixture lives in conftest.py
+from _docs import generator
+from _tiny import TINY  # the tiny_run fixture lives in conftest.py
 
 from jampy import vocabulary
 from jampy.geometry.box import Box
@@ -163,8 +164,12 @@ def check_outputs(out, names, formats=style.FORMATS):
         assert list(out.glob(f"{name}_*.csv")), f"no CSV behind {name}"
 
 
-FIG3_NAMES = {1: "fig3", 2: "figS4", 3: "figS5", 4: "figS6", 5: "figS7"}
-FIG4_NAMES = {1: "fig4", 2: "figS8", 3: "figS9", 4: "figS10", 5: "figS11"}
+def family(what: str) -> dict:
+    """rearranger -> the name of the registry's figure drawing ``what`` ("figure 3") for it."""
+    return {f.build.rearranger: f.name for f in figures.REGISTRY if getattr(f.build, "what", None) == what}
+
+
+FIG3_NAMES, FIG4_NAMES = family("figure 3"), family("figure 4")
 
 
 def check_rank_csvs(out, t_report):
@@ -173,7 +178,8 @@ def check_rank_csvs(out, t_report):
     topt = [r for r in topt if r["selected"] == "1"]  # the figures show T_opt of the configured tie rule
     t2 = [50, 10] if {50, 10} <= set(t_report) else list(t_report[:2])
     n_r = max([int(r["rearranger"]) for r in ranks] or [0])
-    for rr in range(1, 6):
+    assert sorted(FIG3_NAMES) == sorted(FIG4_NAMES) == [1, 2, 3, 4, 5]  # the paper: rearrangers 1..5
+    for rr in sorted(FIG3_NAMES):
         present = rr <= n_r or rr == 1
         letters = iter("abcd")
         for d in DEFINITIONS:  # figure 3: rows by definition, columns by horizon
@@ -643,13 +649,8 @@ def test_a_figure_added_to_the_registry_alone_reaches_every_output(tmp_path, mon
     assert "[figS13_a_count.csv](figS13_a_count.csv)" in text
     assert "0 analysed systems." in (out / "captions" / "figS13.rst").read_text()
     assert toy.report_labels == {"no.": f"{at + 1:02d}", "figure": "Figure S13: a toy"}
-    sys.path.insert(0, str(ROOT / "docs"))
-    try:
-        import _generate
-    finally:
-        sys.path.remove(str(ROOT / "docs"))
     assert "| `figS13` | Figure S13: a toy | Figures | Analysed systems of the ensemble. The count: report.md. |" \
-        in _generate.figures()
+        in generator().figures()
 
 
 # ---------------------------------------------------------------------------

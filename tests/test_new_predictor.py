@@ -12,10 +12,10 @@ sentence and the generated docs table.
 from __future__ import annotations
 
 import csv
-import sys
 
 import numpy as np
 import pytest
+from _docs import generator
 
 from jampy.io import league_nc
 from jampy.physics import predictors as pr
@@ -103,7 +103,7 @@ def test_toy_predictor_rows_in_the_league_table_and_nothing_else_changed(toy_lea
 
 
 def test_toy_predictor_in_league_md_report_md_and_the_docs(toy_league, monkeypatch):
-    from _tiny import ROOT, TINY
+    from _tiny import TINY
 
     from jampy.pipeline import ensemble
     from jampy.report import markdown
@@ -117,9 +117,4 @@ def test_toy_predictor_in_league_md_report_md_and_the_docs(toy_league, monkeypat
     summary = ensemble.summarise([TINY / f"seed{s}/analysis.nc" for s in SEEDS], out, cfg=cfg)
     markdown.write_report(summary, cfg, [], out, league_md=tmp / "league" / "league.md")
     assert "free area, toy contacts, softness) scored on the same events" in (out / "report.md").read_text()
-    sys.path.insert(0, str(ROOT / "docs"))
-    try:
-        import _generate
-    finally:
-        sys.path.remove(str(ROOT / "docs"))
-    assert f"| `{TOY}` | -1 (negated) | local | 1 |" in _generate.predictors()
+    assert f"| `{TOY}` | -1 (negated) | local | 1 |" in generator().predictors()

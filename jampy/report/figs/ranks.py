@@ -130,7 +130,8 @@ def rank_figure(name, rearranger, draw, empty_csvs, what):
     Returns
     -------
     callable
-        ``build(summary, cfg, shear_paths, out_dir, cache)``, as every figure builder.
+        ``build(summary, cfg, shear_paths, out_dir, cache)``, as every figure builder; its attributes
+        ``what`` and ``rearranger`` say which figure of the family it draws.
     """
 
     @style.styled
@@ -146,4 +147,5 @@ def rank_figure(name, rearranger, draw, empty_csvs, what):
 
     build.__name__ = f"build_{name}"
     build.__doc__ = f"Figure {name}: {what} for rearranger {rearranger}."
+    build.what, build.rearranger = what, rearranger
     return build
