@@ -169,12 +169,21 @@ def test_tiny_outputs_match_the_recorded_fingerprint(tiny_run):
 
 
 def test_analysis_nc_layout_is_documented():
-    """docs/reference/outputs.md names every variable and attribute of the one analysis.nc layout."""
+    """docs/reference/outputs.md names every variable and attribute of the one analysis.nc layout; a spectral
+    predictor's variable is named by the predictors table generated from the registry (docs/_generate.py), which
+    outputs.md includes."""
+    from _docs import generator
+
     from jampy.io import analysis_nc
+    from jampy.physics import predictors
 
     doc = (ROOT / "docs/reference/outputs.md").read_text()
+    spectral = {p.variable for p in predictors.spectral()}
+    table = generator().predictors()
     for name in [*analysis_nc.SERIES, *analysis_nc.EVENT, *analysis_nc.EVENT_OPTIONAL, *analysis_nc.ATTRIBUTES]:
-        assert f"`{name}`" in doc, f"docs/reference/outputs.md does not document analysis.nc's {name}"
+        where = table if name in spectral else doc
+        assert f"`{name}`" in where, f"docs/reference/outputs.md does not document analysis.nc's {name}"
+    assert "```{include} generated/predictors.md" in doc
 
 
 @pytest.mark.slow

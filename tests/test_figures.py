@@ -277,9 +277,12 @@ def test_every_figure_has_one_caption_file_that_both_reports_read():
 
     rules = (ROOT / "rules" / "analysis.smk").read_text()
     # rule report hands Snakemake the caption that jampy report filled for the run (jampy.report.html)
-    assert 'caption=os.path.abspath(f"{RES}/report/captions/{fig}.rst")' in rules
-    assert 'caption=os.path.abspath(f"{RES}/report/captions/every_event.rst")' in rules
+    assert 'caption=os.path.abspath(f"{RES}/report/captions/{fig.name}.rst")' in rules
+    # every figure through the registry: the rules name none (figures are fig<k>, figS<k> and every_event)
+    assert not re.findall(r"\bfig(?:S?\d+)\b|every_event\.", rules) and "for fig in REGISTRY" in rules
     assert not list((ROOT / "rules" / "captions").glob("fig*.rst"))  # written once, in the package
+    # one caption file per registry entry and none besides
+    assert sorted(p.stem for p in figures.CAPTIONS.glob("*.rst")) == sorted(f.name for f in figures.REGISTRY)
     for fig in figures.REGISTRY:
         assert fig.title and fig.caption_file.exists(), fig.name
         assert (ROOT / "rules" / "../jampy/report/captions" / f"{fig.name}.rst").resolve() == fig.caption_file
