@@ -195,7 +195,10 @@ def test_snakemake_html_report_embeds_every_figure_and_caption(tiny_run, tmp_pat
     omega = re.search(r"<omega_C> = (\S+ ± \S+)", md).group(1)
     assert omega in pages["report.html"] and "<table>" in pages["report.html"]
     assert "<code>run_name</code>" in pages["report.html"]  # the configuration, one key a row
-    assert "<td>softness</td>" in pages["league.html"]
+    from jampy.physics.predictors import names
+    from jampy.report.figs.league import plain_label
+
+    assert all(f"<td>{plain_label(name)}</td>" in pages["league.html"] for name in names())  # a row each
 
 
 def test_analysis_nc_is_self_describing_for_xarray(tiny_run):

@@ -35,6 +35,18 @@ def test_every_registry_entry_is_complete(p):
     assert pr.by_name(p.name) is p
 
 
+@pytest.mark.parametrize("p", pr.per_system(), ids=pr.names(pr.per_system()))
+def test_every_per_system_predictor_gives_one_finite_value_per_scored_particle(p, packing_n32):
+    """On a jammed packing: one raw value per particle, in atom order, finite on every non-rattler (the particles
+    the league scores), whatever the kind."""
+    pk = packing_n32
+    fa = analyse_frame(pk.positions, pk.diameters, pk.box, T=np.arange(1.0, 6.0))
+    frame = pr.Frame(pk.positions, pk.diameters, pk.box)
+    v = np.asarray(p.compute(frame) if p.kind == "local" else p.compute(fa, _League()), dtype=float)
+    assert v.shape == (len(pk.diameters),)
+    assert np.isfinite(v[~fa.rattlers]).all() and (~fa.rattlers).sum() > len(pk.diameters) // 2
+
+
 def test_registry_names_and_kinds():
     names = pr.names()
     assert len(set(names)) == len(names)
