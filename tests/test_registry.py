@@ -111,6 +111,19 @@ def test_window_chunk_round_trip(packing_n32, tmp_path):
         window_chunk.read(path, expect="other")
 
 
+def test_league_scores_are_found_by_the_files_own_predictor_names():
+    """A league file's scores are taken by its predictors attribute, not by the registry's position; a predictor
+    of the registry that the file lacks is refused naming the file, the predictor and the remedy."""
+    from jampy.pipeline.ensemble import MismatchError
+
+    scores = np.arange(2 * len(METRICS) * 3, dtype=float).reshape(2, len(METRICS), 3)
+    lr = {"predictors": "pressure vibrality", "scores": scores, "_path": "seed4.league.nc"}
+    np.testing.assert_array_equal(league.scores_of(lr, "vibrality"), scores[1])
+    with pytest.raises(MismatchError, match=r"seed4\.league\.nc has no scores of the predictor free_area.*"
+                                            r"rerun the rule league_system"):
+        league.scores_of(lr, "free_area")
+
+
 def test_league_nc_round_trip(tmp_path, monkeypatch):
     rng = np.random.default_rng(0)
     n, ns, n_mu = 6, 3, 4
