@@ -27,6 +27,7 @@ from pathlib import Path
 
 import pytest
 import yaml
+from _docs import generator
 from _tiny import ROOT, WORK
 
 TUTORIAL = sorted((ROOT / "docs/tutorial").glob("*.md"))
@@ -107,13 +108,69 @@ def test_docs_build_without_warnings(tmp_path):
         assert (tmp_path / "html" / f"{page}.html").stat().st_size > 5_000, page
 
 
+def _first_cells(table: str) -> list[str]:
+    """The first cell of every body row of a generated Markdown table."""
+    return [line.split(" | ")[0].removeprefix("| ") for line in table.splitlines()[2:]]
+
+
+def test_generated_registries_list_every_entry_in_order(monkeypatch):
+    """The predictor and figure tables of docs/reference/outputs.md are generated from the registries: one row per
+    entry, in the registry's order, also for an entry a test adds; outputs.md includes both pages."""
+    import dataclasses
+
+    from jampy.physics import predictors as pr
+    from jampy.report import figures
+
+    gen = generator()
+    assert _first_cells(gen.predictors()) == [f"`{p.name}`" for p in pr.REGISTRY]
+    assert _first_cells(gen.figures()) == [f"`{f.name}`" for f in figures.REGISTRY]
+    toy = pr.Predictor("toy", -1, "a toy predictor", "1", "local", lambda frame: None)
+    monkeypatch.setattr(pr, "REGISTRY", (*pr.REGISTRY, toy))
+    assert "| `toy` | -1 (negated) | local | 1 | a toy predictor |" in gen.predictors()
+    shown = dataclasses.replace(figures.REGISTRY[0], title="Figure 1 again")
+    monkeypatch.setattr(figures, "REGISTRY", (*figures.REGISTRY, shown))
+    assert _first_cells(gen.figures())[-1] == "`fig1`" and "| Figure 1 again |" in gen.figures()
+    doc = (ROOT / "docs/reference/outputs.md").read_text()
+    for page in ("predictors", "figures"):
+        assert f"```{{include}} generated/{page}.md\n```" in doc, page
+        assert page + ".md" in gen.PAGES
+
+
+def _contributing_block(name: str) -> str:
+    """The Python block after ``<!-- contributing: NAME -->`` in CONTRIBUTING.md, dedented."""
+    import textwrap
+
+    text = (ROOT / "CONTRIBUTING.md").read_text()
+    m = re.search(rf"<!-- contributing: {name} -->\n[ ]*```python\n(.*?)\n[ ]*```", text, re.S)
+    assert m, f"CONTRIBUTING.md has no block {name!r}"
+    return textwrap.dedent(m.group(1))
+
+
+def test_contributing_predictor_example_runs(monkeypatch):
+    """CONTRIBUTING.md's worked example as it stands there: its module, its registry line added after free_area
+    (nothing else edited), and its brute-force test, which passes."""
+    import types
+    import warnings
+
+    import test_league
+
+    from jampy.physics import predictors as pr
+
+    overlap = types.ModuleType("overlap")
+    exec(_contributing_block("predictor module"), overlap.__dict__)
+    entry = eval(_contributing_block("predictor entry").strip().rstrip(","), {"Predictor": pr.Predictor,
+                                                                              "overlap": overlap})
+    at = pr.names().index("free_area") + 1
+    monkeypatch.setattr(pr, "REGISTRY", (*pr.REGISTRY[:at], entry, *pr.REGISTRY[at:]))
+    assert pr.names(pr.per_system())[-1] == "mean_overlap" and entry.orientation == -1
+    ns = {**vars(test_league), "warnings": warnings}
+    exec(_contributing_block("predictor test"), ns)
+    ns["test_mean_overlap_brute_force"]()
+
+
 def test_generated_reference_covers_schema_parser_and_layouts():
     """Every key, command and analysis.nc variable is in the generated pages (docs/_generate.py)."""
-    sys.path.insert(0, str(ROOT / "docs"))
-    try:
-        import _generate as gen
-    finally:
-        sys.path.remove(str(ROOT / "docs"))
+    gen = generator()
     from jampy import cli
     from jampy import config as jconfig
     from jampy.io import analysis_nc

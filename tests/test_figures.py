@@ -22,6 +22,7 @@ from pathlib import Path
 import netCDF4
 import numpy as np
 import pytest
+from _docs import generator
 from _tiny import TINY  # the tiny_run fixture lives in conftest.py
 
 from jampy import vocabulary
@@ -163,8 +164,12 @@ def check_outputs(out, names, formats=style.FORMATS):
         assert list(out.glob(f"{name}_*.csv")), f"no CSV behind {name}"
 
 
-FIG3_NAMES = {1: "fig3", 2: "figS4", 3: "figS5", 4: "figS6", 5: "figS7"}
-FIG4_NAMES = {1: "fig4", 2: "figS8", 3: "figS9", 4: "figS10", 5: "figS11"}
+def family(what: str) -> dict:
+    """rearranger -> the name of the registry's figure drawing ``what`` ("figure 3") for it."""
+    return {f.build.rearranger: f.name for f in figures.REGISTRY if getattr(f.build, "what", None) == what}
+
+
+FIG3_NAMES, FIG4_NAMES = family("figure 3"), family("figure 4")
 
 
 def check_rank_csvs(out, t_report):
@@ -173,7 +178,8 @@ def check_rank_csvs(out, t_report):
     topt = [r for r in topt if r["selected"] == "1"]  # the figures show T_opt of the configured tie rule
     t2 = [50, 10] if {50, 10} <= set(t_report) else list(t_report[:2])
     n_r = max([int(r["rearranger"]) for r in ranks] or [0])
-    for rr in range(1, 6):
+    assert sorted(FIG3_NAMES) == sorted(FIG4_NAMES) == [1, 2, 3, 4, 5]  # the paper: rearrangers 1..5
+    for rr in sorted(FIG3_NAMES):
         present = rr <= n_r or rr == 1
         letters = iter("abcd")
         for d in DEFINITIONS:  # figure 3: rows by definition, columns by horizon
@@ -271,9 +277,12 @@ def test_every_figure_has_one_caption_file_that_both_reports_read():
 
     rules = (ROOT / "rules" / "analysis.smk").read_text()
     # rule report hands Snakemake the caption that jampy report filled for the run (jampy.report.html)
-    assert 'caption=os.path.abspath(f"{RES}/report/captions/{fig}.rst")' in rules
-    assert 'caption=os.path.abspath(f"{RES}/report/captions/every_event.rst")' in rules
+    assert 'caption=os.path.abspath(f"{RES}/report/captions/{fig.name}.rst")' in rules
+    # every figure through the registry: the rules name none (figures are fig<k>, figS<k> and every_event)
+    assert not re.findall(r"\bfig(?:S?\d+)\b|every_event\.", rules) and "for fig in REGISTRY" in rules
     assert not list((ROOT / "rules" / "captions").glob("fig*.rst"))  # written once, in the package
+    # one caption file per registry entry and none besides
+    assert sorted(p.stem for p in figures.CAPTIONS.glob("*.rst")) == sorted(f.name for f in figures.REGISTRY)
     for fig in figures.REGISTRY:
         assert fig.title and fig.caption_file.exists(), fig.name
         assert (ROOT / "rules" / "../jampy/report/captions" / f"{fig.name}.rst").resolve() == fig.caption_file
@@ -294,7 +303,7 @@ def test_every_figure_has_one_caption_file_that_both_reports_read():
         assert not warnings.getvalue(), (name, warnings.getvalue())
     paper = [f.name for f in figures.REGISTRY if f.section == "paper"]
     beyond = [f.name for f in figures.REGISTRY if f.section == "beyond"]
-    assert figures.FIGURES == paper and paper[:16] == ["fig1", "fig2", "fig3", "fig4", *(f"figS{k}" for k in range(1, 13))]
+    assert figures.paper() == paper and paper[:16] == ["fig1", "fig2", "fig3", "fig4", *(f"figS{k}" for k in range(1, 13))]
     assert [f.name for f in figures.REGISTRY] == [*paper, *beyond] and "every_event" in beyond  # the paper's first
 
 
@@ -603,6 +612,50 @@ def test_no_event_and_no_system(tmp_path):
         assert read_csv(out / "figS3_b_event_spearman.csv") == []
 
 
+def test_a_figure_added_to_the_registry_alone_reaches_every_output(tmp_path, monkeypatch):
+    """A toy figure S13, one registry entry plus its caption file (a monkeypatched registry and caption folder,
+    nothing else edited): make_all draws it with its panel CSV, report.md shows it in its place with its heading
+    and filled caption, the filled caption for snakemake --report is written, and it is numbered among the
+    paper's figures there and listed by the generated docs table."""
+    import shutil
+
+    caps = tmp_path / "captions"
+    shutil.copytree(figures.CAPTIONS, caps)
+    (caps / "figS13.rst").write_text('Analysed systems of the ensemble.{{ count | default(" The count: report.md.") }}\n')
+    monkeypatch.setattr(figures, "CAPTIONS", caps)
+
+    @style.styled
+    def build(summary, cfg, shear_paths, out_dir, cache):
+        fig, ax = style.subplots(1, 1, style.SINGLE_COLUMN_IN, 2.0)
+        style.letter(ax, "a")
+        n = summary["stats"]["n_ok"]
+        ax.bar([0], [n])
+        style.panel_csv(out_dir, "figS13", "a_count", [{"n_ok": n}], ["n_ok"])
+        style.save(fig, out_dir, "figS13")
+
+    def caption_values(summary, cfg):
+        return {"count": f" {style.pl(summary['stats']['n_ok'], 'analysed system')}."}
+
+    toy = figures.Figure("figS13", "Figure S13: a toy", build, caption_values)
+    at = figures.paper().index("figS12") + 1
+    monkeypatch.setattr(figures, "REGISTRY", (*figures.REGISTRY[:at], toy, *figures.REGISTRY[at:]))
+    out = tmp_path / "report"
+    out.mkdir()
+    summary = synthetic_summary(out, [])
+    names = figures.make_all(summary, CFG, {}, out, strict=True, formats=("png",))
+    assert names[at] == "figS13" and figures.paper()[-1] == "figS13"
+    assert read_csv(out / "figS13_a_count.csv") == [{"n_ok": "0"}] and (out / "figS13.png").stat().st_size > 1000
+    report.write_report(summary, CFG, names, out)
+    text = (out / "report.md").read_text()
+    block = "### Figure S13: a toy\n\n![figS13](figS13.png)\n\nAnalysed systems of the ensemble. 0 analysed systems."
+    assert block in text and text.index("### Figure S12") < text.index(block) < text.index("## Beyond the paper")
+    assert "[figS13_a_count.csv](figS13_a_count.csv)" in text
+    assert "0 analysed systems." in (out / "captions" / "figS13.rst").read_text()
+    assert toy.report_labels == {"no.": f"{at + 1:02d}", "figure": "Figure S13: a toy"}
+    assert "| `figS13` | Figure S13: a toy | Figures | Analysed systems of the ensemble. The count: report.md. |" \
+        in generator().figures()
+
+
 # ---------------------------------------------------------------------------
 # the tiny workflow's real outputs
 # ---------------------------------------------------------------------------
@@ -666,10 +719,10 @@ def journal_width(width_in):
 
 def synthetic_league_result(rng, n_grid=6):
     """What jampy.pipeline.league.league_table returns, for the predictors of a two-horizon analysis."""
-    from jampy.pipeline.league import PREDICTORS
+    from jampy.physics.predictors import names as predictor_names
     from jampy.vocabulary import METRICS
 
-    names = ["c_T10", "c_T50", "c_Tbest_heldout", "c_Tbest_insample", "c_Topt", *PREDICTORS]
+    names = ["c_T10", "c_T50", "c_Tbest_heldout", "c_Tbest_insample", "c_Topt", *predictor_names()]
     curves, table = [], []
     for name in names:
         for met in METRICS:
@@ -717,7 +770,7 @@ def built_figures(synthetic, tmp_path_factory, request):
 
 def test_every_figure_at_a_journal_width_without_suptitle(built_figures):
     """3.4 in (one column) or 7 in (two columns), never wider than 7.5 in; no figure title."""
-    assert len(built_figures) >= len(figures.FIGURES) + 4
+    assert len(built_figures) >= len(figures.paper()) + 4
     check_page_layout(built_figures)
 
 
@@ -871,7 +924,7 @@ def test_tiny_pngs_at_journal_widths_and_markdown_without_tex(tiny_run):
     from PIL import Image
 
     pngs = sorted((TINY / "report").glob("*.png")) + sorted((TINY / "league").glob("*.png"))
-    assert {p.stem for p in pngs} >= {*figures.FIGURES, "every_event", "league"}
+    assert {p.stem for p in pngs} >= {*figures.paper(), "every_event", "league"}
     for p in pngs:
         with Image.open(p) as im:
             dpi = im.info.get("dpi", (style.DPI,))[0]
