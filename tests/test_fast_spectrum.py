@@ -10,6 +10,7 @@ the dense one up to the Chebyshev truncation. The probing itself is tested on it
 from __future__ import annotations
 
 import warnings
+from pathlib import Path
 
 import mpmath
 import numpy as np
@@ -320,3 +321,96 @@ def test_window_chunk_keeps_the_error_estimate(tmp_path):
         old = {k: z[k] for k in z.files if not k.startswith("spectrum_error")}
     np.savez(tmp_path / "old.npz", **old)
     assert np.isnan(window_chunk.read(tmp_path / "old.npz")[7].spectrum_error)
+
+
+def test_window_chunk_keeps_the_path_and_the_estimate_per_T(tmp_path):
+    """A fast frame's path and per-T estimate go through the window chunk; a dense frame's keys are those of a
+    chunk without them (the layout of the kept chunks), and it reads back as dense with no per-T estimate."""
+    from jampy.io import window_chunk
+    from jampy.physics import predictors
+
+    n, n_T = 4, 3
+    vals = {p.name: np.arange(n, dtype=float) for p in predictors.spectral()}
+    err_T = np.array([1e-4, 3e-3, np.nan])
+    fast = window_chunk.StoredFrame(np.ones(4), np.ones((n, n_T)), np.zeros(n, bool), 0, vals, 3e-3, "fast", err_T)
+    redo = window_chunk.StoredFrame(np.ones(4), np.ones((n, n_T)), np.zeros(n, bool), 0, vals, 0.2, "fast->dense",
+                                    np.array([0.2, 0.1, 0.0]))
+    dense = window_chunk.StoredFrame(np.ones(4), np.ones((n, n_T)), np.zeros(n, bool), 0, vals)
+    path = window_chunk.write(tmp_path / "chunk0.npz", {7: fast, 8: redo, 9: dense}, "prov")
+    back = window_chunk.read(path)
+    assert back[7].spectrum == "fast" and back[8].spectrum == "fast->dense" and back[9].spectrum == "dense"
+    np.testing.assert_array_equal(back[7].spectrum_error_T, err_T)
+    np.testing.assert_array_equal(back[8].spectrum_error_T, [0.2, 0.1, 0.0])
+    assert back[9].spectrum_error_T is None and np.isnan(back[9].spectrum_error)
+    with np.load(path) as z:
+        assert not any(k.endswith("_9") and k.startswith("spectrum_") and k != "spectrum_error_9" for k in z.files)
+
+
+def test_frame_analysis_carries_the_estimate_per_T(packing_n128):
+    """analyse_frame(spectrum="fast") returns the fast path's per-T estimate (its maximum the frame's estimate),
+    also for a frame redone dense; the window snapshots record it with the path's code for analysis.nc, and only
+    with analysis.spectrum: fast."""
+    import copy
+    from pathlib import Path
+
+    from jampy import config as jconfig
+    from jampy.io import analysis_nc
+    from jampy.pipeline.system import _Snapshots, stored_frame
+
+    p = packing_n128
+    Tn = np.arange(1.0, 101.0)
+    ok = analyse_frame(p.positions, p.diameters, p.box, Tn, spectrum="fast",
+                       fast={"k_low": 20, "distance": 30, "rank_tol": 0.005})
+    redo = analyse_frame(p.positions, p.diameters, p.box, Tn, spectrum="fast",
+                         fast={"k_low": 20, "distance": 2, "rank_tol": 1e-12})
+    dense = analyse_frame(p.positions, p.diameters, p.box, Tn)
+    assert ok.spectrum == "fast" and np.array_equal(ok.spectrum_error_T, np.zeros(Tn.size))
+    assert redo.spectrum == "fast->dense" and redo.spectrum_error_T.shape == Tn.shape
+    assert np.nanmax(redo.spectrum_error_T) == redo.spectrum_error > 0
+    assert dense.spectrum_error_T is None
+    base = jconfig.load(Path(__file__).resolve().parents[1] / "config.yaml")
+    cfg = copy.deepcopy(base)
+    cfg["analysis"]["spectrum"] = "fast"
+    a_fast = jconfig.settings(jconfig.validate(cfg)).analysis
+    a_dense = jconfig.settings(base).analysis
+    n = len(p.diameters)
+    acc = _Snapshots.empty(3, n, a_fast, Tn)
+    rearr = np.array([[0, 1, 2, 3, 4], [5, 6, 7, 8, 9]])
+    positives = np.zeros(n, bool)
+    positives[:5] = True
+    for s, fa in enumerate((dense, ok, redo)):
+        acc.record(s, stored_frame(fa, n, a_fast), rearr, positives, a_fast)
+    out = acc.spectrum(a_fast)
+    codes = analysis_nc.SPECTRUM_CODES
+    np.testing.assert_array_equal(out["snapshot_spectrum"], [codes["dense"], codes["fast"], codes["fast->dense"]])
+    assert np.isnan(out["snapshot_spectrum_error"][0]).all()
+    np.testing.assert_array_equal(out["snapshot_spectrum_error"][1:], [ok.spectrum_error_T, redo.spectrum_error_T])
+    assert set(out) == set(analysis_nc.EVENT_FAST) and acc.spectrum(a_dense) == {}
+
+
+def test_analysis_nc_keeps_the_spectrum_variables(tmp_path):
+    """analysis.nc written with the snapshot_spectrum* variables gives them back; without them (dense) it reads as
+    before, without those keys."""
+    from jampy.io import analysis_nc
+
+    src = sorted(Path(__file__).resolve().parents[1].glob("reproduction/seed*[0-9].nc"))
+    src = next(q for q in src if analysis_nc.read_attrs(q)["status"] == "ok")
+    f = analysis_nc.read(src)
+    summary = {**f["attrs"], "n_atoms": int(f["attrs"]["n_atoms"])}
+    ns, n_T = np.shape(f["event"]["rank_c"])[2:]
+    err = np.where(np.arange(ns)[:, None] == 0, np.nan, np.linspace(0, 0.01, ns * n_T).reshape(ns, n_T))
+    path = np.zeros(ns, dtype=np.int8)
+    path[1:] = 1
+    path[-1] = 2
+    event = {**f["event"], "snapshot_spectrum": path, "snapshot_spectrum_error": err}
+    prov = f["attrs"]
+    analysis_nc.write(tmp_path / "fast.nc", summary=summary, series=f["series"], event=event, provenance=prov)
+    g = analysis_nc.read(tmp_path / "fast.nc")
+    np.testing.assert_array_equal(g["event"]["snapshot_spectrum"], path)
+    np.testing.assert_array_equal(g["event"]["snapshot_spectrum_error"], err)
+    analysis_nc.write(tmp_path / "dense.nc", summary=summary, series=f["series"], event=f["event"], provenance=prov)
+    h = analysis_nc.read(tmp_path / "dense.nc")
+    assert not set(analysis_nc.EVENT_FAST) & set(h["event"])
+    np.testing.assert_array_equal(h["event"]["rank_v"], f["event"]["rank_v"])
+    doc = (Path(__file__).resolve().parents[1] / "docs/reference/outputs.md").read_text()
+    assert all(f"`{name}`" in doc for name in analysis_nc.EVENT_FAST)

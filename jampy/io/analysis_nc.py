@@ -113,6 +113,20 @@ EVENT_OPTIONAL = {
                             "not tested)"),
 }
 
+#: present when ``status == "ok"`` and ``analysis.spectrum: fast``: the path and the error estimate of every window
+#: snapshot (:func:`read` leaves them out where a file lacks them)
+EVENT_FAST = {
+    "snapshot_spectrum": ("i1", ("dgamma",), "1",
+                          "which path computed each window snapshot (analysis.spectrum: fast; codes SPECTRUM_CODES): "
+                          "0 dense (frame t), 1 fast, 2 fast, redone dense as its estimate exceeded analysis.fast.rank_tol"),
+    "snapshot_spectrum_error": ("f8", ("dgamma", "T"), "1",
+                                "the fast path's a-posteriori estimate of the largest normalised-rank error of c_i(T) "
+                                "over the snapshot's non-rattlers, per T (NaN where it was not tried)"),
+}
+
+#: ``snapshot_spectrum`` codes: which path computed a window snapshot (:attr:`jampy.pipeline.frame.FrameAnalysis.spectrum`)
+SPECTRUM_CODES = {"dense": 0, "fast": 1, "fast->dense": 2}
+
 #: global attributes: name -> description ("event" ones only when status == "ok")
 ATTRIBUTES = {
     "status": "ok, or skipped",
@@ -175,7 +189,7 @@ def write(path, *, summary: dict, series: dict, event: dict | None = None, prove
     series : dict
         Every :data:`SERIES` variable.
     event : dict, optional
-        Every :data:`EVENT` variable (for ``status == "ok"``) and any of :data:`EVENT_OPTIONAL`.
+        Every :data:`EVENT` variable (for ``status == "ok"``) and any of :data:`EVENT_OPTIONAL` and :data:`EVENT_FAST`.
     provenance : dict, optional
         Attributes copied from ``shear.nc`` (seed, hashes, versions).
     """
@@ -206,7 +220,7 @@ def write(path, *, summary: dict, series: dict, event: dict | None = None, prove
                          mode=len(event["omega2_event"]), group=2, tie_rule=len(TIE_RULES), metric=len(METRICS),
                          all_event=len(event["all_event_frame"]), all_dgamma=np.shape(event["all_event_dgamma"])[1],
                          overlap_mode=len(event["mode_overlap"]))
-            tables += [EVENT, {k: v for k, v in EVENT_OPTIONAL.items() if k in event}]
+            tables += [EVENT, {k: v for k, v in {**EVENT_OPTIONAL, **EVENT_FAST}.items() if k in event}]
         nc.Conventions = "CF-1.8"
         nc.title = f"jampy per-system analysis (seed {summary.get('seed', '?')})"
         for dim, n in sizes.items():
@@ -296,7 +310,7 @@ def _read(path: Path) -> dict:
         event = {}
         if attrs.get("status") == "ok":
             event = {k: get(k) for k in EVENT}
-            event.update({k: get(k) for k in EVENT_OPTIONAL if k in nc.variables})
+            event.update({k: get(k) for k in (*EVENT_OPTIONAL, *EVENT_FAST) if k in nc.variables})
     check_finite(path, attrs, series, event)
     return {"attrs": attrs, "series": series, "event": event}
 

@@ -9,8 +9,10 @@ instead of diagonalising those frames again. A chunk is an ``.npz`` file with
   job compares with its own, so that a chunk of another system or configuration is refused;
 - per frame ``f``: ``lowest_<f>``, ``c_<f>``, ``rattlers_<f>``, ``n_unstable_<f>``, for every
   spectral predictor of :data:`jampy.physics.predictors.REGISTRY`, ``<chunk_key>_<f>``
-  (:class:`StoredFrame`), and ``spectrum_error_<f>`` (NaN for a dense frame; a chunk without it
-  reads as NaN).
+  (:class:`StoredFrame`), ``spectrum_error_<f>`` (NaN for a dense frame; a chunk without it
+  reads as NaN), and, for a frame the fast path tried, ``spectrum_<f>`` (which path gave it:
+  ``"fast"`` or ``"fast->dense"``) and ``spectrum_error_T_<f>`` (its estimate per T); a frame
+  without them reads as dense.
 """
 
 from __future__ import annotations
@@ -41,6 +43,11 @@ class StoredFrame:
     spectrum_error : float
         The a-posteriori normalised-rank error estimate of ``analysis.spectrum: fast``
         (:attr:`jampy.pipeline.frame.FrameAnalysis.spectrum_error`); NaN for a dense frame.
+    spectrum : str
+        Which path computed the frame: ``"dense"``, ``"fast"``, or ``"fast->dense"`` (a fast frame whose
+        estimate exceeded ``analysis.fast.rank_tol``, redone dense).
+    spectrum_error_T : ndarray or None
+        The fast path's estimate per horizon T = 1..T_max; None for a frame it did not try.
     """
 
     lowest: np.ndarray
@@ -49,6 +56,8 @@ class StoredFrame:
     n_unstable: int
     values: dict
     spectrum_error: float = float("nan")
+    spectrum: str = "dense"
+    spectrum_error_T: np.ndarray | None = None
 
     @property
     def vibrality(self) -> np.ndarray:
@@ -68,6 +77,9 @@ def _keys(st: StoredFrame) -> dict:
         out["vibrality"] = spec.pop("vibrality")
     out.update(rattlers=np.asarray(st.rattlers), n_unstable=np.asarray(st.n_unstable), **spec)
     out["spectrum_error"] = np.asarray(float(st.spectrum_error))
+    if st.spectrum != "dense":
+        out["spectrum"] = np.asarray(st.spectrum)
+        out["spectrum_error_T"] = np.asarray(st.spectrum_error_T, dtype=float)
     return out
 
 
@@ -98,5 +110,7 @@ def read(path, expect: str | None = None, canonical=None) -> dict:
         return {int(f): StoredFrame(z[f"lowest_{f}"], z[f"c_{f}"], z[f"rattlers_{f}"], int(z[f"n_unstable_{f}"]),
                                     {p.name: z[f"{p.chunk_key}_{f}"] for p in pr.spectral()},
                                     float(z[f"spectrum_error_{f}"]) if f"spectrum_error_{f}" in z.files
-                                    else float("nan"))
+                                    else float("nan"),
+                                    str(z[f"spectrum_{f}"]) if f"spectrum_{f}" in z.files else "dense",
+                                    z[f"spectrum_error_T_{f}"] if f"spectrum_error_T_{f}" in z.files else None)
                 for f in z["frames"]}

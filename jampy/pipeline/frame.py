@@ -29,7 +29,8 @@ class FrameAnalysis:
     ``spectrum`` says which path gave the result (``"dense"``, ``"fast"``, or
     ``"fast->dense"`` for a fast frame whose estimate exceeded the tolerance and was redone
     dense); ``spectrum_error`` is the fast path's a-posteriori normalised-rank error estimate
-    (NaN for a dense frame; for a fallback, the estimate that triggered it).
+    (NaN for a dense frame; for a fallback, the estimate that triggered it), and
+    ``spectrum_error_T`` the same per horizon ``T`` (None for a dense frame or without ``T``).
     """
 
     rattlers: np.ndarray
@@ -41,6 +42,7 @@ class FrameAnalysis:
     n_unstable: int
     spectrum: str = "dense"
     spectrum_error: float = float("nan")
+    spectrum_error_T: np.ndarray | None = None
 
 
 def _spread(values_kept, kept, n, fill=np.nan):
@@ -76,16 +78,16 @@ def analyse_frame(positions, diameters, box, T=None, min_contacts: int = 3, *, s
     rat = find_rattlers(positions, diameters, box, min_contacts=min_contacts)
     kept = np.flatnonzero(~rat)
     D = dynamical_matrix(positions, diameters, box, keep=~rat)
-    err = float("nan")
+    err, err_T = float("nan"), None
     if spectrum == "fast" and T is not None:
         opt = _fast_options(fast)
         r = fast_spectrum.fast_predictors(D, np.asarray(T, dtype=float), k_low=opt["k_low"],
                                           distance=opt["distance"])
         cls = modes.classify_modes(r.omega2, r.evecs, scale=modes.spectral_scale(D), warn=False)
-        err = r.rank_error
+        err, err_T = r.rank_error, np.asarray(r.rank_error_T, dtype=float)
         if np.isfinite(err) and err <= opt["rank_tol"]:
             return FrameAnalysis(rat, kept, r.omega2, r.evecs, _spread(r.c, kept, n), _spread(r.vibrality, kept, n),
-                                 cls.n_unstable, "fast", err)
+                                 cls.n_unstable, "fast", err, err_T)
         spectrum = "fast->dense"
     w2, V = modes.normal_modes(D)
     cls = modes.classify_modes(w2, V, warn=False)
@@ -93,7 +95,7 @@ def analyse_frame(positions, diameters, box, T=None, min_contacts: int = 3, *, s
     c = None
     if T is not None:
         c = _spread(ctl.average_controllability(w2, V, np.asarray(T, dtype=float), warn=False), kept, n)
-    return FrameAnalysis(rat, kept, w2, V, c, v, cls.n_unstable, spectrum, err)
+    return FrameAnalysis(rat, kept, w2, V, c, v, cls.n_unstable, spectrum, err, err_T)
 
 
 def _fast_options(fast) -> dict:

@@ -17,7 +17,7 @@ from __future__ import annotations
 import functools
 import json
 import time
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
@@ -320,6 +320,10 @@ class WindowResult:
         Snapshots left out of the ranks and scores (``analysis.exclude_unstable``).
     lowest : dict
         frame -> (n_lowest,) lowest eigenvalues (eps/(m d^2)) of every window frame decomposed.
+    spectrum : dict
+        With ``analysis.spectrum: fast``: ``snapshot_spectrum`` (ns,) int8, the path of each snapshot
+        (:data:`jampy.io.analysis_nc.SPECTRUM_CODES`), and ``snapshot_spectrum_error`` (ns, T_max), the fast
+        path's rank-error estimate per T (NaN where not tried); empty with ``dense``.
     """
 
     snapshot_frame: np.ndarray
@@ -337,12 +341,14 @@ class WindowResult:
     scores_c: np.ndarray
     n_unstable_excluded: int
     lowest: dict
+    spectrum: dict = field(default_factory=dict)
 
     def as_dict(self) -> dict:
-        """The window variables of ``analysis.nc`` (:data:`jampy.io.analysis_nc.EVENT` names)."""
+        """The window variables of ``analysis.nc`` (:data:`jampy.io.analysis_nc.EVENT` names, and the
+        ``snapshot_spectrum*`` ones of :data:`~jampy.io.analysis_nc.EVENT_FAST` with a fast spectrum)."""
         keys = ("snapshot_frame", "snapshot_dgamma", "rank_c", "rank_v", "t_opt", "rank_c_opt", "c_report",
                 "n_rattlers", "n_unstable", "scores_c", "t_opt_tied", "t_opt_rules")
-        return {**{k: getattr(self, k) for k in keys}, **self.predictors}
+        return {**{k: getattr(self, k) for k in keys}, **self.predictors, **self.spectrum}
 
 
 @dataclass
@@ -511,13 +517,22 @@ class _Snapshots:
     predictors: dict
     n_rattlers: np.ndarray
     scores_c: np.ndarray
+    spectrum_path: np.ndarray
+    spectrum_error: np.ndarray
 
     @classmethod
     def empty(cls, ns: int, n: int, a, T) -> _Snapshots:
-        """``ns`` snapshots of ``n`` particles, every value NaN (counts 0)."""
+        """``ns`` snapshots of ``n`` particles, every value NaN (counts 0, paths dense)."""
         return cls(np.full((ns, len(a.T_report), n), np.nan),
                    {p.variable: np.full((ns, n), np.nan) for p in predictors.spectral()},
-                   np.zeros(ns, dtype=int), np.full((len(METRICS), ns, len(T)), np.nan))
+                   np.zeros(ns, dtype=int), np.full((len(METRICS), ns, len(T)), np.nan),
+                   np.zeros(ns, dtype=np.int8), np.full((ns, len(T)), np.nan))
+
+    def spectrum(self, a) -> dict:
+        """The ``snapshot_spectrum*`` variables of ``analysis.nc`` with ``analysis.spectrum: fast``, else none."""
+        if a.spectrum != "fast":
+            return {}
+        return {"snapshot_spectrum": self.spectrum_path, "snapshot_spectrum_error": self.spectrum_error}
 
     def record(self, s: int, fr, rearr, positives, a) -> None:
         """Snapshot ``s`` from its :class:`StoredFrame` ``fr``."""
@@ -527,6 +542,9 @@ class _Snapshots:
             self.predictors[p.variable][s] = fr.values[p.name]
         self.c_report[s] = fr.c[:, np.asarray(a.T_report, dtype=int) - 1].T
         self.n_rattlers[s] = fr.rattlers.sum()
+        self.spectrum_path[s] = analysis_nc.SPECTRUM_CODES[fr.spectrum]
+        if fr.spectrum_error_T is not None:
+            self.spectrum_error[s] = fr.spectrum_error_T
 
 
 def _window_loop(frames, diam, T, a, fa, main, acc, evs, positives, ready, progress) -> dict:
@@ -569,7 +587,8 @@ def _window_result(main, acc, a, T, dgamma, lowest) -> WindowResult:
         snapshot_frame=main.window, snapshot_dgamma=dgamma, rank_c=main.rank_c, rank_v=main.rank_v,
         t_opt=t_opt_rules[TIE_RULES.index(a.t_opt_ties)], rank_c_opt=r_opt, t_opt_tied=tied,
         t_opt_rules=t_opt_rules, c_report=acc.c_report, predictors=acc.predictors, n_rattlers=acc.n_rattlers,
-        n_unstable=main.n_unstable, scores_c=acc.scores_c, n_unstable_excluded=n_excl, lowest=lowest)
+        n_unstable=main.n_unstable, scores_c=acc.scores_c, n_unstable_excluded=n_excl, lowest=lowest,
+        spectrum=acc.spectrum(a))
 
 
 def _rearrangers(fa, frame_t, frame_t1, k_r, a):
@@ -711,7 +730,8 @@ def stored_frame(fa, n: int, a) -> StoredFrame:
     for name, v in values.items():
         if np.shape(v) != (n,):
             raise ValueError(f"spectral predictor {name} returned shape {np.shape(v)}, not one value per particle ({n})")
-    return StoredFrame(low, fa.c, fa.rattlers, int(fa.n_unstable), values, fa.spectrum_error)
+    return StoredFrame(low, fa.c, fa.rattlers, int(fa.n_unstable), values, fa.spectrum_error, fa.spectrum,
+                       fa.spectrum_error_T)
 
 
 def chunk_provenance(shear_attrs: dict, cfg: dict) -> str:
