@@ -54,8 +54,15 @@ def dense(D):
     return ctl.vibrality(w, V, warn=False), ctl.average_controllability(w, V, T, warn=False)
 
 
+def _split_kw(args, i=0):
+    """The split estimator's options (``--u-distance``/``--u-horizon``, the i-th pair), or none."""
+    if not args.u_distance:
+        return {}
+    return {"u_distance": args.u_distance[i], "u_horizon": args.u_horizon[i]}
+
+
 def fast(D, args):
-    return fs.fast_predictors(D, T, k_low=args.k_low[0], distance=args.distance[0])
+    return fs.fast_predictors(D, T, k_low=args.k_low[0], distance=args.distance[0], **_split_kw(args))
 
 
 def timed(fn, repeats):
@@ -81,53 +88,88 @@ def rank_err(a, b):
     return np.abs(ctl.normalised_rank(a) - ctl.normalised_rank(b))
 
 
-def _row(n, M, td, tf, md, mf, ev, ec, r, note):
-    tds = f"{td:.0f} (fit)" if note == "fit" else f"{td:.3g}"
+def tile(x, d, box):
+    """The packing repeated 2 x 2 (edge vectors a = (lx, 0), b = (xy, ly) doubled): a mechanically stable
+    periodic state of 4 N particles whose spectrum holds the original's 4 times over (its Bloch
+    wavevectors 0 and pi of the doubled cell), a hard case of degenerate modes."""
+    from jampy.geometry.box import Box
+
+    shifts = [i * np.array([box.lx, 0.0]) + j * np.array([box.xy, box.ly]) for j in (0, 1) for i in (0, 1)]
+    return (np.concatenate([x + s for s in shifts]), np.tile(d, 4), Box(2 * box.lx, 2 * box.ly, 2 * box.xy))
+
+
+def _row(n, M, path, t, t_dense, mem, ev, ec, r, note=""):
     worst = int(T[np.nanargmax(ec)]) if np.isfinite(ec).any() else -1
     emax = np.nanmax(ec) if np.isfinite(ec).any() else np.nan
-    return (f"| {n} | {M} | {tds} | {tf:.3g} | {tf / td:.3f} | {md:.0f} | {mf:.0f} | {r.info['degree']} | "
-            f"{r.info['n_colours']} | {ev:.4f} | {emax:.4f} | {worst} | {r.rank_error:.4f} | "
-            + " | ".join(f"{ec[t - 1]:.4f}" for t in SHOW_T) + " |")
+    est = f"{r.rank_error:.4f}" if r is not None else "-"
+    ratio = f"{t / t_dense:.3f}" + (" (fit)" if note == "fit" else "") if path != "dense" else "1"
+    td = f"{t:.3g} (fit)" if path == "dense" and note == "fit" else f"{t:.3g}"
+    return (f"| {n} | {M} | {path} | {td} | {ratio} | {mem:.0f} | "
+            f"{ev:.4f} | {emax:.4f} ({worst}) | {est} | " + " | ".join(f"{ec[t_ - 1]:.4f}" for t_ in SHOW_T) + " |")
 
 
 def scaling(args):
+    import resource
+
     from bench_analysis import load_or_make_packing
 
+    paths = {"fast": lambda D: fs.fast_predictors(D, T, k_low=args.k_low[0], distance=args.distance[0])}
+    if args.u_distance:
+        kl, dist = args.k_low[-1], args.distance[-1]
+        paths["split"] = lambda D: fs.fast_predictors(D, T, k_low=kl, distance=dist, **_split_kw(args))
+        print(f"# split: k_low={kl} distance={dist} {_split_kw(args)}")
     print("\n## Fast against dense path, one frame (median CPU s of repeats; one BLAS thread)")
-    print(f"# k_low={args.k_low[0]} distance={args.distance[0]}; memory: tracemalloc peak (MiB), dense above "
-          f"N=2000 as 3 M^2 doubles (matrix, eigenvectors, workspace); rows above --dense-max at the end")
-    print("| N | dof | dense s | fast s | fast/dense | dense MiB | fast MiB | degree | colours | "
-          "max rank err v | max rank err c over T | worst T | estimate | "
+    print(f"# fast: k_low={args.k_low[0]} distance={args.distance[0]}; memory: tracemalloc peak (MiB; numpy "
+          "buffers, LAPACK workspace included as scipy allocates it); dense above --dense-max: N^3 fit")
+    print("| N | dof | path | CPU s | / dense | MiB | max rank err v | max rank err c (worst T) | estimate | "
           + " | ".join(f"T={t}" for t in SHOW_T) + " |")
-    print("|" + " --- |" * (13 + len(SHOW_T)), flush=True)
-    late, fit = [], []
+    print("|" + " --- |" * (9 + len(SHOW_T)), flush=True)
+    fit, late = [], []
     for n in args.n:
         t0 = time.perf_counter()
-        x, d, box = load_or_make_packing(n, args.seed)[:3]
+        if n in args.tile:
+            x, d, box = tile(*load_or_make_packing(n // 4, args.seed)[:3])
+        else:
+            x, d, box = load_or_make_packing(n, args.seed)[:3]
         t_pack = time.perf_counter() - t0
         rat = find_rattlers(x, d, box)
         D = dynamical_matrix(x, d, box, keep=~rat)
         M = D.shape[0]
-        t_fast, r = timed(lambda: fast(D, args), args.repeats if n < 2000 else 1)
-        parts = {k: r.info[k] for k in ("time_low_s", "time_setup_s", "time_probe_s", "time_check_s")}
-        print(f"# N={n}: packing {t_pack:.0f} s; fast parts " + ", ".join(f"{k[5:-2]} {v:.1f} s" for k, v in parts.items()),
-              flush=True)
-        m_fast = peak_mem(lambda: fast(D, args)) if args.memory else np.nan
+        reps = args.repeats if n < 2000 else 1
+        res = {}
+        for name, fn in paths.items():
+            t_f, r = timed(lambda: fn(D), reps)
+            m_f = peak_mem(lambda: fn(D)) if args.memory else np.nan
+            res[name] = (t_f, m_f, r)
+            print(f"# N={n}{' tiled 2x2 from N=' + str(n // 4) if n in args.tile else ''}: packing {t_pack:.0f} s; "
+                  f"{name}: {t_f:.1f} CPU s, wall parts " + ", ".join(
+                      f"{k[5:-2]} {r.info[k]:.1f}" for k in ("time_low_s", "time_setup_s", "time_probe_s",
+                                                              "time_check_s")), flush=True)
+        note, n_label = "", f"{n} (tiled)" if n in args.tile else n
         if n <= args.dense_max:
-            t_dense, (v_ref, c_ref) = timed(lambda: dense(D), args.repeats if n < 2000 else 1)
-            m_dense = peak_mem(lambda: dense(D)) if args.memory and n < 2000 else 8 * 3 * M * M / 2**20
-            fit.append((M, t_dense))
-            ec = rank_err(r.c, c_ref).max(axis=0)
-            ev = rank_err(r.vibrality, v_ref).max()
-            print(_row(n, M, t_dense, t_fast, m_dense, m_fast, ev, ec, r, ""), flush=True)
+            if args.memory and n >= 2000:  # one run, traced (a second one would double the largest cost)
+                tracemalloc.start()
+                t_d, (v_ref, c_ref) = timed(lambda: dense(D), 1)
+                m_d = tracemalloc.get_traced_memory()[1] / 2**20
+                tracemalloc.stop()
+            else:
+                t_d, (v_ref, c_ref) = timed(lambda: dense(D), reps)
+                m_d = peak_mem(lambda: dense(D)) if args.memory else np.nan
+            fit.append((M, t_d))
+            print(_row(n_label, M, "dense", t_d, t_d, m_d, 0.0, np.zeros(T.size), None, note), flush=True)
+            for name, (t_f, m_f, r) in res.items():
+                ec = rank_err(r.c, c_ref).max(axis=0)
+                ev = rank_err(r.vibrality, v_ref).max()
+                print(_row(n_label, M, name, t_f, t_d, m_f, ev, ec, r, note), flush=True)
         else:
-            late.append((n, M, np.nan, t_fast, 8 * 3 * M * M / 2**20, m_fast, np.nan, np.full(T.size, np.nan), r,
-                         "fit"))
-    if fit:
+            late.append((f"{n} (tiled)" if n in args.tile else n, M, res))
+    for n, M, res in late:  # the dense time of the sizes above --dense-max: the N^3 fit of the measured ones
         Ms, ts = np.array(fit).T
-        c3 = np.median(ts / Ms**3)
-        for row in late:
-            print(_row(row[0], row[1], c3 * row[1] ** 3, *row[3:]), flush=True)
+        t_d = float(np.median(ts / Ms**3)) * M**3
+        print(_row(n, M, "dense", t_d, t_d, 8 * 3 * M * M / 2**20, np.nan, np.full(T.size, np.nan), None, "fit"))
+        for name, (t_f, m_f, r) in res.items():
+            print(_row(n, M, name, t_f, t_d, m_f, np.nan, np.full(T.size, np.nan), r, "fit"), flush=True)
+    print(f"# peak resident set of the whole run: {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**10:.0f} MiB")
 
 
 def real_frames(args):
@@ -154,14 +196,20 @@ def real_frames(args):
         pos = {int(p): i for i, p in enumerate(kept)}
         top = [pos[int(p)] for p in rearr.ravel() if int(p) in pos]
         print(f"\n### frame {k}: rattlers {int(rat.sum())}, dense {td:.1f} s")
-        for kl in args.k_low:
-            for dist in args.distance:
+        combos = [(kl, dist, {}) for kl in args.k_low for dist in args.distance] if not args.u_distance else [
+            (args.k_low[min(i, len(args.k_low) - 1)], args.distance[min(i, len(args.distance) - 1)], _split_kw(args, i))
+            for i in range(len(args.u_distance))]
+        for kl, dist, kw in combos:
+            if True:
                 t0 = time.process_time()
-                r = fs.fast_predictors(D, T, k_low=kl, distance=dist)
+                r = fs.fast_predictors(D, T, k_low=kl, distance=dist, **kw)
                 tf = time.process_time() - t0
                 e = rank_err(r.c, c_ref)
                 ev = rank_err(r.vibrality, v_ref)
-                print(f"k_low={kl} distance={dist}: fast {tf:.1f} s ({tf / td:.3f} of dense), lowest omega^2 "
+                parts = ", ".join(f"{k[5:-2]} {r.info[k]:.1f}" for k in ("time_low_s", "time_setup_s",
+                                                                            "time_probe_s", "time_check_s"))
+                print(f"k_low={kl} distance={dist} {kw}: fast {tf:.1f} s ({tf / td:.3f} of dense; wall parts {parts}; "
+                      f"UL colours {r.info['n_colours_ul']}), lowest omega^2 "
                       f"{r.omega2[2]:.3e}, unstable {r.info['n_unstable']}, degree {r.info['degree']}, colours "
                       f"{r.info['n_colours']}, vibrality max err {ev.max():.4f}, estimate {r.rank_error:.4f}")
                 print("| | " + " | ".join(f"T={t}" for t in SHOW_T) + " | all T |")
@@ -179,11 +227,16 @@ def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--n", type=int, nargs="*", default=[256, 512, 1024, 2500])
     p.add_argument("--dense-max", type=int, default=2500)
+    p.add_argument("--tile", type=int, nargs="*", default=[],
+                   help="sizes N made by tiling the generated N/4 packing 2 x 2 (e.g. 10000)")
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--k-low", type=int, nargs="+", default=[fs.DEFAULT_K_LOW],
                    help="exact low modes (several: every combination, real frames only)")
     p.add_argument("--distance", type=int, nargs="+", default=[fs.DEFAULT_DISTANCE])
+    p.add_argument("--u-distance", type=int, nargs="*", default=[],
+                   help="the split estimator's U distance (several: paired with --u-horizon, --k-low, --distance)")
+    p.add_argument("--u-horizon", type=float, nargs="*", default=[])
     p.add_argument("--memory", action="store_true", help="also trace the peak memory (one extra run per path)")
     p.add_argument("--shear-nc")
     p.add_argument("--record")

@@ -414,3 +414,28 @@ def test_analysis_nc_keeps_the_spectrum_variables(tmp_path):
     np.testing.assert_array_equal(h["event"]["rank_v"], f["event"]["rank_v"])
     doc = (Path(__file__).resolve().parents[1] / "docs/reference/outputs.md").read_text()
     assert all(f"`{name}`" in doc for name in analysis_nc.EVENT_FAST)
+
+
+def test_split_estimator_matches_dense(packing_n128):
+    """The split estimator (U at a longer distance for the short horizons) on the hard cases where probing is
+    exact: a packing and an unstable frame give the dense values, UL kept where it applies; one of its two
+    options alone is refused."""
+    p = packing_n128
+    D = dynamical_matrix(p.positions, p.diameters, p.box)
+    full = _full_distance(D)
+    r, _ = _assert_matches_dense(D, k_low=20, u_distance=full, u_horizon=5.0)
+    assert set(r.info["estimator"][T <= 5.0]) <= {"U", "UL", "S", "SR"} and r.info["n_colours_ul"] > 0
+    A = fs.particle_graph(D).tocoo()
+    Du = _unstable(D, (A.row[0], A.col[0]), 3.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", modes.UnstableModeWarning)
+        ru, _ = _assert_matches_dense(Du, k_low=20, u_distance=full, u_horizon=5.0)
+    assert ru.info["n_unstable"] >= 1
+    # a short U distance: UL (longer distance) is chosen over U at the short horizons where its estimate is smaller
+    v_ref, c_ref, _ = _dense(D)
+    short = fs.fast_predictors(D, T, k_low=20, distance=2, u_distance=full, u_horizon=5.0)
+    iu = T <= 5.0
+    assert (short.info["estimator"][iu] == "UL").all()
+    np.testing.assert_allclose(short.c[:, iu], c_ref[:, iu], rtol=C_REL_TOL)
+    with pytest.raises(ValueError, match="u_horizon"):
+        fs.fast_predictors(D, T, k_low=20, distance=2, u_distance=full)

@@ -531,6 +531,48 @@ def _estimate(D, T, w2, V, cls, solver, graph, distance, distance_v, a, b, coef,
     return v, c_u, c_s, c_sr, pc.n_colours, n_col_v
 
 
+def _probed_u(D, w2, V, cls, graph, distance, a, b, coef, alpha_low, project):
+    """Estimate U alone (the probed polynomial with the low modes' values exchanged for the exact ones) at
+    colouring distance ``distance``, for the horizons of ``coef`` (columns) and ``alpha_low``; and the colours."""
+    neg = cls.unstable
+    pc = Probes(colouring(graph, distance))
+    mu = probe_moments(D, pc, a, b, coef.shape[0] - 1, project=project)
+    P_low = modes.participation(V)
+    p_low = _cheb_eval(coef, w2, a, b)
+    p_low[neg] = 0.0  # projected out of the recurrence
+    c_u = P_low @ alpha_low + _per_particle(mu.T @ coef) - P_low @ p_low
+    if neg.any():  # the unstable modes' own probing error, as in _estimate
+        c_u = c_u + _per_particle(pc.low_rank(V[:, neg])) @ alpha_low[neg]
+    return c_u, pc.n_colours
+
+
+def _split(D, T, w2, V, cls, graph, u_distance, u_horizon, a, b, tol, max_nodes, alpha_low, project, c, choice,
+           err_T, c_s, c2_s, check):
+    """The split estimator of :func:`fast_predictors` (``u_distance``, ``u_horizon``): per T the estimate with
+    the smallest a-posteriori rank error among those already picked (U or SR, ``choice``, ``err_T``), S
+    (rank change to ``distance - 1``: ``c2_s``) and UL, U at ``u_distance`` for ``T <= u_horizon`` (rank change to
+    ``u_distance - 1``). Without ``check``: UL where it applies, else the previous choice."""
+    iu = T <= u_horizon
+    if not iu.any():
+        return c, choice, err_T, 0
+    coef, _ = _alpha_expansion(T[iu], a, b, tol, max_nodes)
+    c_ul, n_col = _probed_u(D, w2, V, cls, graph, u_distance, a, b, coef, alpha_low[:, iu], project)
+    c, choice = c.copy(), choice.astype("<U2")
+    if not check or u_distance < 2:
+        c[:, iu], choice[iu] = c_ul, "UL"
+        return c, choice, err_T, n_col
+    c2_ul, _ = _probed_u(D, w2, V, cls, graph, u_distance - 1, a, b, coef, alpha_low[:, iu], project)
+    e_ul = np.full(T.size, np.inf)
+    e_ul[iu] = np.max(np.abs(normalised_rank(c_ul) - normalised_rank(c2_ul)), axis=0)
+    e_s = np.max(np.abs(normalised_rank(c_s) - normalised_rank(c2_s)), axis=0) if c2_s is not None else np.inf + 0 * T
+    full_ul = np.zeros_like(c)
+    full_ul[:, iu] = c_ul
+    for name, e, cand in (("S", e_s, c_s), ("UL", e_ul, full_ul)):
+        better = e < err_T
+        c[:, better], choice[better], err_T = cand[:, better], name, np.where(better, e, err_T)
+    return c, choice, err_T, n_col
+
+
 def _low_modes(D, k_low: int, low_modes):
     """The ``k_low`` lowest modes of ``D`` (given, dense for small frames, else shift-invert Lanczos)."""
     if low_modes is not None:
@@ -580,18 +622,24 @@ def _pick(v, v2, c_u, c2_u, c_s, c_sr):
 #: - SR: the two sum rules, error the dropped oscillating remainder, small once
 #:   ``1/T^2`` is well below the largest low eigenvalue.
 #:
+#: - UL (the split estimator, ``u_distance``/``u_horizon``): U once more at a longer distance for the
+#:   horizons ``T <= u_horizon`` only, whose kick response ``alpha(D, T)`` reaches about ``1.3 T`` contacts
+#:   on N = 2500 frames (docs/explanation/fast_spectrum.md).
+#:
 #: The estimate of U is its rank change between distances ``d`` and ``d - 1``; that of SR its
-#: rank difference to S. Negative eigenvalues (past an instability) are among the low modes:
+#: rank difference to S; with the split estimator, that of S and UL their rank changes to the distance
+#: one shorter. Negative eigenvalues (past an instability) are among the low modes:
 #: they enter exactly and are projected out of the recurrence at every step, so the interval
 #: ``[a, b]`` starts just below 0. Frames with ``M <= max(400, 4 k_low)`` take their low modes
 #: from the dense spectrum.
-ESTIMATES = ("U", "S", "SR")
+ESTIMATES = ("U", "S", "SR", "UL")
 
 
 def fast_predictors(D, T, *, k_low: int = DEFAULT_K_LOW, distance: int = DEFAULT_DISTANCE,
                     distance_v: int | None = None, check: bool = True, tol: float = CHEBYSHEV_TOL,
                     low_modes=None, max_nodes: int = 8192, vibrality: str = "exact",
-                    u_below: float = 10.0) -> FastResult:
+                    u_below: float = 10.0, u_distance: int | None = None,
+                    u_horizon: float | None = None) -> FastResult:
     r"""Vibrality and ``c_i(T)`` of one frame from ``k_low`` exact modes and a probed Chebyshev expansion.
 
     Parameters
@@ -614,6 +662,11 @@ def fast_predictors(D, T, *, k_low: int = DEFAULT_K_LOW, distance: int = DEFAULT
         (rank errors ~0.17 at N = 2500: for measurements only).
     u_below : float, optional
         Without ``check``: estimate U for ``T <= u_below``, SR above.
+    u_distance, u_horizon : optional
+        The split estimator (:data:`ESTIMATES`, ``"UL"``): estimate U once more at the longer colouring
+        distance ``u_distance``, for the horizons ``T <= u_horizon`` only (its Chebyshev degree is that of
+        those horizons, so the probes cost ``~ u_distance^2 u_horizon``); it competes per T with U, S and SR,
+        S then with its own estimate (the rank change to ``distance - 1``). Both or neither.
 
     Returns
     -------
@@ -650,18 +703,25 @@ def fast_predictors(D, T, *, k_low: int = DEFAULT_K_LOW, distance: int = DEFAULT
     err_T = np.full(T.size, np.nan)
     err_v = 0.0 if v_exact is not None else np.nan
     choice = np.where(T <= u_below, "U", "SR")
+    c2_s = None
     if check and distance > 1:
-        v2, c2_u, _, _, _, _ = _estimate(D, T, w2x, V, cls, solver, graph, distance - 1, max(distance_v - 1, 1), a,
-                                         b, coef, alpha_low, project, v_exact)
+        v2, c2_u, c2_s, _, _, _ = _estimate(D, T, w2x, V, cls, solver, graph, distance - 1, max(distance_v - 1, 1),
+                                            a, b, coef, alpha_low, project, v_exact)
         choice, err_T, e_v = _pick(v, v2, c_u, c2_u, c_s, c_sr)
         err_v = err_v if v_exact is not None else e_v
     c = np.where((choice == "U")[None, :], c_u, c_sr)
+    n_col_ul = 0
+    if (u_distance is None) != (u_horizon is None):
+        raise ValueError("fast_predictors: give both u_distance and u_horizon, or neither")
+    if u_distance is not None:
+        c, choice, err_T, n_col_ul = _split(D, T, w2x, V, cls, graph, int(u_distance), float(u_horizon), a, b, tol,
+                                            max_nodes, alpha_low, project, c, choice, err_T, c_s, c2_s, check)
     t_check = time.perf_counter()
     err = float(max(err_v, np.max(err_T))) if np.isfinite(err_v) else math.nan
     info = {
         "interval": (a, b), "lambda_edge": lam_edge, "degree": deg, "n_colours": n_col, "n_colours_v": n_col_v,
         "distance": distance, "distance_v": distance_v, "k_low": int(w2.size), "n_unstable": cls.n_unstable,
-        "estimator": choice, "c_u": c_u, "c_s": c_s, "c_sr": c_sr,
+        "estimator": choice, "c_u": c_u, "c_s": c_s, "c_sr": c_sr, "n_colours_ul": n_col_ul,
         "time_low_s": t_low - t0, "time_setup_s": t_coef - t_low, "time_probe_s": t_probe - t_coef,
         "time_check_s": t_check - t_probe, "time_s": t_check - t0,
     }
