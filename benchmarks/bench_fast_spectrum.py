@@ -138,13 +138,19 @@ def scaling(args):
         reps = args.repeats if n < 2000 else 1
         res = {}
         for name, fn in paths.items():
-            t_f, r = timed(lambda: fn(D), reps)
-            m_f = peak_mem(lambda: fn(D)) if args.memory else np.nan
+            if args.memory and n >= 2000:  # one run, traced (tracemalloc slows only Python-level allocations)
+                tracemalloc.start()
+                t_f, r = timed(lambda: fn(D), 1)
+                m_f = tracemalloc.get_traced_memory()[1] / 2**20
+                tracemalloc.stop()
+            else:
+                t_f, r = timed(lambda: fn(D), reps)
+                m_f = peak_mem(lambda: fn(D)) if args.memory else np.nan
             res[name] = (t_f, m_f, r)
             print(f"# N={n}{' tiled 2x2 from N=' + str(n // 4) if n in args.tile else ''}: packing {t_pack:.0f} s; "
-                  f"{name}: {t_f:.1f} CPU s, wall parts " + ", ".join(
-                      f"{k[5:-2]} {r.info[k]:.1f}" for k in ("time_low_s", "time_setup_s", "time_probe_s",
-                                                              "time_check_s")), flush=True)
+                  f"{name}: {t_f:.1f} CPU s, CPU parts " + ", ".join(
+                      f"{k[4:-2]} {r.info[k]:.1f}" for k in ("cpu_low_s", "cpu_setup_s", "cpu_probe_s",
+                                                             "cpu_check_s")), flush=True)
         note, n_label = "", f"{n} (tiled)" if n in args.tile else n
         if n <= args.dense_max:
             if args.memory and n >= 2000:  # one run, traced (a second one would double the largest cost)
@@ -202,13 +208,13 @@ def real_frames(args):
         for kl, dist, kw in combos:
             if True:
                 t0 = time.process_time()
-                r = fs.fast_predictors(D, T, k_low=kl, distance=dist, **kw)
+                r = fs.fast_predictors(D, T, k_low=kl, distance=dist, check=not args.no_check, **kw)
                 tf = time.process_time() - t0
                 e = rank_err(r.c, c_ref)
                 ev = rank_err(r.vibrality, v_ref)
-                parts = ", ".join(f"{k[5:-2]} {r.info[k]:.1f}" for k in ("time_low_s", "time_setup_s",
-                                                                            "time_probe_s", "time_check_s"))
-                print(f"k_low={kl} distance={dist} {kw}: fast {tf:.1f} s ({tf / td:.3f} of dense; wall parts {parts}; "
+                parts = ", ".join(f"{k[4:-2]} {r.info[k]:.1f}" for k in ("cpu_low_s", "cpu_setup_s",
+                                                                           "cpu_probe_s", "cpu_check_s"))
+                print(f"k_low={kl} distance={dist} {kw}: fast {tf:.1f} s ({tf / td:.3f} of dense; CPU parts {parts}; worst T {int(T[np.argmax(e.max(axis=0))])}; "
                       f"UL colours {r.info['n_colours_ul']}), lowest omega^2 "
                       f"{r.omega2[2]:.3e}, unstable {r.info['n_unstable']}, degree {r.info['degree']}, colours "
                       f"{r.info['n_colours']}, vibrality max err {ev.max():.4f}, estimate {r.rank_error:.4f}")
@@ -237,6 +243,9 @@ def main(argv=None):
     p.add_argument("--u-distance", type=int, nargs="*", default=[],
                    help="the split estimator's U distance (several: paired with --u-horizon, --k-low, --distance)")
     p.add_argument("--u-horizon", type=float, nargs="*", default=[])
+    p.add_argument("--no-check", action="store_true",
+                   help="real frames: without the a-posteriori estimate (check=False: the split's UL below "
+                        "u_horizon, S above)")
     p.add_argument("--memory", action="store_true", help="also trace the peak memory (one extra run per path)")
     p.add_argument("--shear-nc")
     p.add_argument("--record")

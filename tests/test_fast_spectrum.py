@@ -439,3 +439,33 @@ def test_split_estimator_matches_dense(packing_n128):
     np.testing.assert_allclose(short.c[:, iu], c_ref[:, iu], rtol=C_REL_TOL)
     with pytest.raises(ValueError, match="u_horizon"):
         fs.fast_predictors(D, T, k_low=20, distance=2, u_distance=full)
+
+
+def test_config_selects_the_split_estimator(packing_n128):
+    """analysis.fast.u_distance / u_horizon reach fast_predictors through analyse_frame: with an exact long
+    distance the short horizons are the dense values although the base distance is short; the schema
+    accepts the keys and refuses a negative distance with the key's name."""
+    import copy
+
+    from jampy import config as jconfig
+
+    p = packing_n128
+    D = dynamical_matrix(p.positions, p.diameters, p.box)
+    full = _full_distance(D)
+    dense = analyse_frame(p.positions, p.diameters, p.box, T)
+    base = jconfig.load(Path(__file__).resolve().parents[1] / "config.yaml")
+    cfg = copy.deepcopy(base)
+    cfg["analysis"]["spectrum"] = "fast"
+    cfg["analysis"]["fast"] = {"k_low": 20, "distance": 2, "rank_tol": 1.0, "u_distance": full, "u_horizon": 5.0}
+    a = jconfig.settings(jconfig.validate(cfg)).analysis
+    fa = analyse_frame(p.positions, p.diameters, p.box, T, a.min_contacts, spectrum=a.spectrum, fast=a.fast)
+    iu = T <= 5.0
+    assert fa.spectrum == "fast"
+    np.testing.assert_allclose(fa.c[:, iu], dense.c[:, iu], rtol=C_REL_TOL)
+    plain = analyse_frame(p.positions, p.diameters, p.box, T, spectrum="fast",
+                          fast={"k_low": 20, "distance": 2, "rank_tol": 1.0})
+    assert np.max(np.abs(plain.c[:, iu] / dense.c[:, iu] - 1)) > 100 * C_REL_TOL  # the short distance alone is not
+    bad = copy.deepcopy(cfg)
+    bad["analysis"]["fast"]["u_distance"] = -1
+    with pytest.raises(jconfig.ConfigError, match="u_distance"):
+        jconfig.validate(bad)

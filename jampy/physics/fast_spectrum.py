@@ -473,7 +473,7 @@ class FastResult:
     rank_error_T : (n_T,) ndarray
         The same per T; ``rank_error_v`` for the vibrality.
     info : dict
-        Interval, degree, colours, timings (s).
+        Interval, degree, colours, timings (``time_*_s`` wall clock, ``cpu_*_s`` CPU time of the process, s).
     """
 
     vibrality: np.ndarray
@@ -551,7 +551,7 @@ def _split(D, T, w2, V, cls, graph, u_distance, u_horizon, a, b, tol, max_nodes,
     """The split estimator of :func:`fast_predictors` (``u_distance``, ``u_horizon``): per T the estimate with
     the smallest a-posteriori rank error among those already picked (U or SR, ``choice``, ``err_T``), S
     (rank change to ``distance - 1``: ``c2_s``) and UL, U at ``u_distance`` for ``T <= u_horizon`` (rank change to
-    ``u_distance - 1``). Without ``check``: UL where it applies, else the previous choice."""
+    ``u_distance - 1``). Without ``check``: UL where it applies, S elsewhere (no estimate)."""
     iu = T <= u_horizon
     if not iu.any():
         return c, choice, err_T, 0
@@ -560,6 +560,7 @@ def _split(D, T, w2, V, cls, graph, u_distance, u_horizon, a, b, tol, max_nodes,
     c, choice = c.copy(), choice.astype("<U2")
     if not check or u_distance < 2:
         c[:, iu], choice[iu] = c_ul, "UL"
+        c[:, ~iu], choice[~iu] = c_s[:, ~iu], "S"
         return c, choice, err_T, n_col
     c2_ul, _ = _probed_u(D, w2, V, cls, graph, u_distance - 1, a, b, coef, alpha_low[:, iu], project)
     e_ul = np.full(T.size, np.inf)
@@ -675,7 +676,7 @@ def fast_predictors(D, T, *, k_low: int = DEFAULT_K_LOW, distance: int = DEFAULT
 
     The three estimates U, S and SR and their errors: :data:`ESTIMATES`.
     """
-    t0 = time.perf_counter()
+    t0, p0 = time.perf_counter(), time.process_time()
     D = scipy.sparse.csr_matrix(D, dtype=np.float64)
     if D.shape[0] % 2:
         raise ValueError(f"D has odd size {D.shape[0]}; expected 2 dofs per particle")
@@ -683,7 +684,7 @@ def fast_predictors(D, T, *, k_low: int = DEFAULT_K_LOW, distance: int = DEFAULT
     k_low = int(min(k_low, D.shape[0] - 2))
     distance_v = 2 * distance if distance_v is None else int(distance_v)
     w2, V = _low_modes(D, k_low, low_modes)
-    t_low = time.perf_counter()
+    t_low, p_low_ = time.perf_counter(), time.process_time()
     cls = modes.classify_modes(w2, V, scale=modes.spectral_scale(D), warn=False)
     w2x = np.where(cls.trivial & cls.zero, 0.0, w2)
     lam_edge, neg, b = float(np.max(w2)), cls.unstable, lanczos_upper_bound(D)
@@ -695,11 +696,11 @@ def fast_predictors(D, T, *, k_low: int = DEFAULT_K_LOW, distance: int = DEFAULT
     if vibrality not in ("exact", "probe"):
         raise ValueError(f"vibrality must be 'exact' or 'probe', got {vibrality!r}")
     v_exact = _per_particle(pinv_diagonal_forward(D)) if vibrality == "exact" else None
-    t_coef = time.perf_counter()
+    t_coef, p_coef = time.perf_counter(), time.process_time()
     project = V[:, neg] if neg.any() else None
     v, c_u, c_s, c_sr, n_col, n_col_v = _estimate(D, T, w2x, V, cls, solver, graph, distance, distance_v, a, b, coef,
                                             alpha_low, project, v_exact)
-    t_probe = time.perf_counter()
+    t_probe, p_probe = time.perf_counter(), time.process_time()
     err_T = np.full(T.size, np.nan)
     err_v = 0.0 if v_exact is not None else np.nan
     choice = np.where(T <= u_below, "U", "SR")
@@ -716,7 +717,7 @@ def fast_predictors(D, T, *, k_low: int = DEFAULT_K_LOW, distance: int = DEFAULT
     if u_distance is not None:
         c, choice, err_T, n_col_ul = _split(D, T, w2x, V, cls, graph, int(u_distance), float(u_horizon), a, b, tol,
                                             max_nodes, alpha_low, project, c, choice, err_T, c_s, c2_s, check)
-    t_check = time.perf_counter()
+    t_check, p_check = time.perf_counter(), time.process_time()
     err = float(max(err_v, np.max(err_T))) if np.isfinite(err_v) else math.nan
     info = {
         "interval": (a, b), "lambda_edge": lam_edge, "degree": deg, "n_colours": n_col, "n_colours_v": n_col_v,
@@ -724,5 +725,7 @@ def fast_predictors(D, T, *, k_low: int = DEFAULT_K_LOW, distance: int = DEFAULT
         "estimator": choice, "c_u": c_u, "c_s": c_s, "c_sr": c_sr, "n_colours_ul": n_col_ul,
         "time_low_s": t_low - t0, "time_setup_s": t_coef - t_low, "time_probe_s": t_probe - t_coef,
         "time_check_s": t_check - t_probe, "time_s": t_check - t0,
+        "cpu_low_s": p_low_ - p0, "cpu_setup_s": p_coef - p_low_, "cpu_probe_s": p_probe - p_coef,
+        "cpu_check_s": p_check - p_probe,
     }
     return FastResult(v, c, w2, V, err, err_T, err_v, info)

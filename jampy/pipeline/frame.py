@@ -70,7 +70,7 @@ def analyse_frame(positions, diameters, box, T=None, min_contacts: int = 3, *, s
         :func:`jampy.physics.fast_spectrum.fast_predictors` with a dense redo where its
         estimate exceeds ``fast.rank_tol``.
     fast : object or dict, optional
-        ``analysis.fast`` (``k_low``, ``distance``, ``rank_tol``); default the schema's.
+        ``analysis.fast`` (``k_low``, ``distance``, ``rank_tol``, ``u_distance``, ``u_horizon``); default the schema's.
     """
     if spectrum not in ("dense", "fast"):
         raise ValueError(f"analysis.spectrum must be 'dense' or 'fast', got {spectrum!r}")
@@ -81,8 +81,9 @@ def analyse_frame(positions, diameters, box, T=None, min_contacts: int = 3, *, s
     err, err_T = float("nan"), None
     if spectrum == "fast" and T is not None:
         opt = _fast_options(fast)
+        split = {"u_distance": int(opt["u_distance"]), "u_horizon": float(opt["u_horizon"])} if opt["u_distance"] else {}
         r = fast_spectrum.fast_predictors(D, np.asarray(T, dtype=float), k_low=opt["k_low"],
-                                          distance=opt["distance"])
+                                          distance=opt["distance"], **split)
         cls = modes.classify_modes(r.omega2, r.evecs, scale=modes.spectral_scale(D), warn=False)
         err, err_T = r.rank_error, np.asarray(r.rank_error_T, dtype=float)
         if np.isfinite(err) and err <= opt["rank_tol"]:
@@ -101,7 +102,7 @@ def analyse_frame(positions, diameters, box, T=None, min_contacts: int = 3, *, s
 def _fast_options(fast) -> dict:
     """``analysis.fast`` as a dict with every key (schema defaults for those not given)."""
     out = {"k_low": fast_spectrum.DEFAULT_K_LOW, "distance": fast_spectrum.DEFAULT_DISTANCE,
-           "rank_tol": fast_spectrum.RANK_TOL}
+           "rank_tol": fast_spectrum.RANK_TOL, "u_distance": 0, "u_horizon": 15.0}
     if fast is None:
         return out
     given = fast if isinstance(fast, dict) else {k: getattr(fast, k) for k in out if hasattr(fast, k)}

@@ -361,7 +361,7 @@ properties:
         x-omit-at-default: true
         type: object
         additionalProperties: false
-        default: {k_low: 100, distance: 4, rank_tol: 0.005}
+        default: {k_low: 100, distance: 4, rank_tol: 0.005, u_distance: 0, u_horizon: 15}
         description: "Settings of analysis.spectrum: fast (ignored for dense)."
         properties:
           k_low:
@@ -380,6 +380,17 @@ properties:
             exclusiveMinimum: 0
             default: 0.005
             description: Largest a-posteriori normalised-rank error estimate (over particles, T and the vibrality) a fast frame may have; above it the frame is redone dense.
+          u_distance:
+            type: integer
+            minimum: 0
+            default: 0
+            description: "The split estimator: for T <= analysis.fast.u_horizon probe alpha once more at this longer colouring distance (contacts; about 1.4 T + 1 is accurate, docs/explanation/fast_spectrum.md), with the Chebyshev degree of those horizons only. 0: off."
+          u_horizon:
+            type: number
+            x-unit: tau
+            exclusiveMinimum: 0
+            default: 15
+            description: Largest horizon T of the split estimator's long-distance probing (with analysis.fast.u_distance > 0).
       spearman_top_fraction:
         type: number
         x-unit: "1"
