@@ -119,6 +119,8 @@ def file_layouts() -> str:
            _variables(analysis_nc.EVENT),
            "Variables of a system with a selected event that a reader finds only in files that have them "
            "(`analysis_nc.EVENT_OPTIONAL`):\n", _variables(analysis_nc.EVENT_OPTIONAL),
+           "Variables of a system with a selected event analysed with `analysis.spectrum: fast` "
+           "(`analysis_nc.EVENT_FAST`; codes `analysis_nc.SPECTRUM_CODES`):\n", _variables(analysis_nc.EVENT_FAST),
            "Global attributes (`analysis_nc.ATTRIBUTES`; those marked (event) only when `status = ok`):\n",
            _table(("attribute", "meaning"), [(f"`{k}`", v) for k, v in analysis_nc.ATTRIBUTES.items()]),
            "Provenance attributes: " + ", ".join(f"`{k}`" for k in analysis_nc._PROVENANCE) + ".\n",
