@@ -439,6 +439,10 @@ def test_split_estimator_matches_dense(packing_n128):
     np.testing.assert_allclose(short.c[:, iu], c_ref[:, iu], rtol=C_REL_TOL)
     with pytest.raises(ValueError, match="u_horizon"):
         fs.fast_predictors(D, T, k_low=20, distance=2, u_distance=full)
+    # without the check there is no estimate: NaN (so that analyse_frame would redo such a frame dense), never 0
+    nc = fs.fast_predictors(D, T, k_low=20, distance=2, u_distance=full, u_horizon=5.0, check=False)
+    assert np.isnan(nc.rank_error) and np.isnan(nc.rank_error_T).all()
+    assert (nc.info["estimator"][iu] == "UL").all() and (nc.info["estimator"][~iu] == "S").all()
 
 
 def test_config_selects_the_split_estimator(packing_n128):

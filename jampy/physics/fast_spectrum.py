@@ -718,7 +718,8 @@ def fast_predictors(D, T, *, k_low: int = DEFAULT_K_LOW, distance: int = DEFAULT
         c, choice, err_T, n_col_ul = _split(D, T, w2x, V, cls, graph, int(u_distance), float(u_horizon), a, b, tol,
                                             max_nodes, alpha_low, project, c, choice, err_T, c_s, c2_s, check)
     t_check, p_check = time.perf_counter(), time.process_time()
-    err = float(max(err_v, np.max(err_T))) if np.isfinite(err_v) else math.nan
+    # no estimate (check off) is NaN, never 0: max() with a NaN would keep the other argument
+    err = float(max(err_v, np.max(err_T))) if np.isfinite(err_v) and np.isfinite(err_T).all() else math.nan
     info = {
         "interval": (a, b), "lambda_edge": lam_edge, "degree": deg, "n_colours": n_col, "n_colours_v": n_col_v,
         "distance": distance, "distance_v": distance_v, "k_low": int(w2.size), "n_unstable": cls.n_unstable,
