@@ -565,7 +565,9 @@ def _split(D, T, w2, V, cls, graph, u_distance, u_horizon, a, b, tol, max_nodes,
     c2_ul, _ = _probed_u(D, w2, V, cls, graph, u_distance - 1, a, b, coef, alpha_low[:, iu], project)
     e_ul = np.full(T.size, np.inf)
     e_ul[iu] = np.max(np.abs(normalised_rank(c_ul) - normalised_rank(c2_ul)), axis=0)
-    e_s = np.max(np.abs(normalised_rank(c_s) - normalised_rank(c2_s)), axis=0) if c2_s is not None else np.inf + 0 * T
+    e_s = np.full(T.size, np.inf)
+    if c2_s is not None:
+        e_s = np.max(np.abs(normalised_rank(c_s) - normalised_rank(c2_s)), axis=0)
     full_ul = np.zeros_like(c)
     full_ul[:, iu] = c_ul
     for name, e, cand in (("S", e_s, c_s), ("UL", e_ul, full_ul)):
@@ -674,8 +676,10 @@ def fast_predictors(D, T, *, k_low: int = DEFAULT_K_LOW, distance: int = DEFAULT
     FastResult
         ``info`` also holds the estimates ``c_u``, ``c_s``, ``c_sr`` and, per T, the one kept (``estimator``).
 
-    The three estimates U, S and SR and their errors: :data:`ESTIMATES`.
+    The estimates U, S, SR and UL and their errors: :data:`ESTIMATES`.
     """
+    if (u_distance is None) != (u_horizon is None):
+        raise ValueError("fast_predictors: give both u_distance and u_horizon, or neither")
     t0, p0 = time.perf_counter(), time.process_time()
     D = scipy.sparse.csr_matrix(D, dtype=np.float64)
     if D.shape[0] % 2:
@@ -712,8 +716,6 @@ def fast_predictors(D, T, *, k_low: int = DEFAULT_K_LOW, distance: int = DEFAULT
         err_v = err_v if v_exact is not None else e_v
     c = np.where((choice == "U")[None, :], c_u, c_sr)
     n_col_ul = 0
-    if (u_distance is None) != (u_horizon is None):
-        raise ValueError("fast_predictors: give both u_distance and u_horizon, or neither")
     if u_distance is not None:
         c, choice, err_T, n_col_ul = _split(D, T, w2x, V, cls, graph, int(u_distance), float(u_horizon), a, b, tol,
                                             max_nodes, alpha_low, project, c, choice, err_T, c_s, c2_s, check)
