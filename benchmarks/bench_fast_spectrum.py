@@ -15,6 +15,11 @@ the dense path once per N above ``--dense-max`` is skipped and its time given by
 (:mod:`tracemalloc`: numpy buffers, LAPACK workspace excluded) and the normalised-rank errors of the
 fast path against the dense one (max over particles, per T), with the frame's a-posteriori estimate.
 
+``--tile 10000``: that N is the generated N/4 packing repeated 2 x 2. ``--u-distance``/``--u-horizon``
+(with the last ``--k-low``/``--distance``): also the split estimator, a third row per N; on real frames
+each pair is one setting, with ``--no-check`` without the a-posteriori estimate. ``--memory`` traces
+the sizes N >= 2000 inside their timed run (one run each).
+
 ``--shear-nc``: real window frames of an AQS run instead; per frame and T the max and 99th
 percentile of the rank error over the non-rattlers and the error of the top 1..5 rearrangers of the
 record (``rearrangers``, both definitions).
@@ -206,27 +211,28 @@ def real_frames(args):
             (args.k_low[min(i, len(args.k_low) - 1)], args.distance[min(i, len(args.distance) - 1)], _split_kw(args, i))
             for i in range(len(args.u_distance))]
         for kl, dist, kw in combos:
-            if True:
-                t0 = time.process_time()
-                r = fs.fast_predictors(D, T, k_low=kl, distance=dist, check=not args.no_check, **kw)
-                tf = time.process_time() - t0
-                e = rank_err(r.c, c_ref)
-                ev = rank_err(r.vibrality, v_ref)
-                parts = ", ".join(f"{k[4:-2]} {r.info[k]:.1f}" for k in ("cpu_low_s", "cpu_setup_s",
-                                                                           "cpu_probe_s", "cpu_check_s"))
-                print(f"k_low={kl} distance={dist} {kw}: fast {tf:.1f} s ({tf / td:.3f} of dense; CPU parts {parts}; worst T {int(T[np.argmax(e.max(axis=0))])}; "
-                      f"UL colours {r.info['n_colours_ul']}), lowest omega^2 "
-                      f"{r.omega2[2]:.3e}, unstable {r.info['n_unstable']}, degree {r.info['degree']}, colours "
-                      f"{r.info['n_colours']}, vibrality max err {ev.max():.4f}, estimate {r.rank_error:.4f}")
-                print("| | " + " | ".join(f"T={t}" for t in SHOW_T) + " | all T |")
-                print("|" + " --- |" * (len(SHOW_T) + 2))
-                j = np.array(SHOW_T) - 1
-                p99 = np.percentile(e, 99, axis=0)
-                for name, row, tot in (("max", e.max(axis=0), e.max()), ("p99", p99, p99.max()),
-                                       ("top 1-5", e[top].max(axis=0), e[top].max()),
-                                       ("estimate", r.rank_error_T, np.max(r.rank_error_T))):
-                    print(f"| {name} | " + " | ".join(f"{row[i]:.4f}" for i in j) + f" | {tot:.4f} |")
-                print("| estimator | " + " | ".join(str(r.info["estimator"][i]) for i in j) + " | |", flush=True)
+            t0 = time.process_time()
+            r = fs.fast_predictors(D, T, k_low=kl, distance=dist, check=not args.no_check, **kw)
+            tf = time.process_time() - t0
+            e = rank_err(r.c, c_ref)
+            ev = rank_err(r.vibrality, v_ref)
+            parts = ", ".join(f"{k[4:-2]} {r.info[k]:.1f}" for k in ("cpu_low_s", "cpu_setup_s",
+                                                                       "cpu_probe_s", "cpu_check_s"))
+            worst = int(T[np.argmax(e.max(axis=0))])
+            print(f"k_low={kl} distance={dist} {kw}: fast {tf:.1f} s ({tf / td:.3f} of dense; CPU parts {parts}; "
+                  f"worst T {worst}; "
+                  f"UL colours {r.info['n_colours_ul']}), lowest omega^2 "
+                  f"{r.omega2[2]:.3e}, unstable {r.info['n_unstable']}, degree {r.info['degree']}, colours "
+                  f"{r.info['n_colours']}, vibrality max err {ev.max():.4f}, estimate {r.rank_error:.4f}")
+            print("| | " + " | ".join(f"T={t}" for t in SHOW_T) + " | all T |")
+            print("|" + " --- |" * (len(SHOW_T) + 2))
+            j = np.array(SHOW_T) - 1
+            p99 = np.percentile(e, 99, axis=0)
+            for name, row, tot in (("max", e.max(axis=0), e.max()), ("p99", p99, p99.max()),
+                                   ("top 1-5", e[top].max(axis=0), e[top].max()),
+                                   ("estimate", r.rank_error_T, np.max(r.rank_error_T))):
+                print(f"| {name} | " + " | ".join(f"{row[i]:.4f}" for i in j) + f" | {tot:.4f} |")
+            print("| estimator | " + " | ".join(str(r.info["estimator"][i]) for i in j) + " | |", flush=True)
 
 
 def main(argv=None):

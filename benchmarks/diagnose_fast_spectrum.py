@@ -91,7 +91,8 @@ def main(argv=None):
     def sumrule(k):
         return P[:, :k] @ A[:k] + 0.5 * T[None, :] * ((2 - P[:, :k].sum(1)) + (v_ref - P[:, :k] @ inv[:k]))[:, None]
 
-    print("| estimate | " + " | ".join(f"T={t}" for t in show) + (" | all |" if args.part == "coarse" else " | T>=10 |"))
+    last = " | all |" if args.part == "coarse" else " | T>=10 |"
+    print("| estimate | " + " | ".join(f"T={t}" for t in show) + last)
     G = fs.particle_graph(D)
     if args.part == "coarse":
         for k in (100, 200, 400, 800, 1600, 3200):
