@@ -356,12 +356,12 @@ properties:
         x-omit-at-default: true
         enum: [dense, fast]
         default: dense
-        description: "How the window frames get vibrality and c_i(T) (T = 1..T_max). dense: the full eigendecomposition (O(N^3), the reference). fast: jampy.physics.fast_spectrum, the analysis.fast.k_low lowest modes exact (shift-invert Lanczos) plus a Chebyshev expansion of alpha probed by a distance-analysis.fast.distance colouring, with an exact vibrality (forward solves of the pinned sparse LDL^T); each frame's a-posteriori rank-error estimate is stored (spectrum_error) and a frame whose estimate exceeds analysis.fast.rank_tol is redone dense. The event frame t (critical mode, density of states) is always dense. docs/explanation/fast_spectrum.md; measured accuracy and cost in docs/benchmarks/fast_spectrum.md (the estimate exceeds 0.005 at intermediate T on N = 2500 frames, so fast frames fall back to dense there)."
+        description: "How the window frames get vibrality and c_i(T) (T = 1..T_max). dense: the full eigendecomposition (O(N^3), the reference). fast: jampy.physics.fast_spectrum, the analysis.fast.k_low lowest modes exact (shift-invert Lanczos) plus a Chebyshev expansion of alpha probed by a distance-analysis.fast.distance colouring, with an exact vibrality (forward solves of the pinned sparse LDL^T); each frame's a-posteriori rank-error estimate is stored (spectrum_error) and a frame whose estimate exceeds analysis.fast.rank_tol is redone dense. The event frame t (critical mode, density of states) is always dense. docs/explanation/fast_spectrum.md; measured accuracy and cost in docs/benchmarks/fast_spectrum.md (with the default settings the estimate exceeds 0.005 at intermediate T on N = 2500 frames, so fast frames fall back to dense there; the split estimator, analysis.fast.u_distance, is within 0.006 at every T with k_low 400 but costs about a dense frame)."
       fast:
         x-omit-at-default: true
         type: object
         additionalProperties: false
-        default: {k_low: 100, distance: 4, rank_tol: 0.005}
+        default: {k_low: 100, distance: 4, rank_tol: 0.005, u_distance: 0, u_horizon: 15}
         description: "Settings of analysis.spectrum: fast (ignored for dense)."
         properties:
           k_low:
@@ -380,6 +380,17 @@ properties:
             exclusiveMinimum: 0
             default: 0.005
             description: Largest a-posteriori normalised-rank error estimate (over particles, T and the vibrality) a fast frame may have; above it the frame is redone dense.
+          u_distance:
+            type: integer
+            minimum: 0
+            default: 0
+            description: "The split estimator: for T <= analysis.fast.u_horizon probe alpha once more at this longer colouring distance (contacts; about 1.4 T + 1 is accurate, docs/explanation/fast_spectrum.md), with the Chebyshev degree of those horizons only. 0: off."
+          u_horizon:
+            type: number
+            x-unit: tau
+            exclusiveMinimum: 0
+            default: 15
+            description: Largest horizon T of the split estimator's long-distance probing (with analysis.fast.u_distance > 0).
       spearman_top_fraction:
         type: number
         x-unit: "1"
