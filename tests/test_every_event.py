@@ -79,7 +79,9 @@ def _system(seed, events):
     return ensemble.SystemResult(path=None, seed=seed, status="ok", reason="", event_frame=1, strain=z,
                                  shear_stress=z, potential_energy=z, dpe=z[:2], d2min_mean=z[:2],
                                  lowest_omega2=np.zeros((3, 1)), event_frames=np.zeros(0, int),
-                                 event_dstrain=np.zeros(0), data=data)
+                                 event_dstrain=np.zeros(0), event_spearman=np.zeros(0), n_events_qualifying=1,
+                                 first_event_strain=0.0, n_unconverged_frames=0, compression_unconverged_steps=0,
+                                 data=data)
 
 
 def test_every_event_curves_average_per_system_then_over_systems():

@@ -82,7 +82,9 @@ def synthetic_system(seed, n, n_frames, ok, rng, event_frame=None, negative_star
                      status="ok" if ok else "skipped", reason="" if ok else "no PE drop with sigma_xy(t) >= 0",
                      event_frame=t if ok else -1, strain=g, shear_stress=sigma, potential_energy=pe, dpe=dpe,
                      d2min_mean=10 ** rng.uniform(-7, -2, n_frames - 1), lowest_omega2=low,
-                     event_frames=np.array([3, t]), event_dstrain=np.array([np.nan, g[t] - g[3]]))
+                     event_frames=np.array([3, t]), event_dstrain=np.array([np.nan, g[t] - g[3]]),
+                     event_spearman=np.full(2, np.nan), n_events_qualifying=2 if ok else 0,
+                     first_event_strain=float(g[3]), n_unconverged_frames=0, compression_unconverged_steps=0)
     if not ok:
         return r
     T = np.arange(1, 101, dtype=float)
@@ -107,17 +109,27 @@ def synthetic_system(seed, n, n_frames, ok, rng, event_frame=None, negative_star
         "rank_c_opt": np.where(np.isnan(t_opt), np.nan, np.nanmax(np.nan_to_num(rank_c, nan=-1), axis=-1)),
         "c_report": 10 ** rng.uniform(1, 4, (ns, 2, n)), "vibrality": rng.uniform(1, 10, (ns, n)),
         "n_rattlers": np.ones(ns, dtype=int), "n_unstable": np.zeros(ns, dtype=int),
-        "omega_c": float(np.sqrt(w2[2])), "omega2_c": float(w2[2]), "spearman": float(rng.uniform(-1, 1)),
     }
+    r.event = ensemble.EventSummary(omega_c=float(np.sqrt(w2[2])), omega2_c=float(w2[2]),
+                                    spearman=float(rng.uniform(-1, 1)), critical_overlap=0.5,
+                                    strain_to_previous_event=float(g[t] - g[3]), max_overlap_mode=0,
+                                    d2min_top_rattler=0, n_unstable_excluded=0, t_opt_ties="first",
+                                    frame_t_flow="not tested", frame_t_flow_steps=-1)
     from jampy.pipeline import events as jev
 
     opt = [jev.optimal_horizon(rank_c, T, ties=rule) for rule in vocabulary.TIE_RULES]
     r.data.update(t_opt_rules=np.stack([o[0] for o in opt]), t_opt_tied=opt[0][2], t_opt=opt[0][0],
-                  rank_c_opt=opt[0][1], mode_overlap=rng.uniform(0, 1, 4), critical_overlap=0.5,
-                  max_overlap_mode=0, d2min_top_rattler=0, n_unstable_excluded=0,
-                  strain_to_previous_event=float(g[t] - g[3]), t_opt_ties="first")
+                  rank_c_opt=opt[0][1], mode_overlap=rng.uniform(0, 1, 4))
     r.data["c_report"][:, :, 0] = np.nan
     r.data["snapshot_dgamma"][np.abs(r.data["snapshot_dgamma"]) < 1e-15] = 0.0
+    # the every-event variables of the selected event alone (analysis.every_event off)
+    d = r.data
+    d.update(all_event_frame=np.array([t]), all_event_selected=np.ones(1, np.int8),
+             all_event_dgamma=d["snapshot_dgamma"][None], all_event_snapshot_frame=d["snapshot_frame"][None],
+             all_event_rearrangers=d["rearrangers"][None], all_event_rank_c=d["rank_c"][None],
+             all_event_rank_v=d["rank_v"][None], all_event_rank_c_opt=d["rank_c_opt"][None],
+             all_event_t_opt=d["t_opt"][None], all_event_flow=np.full(1, -2, np.int8),
+             all_event_flow_steps=np.full(1, -1), all_event_flow_fall=np.full(1, np.nan))
     return r
 
 
@@ -133,9 +145,9 @@ def synthetic_summary(out_dir, systems):
     stats = {
         "n_systems": len(systems), "n_ok": len(good),
         "skipped": [(s.seed, s.reason) for s in systems if not s.ok],
-        "omega_c": ensemble.mean_sem(np.array([s.data["omega_c"] for s in good])) if good else none,
+        "omega_c": ensemble.mean_sem(np.array([s.event.omega_c for s in good])) if good else none,
         "strain_between_events": ensemble.mean_sem(between) if len(between) else none,
-        "spearman": ensemble.mean_sem(np.array([s.data["spearman"] for s in good])) if good else none,
+        "spearman": ensemble.mean_sem(np.array([s.event.spearman for s in good])) if good else none,
     }
     return {"systems": systems, "stats": stats, "ranks": rows, "t_opt": trows}
 
@@ -305,8 +317,8 @@ def test_synthetic_rank_csvs_equal_ranks_csv(synthetic):
 def test_synthetic_series_and_snapshot_csvs(synthetic):
     out, _, summary = synthetic
     best, worst = figures.best_worst(summary)
-    rho = [s.data["spearman"] for s in summary["systems"] if s.ok]
-    assert best.data["spearman"] == max(rho) and worst.data["spearman"] == min(rho)
+    rho = [s.event.spearman for s in summary["systems"] if s.ok]
+    assert best.event.spearman == max(rho) and worst.event.spearman == min(rho)
     assert best is not worst
     ser = read_csv(out / "fig1_a_shear_stress.csv")
     assert {int(r["seed"]) for r in ser} == {best.seed}

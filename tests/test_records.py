@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import subprocess
 import math
+from pathlib import Path
 
 import netCDF4
 import numpy as np
@@ -106,9 +107,13 @@ def test_packing_area_fraction_from_the_trajectory(tiny_records):
     assert row["phi"] == pytest.approx(np.pi / 4 * np.sum(d**2) / area, rel=1e-14)
     assert row["box_area"] == pytest.approx(area, rel=1e-14)
     # a record written before box_area was recorded: the area from phi and half of the disks of each diameter
+    # (format version 0): its upgrade computes it
+    from jampy.io import formats
+
     at = rec_io.read(paths[1]["simulation"])["attrs"]
-    old = {k: v for k, v in at.items() if k != "box_area"}
-    assert rec.box_area(old, json.loads(at["config"])) == pytest.approx(area, rel=1e-13)
+    old = {k: v for k, v in at.items() if k not in ("box_area", "format_version")}
+    up = formats.upgrade(rec_io.FORMAT, formats.Content(Path(paths[1]["simulation"]), old))
+    assert up.attrs["box_area"] == pytest.approx(area, rel=1e-13) and up.attrs["format_version"] == 1
     assert row["cpu_s_jam"] > 0 and math.isnan(row["cpu_s_analyse"])
 
 

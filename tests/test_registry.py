@@ -128,7 +128,6 @@ def test_seed_names_benchmarks_and_attribute_defaults(tmp_path):
     assert benchmark.wall_seconds(row) == 2.5 and benchmark.cpu_seconds(row) == 2.0
     (tmp_path / "e.tsv").write_text("s\tcpu_time\n")
     assert benchmark.last_row(tmp_path / "e.tsv") == {}
-    assert analysis_nc.attribute({}, "t_opt_ties") == "first" and analysis_nc.attribute({"seed": 3}, "seed") == 3
-    assert shear_nc.attribute({"seed": 3}, "seed") == 3 and shear_nc.attribute({}, "compression_unconverged_steps") == 0
+    assert shear_nc.attribute({"seed": 3}, "seed") == 3
     with pytest.raises(ValueError, match="seed"):  # identity is required, never a default
         shear_nc.attribute({}, "seed")

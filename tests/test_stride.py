@@ -19,7 +19,8 @@ def _system(seed, curve, dg):
     z = np.zeros(3)
     return SystemResult(path=None, seed=seed, status="ok", reason="", event_frame=n, strain=z, shear_stress=z,
                         potential_energy=z, dpe=z, d2min_mean=z, lowest_omega2=z, event_frames=z, event_dstrain=z,
-                        data=data)
+                        event_spearman=z, n_events_qualifying=1, first_event_strain=0.0, n_unconverged_frames=0,
+                        compression_unconverged_steps=0, data=data)
 
 
 def test_a_linear_curve_loses_nothing_between_points():

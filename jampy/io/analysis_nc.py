@@ -14,7 +14,7 @@ from pathlib import Path
 import netCDF4
 import numpy as np
 
-from jampy.io import identity
+from jampy.io import formats, identity
 from jampy.physics import predictors
 from jampy.vocabulary import DEFINITIONS, METRICS, TIE_RULES
 
@@ -98,11 +98,12 @@ EVENT = {
                         "non-rattlers by D2min over the event"),
 }
 
-#: the gradient flow's verdicts (:func:`jampy.physics.gradient_flow.basin_test`) as the codes of ``all_event_flow``
-FLOW_CODES = {"minimum": 1, "not a minimum": 0, "undecided": -1, "not tested": -2}
+#: the gradient flow's verdicts (:func:`jampy.physics.gradient_flow.basin_test`) as the codes of ``all_event_flow``;
+#: "not recorded": a file of format version 0 written without the per-event verdicts (:func:`_upgrade_v0_to_v1`)
+FLOW_CODES = {"minimum": 1, "not a minimum": 0, "undecided": -1, "not tested": -2, "not recorded": -3}
 
-#: present when ``status == "ok"`` in files that have the gradient flow's verdicts; :func:`read` leaves
-#: them out of ``event`` where a file lacks them, so that files and records without them stay readable
+#: present when ``status == "ok"``: the gradient flow's verdict on every analysed event (a file of format version 0
+#: may lack them: its upgrade gives every event the code "not recorded", :func:`_upgrade_v0_to_v1`)
 EVENT_OPTIONAL = {
     "all_event_flow": ("i1", ("all_event",), "1",
                        "is each analysed event's frame t a minimum? The gradient flow from it (analysis.flow_check_steps"
@@ -151,7 +152,8 @@ FLOW_ATTRS = ("frame_t_flow", "frame_t_flow_steps", "frame_t_flow_max_steps", "f
               "frame_t_flow_rms_move")
 _EVENT_ATTRS = ("omega_c", "omega2_c", "spearman", "t_opt_ties", "critical_overlap", "max_overlap_mode",
                 "d2min_top_rattler", "n_unstable_excluded", "strain_to_previous_event", *FLOW_ATTRS)
-#: attributes an analysis.nc may lack, with the value that stands for them (:func:`attribute`)
+#: attributes a file of format version 0 may lack, with the value that stands for them (its upgrade,
+#: :func:`_upgrade_v0_to_v1`, sets them; the event ones only where ``status == "ok"``)
 ATTRIBUTE_DEFAULTS = {"first_event_strain": float("nan"),
                       "n_unconverged_frames": 0, "compression_unconverged_steps": 0, "omega_c": float("nan"),
                       "omega2_c": float("nan"), "spearman": float("nan"), "critical_overlap": float("nan"),
@@ -159,6 +161,8 @@ ATTRIBUTE_DEFAULTS = {"first_event_strain": float("nan"),
                       "n_unstable_excluded": -1, "t_opt_ties": "first", "frame_t_flow": "not tested",
                       "frame_t_flow_steps": -1, "frame_t_flow_max_steps": 0, "frame_t_flow_fall": float("nan"),
                       "frame_t_flow_rms_move": float("nan")}
+#: the attributes of :data:`ATTRIBUTE_DEFAULTS` that every file has (the others: those with a selected event)
+_ALWAYS = ("first_event_strain", "n_unconverged_frames", "compression_unconverged_steps")
 _PROVENANCE = ("seed", "config_hash", "config", "jampy_version", "lammps_version", "analysis_config", "analysis_hash",
                "source_shear")
 
@@ -183,7 +187,8 @@ def write(path, *, summary: dict, series: dict, event: dict | None = None, prove
     tmp = path.with_suffix(".nc.part")
     ok = summary["status"] == "ok"
     with netCDF4.Dataset(tmp, "w", format="NETCDF4") as nc:
-        nc.program = "jampy analysis"
+        nc.program = PROGRAM
+        nc.format_version = FORMAT.current
         for k in _PROVENANCE:
             if provenance and k in provenance:
                 setattr(nc, k, provenance[k])
@@ -245,17 +250,49 @@ def write(path, *, summary: dict, series: dict, event: dict | None = None, prove
     return path
 
 
-def attribute(attrs: dict, name: str):
-    """Global attribute ``name`` of ``attrs`` (``read(path)["attrs"]``), or its :data:`ATTRIBUTE_DEFAULTS` value
-    where the file has none."""
-    return attrs[name] if name in attrs else ATTRIBUTE_DEFAULTS[name]
+def _upgrade_v0_to_v1(c: formats.Content) -> None:
+    """Format version 0 -> 1 (analysis.nc and the analysis part of an analysed record): the attributes of
+    :data:`ATTRIBUTE_DEFAULTS` a file lacks at the value that stands for them (NaN: not computed; -1 / "not
+    tested": not done; 0 counts: none recorded, the files of that layout flagged none), and, with a selected event,
+    the per-event verdicts :data:`EVENT_OPTIONAL` as "not recorded" (steps -1, fall NaN) where the file lacks them."""
+    ok = c.attrs.get("status") == "ok"
+    for k, v in ATTRIBUTE_DEFAULTS.items():
+        if ok or k in _ALWAYS:
+            c.default(k, v)
+    if ok and c.has("all_event_frame") and not c.has("all_event_flow"):
+        n = c.dims["all_event"]
+        for name, values in (("all_event_flow", np.full(n, FLOW_CODES["not recorded"], np.int8)),
+                             ("all_event_flow_steps", np.full(n, -1, np.int64)),
+                             ("all_event_flow_fall", np.full(n, np.nan))):
+            dtype, dims, units, desc = EVENT_OPTIONAL[name]
+            c.add(name, values.astype(dtype), dtype, dims, units, desc)
+
+
+#: the ``program`` attribute of an analysis.nc
+PROGRAM = "jampy analysis"
+#: the format of analysis.nc (:mod:`jampy.io.formats`): version 1 carries ``format_version`` and every attribute
+#: and variable of the tables above; version 0 (no ``format_version``) may lack :data:`ATTRIBUTE_DEFAULTS` and
+#: :data:`EVENT_OPTIONAL`
+FORMAT = formats.register("analysis", 1, {0: _upgrade_v0_to_v1})
+
+
+def upgraded_content(nc, path) -> formats.Content:
+    """The upgraded :class:`jampy.io.formats.Content` of an open analysis.nc or analysed record: by the record's
+    format (:data:`jampy.io.record.FORMAT`) for a record, else by :data:`FORMAT`."""
+    c = formats.netcdf_content(nc, path)
+    if c.attrs.get("program") == "jampy record":
+        from jampy.io import record
+
+        return formats.upgrade(record.FORMAT, c)
+    return formats.upgrade(FORMAT, c)
 
 
 def read_attrs(path) -> dict:
-    """The global attributes of ``analysis.nc`` alone (no variable is read); ``ValueError`` if it cannot be read."""
+    """The global attributes of ``analysis.nc`` alone (no variable is read), upgraded to the current format
+    (:func:`jampy.io.formats.upgrade`); ``ValueError`` if it cannot be read."""
     try:
         with netCDF4.Dataset(path) as nc:
-            return {k: nc.getncattr(k) for k in nc.ncattrs()}
+            return upgraded_content(nc, path).attrs
     except OSError as exc:
         raise ValueError(f"{path}: cannot be read ({' '.join(str(exc).split())}); it may be truncated: delete it "
                          "and rerun the analysis (rule analyse_system)") from None
@@ -264,10 +301,10 @@ def read_attrs(path) -> dict:
 def read(path) -> dict:
     """Read ``analysis.nc``: ``{"attrs": {...}, "series": {...}, "event": {...} or {}}``.
 
-    Float variables come back with masked values as NaN. The file's identity and outcome are required and
-    checked (:func:`jampy.io.identity.check_analysis`: seed, hashes, status, event_frame, ...); any other
-    attribute the file lacks is absent from ``attrs`` (:func:`attribute` gives its :data:`ATTRIBUTE_DEFAULTS`
-    value), and so is an :data:`EVENT_OPTIONAL` variable from ``event``.
+    Float variables come back with masked values as NaN. The content is upgraded to the current format
+    (:func:`upgraded_content`; a newer format version is refused, :class:`jampy.io.formats.FormatError`), then
+    every attribute and variable of the tables is required and the file's identity and outcome checked
+    (:func:`jampy.io.identity.check_analysis`: seed, hashes, status, event_frame, ...).
     """
     path = Path(path)
     try:
@@ -279,24 +316,26 @@ def read(path) -> dict:
 
 def _read(path: Path) -> dict:
     with netCDF4.Dataset(path) as nc:
-        def get(name):
-            v = nc[name]
-            return np.ma.filled(v[:], np.nan) if v.dtype.kind == "f" else np.asarray(v[:])
+        c = upgraded_content(nc, path)
 
-        attrs = {k: getattr(nc, k) for k in nc.ncattrs()}
-        need = list(SERIES) + (list(EVENT) if attrs.get("status") == "ok" else [])
-        missing = [k for k in need if k not in nc.variables]
+        def get(name):
+            return c.added[name].values if name in c.added else c.read(name)
+
+        attrs = c.attrs
+        identity.require(path, attrs, ("status",))
+        ok = attrs["status"] == "ok"
+        need = list(SERIES) + (list(EVENT) + list(EVENT_OPTIONAL) if ok else [])
+        missing = [k for k in need if not c.has(k)]
         if missing:
             raise ValueError(
-                f"{path}: written by another jampy version ({attrs.get('jampy_version', 'unknown')}), it lacks "
-                f"{', '.join(missing[:5])}{' ...' if len(missing) > 5 else ''}; delete it and rerun the analysis "
-                "(rule analyse_system) to re-analyse the kept simulation")
+                f"{path}: format version {attrs[formats.ATTRIBUTE]} without variable {missing[0]!r}"
+                f"{f' (nor {len(missing) - 1} more)' if len(missing) > 1 else ''}: not an analysis.nc as jampy writes "
+                "it; delete it and rerun the analysis (rule analyse_system) to re-analyse the kept simulation")
+        identity.require(path, attrs, [k for k in ATTRIBUTES if ok or k not in _EVENT_ATTRS
+                                       and k not in ("definitions", "tie_rules", "metrics")])
         series = {k: get(k) for k in SERIES}
         identity.check_analysis(path, attrs, len(series["strain"]))
-        event = {}
-        if attrs.get("status") == "ok":
-            event = {k: get(k) for k in EVENT}
-            event.update({k: get(k) for k in EVENT_OPTIONAL if k in nc.variables})
+        event = {k: get(k) for k in (*EVENT, *EVENT_OPTIONAL)} if ok else {}
     check_finite(path, attrs, series, event)
     return {"attrs": attrs, "series": series, "event": event}
 

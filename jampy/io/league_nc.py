@@ -22,6 +22,7 @@ from pathlib import Path
 import netCDF4
 import numpy as np
 
+from jampy.io import formats
 from jampy.vocabulary import METRICS
 
 #: name -> (netCDF type, dimensions, units, description); present when ``status == "ok"``
@@ -54,6 +55,16 @@ WINDOW_VARIABLES = {
 POSITION_SCALE = 2**32
 #: label variables (strings along their dimension), not returned by :func:`read`
 LABELS = ("predictor", "metric")
+
+
+def _upgrade_v0_to_v1(c: formats.Content) -> None:
+    """Format version 0 -> 1: the layout is the same (version 1 adds only ``format_version``); a version-0 file
+    without the window coordinates keeps lacking them (:func:`needs_shear`: they come from the shear, not from the
+    file), and one without ``scored`` is refused by :func:`read`."""
+
+
+#: the format of league.nc and of the committed ``seed<K>.league.nc`` (:mod:`jampy.io.formats`)
+FORMAT = formats.register("league", 1, {0: _upgrade_v0_to_v1})
 
 
 def encode_positions(positions, boxes) -> np.ndarray:
@@ -144,6 +155,7 @@ def write(path, attrs: dict, data: dict | None, predictors=()) -> Path:
         nc.title = f"jampy league-table scores (seed {attrs.get('seed', '?')})"
         for k, v in attrs.items():
             setattr(nc, k, v)
+        nc.format_version = FORMAT.current
         if data is not None:
             _write_data(nc, data, tuple(predictors))
     tmp.replace(path)
@@ -198,7 +210,7 @@ def read(path) -> dict:
 
 def _read(path) -> dict:
     with netCDF4.Dataset(path) as nc:
-        out = {k: getattr(nc, k) for k in nc.ncattrs()}
+        out = formats.upgrade(FORMAT, formats.netcdf_content(nc, path)).attrs
         if out.get("status") == "ok" and "scored" not in nc.variables:
             raise KeyError("no variable 'scored' (written by jampy before the league could be built from records)")
         for k in nc.variables:

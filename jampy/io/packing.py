@@ -5,8 +5,8 @@ to go on from a jammed packing on another machine, without the compression (the 
 N = 2500): the LAMMPS data file ``seed<K>/jammed.data``, the per-step record
 ``seed<K>/compress.tsv`` and the Snakemake benchmarks of ``prepare`` and ``jam`` (the cost
 columns of the system's record), each under its path in the run folder, plus
-``identity.json`` (seed, simulation configuration hash, packing configuration hash, jampy version,
-SHA-256 of each member). The packing configuration (:func:`jampy.config.packing_hash`: the simulation
+``identity.json`` (``format_version``, :data:`FORMAT`; seed, simulation configuration hash, packing configuration
+hash, jampy version, SHA-256 of each member). The packing configuration (:func:`jampy.config.packing_hash`: the simulation
 sections but the shear) is what a run must agree on to use the packing, so that a study of other shear
 settings (strain step, FIRE tolerances of the shear) goes on from the same packings without compressing
 again.
@@ -26,7 +26,18 @@ import json
 import tarfile
 from pathlib import Path
 
+from jampy.io import formats
+
 IDENTITY = "identity.json"
+
+
+def _upgrade_v0_to_v1(c: formats.Content) -> None:
+    """Format version 0 -> 1: the same keys (version 1 adds only ``format_version``); an archive without a
+    ``packing_hash`` keeps lacking it (it is computed from a configuration, :func:`add_packing_hash`)."""
+
+
+#: the format of a packing archive's ``identity.json`` (:mod:`jampy.io.formats`)
+FORMAT = formats.register("packing", 1, {0: _upgrade_v0_to_v1})
 
 
 class PackingError(ValueError):
@@ -65,7 +76,8 @@ def write(out, run_dir, seed: int, identity: dict) -> Path:
             files[name] = path.read_bytes()
         elif not name.startswith("benchmarks/"):
             raise PackingError(f"{path}: missing; the packing of seed {seed} needs it")
-    ident = {**identity, "seed": int(seed), "sha256": {n: _sha256(d) for n, d in files.items()}}
+    ident = {**identity, "seed": int(seed), formats.ATTRIBUTE: FORMAT.current,
+             "sha256": {n: _sha256(d) for n, d in files.items()}}
     return _write_archive(out, ident, files)
 
 
@@ -108,6 +120,33 @@ def add_packing_hash(path, *, simulation_hash: str, packing_hash: str) -> bool:
     return True
 
 
+def upgrade_archive(path) -> bool:
+    """Rewrite the archive ``path`` with its ``identity.json`` at the current format version (atomically,
+    reproducibly); False where it is at it already. Refused (:class:`PackingError`, the archive left as it was)
+    unless the rewritten archive has the same members, byte for byte, and the same identity but for
+    ``format_version``."""
+    path = Path(path)
+    with tarfile.open(path, mode="r:gz") as tar:
+        raw = json.loads(tar.extractfile(IDENTITY).read())
+    if formats.version_of(path, raw, FORMAT) == FORMAT.current:
+        return False
+    ident, data = read(path)
+    tmp = path.with_name(path.name + ".upgrade.part")
+    try:
+        _write_archive(tmp, ident, data)
+        again, data2 = read(tmp)
+        same = {k: v for k, v in again.items() if k != formats.ATTRIBUTE} == \
+            {k: v for k, v in raw.items() if k != formats.ATTRIBUTE}
+        if data2 != data or not same:
+            raise PackingError(f"{path}: the upgraded archive would differ from the original beyond its "
+                               "format_version; left as it was")
+        tmp.replace(path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    return True
+
+
 def read(path) -> tuple[dict, dict[str, bytes]]:
     """identity.json and the members (name -> bytes) of an archive, each checked against its SHA-256."""
     path = Path(path)
@@ -125,7 +164,7 @@ def read(path) -> tuple[dict, dict[str, bytes]]:
         raise PackingError(f"{path}: cannot be read as a packing archive ({e})") from None
     if IDENTITY not in data:
         raise PackingError(f"{path}: no {IDENTITY}; not a jampy packing archive")
-    ident = json.loads(data.pop(IDENTITY))
+    ident = formats.upgrade(FORMAT, formats.Content(path, json.loads(data.pop(IDENTITY)))).attrs
     for name, digest in ident.get("sha256", {}).items():
         if name not in data or _sha256(data[name]) != digest:
             raise PackingError(f"{path}: member {name} is missing or damaged (SHA-256 differs)")

@@ -14,7 +14,8 @@ skips a seed whose analysed record exists. Two stages:
   and those are float32; plus the event frame's positions, box and
   diameters (for the snapshot figures) and the shear series.
 
-Global attributes of both stages: ``record_stage``, ``seed``, ``n_atoms``, ``run_name``,
+Global attributes of both stages: ``format_version`` (:data:`FORMAT`, :mod:`jampy.io.formats`; a record without
+one is version 0, upgraded on reading by :func:`_upgrade_v0_to_v1`), ``record_stage``, ``seed``, ``n_atoms``, ``run_name``,
 ``config`` (the job configuration, JSON), ``config_hash`` (simulation keys, as in
 ``shear.nc``), ``analysis_hash`` (the analysis section), ``jampy_version``,
 ``lammps_version``, ``source_shear`` / ``source_analysis`` (file name, size and SHA-256
@@ -33,7 +34,7 @@ from pathlib import Path
 import netCDF4
 import numpy as np
 
-from jampy.io import identity
+from jampy.io import analysis_nc, formats, identity
 from jampy.physics import predictors
 
 PROGRAM = "jampy record"
@@ -71,6 +72,36 @@ PACKING = {
 #: runs of a resumed compression or shear (:func:`jampy.pipeline.record.with_earlier_runs`)
 COST = ("cpu_s_prepare", "cpu_s_jam", "cpu_s_shear", "cpu_s_analyse", "wall_s_prepare", "wall_s_jam",
         "wall_s_shear", "wall_s_analyse")
+
+
+#: attributes a record of format version 0 may lack, with the value that stands for them: not recorded
+#: (``compression_affine_starts`` -1, ``cpu_model`` ""), FIRE minima (the only kind before certified ones)
+ATTRIBUTE_DEFAULTS = {"compression_affine_starts": -1, "cpu_model": "", "minima": "fire"}
+
+
+def _upgrade_v0_to_v1(c: formats.Content) -> None:
+    """Format version 0 -> 1 of a record: :data:`ATTRIBUTE_DEFAULTS` where it lacks them; ``box_area`` where it
+    lacks it, ``pi/4 sum d^2 / phi`` with the record configuration's diameters in equal numbers (jampy's packings:
+    half of the ``n_atoms`` particles of each diameter, ``lammps_inputs/create.lmp``; N is even, jampy.config);
+    and the analysis part of an analysed record by :func:`jampy.io.analysis_nc._upgrade_v0_to_v1`
+    (``compression_unconverged_steps`` 0 also in a simulation record)."""
+    for k, v in ATTRIBUTE_DEFAULTS.items():
+        c.default(k, v)
+    c.default("compression_unconverged_steps", 0)
+    if "box_area" not in c.attrs:
+        import json
+
+        from jampy import config as jconfig
+
+        identity.require(c.path, c.attrs, ("n_atoms", "phi", "config"))
+        d1, d2 = jconfig.settings(jconfig.with_implicit(json.loads(c.attrs["config"]))).system.diameters
+        c.attrs["box_area"] = float(np.pi / 4 * int(c.attrs["n_atoms"]) / 2 * (d1**2 + d2**2) / float(c.attrs["phi"]))
+    if c.attrs.get("record_stage") == "analysis":
+        analysis_nc._upgrade_v0_to_v1(c)
+
+
+#: the format of a record, both stages (:mod:`jampy.io.formats`)
+FORMAT = formats.register("record", 1, {0: _upgrade_v0_to_v1})
 
 
 class RecordError(ValueError):
@@ -138,6 +169,7 @@ def write(path, *, attrs: dict, shear: dict, event_frame_state=None, analysis_pa
             nc.Conventions = "CF-1.8"
             nc.title = f"jampy record (seed {attrs.get('seed', '?')}, stage {attrs.get('record_stage', '?')})"
             _set_attributes(nc, attrs)
+            nc.format_version = FORMAT.current
             nf = len(shear["strain"])
             if "frame" not in nc.dimensions:
                 nc.createDimension("frame", nf)
@@ -209,12 +241,18 @@ def read(path) -> dict:
     path = Path(path)
     try:
         with netCDF4.Dataset(path) as nc:
-            attrs = {k: nc.getncattr(k) for k in nc.ncattrs()}
-            if attrs.get("program") != PROGRAM:
-                raise RecordError(f"{path}: not a jampy record (program {attrs.get('program', 'unknown')!r})")
+            if getattr(nc, "program", None) != PROGRAM:
+                raise RecordError(f"{path}: not a jampy record (program {getattr(nc, 'program', 'unknown')!r})")
+            try:
+                c = formats.upgrade(FORMAT, formats.netcdf_content(nc, path))
+            except ValueError as exc:
+                raise RecordError(str(exc)) from None
+            attrs = c.attrs
             shear = {k: np.asarray(nc[f"shear_{k}"][:]) for k in SHEAR_SERIES}
             try:
                 identity.check_record(path, attrs, len(shear["strain"]))
+                identity.require(path, attrs, (*PACKING, *COST, *ATTRIBUTE_DEFAULTS, "first_event_strain",
+                                               "n_unconverged_frames", "compression_unconverged_steps"))
                 for k in ("strain", "shear_stress", "potential_energy", "pressure"):
                     identity.check_finite(path, f"shear_{k}", np.ma.filled(nc[f"shear_{k}"][:], np.nan))
             except identity.IdentityError as exc:

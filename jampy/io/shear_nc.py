@@ -23,7 +23,11 @@ it. Layout (dimensions ``frame`` (unlimited), ``atom``, ``spatial`` = 3, ``cell_
   (eps/d^2), ``fire_iterations``, ``rms_force`` (per dof, eps/d), ``energy_change`` (per
   particle, eps), ``converged`` (1/0); each variable has ``units`` and ``long_name``;
 - global attributes: Conventions, ConventionVersion, program, programVersion, title, seed,
-  config (YAML) and config_hash (:func:`jampy.config.simulation_hash`).
+  config (YAML) and config_hash (:func:`jampy.config.simulation_hash`), ``format_version``
+  (:data:`FORMAT`, :mod:`jampy.io.formats`), ``compression_unconverged_steps``, ``cpu_model``.
+
+``minima.nc`` (:mod:`jampy.pipeline.certify`) is a copy of ``shear.nc`` with the certified frames and the
+certificate variables: the same format and version.
 """
 
 from __future__ import annotations
@@ -34,7 +38,7 @@ import netCDF4
 import numpy as np
 
 from jampy.geometry.box import Box
-from jampy.io import benchmark
+from jampy.io import benchmark, formats
 from jampy.io.dump import iter_frames
 
 RECORD_COLUMNS = (
@@ -137,6 +141,7 @@ def write_shear_netcdf(path, dump_path, record_path, diameters, attrs=None) -> i
         nc.Conventions = "AMBER"
         nc.ConventionVersion = "1.0"
         nc.program = "jampy"
+        nc.format_version = FORMAT.current
         from jampy import __version__
 
         nc.programVersion = __version__
@@ -217,21 +222,32 @@ class TrajectoryError(ValueError):
 FINITE_SERIES = ("strain", "shear_stress", "potential_energy", "pressure")
 
 
-#: global attributes a shear.nc may lack, with the value that stands for them (never its identity, ``seed`` and
-#: ``config_hash``: :func:`jampy.io.identity.check_shear`)
-ATTRIBUTE_DEFAULTS = {"compression_unconverged_steps": 0}
+#: global attributes a shear.nc of format version 0 may lack, with the value that stands for them (never its
+#: identity, ``seed`` and ``config_hash``: :func:`jampy.io.identity.check_shear`): no unconverged compression step
+#: recorded, the machine not recorded
+ATTRIBUTE_DEFAULTS = {"compression_unconverged_steps": 0, "cpu_model": ""}
+
+
+def _upgrade_v0_to_v1(c: formats.Content) -> None:
+    """Format version 0 -> 1: :data:`ATTRIBUTE_DEFAULTS` where the file lacks them, and a ``converged`` variable
+    of ones (every frame converged, the layout's meaning) where it has none."""
+    for k, v in ATTRIBUTE_DEFAULTS.items():
+        c.default(k, v)
+    if not c.has("converged") and "frame" in c.dims:
+        c.add("converged", np.ones(c.dims["frame"], np.int32), "i4", ("frame",), "1", LONG_NAMES["converged"])
+
+
+#: the format of shear.nc and minima.nc (:mod:`jampy.io.formats`)
+FORMAT = formats.register("shear", 1, {0: _upgrade_v0_to_v1})
 
 
 def attribute(attrs: dict, name: str, path="shear.nc"):
-    """Global attribute ``name`` of ``attrs`` (:meth:`ShearTrajectory.attrs`), or its :data:`ATTRIBUTE_DEFAULTS`
-    value where the file has none; a missing identity attribute raises :class:`jampy.io.identity.IdentityError`."""
-    if name in attrs:
-        return attrs[name]
-    if name not in ATTRIBUTE_DEFAULTS:
-        from jampy.io.identity import require
+    """Global attribute ``name`` of ``attrs`` (:meth:`ShearTrajectory.attrs`, upgraded to the current format);
+    one it lacks raises :class:`jampy.io.identity.IdentityError` naming file and attribute."""
+    from jampy.io.identity import require
 
-        require(path, attrs, (name,))
-    return ATTRIBUTE_DEFAULTS[name]
+    require(path, attrs, (name,))
+    return attrs[name]
 
 
 def _whole(path) -> bool:
@@ -264,6 +280,11 @@ class ShearTrajectory:
             raise TrajectoryError(f"{self.path}: not a readable netCDF file ({exc}); "
                                   "delete it and rerun the shear rule to rewrite it") from None
         try:
+            self._content = formats.upgrade(FORMAT, formats.netcdf_content(self._nc, self.path))
+        except formats.FormatError as exc:
+            self._nc.close()
+            raise TrajectoryError(str(exc)) from None
+        try:
             self.n_frames = len(self._nc.dimensions["frame"])
             self.diameters = np.asarray(self._nc["diameter"][:], dtype=float)
             self.types = np.asarray(self._nc["atom_types"][:])
@@ -287,12 +308,14 @@ class ShearTrajectory:
 
     @property
     def variables(self) -> list[str]:
-        """Names of the variables in the file."""
-        return list(self._nc.variables)
+        """Names of the variables of the (upgraded) file."""
+        return list(self._nc.variables) + [k for k in self._content.added if k not in self._nc.variables]
 
     def series(self, name) -> np.ndarray:
         """The per-frame variable ``name`` as an array; one of :data:`FINITE_SERIES` with a NaN or an infinity
         raises :class:`TrajectoryError` naming the variable and the frame."""
+        if name in self._content.added:
+            return np.asarray(self._content.added[name].values)
         values = np.ma.filled(self._nc[name][:], np.nan) if self._nc[name].dtype.kind == "f" else self._nc[name][:]
         values = np.asarray(values)
         if name in FINITE_SERIES:
@@ -308,16 +331,14 @@ class ShearTrajectory:
     def series_or_missing(self, name) -> np.ndarray:
         """The per-frame variable ``name``; for a file without it, what stands for it: every frame
         converged (``converged``, ones) or NaN (any other)."""
-        if name in self._nc.variables:
+        if name in self.variables:
             return self.series(name)
-        return np.ones(self.n_frames) if name == "converged" else np.full(self.n_frames, np.nan)
+        return np.full(self.n_frames, np.nan)
 
     def converged(self) -> np.ndarray:
-        """Per frame, True if it met both FIRE criteria; a file without the ``converged`` variable has
-        every frame converged (the format's default)."""
-        if "converged" in self._nc.variables:
-            return self.series("converged").astype(bool)
-        return np.ones(self.n_frames, bool)
+        """Per frame, True if it met both FIRE criteria (a file of format version 0 without the ``converged``
+        variable: every frame, :func:`_upgrade_v0_to_v1`)."""
+        return self.series("converged").astype(bool)
 
 
     def _read(self, what, k):
@@ -345,7 +366,8 @@ class ShearTrajectory:
         return self.positions(k), self.box(k)
 
     def attrs(self) -> dict:
-        return {a: self._nc.getncattr(a) for a in self._nc.ncattrs()}
+        """The global attributes, upgraded to the current format (:func:`_upgrade_v0_to_v1`)."""
+        return dict(self._content.attrs)
 
     def identity(self) -> dict:
         """:meth:`attrs`, after checking that they hold the file's identity (:func:`jampy.io.identity.check_shear`)."""

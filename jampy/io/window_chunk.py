@@ -4,13 +4,15 @@ The rule ``analyse_window`` (:func:`jampy.pipeline.system.analyse_window_chunk`)
 share of a system's window frames (``analysis.frames_per_job``); the system job reads them back
 instead of diagonalising those frames again. A chunk is an ``.npz`` file with
 
+- ``format_version``: the chunk format's version (:data:`FORMAT`, :mod:`jampy.io.formats`; a chunk without it is
+  version 0);
 - ``frames``: (F,) int64, the frames it holds;
 - ``provenance``: a JSON string (:func:`jampy.pipeline.system.chunk_provenance`) that the system
   job compares with its own, so that a chunk of another system or configuration is refused;
 - per frame ``f``: ``lowest_<f>``, ``c_<f>``, ``rattlers_<f>``, ``n_unstable_<f>``, for every
   spectral predictor of :data:`jampy.physics.predictors.REGISTRY`, ``<chunk_key>_<f>``
-  (:class:`StoredFrame`), and ``spectrum_error_<f>`` (NaN for a dense frame; a chunk without it
-  reads as NaN).
+  (:class:`StoredFrame`), and ``spectrum_error_<f>`` (NaN for a dense frame; a version-0 chunk without it
+  is upgraded to NaN, not estimated: :func:`_upgrade_v0_to_v1`).
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from jampy.io import formats
 from jampy.physics import predictors as pr
 
 
@@ -71,9 +74,21 @@ def _keys(st: StoredFrame) -> dict:
     return out
 
 
+def _upgrade_v0_to_v1(c: formats.Content) -> None:
+    """Format version 0 -> 1: ``spectrum_error_<f>`` = NaN (not estimated) for every frame ``f`` without one."""
+    for f in c.read("frames"):
+        if not c.has(f"spectrum_error_{f}"):
+            c.add(f"spectrum_error_{f}", np.asarray(np.nan), "f8", ())
+
+
+#: the format of a window chunk (:mod:`jampy.io.formats`)
+FORMAT = formats.register("window_chunk", 1, {0: _upgrade_v0_to_v1})
+
+
 def write(path, frames: dict, provenance: str) -> Path:
     """Write a chunk: ``frames`` maps frame -> :class:`StoredFrame`; renamed into place at the end."""
-    data = {"frames": np.asarray(list(frames), dtype=np.int64), "provenance": np.asarray(provenance)}
+    data = {"format_version": np.asarray(FORMAT.current, dtype=np.int64),
+            "frames": np.asarray(list(frames), dtype=np.int64), "provenance": np.asarray(provenance)}
     for f, st in frames.items():
         data.update({f"{k}_{f}": v for k, v in _keys(st).items()})
     tmp = Path(str(path) + ".part.npz")
@@ -86,6 +101,13 @@ def read(path, expect: str | None = None, canonical=None) -> dict:
     """frame -> :class:`StoredFrame` of one chunk; ``expect``: the provenance it must have (else ``ValueError``),
     compared with the chunk's own after ``canonical`` (a function of the stored text, if given)."""
     with np.load(path) as z:
+        attrs = {formats.ATTRIBUTE: z[formats.ATTRIBUTE][()]} if formats.ATTRIBUTE in z.files else {}
+        c = formats.upgrade(FORMAT, formats.Content(Path(path), attrs, variables=tuple(z.files),
+                                                    read=lambda name: z[name]))
+
+        def get(name):
+            return c.added[name].values if name in c.added else z[name]
+
         stored = str(z["provenance"])
         if expect is not None and canonical is not None:
             try:
@@ -97,6 +119,5 @@ def read(path, expect: str | None = None, canonical=None) -> dict:
                              f"({str(z['provenance'])[:120]}...); delete it to recompute")
         return {int(f): StoredFrame(z[f"lowest_{f}"], z[f"c_{f}"], z[f"rattlers_{f}"], int(z[f"n_unstable_{f}"]),
                                     {p.name: z[f"{p.chunk_key}_{f}"] for p in pr.spectral()},
-                                    float(z[f"spectrum_error_{f}"]) if f"spectrum_error_{f}" in z.files
-                                    else float("nan"))
+                                    float(get(f"spectrum_error_{f}")))
                 for f in z["frames"]}

@@ -22,9 +22,42 @@ from jampy.physics import modes
 from jampy.vocabulary import DEFINITIONS, TIE_RULES
 
 
+@dataclass(frozen=True)
+class EventSummary:
+    """The selected event's scalar results of one analysis (analysis.nc global attributes of a system with
+    ``status == "ok"``; :data:`jampy.io.analysis_nc.ATTRIBUTES`), every one required."""
+
+    #: critical-mode frequency sign(omega2_c) sqrt(|omega2_c|) (tau^-1), negative where frame t is unstable
+    omega_c: float
+    #: critical-mode eigenvalue (eps/(m d^2))
+    omega2_c: float
+    spearman: float
+    critical_overlap: float
+    strain_to_previous_event: float
+    max_overlap_mode: int
+    d2min_top_rattler: int
+    n_unstable_excluded: int
+    t_opt_ties: str
+    frame_t_flow: str
+    frame_t_flow_steps: int
+
+    @classmethod
+    def from_attrs(cls, at: dict) -> "EventSummary":
+        """From the attributes of an analysis (``jampy.io.analysis_nc.read(path)["attrs"]``, status ok); the
+        frequency from its square, negative for an unstable frame t (the stored omega_c of such a frame may be its
+        clipped value 0)."""
+        w2 = float(at["omega2_c"])
+        return cls(omega_c=modes.signed_frequency(w2), omega2_c=w2, spearman=float(at["spearman"]),
+                   critical_overlap=float(at["critical_overlap"]),
+                   strain_to_previous_event=float(at["strain_to_previous_event"]),
+                   max_overlap_mode=int(at["max_overlap_mode"]), d2min_top_rattler=int(at["d2min_top_rattler"]),
+                   n_unstable_excluded=int(at["n_unstable_excluded"]), t_opt_ties=str(at["t_opt_ties"]),
+                   frame_t_flow=str(at["frame_t_flow"]), frame_t_flow_steps=int(at["frame_t_flow_steps"]))
+
+
 @dataclass
 class SystemResult:
-    """What the ensemble needs from one ``analysis.nc``."""
+    """What the ensemble needs from one ``analysis.nc`` (or analysed record), every field read from the file."""
 
     path: Path
     seed: int
@@ -39,12 +72,16 @@ class SystemResult:
     lowest_omega2: np.ndarray
     event_frames: np.ndarray
     event_dstrain: np.ndarray
-    event_spearman: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    n_events_qualifying: int = 0
-    first_event_strain: float = float("nan")
-    n_unconverged_frames: int = 0
-    compression_unconverged_steps: int = 0
+    event_spearman: np.ndarray
+    n_events_qualifying: int
+    first_event_strain: float
+    n_unconverged_frames: int
+    compression_unconverged_steps: int
+    #: the selected event's variables (:data:`jampy.io.analysis_nc.EVENT`, :data:`~jampy.io.analysis_nc.EVENT_OPTIONAL`;
+    #: empty without a selected event)
     data: dict = field(default_factory=dict)
+    #: the selected event's scalar results (None without a selected event)
+    event: EventSummary | None = None
     #: what the file says it is: config_hash (simulation), analysis_hash, analysis_config (JSON)
     provenance: dict = field(default_factory=dict)
 
@@ -54,38 +91,28 @@ class SystemResult:
 
 
 def load_system(path) -> SystemResult:
-    """Read one ``analysis.nc`` (layout: :mod:`jampy.io.analysis_nc`)."""
+    """Read one ``analysis.nc`` or analysed record (layout: :mod:`jampy.io.analysis_nc`, upgraded to the current
+    format by its reader)."""
     path = Path(path)
     f = analysis_nc.read(path)
     at, se = f["attrs"], f["series"]
-    attr = analysis_nc.attribute
-    r = SystemResult(
+    ok = str(at["status"]) == "ok"
+    return SystemResult(
         path=path,
-        seed=int(attr(at, "seed")),
+        seed=int(at["seed"]),
         status=str(at["status"]),
         reason=str(at["reason"]),
         event_frame=int(at["event_frame"]),
-        n_events_qualifying=int(attr(at, "n_events_qualifying")),
-        first_event_strain=float(attr(at, "first_event_strain")),
-        n_unconverged_frames=int(attr(at, "n_unconverged_frames")),
-        compression_unconverged_steps=int(attr(at, "compression_unconverged_steps")),
+        n_events_qualifying=int(at["n_events_qualifying"]),
+        first_event_strain=float(at["first_event_strain"]),
+        n_unconverged_frames=int(at["n_unconverged_frames"]),
+        compression_unconverged_steps=int(at["compression_unconverged_steps"]),
         provenance={k: str(at[k]) for k in ("config_hash", "analysis_hash", "analysis_config") if k in at},
+        data=dict(f["event"]) if ok else {},
+        event=EventSummary.from_attrs(at) if ok else None,
         **{k: se[k] for k in ("strain", "shear_stress", "potential_energy", "dpe", "d2min_mean", "lowest_omega2",
                               "event_frames", "event_dstrain", "event_spearman")},
     )
-    if r.ok:
-        r.data = dict(f["event"])
-        for k in ("omega2_c", "spearman", "critical_overlap", "strain_to_previous_event"):
-            r.data[k] = float(attr(at, k))
-        # the frequency from its square, negative for an unstable frame t (the stored omega_c of such a frame may
-        # be its clipped value 0)
-        r.data["omega_c"] = modes.signed_frequency(r.data["omega2_c"])
-        for k in ("max_overlap_mode", "d2min_top_rattler", "n_unstable_excluded"):
-            r.data[k] = int(attr(at, k))
-        r.data["t_opt_ties"] = str(attr(at, "t_opt_ties"))
-        r.data["frame_t_flow"] = str(attr(at, "frame_t_flow"))
-        r.data["frame_t_flow_steps"] = int(attr(at, "frame_t_flow_steps"))
-    return r
 
 
 def mean_sem(x, axis=0):
@@ -185,7 +212,7 @@ def rank_curves(systems, T_report=None):
                 for g, dg in enumerate(grid):
                     rows.append({"definition": dname, "rearranger": r + 1, "metric": name, "dgamma": dg,
                                  "mean": m[d, r, g], "sem": e[d, r, g], "n_systems": int(n[d, r, g])})
-    rule_of = good[0].data["t_opt_ties"]
+    rule_of = good[0].event.t_opt_ties
     for q, rule in enumerate(TIE_RULES):
         grid, st = stack_by_dgamma(good, "t_opt", lambda s, q=q: s.data["t_opt_rules"][q][:, :n_r])
         m, e, n = mean_sem(st, axis=0)
@@ -210,7 +237,7 @@ def every_event_curves(systems, T_report=None):
     system are not independent. ``n_events`` counts the events with a value at that dgamma.
     Metrics: ``c_T<T>`` (reported horizons), ``c_Topt``, ``vibrality``.
     """
-    good = [s for s in systems if s.ok and "all_event_frame" in s.data and len(s.data["all_event_frame"])]
+    good = [s for s in systems if s.ok and len(s.data["all_event_frame"])]
     if not good:
         return []
     T_report = list(good[0].data["T_report"]) if T_report is None else list(T_report)
@@ -273,10 +300,27 @@ def event_rate(systems) -> dict:
         }
 
 
+#: the event columns of :func:`system_rows` for a system without a selected event
+NO_EVENT_ROW = {"omega_c": np.nan, "spearman": np.nan, "strain_to_previous_event": np.nan, "critical_overlap": np.nan,
+                "max_overlap_mode": -1, "d2min_top_rattler": "", "unstable_snapshots_excluded": 0, "frame_t_flow": "",
+                "frame_t_flow_steps": -1}
+
+
+def _event_row(e: EventSummary | None) -> dict:
+    """The event columns of :func:`system_rows` (:data:`NO_EVENT_ROW` without a selected event)."""
+    if e is None:
+        return dict(NO_EVENT_ROW)
+    return {"omega_c": e.omega_c, "spearman": e.spearman, "strain_to_previous_event": e.strain_to_previous_event,
+            "critical_overlap": e.critical_overlap, "max_overlap_mode": e.max_overlap_mode,
+            "d2min_top_rattler": e.d2min_top_rattler, "unstable_snapshots_excluded": e.n_unstable_excluded,
+            "frame_t_flow": e.frame_t_flow, "frame_t_flow_steps": e.frame_t_flow_steps}
+
+
 def system_rows(systems):
     """One row per system: status, reason, event, omega_C, Spearman, initial stress, event statistics."""
     rows = []
     for s in systems:
+        ev = _event_row(s.event)
         ds = s.event_dstrain[np.isfinite(s.event_dstrain)]
         rows.append({
             "seed": s.seed,
@@ -285,28 +329,25 @@ def system_rows(systems):
             "event_frame": s.event_frame,
             "event_strain": s.strain[s.event_frame] if s.event_frame >= 0 else np.nan,
             "event_dpe": s.dpe[s.event_frame] if s.event_frame >= 0 else np.nan,
-            "omega_c": s.data.get("omega_c", np.nan),
-            "spearman": s.data.get("spearman", np.nan),
+            "omega_c": ev["omega_c"],
+            "spearman": ev["spearman"],
             "initial_shear_stress": s.shear_stress[0],
             "n_events": len(s.event_frames),
             "n_events_qualifying": s.n_events_qualifying,
             "first_event_strain": s.first_event_strain,
             "strain_sigma_nonnegative": _first_nonnegative_strain(s),
-            "strain_to_previous_event": s.data.get("strain_to_previous_event", np.nan),
-            "critical_overlap": s.data.get("critical_overlap", np.nan),
-            "max_overlap_mode": s.data.get("max_overlap_mode", -1),
-            "d2min_top_rattler": s.data.get("d2min_top_rattler", ""),
-            "unstable_snapshots_excluded": s.data.get("n_unstable_excluded", 0),
+            **{k: ev[k] for k in ("strain_to_previous_event", "critical_overlap", "max_overlap_mode",
+                                  "d2min_top_rattler", "unstable_snapshots_excluded")},
             # is frame t a minimum? The gradient flow's verdict (analysis.nc frame_t_flow)
-            "frame_t_flow": s.data.get("frame_t_flow", ""),
-            "frame_t_flow_steps": s.data.get("frame_t_flow_steps", -1),
+            "frame_t_flow": ev["frame_t_flow"],
+            "frame_t_flow_steps": ev["frame_t_flow_steps"],
             "unconverged_shear_frames": s.n_unconverged_frames,
             "unconverged_compression_steps": s.compression_unconverged_steps,
             "mean_strain_between_events": ds.mean() if len(ds) else np.nan,
             "n_snapshots": len(s.data["snapshot_frame"]) if s.ok else 0,
-            "n_events_analysed": len(s.data.get("all_event_frame", ())) if s.ok else 0,
-            # of those, how many frames t the gradient flow calls a minimum and not a minimum (-1: a file
-            # written before the per-event verdicts, analysis.nc all_event_flow)
+            "n_events_analysed": len(s.data["all_event_frame"]) if s.ok else 0,
+            # of those, how many frames t the gradient flow calls a minimum and not a minimum (-1: verdicts not
+            # recorded, analysis.nc all_event_flow)
             **_event_flow_counts(s),
         })
     return rows
@@ -314,10 +355,9 @@ def system_rows(systems):
 
 def _event_flow_counts(s) -> dict:
     """``events_analysed_minima`` and ``events_analysed_not_minima`` of a system (-1 where not recorded)."""
-    codes = s.data.get("all_event_flow") if s.ok else np.zeros(0)
-    if codes is None:
+    codes = np.asarray(s.data["all_event_flow"]) if s.ok else np.zeros(0)
+    if len(codes) and (codes == analysis_nc.FLOW_CODES["not recorded"]).all():
         return {"events_analysed_minima": -1, "events_analysed_not_minima": -1}
-    codes = np.asarray(codes)
     return {"events_analysed_minima": int((codes == analysis_nc.FLOW_CODES["minimum"]).sum()),
             "events_analysed_not_minima": int((codes == analysis_nc.FLOW_CODES["not a minimum"]).sum())}
 
@@ -407,7 +447,7 @@ def summarise(analysis_paths, out_dir, cfg: dict | None = None, shear_paths=()) 
     srows = system_rows(systems)
     write_csv(out_dir / "systems.csv", srows)
     good = [s for s in systems if s.ok]
-    oc = np.array([s.data["omega_c"] for s in good])
+    oc = np.array([s.event.omega_c for s in good])
     between = np.concatenate([s.event_dstrain[np.isfinite(s.event_dstrain)] for s in systems] or [np.zeros(0)])
     stats = {
         "n_systems": len(systems),
@@ -415,9 +455,9 @@ def summarise(analysis_paths, out_dir, cfg: dict | None = None, shear_paths=()) 
         "skipped": [(s.seed, s.reason) for s in systems if not s.ok],
         "omega_c": mean_sem(oc) if len(oc) else (np.nan, np.nan, 0),
         "strain_between_events": mean_sem(between) if len(between) else (np.nan, np.nan, 0),
-        "spearman": mean_sem(np.array([s.data["spearman"] for s in good])) if good else (np.nan, np.nan, 0),
+        "spearman": mean_sem(np.array([s.event.spearman for s in good])) if good else (np.nan, np.nan, 0),
         "event_rate": event_rate(systems),
-        "events_analysed": int(sum(len(s.data.get("all_event_frame", ())) for s in good)),
+        "events_analysed": int(sum(len(s.data["all_event_frame"]) for s in good)),
     }
     return {"systems": systems, "stats": stats, "ranks": rows, "t_opt": trows, "ranks_all_events": arows}
 

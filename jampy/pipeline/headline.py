@@ -169,7 +169,7 @@ def _topt_row(good, trows, span: float) -> dict:
     cells, stats, brief = [], {}, []
     for di, dname in enumerate(DEFINITIONS):
         def topt(s, di=di):
-            return s.data["t_opt_rules"][TIE_RULES.index(s.data["t_opt_ties"])][di, 0]
+            return s.data["t_opt_rules"][TIE_RULES.index(s.event.t_opt_ties)][di, 0]
 
         near = np.array([_window_mean(topt(s), s.data["snapshot_dgamma"], 0.0, WINDOW_HALF) for s in good])
         far = np.array([_window_mean(topt(s), s.data["snapshot_dgamma"], WINDOW_HALF, span) for s in good])
@@ -185,7 +185,7 @@ def _topt_row(good, trows, span: float) -> dict:
                          f"{_ms(tg[-1][1], tg[-1][2], 1, '.0f')} tau")
         cells.append(f"{_LABEL[dname]}{ends}; far half - near half {_ms(float(dm), float(de), int(dn), '+.1f')} tau "
                      f"(n = {int(dn)})")
-    return {"key": "topt_trend", "quantity": f"<T_opt> (tie rule {good[0].data['t_opt_ties']}): window half "
+    return {"key": "topt_trend", "quantity": f"<T_opt> (tie rule {good[0].event.t_opt_ties}): window half "
             f"dgamma >= {WINDOW_HALF:g} minus dgamma < {WINDOW_HALF:g}, paired", "ours": "; ".join(cells),
             "stats": stats, "brief": ", ".join(brief) + f" from dgamma = {tg[0][0]:g} to {tg[-1][0]:g}"}
 

@@ -100,7 +100,7 @@ def evaluate_system(shear_path, analysis_path, cfg: dict, out_path, log=None, la
     progress = as_logger(log, label or Path(analysis_path).parent.name).info
     f = analysis_nc.read(analysis_path)
     at = f["attrs"]
-    out = {"status": str(at["status"]), "reason": str(at["reason"]), "seed": int(analysis_nc.attribute(at, "seed")),
+    out = {"status": str(at["status"]), "reason": str(at["reason"]), "seed": int(at["seed"]),
            **{k: str(at[k]) for k in ("config_hash", "analysis_hash") if k in at},
            "source_analysis": file_identity(analysis_path), "source_shear": file_identity(shear_path)}
     if out["status"] != "ok":

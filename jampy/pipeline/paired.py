@@ -235,7 +235,7 @@ def claims(paths_or_folder) -> list[Claim]:
                      "paired c_i(T = 10) - vibrality: window mean below 0.0015 significantly < 0, beyond not "
                      "significantly < 0",
                      f"below: {below.text()}; beyond: {beyond.text()}", "supported" if ok else "not supported"))
-    out += _topt_claims(cur, good[0].data["t_opt_ties"])
+    out += _topt_claims(cur, good[0].event.t_opt_ties)
     parts, ok = [], True
     for d, name in enumerate(DEFINITIONS):
         h = paired(window_mean(held[:, d, 0] - vib[:, d, 0], grid))
@@ -284,8 +284,8 @@ def compare_minima(paths_a, paths_b) -> dict:
     if not seeds:
         return out
     for key, label in EVENT_NUMBERS.items():
-        va = np.array([float(a[s].event_frame if key == "event_frame" else a[s].data[key]) for s in seeds])
-        vb = np.array([float(b[s].event_frame if key == "event_frame" else b[s].data[key]) for s in seeds])
+        va = np.array([float(a[s].event_frame if key == "event_frame" else getattr(a[s].event, key)) for s in seeds])
+        vb = np.array([float(b[s].event_frame if key == "event_frame" else getattr(b[s].event, key)) for s in seeds])
         out["event"][label] = paired(vb - va)
         for s, x, y in zip(seeds, va, vb):
             out["per_system"].setdefault(s, {})[label] = (x, y)

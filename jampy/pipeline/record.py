@@ -261,7 +261,7 @@ def make_record(cfg: dict, shear_path, out_path, *, analysis_path=None, compress
             "config_hash": want,
             "analysis_hash": jconfig.analysis_hash(cfg),
             "jampy_version": str(sa.get("jampy_version", "")), "lammps_version": str(sa.get("lammps_version", "")),
-            "cpu_model": str(sa.get("cpu_model", "")),  # the shear's machine ("" before jampy recorded it)
+            "cpu_model": str(sa["cpu_model"]),  # the shear's machine ("": not recorded, jampy.io.shear_nc)
             "source_shear": rec_io.file_identity(shear_path),
             "shear_modulus_steps": SHEAR_MODULUS_STEPS,
             "minima": "certified" if certificates else "fire",
@@ -346,16 +346,6 @@ def recorded_seeds(cfg: dict) -> list[int]:
     return out
 
 
-def box_area(attrs: dict, cfg: dict) -> float:
-    """The box area of a record's system (d^2): its ``box_area`` attribute, or, in a record written before that
-    attribute, ``pi/4 sum d^2 / phi`` with the diameters of ``cfg`` in equal numbers (jampy's packings: half of
-    the ``n_atoms`` particles of each diameter, ``lammps_inputs/create.lmp``; N is even, jampy.config)."""
-    if "box_area" in attrs:
-        return float(attrs["box_area"])
-    n, (d1, d2) = int(attrs["n_atoms"]), jconfig.settings(cfg).system.diameters
-    return float(np.pi / 4 * n / 2 * (d1**2 + d2**2) / float(attrs["phi"]))
-
-
 #: the event attributes of an analysis record (:data:`jampy.io.analysis_nc.ATTRIBUTES`) that :func:`format_records`
 #: tabulates per analysed system
 ANALYSIS_RESULTS = ("omega_c", "omega2_c", "spearman", "critical_overlap", "max_overlap_mode", "n_unstable_excluded")
@@ -365,14 +355,16 @@ def read_summary(path) -> dict:
     """The per-system numbers of one record (either stage) for the ensemble event statistics."""
     r = rec_io.read(path)
     at, sh = r["attrs"], r["shear"]
-    row = {k: at.get(k) for k in ("seed", "n_atoms", "record_stage", "status", "reason", "event_frame",
+    row = {k: at[k] for k in ("seed", "n_atoms", "record_stage", "status", "reason", "event_frame",
                                   "n_events_qualifying", "first_event_strain", *rec_io.PACKING, *rec_io.COST)}
     row["path"] = str(path)
     row["config_hash"], row["analysis_hash"] = at["config_hash"], at["analysis_hash"]
     row["record_mb"] = Path(path).stat().st_size / 1e6
-    # what the analysis found at the selected event (analysis records; NaN / -1 / 0 otherwise)
+    # what the analysis found at the selected event (analysis records with one; otherwise the values that stand
+    # for "not computed", jampy.io.analysis_nc.ATTRIBUTE_DEFAULTS)
+    analysed = at["record_stage"] == "analysis" and at["status"] == "ok"
     for k in (*ANALYSIS_RESULTS, *analysis_nc.FLOW_ATTRS):
-        row[k] = analysis_nc.attribute(at, k)
+        row[k] = at[k] if analysed else analysis_nc.ATTRIBUTE_DEFAULTS[k]
     row["n_snapshots"] = r["n_snapshots"]
     sig = sh["shear_stress"]
     k = np.flatnonzero(sig >= 0)
@@ -385,7 +377,7 @@ def read_summary(path) -> dict:
     row["max_drop"] = float(-dpe.min()) if len(dpe) else math.nan
     row["config"] = jconfig.with_implicit(json.loads(at["config"]))
     a = jconfig.settings(row["config"]).analysis
-    area = row["box_area"] = box_area(at, row["config"])
+    area = row["box_area"] = float(at["box_area"])
     # the frames the analysis decomposes (the union of the analysed events' windows), for the selected
     # event alone and with analysis.every_event: what every_event would cost; and the non-negligible
     # events at sigma_xy >= 0 as the record's own analysis settings plan them (either stage)
@@ -432,11 +424,11 @@ def add_frame_t_flow(path, *, max_steps: int | None = None, force: bool = False,
 
     r = rec_io.read(path)
     at = r["attrs"]
-    lg = as_logger(log, f"{path}: seed {at.get('seed', '?')}")
-    if at.get("record_stage") != "analysis" or int(at.get("event_frame", -1)) < 0 or r["event_state"] is None:
+    lg = as_logger(log, f"{path}: seed {at['seed']}")
+    if at["record_stage"] != "analysis" or int(at["event_frame"]) < 0 or r["event_state"] is None:
         lg.info("no analysed selected event, nothing to test")
         return None
-    if "frame_t_flow" in at and not force:
+    if at["frame_t_flow"] != "not tested" and not force:
         lg.info(f"frame t already has a verdict ({at['frame_t_flow']}); --force redoes it")
         return None
     cfg = jconfig.with_implicit(json.loads(at["config"]))
@@ -607,19 +599,12 @@ def summarise_records(paths) -> dict:
 
 
 def _headline(done, *, n_selected: int, n_systems: int) -> list[dict]:
-    """:func:`jampy.pipeline.headline.headline` of the analysed records with a selected event ``done`` that hold
-    the rank curves (variable ``rank_c``; the n of each row counts them)."""
-    import netCDF4
-
+    """:func:`jampy.pipeline.headline.headline` of the analysed records with a selected event ``done`` (every one
+    holds the rank curves, :data:`jampy.io.analysis_nc.EVENT`)."""
     from jampy.pipeline.ensemble import load_system
     from jampy.pipeline.headline import headline
 
-    def ranked(path):
-        with netCDF4.Dataset(path) as nc:
-            return "rank_c" in nc.variables
-
-    return headline([load_system(r["path"]) for r in done if ranked(r["path"])], n_selected=n_selected,
-                    n_systems=n_systems)
+    return headline([load_system(r["path"]) for r in done], n_selected=n_selected, n_systems=n_systems)
 
 
 #: the verdicts of the gradient flow from frame t (analysis.nc ``frame_t_flow``)

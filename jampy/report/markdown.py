@@ -181,14 +181,14 @@ def _flow_line(ok) -> list[str]:
     """The gradient flow's verdicts on the analysed systems' frames t (and every analysed event's), one line."""
     from jampy.io.analysis_nc import FLOW_CODES
 
-    verdicts = [str(s.data.get("frame_t_flow", "not tested")) for s in ok]
+    verdicts = [s.event.frame_t_flow for s in ok]
     if not ok or all(v == "not tested" for v in verdicts):
         return []
     counts = ", ".join(f"{v} {verdicts.count(v)}" for v in FLOW_CODES if verdicts.count(v))
     line = (f"- Is frame t a minimum? The gradient flow from it (analysis.flow_check_steps; 'not a minimum': it "
             f"falls by more than event_threshold, frame t was past the instability though FIRE met its criteria): "
             f"{counts} (of {len(ok)} analysed systems; systems.csv frame_t_flow)")
-    codes = [np.asarray(s.data["all_event_flow"]) for s in ok if s.data.get("all_event_flow") is not None]
+    codes = [c for c in (np.asarray(s.data["all_event_flow"]) for s in ok) if not (c == FLOW_CODES["not recorded"]).all()]
     if codes and sum(len(c) for c in codes) > len(codes):  # more events than the selected ones
         allc = np.concatenate(codes)
         line += "; of the " + str(len(allc)) + " analysed events: " + ", ".join(
@@ -202,11 +202,11 @@ def _results(summary, S):
     ok = [s for s in summary.get("systems", []) if s.ok]
 
     def col(key):
-        return np.array([s.data.get(key, np.nan) for s in ok], dtype=float)
+        return np.array([getattr(s.event, key) for s in ok], dtype=float)
 
-    mom = np.array([s.data.get("max_overlap_mode", -1) for s in ok])
-    n_rat_top = sum(int(s.data.get("d2min_top_rattler", 0)) == 1 for s in ok)
-    n_unst = sum(int(s.data.get("n_unstable_excluded", 0)) for s in ok)
+    mom = np.array([s.event.max_overlap_mode for s in ok])
+    n_rat_top = sum(s.event.d2min_top_rattler == 1 for s in ok)
+    n_unst = sum(s.event.n_unstable_excluded for s in ok)
     tied = np.array([np.nanmean(s.data["t_opt_tied"]) for s in ok if "t_opt_tied" in s.data])
     none = (np.nan, np.nan, 0)
     return ["## Results", "",

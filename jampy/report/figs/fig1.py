@@ -168,7 +168,7 @@ def shown_text(summary):
                 f"Panels (a)-(e) show the series of seed {shown.seed}{why} instead.")
     t = shown.event_frame
     highest = "" if f["same"] else ", the highest of the analysed systems"
-    out = (f"Shown in (a)-(e): seed {shown.seed} (Spearman rho = {style.num(shown.data['spearman'], 3)}{highest}), "
+    out = (f"Shown in (a)-(e): seed {shown.seed} (Spearman rho = {style.num(shown.event.spearman, 3)}{highest}), "
            f"its selected event at frames t = {t}, t+1 (gamma_t = {style.num(shown.strain[t])}); the zoom (e) covers "
            f"frames {zoom[0]}..{zoom[-1]} (sigma_xy: circles, PE: squares). ")
     if f["same"]:
@@ -178,7 +178,7 @@ def shown_text(summary):
                       "worst Spearman systems are the same and only one row of snapshots (f, g) is drawn.")
     worst = f["rows"][1][1]
     return out + (f"Snapshots (f, g): seed {best.seed} (best Spearman) at frame t = {best.event_frame}; (h, i): "
-                  f"seed {worst.seed} (the lowest, rho = {style.num(worst.data['spearman'], 3)}) at frame t = "
+                  f"seed {worst.seed} (the lowest, rho = {style.num(worst.event.spearman, 3)}) at frame t = "
                   f"{worst.event_frame}.")
 
 

@@ -40,7 +40,7 @@ def per_system_topt(systems, definition, rearranger):
     for s in systems:
         if not s.ok:
             continue
-        rule = s.data["t_opt_ties"]
+        rule = s.event.t_opt_ties
         if "t_opt_rules" in s.data and rule in TIE_RULES:
             t = np.asarray(s.data["t_opt_rules"][TIE_RULES.index(rule)], dtype=float)
         elif "t_opt" in s.data:

@@ -31,7 +31,7 @@ WIDTH, HEIGHT = style.DOUBLE_COLUMN_IN, 2.8
 
 
 def selected_rows(summary):
-    return [{"seed": s.seed, "spearman": s.data.get("spearman", np.nan)} for s in select.ok_systems(summary)]
+    return [{"seed": s.seed, "spearman": s.event.spearman} for s in select.ok_systems(summary)]
 
 
 def all_event_rows(summary):

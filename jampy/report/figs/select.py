@@ -47,7 +47,7 @@ def best_worst(summary):
     ok = sorted(ok_systems(summary), key=lambda s: s.seed)
     if not ok:
         return None, None
-    rho = np.array([s.data.get("spearman", np.nan) for s in ok], dtype=float)
+    rho = np.array([s.event.spearman for s in ok], dtype=float)
     if not np.isfinite(rho).any():
         return ok[0], ok[0]
     return ok[int(np.nanargmax(rho))], ok[int(np.nanargmin(rho))]
