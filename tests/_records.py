@@ -64,5 +64,7 @@ def write_record(path, seed, *, events, phi, n_atoms=64, extrapolate=True, itera
              "phi": phi, "pressure_0": 0.02, "shear_stress_0": stress_0, "contact_number": 5.0 + phi,
              "rattler_fraction": 0.0, "shear_modulus": 0.05, "compression_steps": 10,
              "compression_fire_iterations": iterations, "shear_fire_iterations": 500,
+             "box_area": np.pi / 4 * n_atoms / 2 * (1.0 + 1.4**2) / phi, "compression_affine_starts": 0,
+             "cpu_model": "synthetic", "minima": "fire", "n_unconverged_frames": 0, "compression_unconverged_steps": 0,
              **dict.fromkeys(rec_io.COST, 1.0), "event_dpe": -DROP if events else math.nan}
     return rec_io.write(path, attrs=attrs, shear=shear_series(events, stress_0))

@@ -219,8 +219,8 @@ def test_workflow_records_the_flow_from_every_analysed_event(tiny_run):
 
 
 def test_files_without_the_per_event_verdicts_stay_readable(tmp_path):
-    """An analysis.nc or record written before the per-event verdicts (all_event_flow*) reads as before, without
-    those keys; the same file with them gives them back."""
+    """A record of format version 0 without the per-event verdicts (all_event_flow*) reads with every event's
+    verdict "not recorded" (its upgrade); the same file with them gives them back."""
     import netCDF4
 
     from jampy.io import analysis_nc
@@ -229,7 +229,7 @@ def test_files_without_the_per_event_verdicts_stay_readable(tmp_path):
     src = next(p for p in src if analysis_nc.read_attrs(p)["status"] == "ok")
     old = tmp_path / "old.nc"
     with netCDF4.Dataset(src) as a, netCDF4.Dataset(old, "w") as b:  # a copy without the optional variables
-        b.setncatts({k: a.getncattr(k) for k in a.ncattrs()})
+        b.setncatts({k: a.getncattr(k) for k in a.ncattrs() if k != "format_version"})
         for name, dim in a.dimensions.items():
             b.createDimension(name, len(dim))
         for name, v in a.variables.items():
@@ -237,7 +237,9 @@ def test_files_without_the_per_event_verdicts_stay_readable(tmp_path):
                 b.createVariable(name, v.dtype, v.dimensions)[:] = v[:]
     f = analysis_nc.read(old)
     assert f["attrs"]["status"] == "ok" and "all_event_frame" in f["event"]
-    assert not set(analysis_nc.EVENT_OPTIONAL) & set(f["event"])
+    np.testing.assert_array_equal(f["event"]["all_event_flow"], analysis_nc.FLOW_CODES["not recorded"])
+    np.testing.assert_array_equal(f["event"]["all_event_flow_steps"], -1)
+    assert np.isnan(f["event"]["all_event_flow_fall"]).all()
     new = shutil.copy(old, tmp_path / "with_verdicts.nc")
     n_ev = len(f["event"]["all_event_frame"])
     values = {"all_event_flow": np.arange(n_ev) % 2, "all_event_flow_steps": np.arange(n_ev) + 7,

@@ -79,9 +79,10 @@ def test_window_chunk_round_trip(packing_n32, tmp_path):
     want = pr.soft_spot_participation(fa.omega2, fa.evecs, fa.kept, len(pk.diameters), 5)
     np.testing.assert_array_equal(st.values["soft_spots"], want)
     path = window_chunk.write(tmp_path / "c.npz", {7: st}, "prov")
-    with np.load(path) as z:  # the key layout the kept chunks of a running campaign have
-        assert set(z.files) == {"frames", "provenance", "lowest_7", "c_7", "vibrality_7", "rattlers_7",
-                                "n_unstable_7", "soft_7", "spectrum_error_7"}
+    with np.load(path) as z:  # the key layout of the kept chunks of a running campaign, plus the format version
+        assert set(z.files) == {"format_version", "frames", "provenance", "lowest_7", "c_7", "vibrality_7",
+                                "rattlers_7", "n_unstable_7", "soft_7", "spectrum_error_7"}
+        assert int(z["format_version"]) == window_chunk.FORMAT.current
     back = window_chunk.read(path, expect="prov")[7]
     for k in ("lowest", "c", "rattlers"):
         np.testing.assert_array_equal(getattr(back, k), getattr(st, k))

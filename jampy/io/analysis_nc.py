@@ -287,6 +287,21 @@ def upgraded_content(nc, path) -> formats.Content:
     return formats.upgrade(FORMAT, c)
 
 
+def open_dataset(path):
+    """The analysis.nc or analysed record ``path`` as a loaded ``xarray.Dataset``, upgraded to the current format
+    (:func:`upgraded_content`: its attributes and the variables the upgrade adds)."""
+    import xarray as xr
+
+    with netCDF4.Dataset(path) as nc:
+        c = upgraded_content(nc, path)
+    with xr.open_dataset(path, engine="netcdf4") as ds:
+        ds = ds.load()
+    ds.attrs = dict(c.attrs)
+    for name, v in c.added.items():
+        ds[name] = xr.Variable(v.dims, v.values, {"units": v.units, "long_name": v.long_name})
+    return ds
+
+
 def read_attrs(path) -> dict:
     """The global attributes of ``analysis.nc`` alone (no variable is read), upgraded to the current format
     (:func:`jampy.io.formats.upgrade`); ``ValueError`` if it cannot be read."""

@@ -149,7 +149,9 @@ def write_shear_netcdf(path, dump_path, record_path, diameters, attrs=None) -> i
         nc.application = "jampy"
         nc.jampy_units = ("lengths in d (small diameter), written as 'angstrom' as the AMBER convention requires; "
                           "time is the frame index, written as 'picosecond'; energies in eps")
-        for k, v in {**(attrs or {}), **_record_notes(record_path)}.items():
+        # the attributes a caller may not know (no compression record, no machine name) at the values that stand
+        # for them, so that every file of this format version has them
+        for k, v in {**ATTRIBUTE_DEFAULTS, **(attrs or {}), **_record_notes(record_path)}.items():
             setattr(nc, k, v)
         nc.createDimension("frame", None)
         nc.createDimension("spatial", 3)

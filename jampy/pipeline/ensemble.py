@@ -507,14 +507,13 @@ def load_ensemble(path, status: str = "ok"):
         raise ValueError(f"{path}: no system with status {status!r}")
     parts = []
     for seed, f in sorted(keep):
-        with xr.open_dataset(f, engine="netcdf4") as ds:
-            ds = ds.load()
+        ds = analysis_nc.open_dataset(f)
         # an index for every dimension, so that per-system counts (all_event, all_dgamma) outer-join
         ds = ds.assign_coords({d: np.arange(n) for d, n in ds.sizes.items() if d not in ds.coords})
         parts.append(ds.expand_dims(seed=[seed]))
     grids = [p["dgamma"].values for p in parts if "dgamma" in p.coords]
     exact = np.unique(np.concatenate(grids)) if grids else np.zeros(0)
-    if len(exact) != len(np.unique(np.round(exact, 12))):  # files written before dgamma was exact
+    if len(exact) != len(np.unique(np.round(exact, 12))):  # grids that differ by round-off: joined as one
         parts = [p.assign_coords(dgamma=np.round(p["dgamma"].values, 12)) if "dgamma" in p.coords else p
                  for p in parts]
     return xr.concat(parts, dim="seed", join="outer", combine_attrs="drop_conflicts", data_vars="all",

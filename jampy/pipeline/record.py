@@ -287,6 +287,7 @@ def make_record(cfg: dict, shear_path, out_path, *, analysis_path=None, compress
                          n_events_qualifying=len(q),
                          first_event_strain=float(series["strain"][q[0]]) if len(q) else math.nan,
                          n_unconverged_frames=int((series["converged"] == 0).sum()),
+                         compression_unconverged_steps=int(sa["compression_unconverged_steps"]),
                          event_dpe=float(plan["dpe"][plan["t_ev"]]) if plan["t_ev"] is not None else math.nan,
                          qualifying_event_frames=np.asarray(q, dtype="i4"))
     out = rec_io.write(out_path, attrs=attrs, shear=series, event_frame_state=state, analysis_path=analysis_path,
