@@ -330,6 +330,11 @@ class ShearTrajectory:
                                                        "delete it and rerun the shear rule")) from None
         return values
 
+    @property
+    def certified(self) -> bool:
+        """Whether the file is a certified trajectory (``minima.nc``: it has the per-frame ``certificate``)."""
+        return "certificate" in self.variables
+
     def series_or_missing(self, name) -> np.ndarray:
         """The per-frame variable ``name``; for a file without it, what stands for it: every frame
         converged (``converged``, ones) or NaN (any other)."""

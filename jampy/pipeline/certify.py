@@ -194,8 +194,8 @@ def cert_tol() -> float:
 
 def read_certificates(path) -> dict:
     """The :data:`CERTIFICATE_VARIABLES` of a ``minima.nc`` as arrays over frames."""
-    with netCDF4.Dataset(path) as nc:
-        missing = [k for k in CERTIFICATE_VARIABLES if k not in nc.variables]
+    with ShearTrajectory(path) as tr:
+        missing = [k for k in CERTIFICATE_VARIABLES if k not in tr.variables]
         if missing:
             raise ValueError(f"{path}: not a certified trajectory (no variable {missing[0]})")
-        return {k: np.asarray(nc[k][:]) for k in CERTIFICATE_VARIABLES}
+        return {k: tr.series(k) for k in CERTIFICATE_VARIABLES}

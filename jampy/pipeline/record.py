@@ -147,7 +147,7 @@ def _certificates(tr) -> dict:
     empty for FIRE's ``shear.nc``."""
     from jampy.pipeline.certify import CERTIFICATE_VARIABLES
 
-    if "certificate" not in tr.variables:
+    if not tr.certified:
         return {}
     return {k: (tr.series(k), units, long_name) for k, (_, units, long_name) in CERTIFICATE_VARIABLES.items()}
 
