@@ -14,6 +14,7 @@ made from the definition the code itself uses, so the reference cannot drift fro
 from __future__ import annotations
 
 import argparse
+import re
 from pathlib import Path
 
 #: where the generated Markdown goes (relative to docs/)
@@ -117,8 +118,8 @@ def file_layouts() -> str:
            "Variables of every file (`analysis_nc.SERIES`):\n", _variables(analysis_nc.SERIES),
            "Variables of a system with a selected event, `status = ok` (`analysis_nc.EVENT`):\n",
            _variables(analysis_nc.EVENT),
-           "Variables of a system with a selected event that a reader finds only in files that have them "
-           "(`analysis_nc.EVENT_OPTIONAL`):\n", _variables(analysis_nc.EVENT_OPTIONAL),
+           "Variables of a system with a selected event that format version 0 may lack (its upgrade gives every "
+           "event the code \"not recorded\"; `analysis_nc.EVENT_OPTIONAL`):\n", _variables(analysis_nc.EVENT_OPTIONAL),
            "Global attributes (`analysis_nc.ATTRIBUTES`; those marked (event) only when `status = ok`):\n",
            _table(("attribute", "meaning"), [(f"`{k}`", v) for k, v in analysis_nc.ATTRIBUTES.items()]),
            "Provenance attributes: " + ", ".join(f"`{k}`" for k in analysis_nc._PROVENANCE) + ".\n",
@@ -133,8 +134,25 @@ def file_layouts() -> str:
            _table(("attribute", "units", "meaning"), [(f"`{k}`", u, m) for k, (m, u) in record.PACKING.items()]),
            "Cost attributes (`record.COST`, seconds): " + ", ".join(f"`{k}`" for k in record.COST) + ".\n",
            "## `jampy frame` output (`.npz` or `.nc`)\n", _module_doc("jampy.io.frame"),
-           _variables(frame.VARIABLES, with_type=False)]
+           _variables(frame.VARIABLES, with_type=False),
+           "## Format versions\n", _module_doc("jampy.io.formats"),
+           "Every format, its current version, the versions its reader reads and what each upgrade step adds "
+           "(`jampy.io.formats.FORMATS`):\n", format_versions()]
     return "\n".join(out)
+
+
+def format_versions() -> str:
+    """The table of :data:`jampy.io.formats.FORMATS`: format, current version, versions read, upgrade steps."""
+    from jampy.io import analysis_nc, formats, league_nc, packing, record, shear_nc, window_chunk  # noqa: F401
+
+    def step(f):  # the step's docstring after its "Format version v -> v + 1:", RST roles as code
+        text = " ".join((f.__doc__ or "").split()).split(": ", 1)[-1]
+        return re.sub(r":\w+:`~?([^`]+)`", r"`\1`", text).replace("``", "`")
+
+    rows = [(f"`{f.name}`", str(f.current), ", ".join(map(str, f.supported)),
+             "; ".join(f"{v} -> {v + 1}: {step(f.upgrades[v])}" for v in sorted(f.upgrades)))
+            for f in formats.FORMATS.values()]
+    return _table(("format", "current", "read", "upgrade steps"), rows)
 
 
 PAGES = {"configuration.md": configuration, "command_line.md": command_line, "file_layouts.md": file_layouts}

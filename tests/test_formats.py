@@ -204,7 +204,7 @@ def test_a_newer_version_is_refused_naming_file_and_versions(name, tmp_path):
     with pytest.raises(ValueError) as exc:
         READERS[what](path)
     msg = str(exc.value)
-    assert str(path) in msg and "format version 2" in msg and "newer jampy" in msg and "reads format version 0, 1" in msg
+    assert str(path) in msg and "format version 2" in msg and "update jampy" in msg and "reads format version 0, 1" in msg
     assert "\n" not in msg
     with pytest.raises(ValueError, match="format version 2"):
         formats.upgrade_file(path)

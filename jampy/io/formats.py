@@ -123,7 +123,7 @@ def version_of(path, attrs: dict, fmt: Format) -> int:
                           f"format version {supported}")
     v = int(value)
     if v not in fmt.supported:
-        newer = " (written by a newer jampy: update jampy to read it)" if v > fmt.current else ""
+        newer = " (a later format than this jampy knows: update jampy to read it)" if v > fmt.current else ""
         raise FormatError(f"{path}: {fmt.name} file of format version {v}{newer}; this jampy reads format version "
                           f"{supported}")
     return v
