@@ -20,7 +20,7 @@ import netCDF4
 import numpy as np
 import pytest
 
-from jampy.io import analysis_nc, formats, league_nc, packing, shear_nc, window_chunk
+from jampy.io import analysis_nc, formats, league_nc, packing, shear_nc, upgrade, window_chunk
 from jampy.io import record as rec_io
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -154,27 +154,27 @@ def test_an_in_place_upgrade_reads_back_identically(name, tmp_path):
     with netCDF4.Dataset(path) as nc:
         nc.set_auto_mask(False)
         old = {k: np.asarray(v[:]) for k, v in nc.variables.items()}
-    assert formats.format_of(path) == NETCDF[name]
-    assert formats.upgrade_file(path) is True
+    assert upgrade.format_of(path) == NETCDF[name]
+    assert upgrade.upgrade_file(path) is True
     assert _raw_attrs(path)["format_version"] == formats.FORMATS[NETCDF[name]].current
     with netCDF4.Dataset(path) as nc:
         nc.set_auto_mask(False)
         for k, v in old.items():
             np.testing.assert_array_equal(np.asarray(nc[k][:]), v)
     _same(before, READERS[NETCDF[name]](path))
-    assert formats.upgrade_file(path) is False
+    assert upgrade.upgrade_file(path) is False
     assert not list(path.parent.glob("*.part"))
 
 
 def test_a_packing_upgrade_keeps_every_member(tmp_path):
     path = _copy(tmp_path, "seed1.packing_v0.tar.gz")
     ident, files = packing.read(path)
-    assert formats.upgrade_file(path) is True
+    assert upgrade.upgrade_file(path) is True
     again, files2 = packing.read(path)
     assert files2 == files and again == ident
     with tarfile.open(path) as tar:
         assert json.loads(tar.extractfile("identity.json").read())["format_version"] == 1
-    assert formats.upgrade_file(path) is False
+    assert upgrade.upgrade_file(path) is False
 
 
 def test_an_upgrade_that_would_change_the_content_is_refused(tmp_path, monkeypatch):
@@ -186,8 +186,8 @@ def test_an_upgrade_that_would_change_the_content_is_refused(tmp_path, monkeypat
         c.attrs["spearman"] = 0.0
 
     monkeypatch.setitem(analysis_nc.FORMAT.upgrades, 0, bad)
-    with pytest.raises(formats.UpgradeError, match=rf"{re.escape(str(path))}: the upgrade would change 'spearman'"):
-        formats.upgrade_file(path)
+    with pytest.raises(upgrade.UpgradeError, match=rf"{re.escape(str(path))}: the upgrade would change 'spearman'"):
+        upgrade.upgrade_file(path)
     assert path.read_bytes() == data and not list(tmp_path.glob("*.part"))
 
 
@@ -207,7 +207,7 @@ def test_a_newer_version_is_refused_naming_file_and_versions(name, tmp_path):
     assert str(path) in msg and "format version 2" in msg and "update jampy" in msg and "reads format version 0, 1" in msg
     assert "\n" not in msg
     with pytest.raises(ValueError, match="format version 2"):
-        formats.upgrade_file(path)
+        upgrade.upgrade_file(path)
 
 
 def test_a_newer_chunk_or_packing_is_refused(tmp_path):
@@ -234,13 +234,13 @@ def test_a_version_that_is_not_an_integer_is_refused(value, tmp_path):
 def test_a_current_file_missing_a_field_is_an_error_naming_file_and_field(tmp_path):
     """After the upgrade every field is required: a version-1 file without one is refused, never defaulted."""
     path = _copy(tmp_path, "analysis_v0.nc")
-    formats.upgrade_file(path)
+    upgrade.upgrade_file(path)
     with netCDF4.Dataset(path, "a") as nc:
         nc.delncattr("spearman")
     with pytest.raises(ValueError, match=rf"{re.escape(str(path))}: no global attribute 'spearman'"):
         analysis_nc.read(path)
     rec = _copy(tmp_path, "record_v0/seed1.nc")
-    formats.upgrade_file(rec)
+    upgrade.upgrade_file(rec)
     with netCDF4.Dataset(rec, "a") as nc:
         nc.delncattr("box_area")
     with pytest.raises(rec_io.RecordError, match=rf"{re.escape(str(rec))}: no global attribute 'box_area'"):

@@ -8,6 +8,6 @@ committed per-system records; :mod:`packing` the kept jammed packings; :mod:`ben
 Snakemake benchmark files; :mod:`paths` the seed of a ``seed<K>`` name and safe output paths;
 :mod:`export` writes extended-XYZ snapshots for OVITO and ASE; :mod:`formats` the format version every file carries,
 each format's chain of upgrade steps (run by its reader, so that no module outside this package asks how old a file
-is) and :func:`formats.upgrade_file`, which rewrites a file at the current version. Layouts are documented in
+is), and :mod:`upgrade` rewrites a file at the current version. Layouts are documented in
 docs/reference/outputs.md.
 """

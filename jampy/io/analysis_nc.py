@@ -187,8 +187,7 @@ def write(path, *, summary: dict, series: dict, event: dict | None = None, prove
     tmp = path.with_suffix(".nc.part")
     ok = summary["status"] == "ok"
     with netCDF4.Dataset(tmp, "w", format="NETCDF4") as nc:
-        nc.program = PROGRAM
-        nc.format_version = FORMAT.current
+        nc.program, nc.format_version = PROGRAM, FORMAT.current
         for k in _PROVENANCE:
             if provenance and k in provenance:
                 setattr(nc, k, provenance[k])
@@ -276,14 +275,17 @@ PROGRAM = "jampy analysis"
 FORMAT = formats.register("analysis", 1, {0: _upgrade_v0_to_v1})
 
 
+#: the attribute of an analysed record that holds the format version of its analysis part (its ``format_version``
+#: is the record format's, :data:`jampy.io.record.FORMAT`)
+RECORD_ATTRIBUTE = "analysis_format_version"
+
+
 def upgraded_content(nc, path) -> formats.Content:
-    """The upgraded :class:`jampy.io.formats.Content` of an open analysis.nc or analysed record: by the record's
-    format (:data:`jampy.io.record.FORMAT`) for a record, else by :data:`FORMAT`."""
+    """The :class:`jampy.io.formats.Content` of an open analysis.nc, or of the analysis part of an analysed record
+    (its version: :data:`RECORD_ATTRIBUTE`), upgraded by :data:`FORMAT`."""
     c = formats.netcdf_content(nc, path)
     if c.attrs.get("program") == "jampy record":
-        from jampy.io import record
-
-        return formats.upgrade(record.FORMAT, c)
+        return formats.upgrade(FORMAT, c, attribute=RECORD_ATTRIBUTE)
     return formats.upgrade(FORMAT, c)
 
 

@@ -15,8 +15,9 @@ calls :func:`upgrade` on what it read, so that every module past the reader sees
 module outside :mod:`jampy.io` asks how old a file is. A version newer than the current one, or not an integer,
 is refused (:class:`FormatError`, one line naming the file, its version and the versions this jampy reads).
 
-:func:`upgrade_file` rewrites one netCDF file in place at the current version (a copy is changed and renamed over
-it), refusing if the rewrite would change any of the file's variables or attributes beyond what the upgrade adds.
+:func:`jampy.io.upgrade.upgrade_file` rewrites one file in place at the current version (a copy is changed and
+renamed over it), refusing if the rewrite would change any of the file's variables or attributes beyond what the
+upgrade adds.
 
 :data:`FORMATS` is the registry: format name -> :class:`Format`; the readers register their chains below.
 """
@@ -25,8 +26,6 @@ from __future__ import annotations
 
 import math
 import numbers
-import os
-import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
@@ -90,6 +89,9 @@ class Format:
     current: int
     upgrades: dict
     oldest: int = 0
+    #: run after the chain on every read (a format that holds another's content, the record holding an
+    #: analysis, upgrades that part by the other format's chain here)
+    then: Callable | None = None
 
     def __post_init__(self):
         missing = [v for v in range(self.oldest, self.current) if v not in self.upgrades]
@@ -106,20 +108,21 @@ class Format:
 FORMATS: dict[str, Format] = {}
 
 
-def register(name: str, current: int, upgrades: dict, oldest: int = 0) -> Format:
-    """Register format ``name`` (its current version and upgrade chain) and return it."""
-    FORMATS[name] = Format(name, current, dict(upgrades), oldest)
+def register(name: str, current: int, upgrades: dict, oldest: int = 0, then: Callable | None = None) -> Format:
+    """Register format ``name`` (its current version, upgrade chain and :attr:`Format.then`) and return it."""
+    FORMATS[name] = Format(name, current, dict(upgrades), oldest, then)
     return FORMATS[name]
 
 
-def version_of(path, attrs: dict, fmt: Format) -> int:
-    """The format version a file says it has (0 without ``format_version``), refused unless ``fmt`` reads it."""
-    value = attrs.get(ATTRIBUTE, 0)
+def version_of(path, attrs: dict, fmt: Format, attribute: str = ATTRIBUTE) -> int:
+    """The format version a file says it has (0 without ``format_version``, or the ``attribute`` that holds the
+    version of a part of the file), refused unless ``fmt`` reads it."""
+    value = attrs.get(attribute, 0)
     ok = isinstance(value, (numbers.Integral, numbers.Real, np.integer, np.floating)) and not isinstance(value, bool) \
         and math.isfinite(float(value)) and float(value) == int(value)
     supported = ", ".join(str(v) for v in fmt.supported)
     if not ok:
-        raise FormatError(f"{path}: {ATTRIBUTE} {value!r} is not an integer; this jampy reads {fmt.name} files of "
+        raise FormatError(f"{path}: {attribute} {value!r} is not an integer; this jampy reads {fmt.name} files of "
                           f"format version {supported}")
     v = int(value)
     if v not in fmt.supported:
@@ -129,13 +132,16 @@ def version_of(path, attrs: dict, fmt: Format) -> int:
     return v
 
 
-def upgrade(fmt: Format | str, content: Content) -> Content:
-    """``content`` brought from the version it says it has to ``fmt``'s current one (in place; returned), by the
-    chain of upgrade steps; its ``format_version`` is then the current one."""
+def upgrade(fmt: Format | str, content: Content, attribute: str = ATTRIBUTE) -> Content:
+    """``content`` brought from the version it says it has (its ``attribute``) to ``fmt``'s current one (in place;
+    returned), by the chain of upgrade steps and then :attr:`Format.then`; its ``attribute`` is then the current
+    version."""
     fmt = FORMATS[fmt] if isinstance(fmt, str) else fmt
-    for v in range(version_of(content.path, content.attrs, fmt), fmt.current):
+    for v in range(version_of(content.path, content.attrs, fmt, attribute), fmt.current):
         fmt.upgrades[v](content)
-    content.attrs[ATTRIBUTE] = fmt.current
+    content.attrs[attribute] = fmt.current
+    if fmt.then is not None:
+        fmt.then(content)
     return content
 
 
@@ -147,130 +153,3 @@ def netcdf_content(nc, path) -> Content:
 
     return Content(Path(path), {k: nc.getncattr(k) for k in nc.ncattrs()},
                    {k: len(d) for k, d in nc.dimensions.items()}, tuple(nc.variables), read=read)
-
-
-class UpgradeError(ValueError):
-    """An in-place upgrade that cannot be done or would change the file beyond the upgrade; names the file."""
-
-
-def format_of(path) -> str:
-    """The format of a netCDF file jampy wrote, by its ``program`` attribute and layout: ``record``, ``analysis``,
-    ``league`` or ``shear`` (``minima.nc`` is a ``shear`` file with the certificates)."""
-    import netCDF4
-
-    try:
-        nc = netCDF4.Dataset(path)
-    except OSError as exc:
-        raise UpgradeError(f"{path}: not a readable netCDF file ({' '.join(str(exc).split())})") from None
-    with nc:
-        program = getattr(nc, "program", None)
-        variables = set(nc.variables)
-        title = str(getattr(nc, "title", ""))
-    if program == "jampy record":
-        return "record"
-    if program == "jampy analysis":
-        return "analysis"
-    if program == "jampy" and "coordinates" in variables:
-        return "shear"
-    if title.startswith("jampy league-table scores"):
-        return "league"
-    raise UpgradeError(f"{path}: not a netCDF file jampy writes (program {program!r})")
-
-
-def upgrade_file(path) -> bool:
-    """Rewrite the file ``path`` in place at its format's current version; False where it is at it already.
-
-    A packing archive (``*.packing.tar.gz``) is rewritten by :func:`jampy.io.packing.upgrade_archive`; any other
-    file must be a netCDF file jampy writes (:func:`format_of`).
-
-    The file is copied, the upgrade's attributes and variables are added to the copy, and the copy is renamed over
-    the file (``os.replace``: the file is whole, old or new, at every moment). Before the rename the copy is read
-    back and compared with the original: every variable (values, type, dimensions, attributes) and every global
-    attribute of the original must be in it unchanged, and what is new must be exactly what the upgrade adds;
-    otherwise :class:`UpgradeError` and the file is left as it was.
-    """
-    import netCDF4
-
-    path = Path(path)
-    if path.name.endswith(".tar.gz"):
-        from jampy.io import packing
-
-        return packing.upgrade_archive(path)
-    fmt = FORMATS[_reader_format(format_of(path))]
-    with netCDF4.Dataset(path) as nc:
-        content = netcdf_content(nc, path)
-        before = dict(content.attrs)
-        if version_of(path, before, fmt) == fmt.current:
-            return False
-        upgrade(fmt, content)
-        snapshot = _snapshot(nc)
-    tmp = path.with_name(path.name + ".upgrade.part")
-    try:
-        shutil.copyfile(path, tmp)
-        with netCDF4.Dataset(tmp, "a") as nc:
-            for k, v in content.attrs.items():
-                if k not in before or _differs(before[k], v):
-                    setattr(nc, k, int(v) if isinstance(v, (bool, np.bool_)) else v)
-            for name, var in content.added.items():
-                out = nc.createVariable(name, var.dtype, var.dims, zlib=True, complevel=4, shuffle=True)
-                out.units, out.long_name = var.units, var.long_name
-                out[:] = var.values
-        with netCDF4.Dataset(tmp) as nc:
-            after = _snapshot(nc)
-        _check_upgrade(path, snapshot, after, before, content)
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    return True
-
-
-def _reader_format(name: str) -> str:
-    # importing the reader module registers its format
-    import importlib
-
-    importlib.import_module({"record": "jampy.io.record", "analysis": "jampy.io.analysis_nc",
-                             "league": "jampy.io.league_nc", "shear": "jampy.io.shear_nc"}[name])
-    return name
-
-
-def _differs(a, b) -> bool:
-    if isinstance(a, str) or isinstance(b, str):
-        return str(a) != str(b) or type(a) is not type(b)
-    return not np.array_equal(np.asarray(a), np.asarray(b), equal_nan=True)
-
-
-def _snapshot(nc) -> dict:
-    """Every global attribute and every variable (values, type, dimensions, attributes) of an open dataset."""
-    out = {"@" + k: nc.getncattr(k) for k in nc.ncattrs()}
-    for name, v in nc.variables.items():
-        v.set_auto_mask(False)
-        out[name] = (str(v.dtype), v.dimensions, {k: v.getncattr(k) for k in v.ncattrs()}, np.asarray(v[:]))
-    return out
-
-
-def _check_upgrade(path, before: dict, after: dict, attrs_before: dict, content: Content) -> None:
-    """Refuse an upgraded copy ``after`` that changed anything of ``before`` or added more than ``content``'s
-    upgrade (its new attributes and :attr:`Content.added` variables)."""
-    for key, old in before.items():
-        if key not in after:
-            raise UpgradeError(f"{path}: the upgrade would remove {key!r}; the file is left as it was")
-        new = after[key]
-        if key.startswith("@"):
-            same = not _differs(old, new) or (key == "@" + ATTRIBUTE)
-        else:
-            same = old[:3] == new[:3] and _same_values(old[3], new[3])
-        if not same:
-            raise UpgradeError(f"{path}: the upgrade would change {key.lstrip('@')!r}; the file is left as it was")
-    allowed = {"@" + k for k in content.attrs if k not in attrs_before} | set(content.added)
-    extra = sorted(set(after) - set(before) - allowed)
-    if extra:
-        raise UpgradeError(f"{path}: the upgrade would add {extra[0].lstrip('@')!r}, which it does not define; the "
-                           "file is left as it was")
-
-
-def _same_values(a, b) -> bool:
-    a, b = np.asarray(a), np.asarray(b)
-    if a.dtype.kind == "f" and b.dtype.kind == "f":
-        return a.shape == b.shape and np.array_equal(a, b, equal_nan=True)
-    return a.shape == b.shape and np.array_equal(a, b)

@@ -83,8 +83,8 @@ def _upgrade_v0_to_v1(c: formats.Content) -> None:
     """Format version 0 -> 1 of a record: :data:`ATTRIBUTE_DEFAULTS` where it lacks them; ``box_area`` where it
     lacks it, ``pi/4 sum d^2 / phi`` with the record configuration's diameters in equal numbers (jampy's packings:
     half of the ``n_atoms`` particles of each diameter, ``lammps_inputs/create.lmp``; N is even, jampy.config);
-    and the analysis part of an analysed record by :func:`jampy.io.analysis_nc._upgrade_v0_to_v1`
-    (``compression_unconverged_steps`` 0 also in a simulation record)."""
+    ``compression_unconverged_steps`` 0 (a simulation record; an analysed one has the analysis part's,
+    :func:`_upgrade_analysis_part`)."""
     for k, v in ATTRIBUTE_DEFAULTS.items():
         c.default(k, v)
     c.default("compression_unconverged_steps", 0)
@@ -96,12 +96,18 @@ def _upgrade_v0_to_v1(c: formats.Content) -> None:
         identity.require(c.path, c.attrs, ("n_atoms", "phi", "config"))
         d1, d2 = jconfig.settings(jconfig.with_implicit(json.loads(c.attrs["config"]))).system.diameters
         c.attrs["box_area"] = float(np.pi / 4 * int(c.attrs["n_atoms"]) / 2 * (d1**2 + d2**2) / float(c.attrs["phi"]))
+
+
+def _upgrade_analysis_part(c: formats.Content) -> None:
+    """The analysis part of an analysed record, upgraded by the analysis format's chain from its own version
+    (:data:`jampy.io.analysis_nc.RECORD_ATTRIBUTE`; 0 where the record has none)."""
     if c.attrs.get("record_stage") == "analysis":
-        analysis_nc._upgrade_v0_to_v1(c)
+        formats.upgrade(analysis_nc.FORMAT, c, attribute=analysis_nc.RECORD_ATTRIBUTE)
 
 
-#: the format of a record, both stages (:mod:`jampy.io.formats`)
-FORMAT = formats.register("record", 1, {0: _upgrade_v0_to_v1})
+#: the format of a record, both stages (:mod:`jampy.io.formats`); an analysed record's analysis part has its own
+#: version, :data:`jampy.io.analysis_nc.RECORD_ATTRIBUTE`
+FORMAT = formats.register("record", 1, {0: _upgrade_v0_to_v1}, then=_upgrade_analysis_part)
 
 
 class RecordError(ValueError):
@@ -169,6 +175,8 @@ def write(path, *, attrs: dict, shear: dict, event_frame_state=None, analysis_pa
             nc.Conventions = "CF-1.8"
             nc.title = f"jampy record (seed {attrs.get('seed', '?')}, stage {attrs.get('record_stage', '?')})"
             _set_attributes(nc, attrs)
+            if analysis_path is not None:  # the copied analysis.nc's version is the version of its part
+                setattr(nc, analysis_nc.RECORD_ATTRIBUTE, getattr(nc, formats.ATTRIBUTE, 0))
             nc.format_version = FORMAT.current
             nf = len(shear["strain"])
             if "frame" not in nc.dimensions:

@@ -140,8 +140,7 @@ def write_shear_netcdf(path, dump_path, record_path, diameters, attrs=None) -> i
     with netCDF4.Dataset(tmp, "w", format="NETCDF3_64BIT_OFFSET") as nc:
         nc.Conventions = "AMBER"
         nc.ConventionVersion = "1.0"
-        nc.program = "jampy"
-        nc.format_version = FORMAT.current
+        nc.program, nc.format_version = "jampy", FORMAT.current
         from jampy import __version__
 
         nc.programVersion = __version__
@@ -149,8 +148,7 @@ def write_shear_netcdf(path, dump_path, record_path, diameters, attrs=None) -> i
         nc.application = "jampy"
         nc.jampy_units = ("lengths in d (small diameter), written as 'angstrom' as the AMBER convention requires; "
                           "time is the frame index, written as 'picosecond'; energies in eps")
-        # the attributes a caller may not know (no compression record, no machine name) at the values that stand
-        # for them, so that every file of this format version has them
+        # every attribute of the format version: one a caller does not know (no compression record) at its default
         for k, v in {**ATTRIBUTE_DEFAULTS, **(attrs or {}), **_record_notes(record_path)}.items():
             setattr(nc, k, v)
         nc.createDimension("frame", None)
