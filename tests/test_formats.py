@@ -259,7 +259,7 @@ def test_a_current_analysis_without_a_variable_is_an_error_naming_it(tmp_path):
             b.createDimension(name, len(dim))
         for name, v in a.variables.items():
             b.createVariable(name, v.dtype, v.dimensions)[:] = v[:]
-    with pytest.raises(ValueError, match=rf"{re.escape(str(path))}: format version 1 without variable 'all_event_flow'"):
+    with pytest.raises(ValueError, match=rf"{re.escape(str(path))}: no variable 'all_event_flow'.*which format version 1 has"):
         analysis_nc.read(path)
 
 

@@ -456,6 +456,8 @@ def test_records_count_frames_that_are_not_minima(tmp_path):
     the event frames t among them (selected or not) and leaves a record without the per-frame modes out."""
     from _records import N_FRAMES, write_record
 
+    from jampy.io import analysis_nc
+
     neg = {1: {300: -1e-5, 500: -1e-4, 700: -1e-7}, 2: {100: -2e-3}}  # -1e-7 is above -1e-6 ||D||: not counted
     analysis_config = _analysis_config()
     for seed, events in ((1, [100, 500]), (2, [100, 600]), (3, [200])):
@@ -464,6 +466,7 @@ def test_records_count_frames_that_are_not_minima(tmp_path):
         with netCDF4.Dataset(path, "a") as nc:
             nc.record_stage = "analysis"
             nc.analysis_config = analysis_config
+            nc.setncatts({k: v for k, v in analysis_nc.ATTRIBUTE_DEFAULTS.items() if k not in nc.ncattrs()})
             if seed == 3:  # an analysis record without the per-frame spectrum
                 continue
             nc.createDimension("lowest", 4)

@@ -344,10 +344,12 @@ def _read(path: Path) -> dict:
         need = list(SERIES) + (list(EVENT) + list(EVENT_OPTIONAL) if ok else [])
         missing = [k for k in need if not c.has(k)]
         if missing:
+            version = getattr(nc, RECORD_ATTRIBUTE if attrs.get("program") == "jampy record" else formats.ATTRIBUTE, 0)
             raise ValueError(
-                f"{path}: format version {attrs[formats.ATTRIBUTE]} without variable {missing[0]!r}"
-                f"{f' (nor {len(missing) - 1} more)' if len(missing) > 1 else ''}: not an analysis.nc as jampy writes "
-                "it; delete it and rerun the analysis (rule analyse_system) to re-analyse the kept simulation")
+                f"{path}: no variable {missing[0]!r}{f' (nor {len(missing) - 1} more)' if len(missing) > 1 else ''}, "
+                f"which format version {version} has: written by another jampy version "
+                f"({attrs.get('jampy_version', 'unknown')}) or not as jampy writes it; delete it and rerun the analysis "
+                "(rule analyse_system) to re-analyse the kept simulation")
         identity.require(path, attrs, [k for k in ATTRIBUTES if ok or k not in _EVENT_ATTRS
                                        and k not in ("definitions", "tie_rules", "metrics")])
         series = {k: get(k) for k in SERIES}

@@ -313,6 +313,12 @@ def selected_event_entries(path, values: dict) -> dict:
     return {k: (sel, values[k]) for k in have}
 
 
+def holds_ranks(path) -> bool:
+    """True if the record ``path`` holds the rank curves of an analysed event (variable ``rank_c``)."""
+    with netCDF4.Dataset(path) as nc:
+        return "rank_c" in nc.variables
+
+
 def is_record(path) -> bool:
     """True if ``path`` is a jampy record (by its ``program`` attribute)."""
     try:

@@ -600,12 +600,13 @@ def summarise_records(paths) -> dict:
 
 
 def _headline(done, *, n_selected: int, n_systems: int) -> list[dict]:
-    """:func:`jampy.pipeline.headline.headline` of the analysed records with a selected event ``done`` (every one
-    holds the rank curves, :data:`jampy.io.analysis_nc.EVENT`)."""
+    """:func:`jampy.pipeline.headline.headline` of the analysed records with a selected event ``done`` that hold
+    the rank curves (:func:`jampy.io.record.holds_ranks`; the n of each row counts them)."""
     from jampy.pipeline.ensemble import load_system
     from jampy.pipeline.headline import headline
 
-    return headline([load_system(r["path"]) for r in done], n_selected=n_selected, n_systems=n_systems)
+    return headline([load_system(r["path"]) for r in done if rec_io.holds_ranks(r["path"])], n_selected=n_selected,
+                    n_systems=n_systems)
 
 
 #: the verdicts of the gradient flow from frame t (analysis.nc ``frame_t_flow``)
