@@ -377,8 +377,8 @@ def test_flow_check_adds_the_verdict_to_an_older_record(tiny_records, tmp_path):
     seed = next(s for s in (1, 2, 3) if netCDF4.Dataset(paths[s]["analysis"]).status == "ok")
     old = tmp_path / f"seed{seed}.nc"
     old.write_bytes(paths[seed]["analysis"].read_bytes())
-    with netCDF4.Dataset(old, "a") as nc:  # a record without the optional variables
-        for k in analysis_nc.FLOW_ATTRS:
+    with netCDF4.Dataset(old, "a") as nc:  # a record of format version 0 without the flow's verdict
+        for k in (*analysis_nc.FLOW_ATTRS, "format_version", analysis_nc.RECORD_ATTRIBUTE):
             nc.delncattr(k)
 
     def content(path):
