@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import subprocess
 import math
+from pathlib import Path
 
 import netCDF4
 import numpy as np
@@ -106,9 +107,13 @@ def test_packing_area_fraction_from_the_trajectory(tiny_records):
     assert row["phi"] == pytest.approx(np.pi / 4 * np.sum(d**2) / area, rel=1e-14)
     assert row["box_area"] == pytest.approx(area, rel=1e-14)
     # a record written before box_area was recorded: the area from phi and half of the disks of each diameter
+    # (format version 0): its upgrade computes it
+    from jampy.io import formats
+
     at = rec_io.read(paths[1]["simulation"])["attrs"]
-    old = {k: v for k, v in at.items() if k != "box_area"}
-    assert rec.box_area(old, json.loads(at["config"])) == pytest.approx(area, rel=1e-13)
+    old = {k: v for k, v in at.items() if k not in ("box_area", "format_version")}
+    up = formats.upgrade(rec_io.FORMAT, formats.Content(Path(paths[1]["simulation"]), old))
+    assert up.attrs["box_area"] == pytest.approx(area, rel=1e-13) and up.attrs["format_version"] == 1
     assert row["cpu_s_jam"] > 0 and math.isnan(row["cpu_s_analyse"])
 
 
@@ -372,8 +377,8 @@ def test_flow_check_adds_the_verdict_to_an_older_record(tiny_records, tmp_path):
     seed = next(s for s in (1, 2, 3) if netCDF4.Dataset(paths[s]["analysis"]).status == "ok")
     old = tmp_path / f"seed{seed}.nc"
     old.write_bytes(paths[seed]["analysis"].read_bytes())
-    with netCDF4.Dataset(old, "a") as nc:  # a record without the optional variables
-        for k in analysis_nc.FLOW_ATTRS:
+    with netCDF4.Dataset(old, "a") as nc:  # a record of format version 0 without the flow's verdict
+        for k in (*analysis_nc.FLOW_ATTRS, "format_version", analysis_nc.RECORD_ATTRIBUTE):
             nc.delncattr(k)
 
     def content(path):
@@ -451,6 +456,8 @@ def test_records_count_frames_that_are_not_minima(tmp_path):
     the event frames t among them (selected or not) and leaves a record without the per-frame modes out."""
     from _records import N_FRAMES, write_record
 
+    from jampy.io import analysis_nc
+
     neg = {1: {300: -1e-5, 500: -1e-4, 700: -1e-7}, 2: {100: -2e-3}}  # -1e-7 is above -1e-6 ||D||: not counted
     analysis_config = _analysis_config()
     for seed, events in ((1, [100, 500]), (2, [100, 600]), (3, [200])):
@@ -459,6 +466,7 @@ def test_records_count_frames_that_are_not_minima(tmp_path):
         with netCDF4.Dataset(path, "a") as nc:
             nc.record_stage = "analysis"
             nc.analysis_config = analysis_config
+            nc.setncatts({k: v for k, v in analysis_nc.ATTRIBUTE_DEFAULTS.items() if k not in nc.ncattrs()})
             if seed == 3:  # an analysis record without the per-frame spectrum
                 continue
             nc.createDimension("lowest", 4)

@@ -99,10 +99,11 @@ def test_window_chunk_round_trip(packing_n32, tmp_path):
     want = pr.soft_spot_participation(fa.omega2, fa.evecs, fa.kept, len(pk.diameters), 5)
     np.testing.assert_array_equal(st.values["soft_spots"], want)
     path = window_chunk.write(tmp_path / "c.npz", {7: st}, "prov")
-    with np.load(path) as z:  # one key per spectral predictor; the kept chunks of a running campaign have these
-        assert set(z.files) == {"frames", "provenance", "lowest_7", "c_7", "rattlers_7", "n_unstable_7",
-                                "spectrum_error_7", *(f"{p.chunk_key}_7" for p in pr.spectral())}
+    with np.load(path) as z:  # one key per spectral predictor, plus the format version
+        assert set(z.files) == {"format_version", "frames", "provenance", "lowest_7", "c_7", "rattlers_7",
+                                "n_unstable_7", "spectrum_error_7", *(f"{p.chunk_key}_7" for p in pr.spectral())}
         assert {"vibrality_7", "soft_7"} <= set(z.files)
+        assert int(z["format_version"]) == window_chunk.FORMAT.current
     back = window_chunk.read(path, expect="prov")[7]
     for k in ("lowest", "c", "rattlers"):
         np.testing.assert_array_equal(getattr(back, k), getattr(st, k))
@@ -162,7 +163,6 @@ def test_seed_names_benchmarks_and_attribute_defaults(tmp_path):
     assert benchmark.wall_seconds(row) == 2.5 and benchmark.cpu_seconds(row) == 2.0
     (tmp_path / "e.tsv").write_text("s\tcpu_time\n")
     assert benchmark.last_row(tmp_path / "e.tsv") == {}
-    assert analysis_nc.attribute({}, "t_opt_ties") == "first" and analysis_nc.attribute({"seed": 3}, "seed") == 3
-    assert shear_nc.attribute({"seed": 3}, "seed") == 3 and shear_nc.attribute({}, "compression_unconverged_steps") == 0
+    assert shear_nc.attribute({"seed": 3}, "seed") == 3
     with pytest.raises(ValueError, match="seed"):  # identity is required, never a default
         shear_nc.attribute({}, "seed")
