@@ -307,8 +307,8 @@ def test_config_selects_the_fast_path(packing_n128):
 
 
 def test_window_chunk_keeps_the_error_estimate(tmp_path):
-    """The frame's estimate is stored next to its results in the window chunk; an older chunk without it
-    reads as NaN."""
+    """The frame's estimate is stored next to its results in the window chunk; a format-version-0 chunk (no
+    estimate, no version) reads as NaN."""
     from jampy.io import window_chunk
     from jampy.physics import predictors
 
@@ -318,7 +318,7 @@ def test_window_chunk_keeps_the_error_estimate(tmp_path):
     path = window_chunk.write(tmp_path / "chunk0.npz", {7: st}, "prov")
     assert window_chunk.read(path)[7].spectrum_error == 0.0123
     with np.load(path) as z:
-        old = {k: z[k] for k in z.files if not k.startswith("spectrum_error")}
+        old = {k: z[k] for k in z.files if not k.startswith("spectrum_error") and k != "format_version"}
     np.savez(tmp_path / "old.npz", **old)
     assert np.isnan(window_chunk.read(tmp_path / "old.npz")[7].spectrum_error)
 

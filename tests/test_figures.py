@@ -84,7 +84,7 @@ def synthetic_system(seed, n, n_frames, ok, rng, event_frame=None, negative_star
                      event_frame=t if ok else -1, strain=g, shear_stress=sigma, potential_energy=pe, dpe=dpe,
                      d2min_mean=10 ** rng.uniform(-7, -2, n_frames - 1), lowest_omega2=low,
                      event_frames=np.array([3, t]), event_dstrain=np.array([np.nan, g[t] - g[3]]),
-                     event_spearman=np.full(2, np.nan), n_events_qualifying=2 if ok else 0,
+                     event_spearman=np.zeros(0), n_events_qualifying=2 if ok else 0,  # no per-event series
                      first_event_strain=float(g[3]), n_unconverged_frames=0, compression_unconverged_steps=0)
     if not ok:
         return r

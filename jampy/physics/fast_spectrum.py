@@ -674,19 +674,11 @@ def fast_predictors(D, T, *, k_low: int = DEFAULT_K_LOW, distance: int = DEFAULT
     Returns
     -------
     FastResult
-        ``info`` also holds the estimates ``c_u``, ``c_s``, ``c_sr`` and, per T, the one kept (``estimator``).
-
-    The estimates U, S, SR and UL and their errors: :data:`ESTIMATES`.
+        ``info`` also holds the estimates ``c_u``, ``c_s``, ``c_sr`` and, per T, the one kept (``estimator``;
+        the estimates U, S, SR and UL and their errors: :data:`ESTIMATES`).
     """
-    if (u_distance is None) != (u_horizon is None):
-        raise ValueError("fast_predictors: give both u_distance and u_horizon, or neither")
     t0, p0 = time.perf_counter(), time.process_time()
-    D = scipy.sparse.csr_matrix(D, dtype=np.float64)
-    if D.shape[0] % 2:
-        raise ValueError(f"D has odd size {D.shape[0]}; expected 2 dofs per particle")
-    T = np.asarray(T, dtype=np.float64).ravel()
-    k_low = int(min(k_low, D.shape[0] - 2))
-    distance_v = 2 * distance if distance_v is None else int(distance_v)
+    D, T, k_low, distance_v = _checked_arguments(D, T, k_low, distance, distance_v, vibrality, u_distance, u_horizon)
     w2, V = _low_modes(D, k_low, low_modes)
     t_low, p_low_ = time.perf_counter(), time.process_time()
     cls = modes.classify_modes(w2, V, scale=modes.spectral_scale(D), warn=False)
@@ -697,8 +689,6 @@ def fast_predictors(D, T, *, k_low: int = DEFAULT_K_LOW, distance: int = DEFAULT
     coef, deg = _alpha_expansion(T, a, b, tol, max_nodes)
     solver = PinnedSolver(D)
     graph = particle_graph(D)
-    if vibrality not in ("exact", "probe"):
-        raise ValueError(f"vibrality must be 'exact' or 'probe', got {vibrality!r}")
     v_exact = _per_particle(pinv_diagonal_forward(D)) if vibrality == "exact" else None
     t_coef, p_coef = time.perf_counter(), time.process_time()
     project = V[:, neg] if neg.any() else None
@@ -707,8 +697,7 @@ def fast_predictors(D, T, *, k_low: int = DEFAULT_K_LOW, distance: int = DEFAULT
     t_probe, p_probe = time.perf_counter(), time.process_time()
     err_T = np.full(T.size, np.nan)
     err_v = 0.0 if v_exact is not None else np.nan
-    choice = np.where(T <= u_below, "U", "SR")
-    c2_s = None
+    choice, c2_s = np.where(T <= u_below, "U", "SR"), None
     if check and distance > 1:
         v2, c2_u, c2_s, _, _, _ = _estimate(D, T, w2x, V, cls, solver, graph, distance - 1, max(distance_v - 1, 1),
                                             a, b, coef, alpha_low, project, v_exact)
@@ -720,15 +709,34 @@ def fast_predictors(D, T, *, k_low: int = DEFAULT_K_LOW, distance: int = DEFAULT
         c, choice, err_T, n_col_ul = _split(D, T, w2x, V, cls, graph, int(u_distance), float(u_horizon), a, b, tol,
                                             max_nodes, alpha_low, project, c, choice, err_T, c_s, c2_s, check)
     t_check, p_check = time.perf_counter(), time.process_time()
-    # no estimate (check off) is NaN, never 0: max() with a NaN would keep the other argument
     err = float(max(err_v, np.max(err_T))) if np.isfinite(err_v) and np.isfinite(err_T).all() else math.nan
     info = {
         "interval": (a, b), "lambda_edge": lam_edge, "degree": deg, "n_colours": n_col, "n_colours_v": n_col_v,
         "distance": distance, "distance_v": distance_v, "k_low": int(w2.size), "n_unstable": cls.n_unstable,
         "estimator": choice, "c_u": c_u, "c_s": c_s, "c_sr": c_sr, "n_colours_ul": n_col_ul,
-        "time_low_s": t_low - t0, "time_setup_s": t_coef - t_low, "time_probe_s": t_probe - t_coef,
-        "time_check_s": t_check - t_probe, "time_s": t_check - t0,
-        "cpu_low_s": p_low_ - p0, "cpu_setup_s": p_coef - p_low_, "cpu_probe_s": p_probe - p_coef,
-        "cpu_check_s": p_check - p_probe,
+        **_timings(("low", "setup", "probe", "check"), (t0, t_low, t_coef, t_probe, t_check),
+                   (p0, p_low_, p_coef, p_probe, p_check)),
     }
     return FastResult(v, c, w2, V, err, err_T, err_v, info)
+
+
+def _checked_arguments(D, T, k_low, distance, distance_v, vibrality, u_distance, u_horizon):
+    """:func:`fast_predictors`' arguments checked before any work: (D as CSR, T as a 1-d array, k_low capped at
+    M - 2, distance_v defaulted to 2 distance)."""
+    if (u_distance is None) != (u_horizon is None):
+        raise ValueError("fast_predictors: give both u_distance and u_horizon, or neither")
+    if vibrality not in ("exact", "probe"):
+        raise ValueError(f"vibrality must be 'exact' or 'probe', got {vibrality!r}")
+    D = scipy.sparse.csr_matrix(D, dtype=np.float64)
+    if D.shape[0] % 2:
+        raise ValueError(f"D has odd size {D.shape[0]}; expected 2 dofs per particle")
+    T = np.asarray(T, dtype=np.float64).ravel()
+    return D, T, int(min(k_low, D.shape[0] - 2)), 2 * distance if distance_v is None else int(distance_v)
+
+
+def _timings(parts, wall, cpu) -> dict:
+    """``time_<part>_s`` and ``cpu_<part>_s`` between consecutive marks of ``wall`` and ``cpu``, and ``time_s``."""
+    out = {f"time_{p}_s": wall[i + 1] - wall[i] for i, p in enumerate(parts)}
+    out.update({f"cpu_{p}_s": cpu[i + 1] - cpu[i] for i, p in enumerate(parts)})
+    out["time_s"] = wall[-1] - wall[0]
+    return out
