@@ -12,6 +12,7 @@ The package follows the pipeline; each layer imports only the layers below it
 ``jampy.simulate``     Hertzian table, LAMMPS runtime, create/compress/shear
 ``jampy.pipeline``     one frame, events, one system, the ensemble
 ``jampy.report``       figures and ``report.md``
+``jampy.commands``     the subcommands' arguments, write rules and handlers
 ``jampy.cli``          the ``jampy`` command (what the Snakemake rules call)
 =====================  ==========================================================
 """

@@ -77,3 +77,15 @@ class Progress:
 def as_logger(log, label: str) -> logging.Logger:
     """``log`` if it is already a logger, else a :func:`job_logger` on that stream."""
     return log if isinstance(log, logging.Logger) else job_logger(log, label)
+
+
+def open_log(path=None):
+    """The progress log ``path`` opened for appending (its folder made), or without a path stderr (left open):
+    a context manager giving the text stream a job logs to."""
+    import contextlib
+    from pathlib import Path
+
+    if path is None:
+        return contextlib.nullcontext(sys.stderr)
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    return open(path, "a")

@@ -1,7 +1,7 @@
 """The package's shape: imports only go down the pipeline, scripts ship in the wheel, outputs unchanged.
 
 Layers (``jampy/__init__.py``): config, geometry < physics < io, simulate < pipeline
-< report < cli. A module may import from a lower layer or from its own subpackage;
+< report < commands < cli. A module may import from a lower layer or from its own subpackage;
 nothing imports upward and there is no import cycle, including imports inside
 functions (which would otherwise hide a cycle). The root package is the facade: it holds
 the version and re-exports ``load_ensemble`` lazily (``__getattr__``).
@@ -21,7 +21,7 @@ from _fingerprint import compare, fingerprint
 from _tiny import ROOT, TINY
 
 PKG = ROOT / "jampy"
-LAYER = {"config": 0, "vocabulary": 0, "log": 0, "geometry": 0, "physics": 1, "io": 2, "simulate": 2, "pipeline": 3, "report": 4, "cli": 5}
+LAYER = {"config": 0, "vocabulary": 0, "log": 0, "geometry": 0, "physics": 1, "io": 2, "simulate": 2, "pipeline": 3, "report": 4, "commands": 5, "cli": 6}
 
 
 def _module_name(path: Path) -> str:

@@ -54,3 +54,22 @@ def check_analysis(path, attrs: dict, shear_path, shear_attrs: dict, cfg: dict |
     if cfg is not None and str(attrs["analysis_hash"]) != jconfig.analysis_hash(cfg):
         raise error(f"{path} was analysed with analysis configuration {attrs['analysis_hash']}, the configuration "
                     f"given hashes to {jconfig.analysis_hash(cfg)}")
+
+
+def check_trajectory_file(nc, cfg: dict | None = None) -> dict:
+    """Refuse, before any work, a shear.nc of another configuration than ``cfg`` or one that sits in the
+    folder of another seed (:func:`check_trajectory`); returns its attributes."""
+    from jampy.io.shear_nc import ShearTrajectory
+
+    with ShearTrajectory(nc) as tr:
+        at = tr.attrs()
+    check_trajectory(nc, at, cfg)
+    return at
+
+
+def check_analysis_file(analysis, shear_at: dict, nc, cfg: dict | None = None) -> None:
+    """Refuse an analysis.nc that is not of the trajectory ``nc`` (seed, simulation hash) or, with ``cfg``,
+    not of its analysis configuration (:func:`check_analysis`)."""
+    from jampy.io.analysis_nc import read_attrs
+
+    check_analysis(analysis, read_attrs(analysis), nc, shear_at, cfg)

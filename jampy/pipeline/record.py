@@ -873,3 +873,17 @@ def analysed_records(folder) -> list[Path]:
     from jampy.pipeline import ensemble
 
     return sorted(ensemble.system_files(folder), key=lambda p: seed_of(p.name, ".nc") or 0)
+
+
+def flow_check(records, *, max_steps=None, force=False, log=None) -> None:
+    """``jampy flow-check``: the gradient flow's verdict on frame t added to each analysed record of ``records``
+    (:func:`add_frame_t_flow`, progress to ``log``, default stdout); ``ConfigError`` naming those that are not
+    files, before any flow runs."""
+    import sys
+
+    paths = [Path(p) for p in records]
+    missing = [str(p) for p in paths if not p.is_file()]
+    if missing:
+        raise jconfig.ConfigError(f"no such record: {', '.join(missing)}")
+    for p in paths:
+        add_frame_t_flow(p, max_steps=max_steps, force=force, log=sys.stdout if log is None else log)

@@ -174,3 +174,32 @@ def format_status(run_dir, statuses) -> str:
         lines.append(f"{st.seed:>5}  {st.stage:<12} {st.state:<8} {extra}")
     lines.append(summary_line(run_dir, statuses))
     return "\n".join(lines)
+
+
+def status_text(run=None, summary: bool = False) -> str:
+    """What ``jampy status [RUN] [--summary]`` prints for the run folder ``run`` (default: the run of
+    ./config.yaml, :func:`jampy.pipeline.run_config.run_folder`): per system the stage, running jobs with rate
+    and ETA, skipped and failed ones (:func:`format_status`), or with ``summary`` the one line of
+    :func:`summary_line`. The seeds, expected compression steps and window chunks come from the run's saved
+    config.yaml; without one, the seeds are those of its ``seed<K>`` folders."""
+    import yaml
+
+    from jampy import config as jconfig
+    from jampy.pipeline.run_config import run_folder
+
+    run_dir = run_folder(run)
+    saved = run_dir / "config.yaml"
+    expected, seeds, chunks = None, None, None
+    if saved.exists():
+        cfg = jconfig.validate(yaml.safe_load(saved.read_text()), ensemble=True)
+        seeds = jconfig.seeds(cfg)
+        from jampy.pipeline.estimate import estimate
+
+        expected = estimate(cfg)["compression_steps"]
+        chunks = jconfig.n_window_chunks(cfg) or None
+    if seeds is None:
+        from jampy.io.paths import seed_of
+
+        seeds = sorted(k for p in run_dir.glob("seed*") if (k := seed_of(p.name)) is not None)
+    statuses = run_status(run_dir, seeds, expected, chunks)
+    return summary_line(run_dir, statuses) if summary else format_status(run_dir, statuses)

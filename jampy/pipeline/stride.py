@@ -100,3 +100,16 @@ def format_stride_errors(rows) -> str:
         out.append(f"| {r['metric']} | {r['stride']} | {r['n_kept']} | {r['max_interp_abs']:.3g} | "
                    f"{r['max_interp_sem']:.2f} | {r['max_interp_median_sem']:.2f} | {r['max_window_mean_sem']:.2f} |")
     return "\n".join(out)
+
+
+def stride_study(path, strides=(2, 5, 10, 20)) -> str:
+    """What ``jampy stride-study PATH`` prints: the stride-1 analyses of ``path`` (a run folder's
+    ``seed*/analysis.nc`` or a folder of analysed records) subsampled at each of ``strides``
+    (:func:`stride_errors`, :func:`format_stride_errors`). Raises ``ConfigError`` where there are none."""
+    from jampy import config as jconfig
+    from jampy.pipeline.ensemble import load_system, system_files
+
+    files = system_files(path)
+    if not files:
+        raise jconfig.ConfigError(f"{path}: no seed*/analysis.nc or analysed records seed*.nc")
+    return format_stride_errors(stride_errors([load_system(f) for f in files], strides=strides))
