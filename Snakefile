@@ -28,38 +28,16 @@ check_run_directory(CFG)
 from jampy.io.paths import check_output
 
 check_output(RES, option=f"results folder of run {RUN!r}", directory=True, create=False)
-SEEDS = jconfig.seeds(CFG)
-# records.enabled: a seed whose analysed record exists (committed, docs/results/reproduction.md) is not recomputed
-from jampy.pipeline import record as jrecord
+# which systems are computed, recorded, unpacked, packed, sheared again for the league; the files the report
+# and the league read (jampy.pipeline.run_plan)
+from jampy.pipeline.run_plan import league_note, run_plan
 
-if CFG["records"]["enabled"]:
-    RECORDED = jrecord.recorded_seeds(CFG)
-else:
-    RECORDED = []
-TO_COMPUTE = [s for s in SEEDS if s not in RECORDED]
-# the league table: in a records run with records.league, from the records and their league files
-# (records.dir/seed<K>.league.nc, which keep the window coordinates; the shear.nc of a system whose league
-# file keeps none); a records run ignores analysis.league.enabled
-LEAGUE = jconfig.builds_league(CFG)
-if CFG["records"]["enabled"] and CFG["analysis"]["league"]["enabled"] and not LEAGUE:
-    print("jampy: records.enabled: the league table is built only with records.league: true", file=sys.stderr)
-# records.enabled: a jammed packing kept in records.packings (records.dir unless set; seed<K>.packing.tar.gz)
-# stands in for the compression of a seed whose jammed.data is not here (rule unpack); the others' packings
-# are written after their jam.
-# With the league, a recorded seed whose league file is missing or keeps no window coordinates needs its
-# shear.nc again: it too is unpacked and sheared.
-from jampy.io import league_nc
-
-if CFG["records"]["enabled"]:
-    RESHEAR = [s for s in RECORDED if LEAGUE and (not jrecord.record_path(CFG, s, "league").exists()
-                                                  or league_nc.needs_shear(jrecord.record_path(CFG, s, "league")))]
-    PACKED = [s for s in TO_COMPUTE + RESHEAR if jrecord.packing_path(CFG, s).exists()]
-    # a packed seed's jammed.data is restored by rule unpack where it is missing; where it is here (an earlier
-    # invocation's unpack) it is a source file no rule remakes, and one that is not the archive's stops the run
-    UNPACK = jrecord.seeds_to_unpack(CFG, RES, PACKED)
-    TO_PACK = [s for s in TO_COMPUTE if s not in PACKED]
-else:
-    PACKED, UNPACK, TO_PACK = [], [], []
+PLAN = run_plan(CFG, RES)
+if league_note(CFG):
+    print(league_note(CFG), file=sys.stderr)
+SEEDS, TO_COMPUTE, LEAGUE = PLAN.seeds, PLAN.to_compute, PLAN.league
+PACKED, UNPACK, TO_PACK = PLAN.packed, PLAN.unpack, PLAN.to_pack
+SYSTEM_FILES, SHEAR_FILES, LEAGUE_FILES = PLAN.system_files, PLAN.shear_files, PLAN.league_files
 
 report: "rules/captions/workflow.rst"
 
@@ -81,7 +59,7 @@ rule all:
         # every per-system result is a target: a deleted intermediate is remade, and the report after it
         SYSTEM_FILES,
         # records.enabled: each sheared system's simulation record, written before its analysis
-        [f"{CFG['records']['dir']}/seed{s}.simulation.nc" for s in TO_COMPUTE] if CFG["records"]["enabled"] else [],
+        PLAN.simulation_records,
         # ... and its jammed packing, written right after the compression
         expand(PACKING_FILE, seed=TO_PACK),
         f"{RES}/report/report.md",

@@ -80,19 +80,7 @@ rule analyse_system:
                           + (" --frames {input.chunks}" if N_CHUNKS else ""))
 
 
-if CFG["records"]["enabled"]:
-    REC_DIR = CFG["records"]["dir"]
-    # the record files of the ensemble: the report's input (they keep the snapshot frames too)
-    SYSTEM_FILES = [f"{REC_DIR}/seed{s}.nc" for s in SEEDS]
-    SHEAR_FILES = []
-    # records.league: every system's league file is kept beside its record
-    LEAGUE_FILES = [str(jrecord.record_path(CFG, s, "league")) for s in SEEDS]
-    LEAGUE_TO_RECORD = [s for s, f in zip(SEEDS, LEAGUE_FILES) if not os.path.exists(f)]
-else:
-    SYSTEM_FILES = expand(f"{RES}/seed{{seed}}/analysis.nc", seed=SEEDS)
-    SHEAR_FILES = expand(f"{RES}/seed{{seed}}/shear.nc", seed=SEEDS)
-    LEAGUE_FILES = expand(f"{RES}/seed{{seed}}/league.nc", seed=SEEDS)
-    LEAGUE_TO_RECORD = []
+REC_DIR = CFG["records"]["dir"]
 
 
 if CFG["records"]["enabled"] and TO_COMPUTE:
@@ -152,7 +140,7 @@ if CFG["records"]["enabled"] and TO_COMPUTE:
             "--benchmark {params.benchmarks} --out {output} --force --log {log}"
 
 
-if LEAGUE and LEAGUE_TO_RECORD:
+if LEAGUE and PLAN.league_to_record:
 
     rule record_league:
         """A system's league file kept beside its record (records.dir/seed<K>.league.nc, meant to be committed):
@@ -163,7 +151,7 @@ if LEAGUE and LEAGUE_TO_RECORD:
             f"{REC_DIR}/seed{{seed}}.league.nc",
         wildcard_constraints:
             # only seeds without a kept league file: an existing one is an input, never remade
-            seed="|".join(str(s) for s in LEAGUE_TO_RECORD),
+            seed="|".join(str(s) for s in PLAN.league_to_record),
         log:
             log_path("record_league", "seed"),
         benchmark:
@@ -249,7 +237,7 @@ rule league:
         # shear.nc is an input (re-sheared from its packing where results/ lacks it)
         analysis=SYSTEM_FILES,
         league=LEAGUE_FILES,
-        shear=league_shear_inputs(),
+        shear=PLAN.league_shear,
     output:
         table=report(f"{RES}/league/league.csv", caption="captions/league_table.rst", category="League table"),
         curves=f"{RES}/league/league_curves.csv",

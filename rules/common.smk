@@ -81,14 +81,3 @@ def record_benchmarks(seed, analysed):
             + [benchmark_path("analyse_window", "seed", "chunk").format(seed=seed, chunk=c) for c in range(N_CHUNKS)]))
     return " ".join(files)
 
-
-def league_shear_inputs():
-    """shear.nc of every system whose league file keeps no window coordinates: the kept one
-    (records.dir) where it exists, else the results/ file that rule record_league will copy (a league file
-    without window coordinates is not remade) or that the league reads."""
-    out = []
-    for s, f in zip(SEEDS, LEAGUE_FILES):
-        src = f if os.path.exists(f) else f"{RES}/seed{s}/league.nc"
-        if league_nc.needs_shear(src):
-            out.append(f"{RES}/seed{s}/shear.nc")
-    return out

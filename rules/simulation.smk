@@ -87,6 +87,8 @@ rule jam:
 
 
 # a system's kept jammed packing (jampy.io.packing; jampy.pipeline.record.packing_path)
+from jampy.pipeline import record as jrecord
+
 PACKING_FILE = f"{jrecord.packings_dir(CFG)}/seed{{seed}}.packing.tar.gz"
 
 

@@ -1,6 +1,6 @@
 """One job of the workflow as a Snakemake rule runs it (``jampy shear``, ``analyse``, ``certify``,
-``analyse-window``, ``record``, ``pack``, ``unpack``, ``league-system``, ``league-window``): its input files checked to belong
-together before any work (:mod:`jampy.pipeline.inputs`), the computation, and its summary appended to the
+``analyse-window``, ``record``, ``pack``, ``unpack``, ``league-system``, ``league-window``): its input files
+checked to belong together before any work (:mod:`jampy.pipeline.inputs`), the computation, and its summary appended to the
 job's progress log (``log``: a file appended to, opened after the checks; None: stderr) as one JSON line."""
 
 from __future__ import annotations
