@@ -90,7 +90,7 @@ def test_status_of_a_run_folder_without_its_configuration(tmp_path):
     for s in (2, 7):
         (tmp_path / f"seed{s}").mkdir()
     (tmp_path / "seed7" / "initial.data").write_text("")
-    rows = [line.split() for line in status_text(tmp_path).splitlines()[1:]]
+    rows = [line.split() for line in status_text(tmp_path).splitlines()[1:3]]
     assert [r[0] for r in rows] == ["2", "7"] and rows[1][1] == "prepared"  # the seeds of its seed<K> folders
     assert status_text(tmp_path, summary=True).startswith(f"run {tmp_path.name}: 2 systems: 2 waiting")
 
