@@ -7,23 +7,10 @@ import shutil
 
 import numpy as np
 import pytest
+from _dump import DUMP
 from _tiny import ROOT
 
 from jampy.config import ConfigError
-
-DUMP = """ITEM: TIMESTEP
-0
-ITEM: NUMBER OF ATOMS
-3
-ITEM: BOX BOUNDS xy xz yz pp pp pp
-0 5 0
-0 5 0
--0.5 0.5 0
-ITEM: ATOMS id type x y
-1 1 0.5 0.5
-2 2 2.0 2.0
-3 1 4.0 1.0
-"""
 
 
 def test_frame_state_of_a_dump_maps_the_diameters_by_type(tmp_path):

@@ -12,6 +12,7 @@ import netCDF4
 import numpy as np
 import pytest
 import yaml
+from _dump import DUMP
 from _tiny import ROOT, snakemake, tiny_config
 
 from jampy import config as jconfig
@@ -216,21 +217,6 @@ def test_snakemake_stops_before_any_job(key, value, tmp_path):
 def _run_frame(path, *extra):
     return subprocess.run([sys.executable, "-m", "jampy.cli", "frame", str(path), "--frame", "1", "--out",
                            str(path) + ".npz", *extra], capture_output=True, text=True)
-
-
-DUMP = """ITEM: TIMESTEP
-0
-ITEM: NUMBER OF ATOMS
-3
-ITEM: BOX BOUNDS xy xz yz pp pp pp
-0 5 0
-0 5 0
--0.5 0.5 0
-ITEM: ATOMS id type x y
-1 1 0.5 0.5
-2 2 2.0 2.0
-3 1 4.0 1.0
-"""
 
 
 def _one_line_error(r, *needles):
