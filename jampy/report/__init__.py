@@ -7,5 +7,7 @@ ensemble summary (PNG, PDF and one CSV per panel), one module per figure under
 file under ``captions/``, read by report.md and by ``snakemake --report``;
 :mod:`markdown` writes ``report.md`` with the ensemble, the provenance, the
 results and every figure with its caption; :mod:`figs.league` draws the predictor
-league table.
+league table. :mod:`build` builds the report and the league table from a run's files (``jampy report``,
+``jampy league``), :mod:`from_records` from committed records, and :mod:`records` prints a folder of
+records set against the paper (``jampy records``).
 """
