@@ -43,7 +43,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 #: the commands a user types; the others are what the Snakemake rules call (one per rule)
-USER_COMMANDS = ("validate", "estimate", "status", "records", "stride-study", "config-doc", "lammps-command", "report", "export", "frame")
+USER_COMMANDS = ("validate", "estimate", "status", "records", "stride-study", "config-doc", "lammps-command", "report",
+                 "export", "frame", "upgrade")
 
 #: what every subcommand reads and writes, by the names of its arguments: the write rule
 #: (:func:`jampy.io.outputs.enforce`) is applied from this table before any command runs, and

@@ -1,4 +1,5 @@
-"""export, frame: snapshots for other programs, one frame analysed (logic: :mod:`jampy.pipeline.snapshots`)."""
+"""export, frame, upgrade: snapshots for other programs, one frame analysed (logic:
+:mod:`jampy.pipeline.snapshots`), kept files rewritten at the current format version (:mod:`jampy.io.upgrade`)."""
 
 from __future__ import annotations
 
@@ -23,6 +24,14 @@ def _frame(args):
     print(analyse_frame_file(args.input, args.out, frame=args.frame, diameters=args.diameters, T_max=args.T_max))
 
 
+def _upgrade(args):
+    """Rewrite each file in place at its format's current version (checked: only what the upgrade adds changes)."""
+    from jampy.io.upgrade import upgrade_file
+
+    for p in args.paths:
+        print(f"{p}: {'upgraded to the current format version' if upgrade_file(p) else 'current'}")
+
+
 def add(sub) -> None:
     """Add this group's subcommands to ``sub``."""
     q = command(sub, "export", _export, "extended-XYZ snapshots (radius, c_i(T), vibrality, participation, "
@@ -40,6 +49,10 @@ def add(sub) -> None:
     q.add_argument("--diameters", type=jconfig.positive_float, nargs="+",
                    help="diameter per LAMMPS type, required for a dump (a shear.nc holds its own)")
     q.add_argument("--T-max", type=jconfig.positive_int, default=100, help="horizons T = 1..T_max for c_i(T) (default 100)")
+    q = command(sub, "upgrade", _upgrade, "rewrite kept files in place at the current format version (checked: "
+                "nothing but what the upgrade adds changes)")
+    q.add_argument("paths", nargs="+", help="records, league files, packing archives, shear.nc, minima.nc or "
+                   "analysis.nc")
 
 
 #: the write rule of each subcommand (:data:`jampy.cli.COMMAND_FILES`)
@@ -48,4 +61,6 @@ FILES = {
                            other=("frame", "snapshots", "T", "force"),
                            folder_if=lambda a, d: Path(a.out).suffix not in (".extxyz", ".xyz")),
     "frame": CommandFiles(inputs=("input",), outputs=("out",), other=("frame", "diameters", "T_max", "force")),
+    # rewrites its inputs in place, each through a temporary copy checked against the original (jampy.io.upgrade)
+    "upgrade": CommandFiles(inputs=("paths",)),
 }
