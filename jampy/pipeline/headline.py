@@ -11,19 +11,14 @@ predictors are compared on the same systems, from each system's paired differenc
 
 from __future__ import annotations
 
-import warnings
-
 import numpy as np
 
-from jampy.pipeline.ensemble import mean_sem, rank_curves
-from jampy.pipeline.paired import CROSSOVER_DGAMMA, wilson_interval
+from jampy.pipeline.ensemble import rank_curves
+from jampy.pipeline.paired import CROSSOVER_DGAMMA, DGAMMA_DIGITS, paired, system_window_mean, wilson_interval
 from jampy.vocabulary import DEFINITIONS, TIE_RULES
 
 #: the dgamma splitting the window into its near (dgamma < it) and far half for the trend of <T_opt>
 WINDOW_HALF = 0.001
-#: dgamma values equal to this precision are one grid point (the window grid is step count x shear.dgamma)
-DGAMMA_DIGITS = 12
-
 #: the paper's main-text statements, by key of :func:`headline`'s rows
 PAPER = {
     "cm_c50": "> 0.875 at every dgamma <= 0.002",
@@ -66,21 +61,11 @@ def _curve(rows, metric: str, definition: str) -> tuple[np.ndarray, np.ndarray, 
     return a[:, 0], a[:, 1], a[:, 2], a[:, 3].astype(int)
 
 
-def _window_mean(values, dgamma, lo: float, hi: float) -> float:
-    """NaN-mean of one system's per-snapshot ``values`` over lo <= dgamma < hi (NaN where it has none)."""
-    dg = np.round(np.asarray(dgamma, dtype=float), DGAMMA_DIGITS)
-    v = np.asarray(values, dtype=float)[(dg >= lo) & (dg < hi)]
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)  # a window without that part: NaN, counted out
-        return float(np.nanmean(v)) if v.size else float("nan")
-
-
 def _paired(good, fn, lo: float, hi: float):
-    """Mean, SEM and n over systems of each system's window mean of ``fn(system)`` (per snapshot) over
-    lo <= dgamma < hi."""
-    x = np.array([_window_mean(fn(s), s.data["snapshot_dgamma"], lo, hi) for s in good], dtype=float)
-    m, e, n = mean_sem(x)
-    return float(m), float(e), int(n)
+    """(mean, SEM, n) over systems of each system's window mean of ``fn(system)`` (per snapshot) over
+    lo <= dgamma < hi (:func:`jampy.pipeline.paired.paired`)."""
+    st = paired([system_window_mean(fn(s), s.data["snapshot_dgamma"], lo, hi) for s in good])
+    return st.mean, st.sem, st.n
 
 
 def _n_range(n) -> str:
@@ -171,9 +156,10 @@ def _topt_row(good, trows, span: float) -> dict:
         def topt(s, di=di):
             return s.data["t_opt_rules"][TIE_RULES.index(s.event.t_opt_ties)][di, 0]
 
-        near = np.array([_window_mean(topt(s), s.data["snapshot_dgamma"], 0.0, WINDOW_HALF) for s in good])
-        far = np.array([_window_mean(topt(s), s.data["snapshot_dgamma"], WINDOW_HALF, span) for s in good])
-        dm, de, dn = mean_sem(far - near)
+        near = np.array([system_window_mean(topt(s), s.data["snapshot_dgamma"], 0.0, WINDOW_HALF) for s in good])
+        far = np.array([system_window_mean(topt(s), s.data["snapshot_dgamma"], WINDOW_HALF, span) for s in good])
+        st = paired(far - near)
+        dm, de, dn = st.mean, st.sem, st.n
         stats[dname] = (float(dm), float(de), int(dn))
         tg = sorted((float(r["dgamma"]), float(r["mean"]), float(r["sem"])) for r in trows
                     if r["definition"] == dname and int(r["rearranger"]) == 1 and int(r["selected"])

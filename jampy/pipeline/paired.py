@@ -114,6 +114,20 @@ def wilson_interval(k: int, n: int, z: float = Z95) -> tuple[float, float]:
     return (max(0.0, c - h), min(1.0, c + h))
 
 
+#: decimals to which a system's snapshot dgamma is rounded before it is compared with a window's bounds (the
+#: window grid is step count x shear.dgamma: values equal to this precision are one grid point)
+DGAMMA_DIGITS = 12
+
+
+def system_window_mean(values, dgamma, lo: float, hi: float) -> float:
+    """NaN-mean of one system's per-snapshot ``values`` over lo <= dgamma < hi, dgamma rounded to
+    :data:`DGAMMA_DIGITS` (NaN where the system has no value there)."""
+    dg = np.round(np.asarray(dgamma, dtype=float), DGAMMA_DIGITS)
+    v = np.asarray(values, dtype=float)[(dg >= lo) & (dg < hi)]
+    v = v[np.isfinite(v)]
+    return float(v.mean()) if v.size else math.nan
+
+
 def window_mean(st, grid, lo: float = -math.inf, hi: float = math.inf) -> np.ndarray:
     """Per system (axis 0 of ``st``, last axis dgamma on ``grid``), the mean over the cells with lo <= dgamma < hi
     (NaN-aware; a system with no value there is NaN)."""
