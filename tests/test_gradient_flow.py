@@ -229,7 +229,9 @@ def test_files_without_the_per_event_verdicts_stay_readable(tmp_path):
     src = next(p for p in src if analysis_nc.read_attrs(p)["status"] == "ok")
     old = tmp_path / "old.nc"
     with netCDF4.Dataset(src) as a, netCDF4.Dataset(old, "w") as b:  # a copy without the optional variables
-        b.setncatts({k: a.getncattr(k) for k in a.ncattrs() if k != "format_version"})
+        # format version 0: no version attributes (a record keeps its analysis part's version beside its own)
+        versions = ("format_version", analysis_nc.RECORD_ATTRIBUTE)
+        b.setncatts({k: a.getncattr(k) for k in a.ncattrs() if k not in versions})
         for name, dim in a.dimensions.items():
             b.createDimension(name, len(dim))
         for name, v in a.variables.items():
