@@ -330,13 +330,13 @@ def recorded_seeds(cfg: dict) -> list[int]:
         if not path.exists():
             continue
         at = rec_io.read(path)["attrs"]
-        if int(at.get("seed", -1)) != seed:
-            raise rec_io.RecordError(f"{path}: the record of seed {at.get('seed')}, not {seed}")
-        if str(at.get("config_hash")) != want:
-            raise rec_io.RecordError(f"{path}: a record of simulation configuration {at.get('config_hash')}, this "
+        if int(at["seed"]) != seed:  # seed, config_hash and record_stage: required by the reader
+            raise rec_io.RecordError(f"{path}: the record of seed {at['seed']}, not {seed}")
+        if str(at["config_hash"]) != want:
+            raise rec_io.RecordError(f"{path}: a record of simulation configuration {at['config_hash']}, this "
                                      f"run's is {want}: give records.dir another folder or restore the configuration")
-        if at.get("record_stage") != "analysis":
-            raise rec_io.RecordError(f"{path}: a {at.get('record_stage')}-stage record under the analysed record's "
+        if at["record_stage"] != "analysis":
+            raise rec_io.RecordError(f"{path}: a {at['record_stage']}-stage record under the analysed record's "
                                      f"name: rename it to {record_path(cfg, seed, 'simulation').name}")
         if at.get("record_stage") == "analysis":
             mine = jconfig.analysis_hash(cfg)

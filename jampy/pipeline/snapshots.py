@@ -72,7 +72,7 @@ def export_extxyz(nc, out, *, analysis=None, frame=None, snapshots=False, T=(10,
                 cols["d2min"] = np.asarray(ev["d2min_event"])
             dg = float(strain[t_ev] - strain[f]) if t_ev >= 0 else float("nan")
             info = {"frame": f, "strain": float(strain[f]), "dgamma_to_event": dg, "source": str(nc),
-                    "seed": int(at.get("seed", -1)), "config_hash": str(at.get("config_hash", ""))}
+                    "seed": int(at["seed"]), "config_hash": str(at["config_hash"])}
             if one_file:
                 collected.append({"positions": pos, "box": box, "columns": cols, "info": info})
                 continue
