@@ -111,6 +111,31 @@ def test_compare_minima_pairs_by_seed(tmp_path):
     assert cmp["event"]["omega_C"].mean == 0
     text = paired.format_minima(cmp, "markdown")
     assert "| omega_C |" in text and "| 2 |" in text
+    assert all(c["max_shift_sem"] == 0 for m in same["curves"].values() for d in m.values() for c in d.values()
+               if np.isfinite(c["max_shift_sem"]))
+
+
+def test_curve_shift_in_units_of_the_curves_sem(tmp_path):
+    """max_shift_sem: one system's rank curve raised by 0.01 at every cell (of three) moves the mean by 0.01 / 3;
+    in units of A's SEM at each cell (std over the three systems / sqrt(3), by hand) its largest value."""
+    src = sorted(f for f in (ROOT / "reproduction").glob("seed*.nc") if f.name[4:-3] in ("1", "2", "4"))
+    a, b = tmp_path / "a", tmp_path / "b"
+    a.mkdir(), b.mkdir()
+    for f in src:
+        shutil.copy(f, a / f.name)
+        shutil.copy(f, b / f.name)
+    with netCDF4.Dataset(b / "seed2.nc", "a") as nc:
+        v = nc["rank_v"]
+        v[:] = v[:] + np.float32(0.01)
+    cmp = paired.compare_minima(a, b)
+    got = cmp["curves"]["vibrality"]["critical_mode"][1]
+    sys_a = sorted(paired._load(a), key=lambda s: s.seed)
+    cur, _ = paired._curves(sys_a)
+    grid, st = cur["vibrality"]
+    sem = np.nanstd(st[:, 0, 0], axis=0, ddof=1) / np.sqrt(np.isfinite(st[:, 0, 0]).sum(0))
+    diff = np.where(np.isfinite(st[1, 0, 0]), 0.01 / 3, np.nan)  # seed 2 is the second system
+    want = np.nanmax(np.abs(diff) / sem)
+    assert got["max_shift_sem"] == pytest.approx(want, rel=1e-3)  # float32 ranks: 0.01 added at 1e-7 precision
 
 
 def test_league_compares_every_predictor_with_the_leading_prediction():

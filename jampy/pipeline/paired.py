@@ -287,8 +287,9 @@ def compare_minima(paths_a, paths_b) -> dict:
     (seed -> label -> (A, B); for the rearranger sets (NaN, the fraction of A's top 5 that B shares)),
     ``rearrangers`` (definition -> mean, SEM and n of that fraction: B's event is A's rearrangement where it is 1)
     and ``curves`` (metric -> definition -> rearranger -> dict of the window-mean
-    :class:`PairedStat`, the median and largest |mean difference| / SEM over the dgamma cells and the fraction of
-    cells beyond 2 SEM).
+    :class:`PairedStat`, the median and largest |mean difference| / SEM over the dgamma cells, the fraction of
+    cells beyond 2 SEM, and ``max_shift_sem``: the largest |mean difference| over the cells in units of the SEM of
+    A's curve there, its error bar in figures 3-4; NaN where A's curve has a single system or no spread).
     """
     a = {s.seed: s for s in _load(paths_a) if s.ok}
     b = {s.seed: s for s in _load(paths_b) if s.ok}
@@ -322,15 +323,19 @@ def compare_minima(paths_a, paths_b) -> dict:
         ib = np.searchsorted(np.round(gb, 12), common)
         d = sb[..., ib][:, :, : min(n_ra, n_rb)] - sa[..., ia][:, :, : min(n_ra, n_rb)]
         m, e, _ = mean_sem(d, axis=0)
+        _, e_a, _ = mean_sem(sa[..., ia][:, :, : min(n_ra, n_rb)], axis=0)  # the SEM of A's curve (its error bar)
         with np.errstate(invalid="ignore", divide="ignore"):
             z = np.abs(m) / e
+            shift = np.abs(m) / e_a
         out["curves"][name] = {
             dname: {r + 1: {"window": paired(window_mean(d[:, di, r], common)),
                             "median_z": float(np.nanmedian(z[di, r])) if np.isfinite(z[di, r]).any() else math.nan,
                             "max_z": float(np.nanmax(z[di, r])) if np.isfinite(z[di, r]).any() else math.nan,
                             "beyond_2sem": float(np.mean(z[di, r][np.isfinite(z[di, r])] > 2))
                             if np.isfinite(z[di, r]).any() else math.nan,
-                            "cells": int(np.isfinite(z[di, r]).sum())}
+                            "cells": int(np.isfinite(z[di, r]).sum()),
+                            "max_shift_sem": float(np.nanmax(shift[di, r])) if np.isfinite(shift[di, r]).any()
+                            else math.nan}
                     for r in range(d.shape[2])}
             for di, dname in enumerate(DEFINITIONS)}
     return out
