@@ -91,15 +91,21 @@ def test_claims_numbers_are_the_records(tmp_path):
     assert len(rows) == 9
 
 
-def test_compare_minima_pairs_by_seed(tmp_path):
-    """The same records against themselves: every paired difference is 0; a copy with the Spearman rho raised by
-    1e-3 in one of three systems: the event-frame difference is 1e-3 / 3, the others stay 0."""
+def _two_copies(tmp_path):
+    """Two folders, a and b, each a copy of the committed records of seeds 1, 2 and 4."""
     src = sorted(f for f in (ROOT / "reproduction").glob("seed*.nc") if f.name[4:-3] in ("1", "2", "4"))
     a, b = tmp_path / "a", tmp_path / "b"
     a.mkdir(), b.mkdir()
     for f in src:
         shutil.copy(f, a / f.name)
         shutil.copy(f, b / f.name)
+    return a, b
+
+
+def test_compare_minima_pairs_by_seed(tmp_path):
+    """The same records against themselves: every paired difference is 0; a copy with the Spearman rho raised by
+    1e-3 in one of three systems: the event-frame difference is 1e-3 / 3, the others stay 0."""
+    a, b = _two_copies(tmp_path)
     same = paired.compare_minima(a, a)
     assert same["seeds"] == [1, 2, 4]
     assert all(st.mean == 0 for st in same["event"].values())
@@ -118,12 +124,7 @@ def test_compare_minima_pairs_by_seed(tmp_path):
 def test_curve_shift_in_units_of_the_curves_sem(tmp_path):
     """max_shift_sem: one system's rank curve raised by 0.01 at every cell (of three) moves the mean by 0.01 / 3;
     in units of A's SEM at each cell (std over the three systems / sqrt(3), by hand) its largest value."""
-    src = sorted(f for f in (ROOT / "reproduction").glob("seed*.nc") if f.name[4:-3] in ("1", "2", "4"))
-    a, b = tmp_path / "a", tmp_path / "b"
-    a.mkdir(), b.mkdir()
-    for f in src:
-        shutil.copy(f, a / f.name)
-        shutil.copy(f, b / f.name)
+    a, b = _two_copies(tmp_path)
     with netCDF4.Dataset(b / "seed2.nc", "a") as nc:
         v = nc["rank_v"]
         v[:] = v[:] + np.float32(0.01)
@@ -131,7 +132,7 @@ def test_curve_shift_in_units_of_the_curves_sem(tmp_path):
     got = cmp["curves"]["vibrality"]["critical_mode"][1]
     sys_a = sorted(paired._load(a), key=lambda s: s.seed)
     cur, _ = paired._curves(sys_a)
-    grid, st = cur["vibrality"]
+    _, st = cur["vibrality"]
     sem = np.nanstd(st[:, 0, 0], axis=0, ddof=1) / np.sqrt(np.isfinite(st[:, 0, 0]).sum(0))
     diff = np.where(np.isfinite(st[1, 0, 0]), 0.01 / 3, np.nan)  # seed 2 is the second system
     want = np.nanmax(np.abs(diff) / sem)

@@ -318,12 +318,13 @@ def compare_minima(paths_a, paths_b) -> dict:
     for name in ca:
         ga, sa = ca[name]
         gb, sb = cb[name]
-        common = np.intersect1d(np.round(ga, 12), np.round(gb, 12))
-        ia = np.searchsorted(np.round(ga, 12), common)
-        ib = np.searchsorted(np.round(gb, 12), common)
-        d = sb[..., ib][:, :, : min(n_ra, n_rb)] - sa[..., ia][:, :, : min(n_ra, n_rb)]
+        ra, rb = np.round(ga, DGAMMA_DIGITS), np.round(gb, DGAMMA_DIGITS)
+        common = np.intersect1d(ra, rb)
+        n_r = min(n_ra, n_rb)
+        cells_a = sa[..., np.searchsorted(ra, common)][:, :, :n_r]
+        d = sb[..., np.searchsorted(rb, common)][:, :, :n_r] - cells_a
         m, e, _ = mean_sem(d, axis=0)
-        _, e_a, _ = mean_sem(sa[..., ia][:, :, : min(n_ra, n_rb)], axis=0)  # the SEM of A's curve (its error bar)
+        _, e_a, _ = mean_sem(cells_a, axis=0)  # the SEM of A's curve (its error bar)
         with np.errstate(invalid="ignore", divide="ignore"):
             z = np.abs(m) / e
             shift = np.abs(m) / e_a
